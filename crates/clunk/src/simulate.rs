@@ -1,0 +1,229 @@
+//! `clunk simulate`: one model, one run, a time history and a summary.
+
+use std::fs::File;
+use std::io::{BufWriter, Write};
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use drivetrain::{Drivetrain, LoadError, MeshMonitor, MeshSummary, Model, Scheme};
+use integrator::{RunEnd, TimeGrid};
+use serde::Serialize;
+
+use crate::csv::CsvWriter;
+use crate::progress::Progress;
+use crate::{Failure, SchemeArg, SimulateArgs};
+
+/// The summary JSON of a run.
+#[derive(Serialize)]
+struct Summary<'a> {
+    /// `completed` or `failed`.
+    status: &'static str,
+    /// Why the run failed, when it did.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    error: Option<String>,
+    model: &'a str,
+    scheme: &'static str,
+    gamma: f64,
+    beta: f64,
+    /// Grid step (s).
+    dt: f64,
+    /// End time asked for (s).
+    t_end: f64,
+    /// Time reached (s).
+    t_reached: f64,
+    /// Grid steps in the run.
+    steps: u64,
+    /// Steps taken, counting the extra ones that land on load breakpoints.
+    integrator_steps: u64,
+    newton_iterations: NewtonSummary,
+    /// Wall-clock time of the integration (s).
+    wall_time_s: f64,
+    /// Time-history rows written.
+    rows_written: u64,
+    meshes: &'a [MeshSummary],
+}
+
+#[derive(Serialize)]
+struct NewtonSummary {
+    total: u64,
+    max_per_step: usize,
+}
+
+fn load(args: &SimulateArgs) -> Result<Model, Failure> {
+    let source = args.model.display().to_string();
+    let bad = |e: LoadError| Failure::Input(e.to_string());
+    let text = std::fs::read(&args.model)
+        .map_err(|e| Failure::Input(format!("{source}: cannot read the model: {e}")))?;
+    let text = String::from_utf8(text).map_err(|e| {
+        Failure::Input(format!(
+            "{source}: expected UTF-8 JSON text, found an invalid byte at offset {}",
+            e.utf8_error().valid_up_to()
+        ))
+    })?;
+    let mut model = Model::from_json(&text, &source).map_err(bad)?;
+    if let Some(dt) = args.dt {
+        model.solver.dt = dt;
+    }
+    if let Some(t_end) = args.t_end {
+        model.solver.t_end = t_end;
+    }
+    if let Some(s) = args.scheme {
+        model.solver.scheme = match s {
+            SchemeArg::AverageAcceleration => Scheme::AverageAcceleration,
+            SchemeArg::LinearAcceleration => Scheme::LinearAcceleration,
+        };
+    }
+    model.validate().map_err(|issues| {
+        bad(LoadError::Invalid {
+            source_name: source,
+            issues,
+        })
+    })?;
+    Ok(model)
+}
+
+/// `FILE` -> `FILE.partial`: where a time history is written until the run completes.
+fn partial_path(out: &Path) -> PathBuf {
+    let mut name = out.as_os_str().to_owned();
+    name.push(".partial");
+    PathBuf::from(name)
+}
+
+fn write_json(path: &Path, value: &impl Serialize) -> Result<(), String> {
+    let tmp = partial_path(path);
+    let write = || -> std::io::Result<()> {
+        let mut f = BufWriter::new(File::create(&tmp)?);
+        serde_json::to_writer_pretty(&mut f, value)?;
+        f.write_all(b"\n")?;
+        f.into_inner().map_err(|e| e.into_error())?.sync_all()?;
+        std::fs::rename(&tmp, path)
+    };
+    write().map_err(|e| format!("cannot write {}: {e}", path.display()))
+}
+
+pub fn run(args: &SimulateArgs) -> Result<(), Failure> {
+    let model = load(args)?;
+    let system = Drivetrain::new(&model)
+        .map_err(|_| Failure::Input(format!("{}: invalid model", args.model.display())))?;
+    let solver = &model.solver;
+    let grid =
+        TimeGrid::new(0.0, solver.t_end, solver.dt).map_err(|e| Failure::Input(e.to_string()))?;
+    let mut stepper = system
+        .stepper(&model)
+        .map_err(|e| Failure::Run(format!("{}: cannot start: {e}", model.name)))?;
+
+    let (sink, partial): (Box<dyn Write>, Option<PathBuf>) = match &args.out {
+        _ if model.output.every == 0 => (Box::new(std::io::sink()), None),
+        Some(out) => {
+            let partial = partial_path(out);
+            let file = File::create(&partial)
+                .map_err(|e| Failure::Run(format!("cannot create {}: {e}", partial.display())))?;
+            (Box::new(file), Some(partial))
+        }
+        None => (Box::new(std::io::stdout().lock()), None),
+    };
+    let mut csv = CsvWriter::new(
+        BufWriter::with_capacity(1 << 16, sink),
+        model.output.every,
+        grid.steps(),
+    );
+    let mut monitor = MeshMonitor::new();
+    let mut progress = Progress::new(grid.steps());
+
+    let started = Instant::now();
+    let result = stepper.run(&grid, (&mut csv, (&mut monitor, &mut progress)));
+    let wall = started.elapsed().as_secs_f64();
+    progress.finish();
+
+    let (rows, last_row_t) = csv.written();
+    let written = csv.finish().and_then(|mut w| w.flush());
+    let state = stepper.state();
+    let stats = stepper.stats();
+    let where_kept = |partial: &Option<PathBuf>| match (partial, last_row_t) {
+        (Some(p), Some(t)) => format!(
+            "; the time history up to t = {t} s ({rows} rows) is kept in {}",
+            p.display()
+        ),
+        (Some(p), None) => format!("; no row was written ({} is empty)", p.display()),
+        (None, Some(t)) => format!("; the time history up to t = {t} s ({rows} rows) was written"),
+        (None, None) => String::new(),
+    };
+    let failure = match (&result, &written) {
+        (Err(e), _) => Some(format!(
+            "{}: simulation failed: {e}{}",
+            model.name,
+            where_kept(&partial)
+        )),
+        (Ok(_), Err(e)) => Some(format!(
+            "{}: cannot write the time history ({e}) at t = {} s{}",
+            model.name,
+            state.t,
+            where_kept(&partial)
+        )),
+        (Ok(RunEnd::Stopped { step }), Ok(())) => {
+            Some(format!("{}: run stopped at step {step}", model.name))
+        }
+        (Ok(RunEnd::Finished), Ok(())) => None,
+    };
+    let newmark = solver.newmark();
+    let summary = Summary {
+        status: if failure.is_some() {
+            "failed"
+        } else {
+            "completed"
+        },
+        error: failure.clone(),
+        model: &model.name,
+        scheme: solver.scheme.name(),
+        gamma: newmark.gamma,
+        beta: newmark.beta,
+        dt: solver.dt,
+        t_end: solver.t_end,
+        t_reached: state.t,
+        steps: grid.steps(),
+        integrator_steps: stats.steps,
+        newton_iterations: NewtonSummary {
+            total: stats.iterations,
+            max_per_step: stats.max_iterations,
+        },
+        wall_time_s: wall,
+        rows_written: rows,
+        meshes: monitor.summaries(),
+    };
+    if let Some(path) = &args.summary {
+        write_json(path, &summary).map_err(Failure::Run)?;
+    }
+    if let Some(msg) = failure {
+        return Err(Failure::Run(msg));
+    }
+    if let (Some(partial), Some(out)) = (&partial, &args.out) {
+        // Only now does the complete file replace any earlier one of the same name.
+        std::fs::rename(partial, out).map_err(|e| {
+            Failure::Run(format!(
+                "cannot move {} to {}: {e}",
+                partial.display(),
+                out.display()
+            ))
+        })?;
+    }
+    let mut line = format!(
+        "{}: {} steps of {} s to t = {} s in {wall:.3} s, {} Newton iterations (at most {} in a step)",
+        model.name,
+        grid.steps(),
+        solver.dt,
+        state.t,
+        stats.iterations,
+        stats.max_iterations
+    );
+    for m in monitor.summaries() {
+        let first = m
+            .first_contact_time
+            .map_or_else(|| "never".to_owned(), |t| format!("at {t} s"));
+        line.push_str(&format!(
+            "; {}: first contact {first}, {} impacts, max |F| {:.4e} N",
+            m.name, m.impacts, m.max_abs_force
+        ));
+    }
+    eprintln!("{line}");
+    Ok(())
+}

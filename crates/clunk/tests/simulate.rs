@@ -1,0 +1,217 @@
+//! `clunk simulate` end to end: files written, exit codes, messages.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+fn scratch(name: &str) -> PathBuf {
+    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR"))
+        .join("simulate")
+        .join(name);
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+fn clunk(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_clunk"))
+        .args(args)
+        .current_dir(root())
+        .output()
+        .unwrap()
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+fn summary(path: &Path) -> serde_json::Value {
+    serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
+}
+
+#[test]
+fn the_impact_pair_writes_a_complete_history_and_summary() {
+    let dir = scratch("complete");
+    let (csv, json) = (dir.join("ip_b1mm.csv"), dir.join("ip_b1mm.json"));
+    let o = clunk(&[
+        "simulate",
+        "fixtures/ip_b1mm.json",
+        "--out",
+        csv.to_str().unwrap(),
+        "--summary",
+        json.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(!dir.join("ip_b1mm.csv.partial").exists());
+    let text = std::fs::read_to_string(&csv).unwrap();
+    let mut lines = text.lines();
+    assert_eq!(
+        lines.next().unwrap(),
+        "t,gear_in.u,gear_in.v,gear_in.a,gear_out.u,gear_out.v,gear_out.a,mesh.delta,mesh.contact,mesh.force"
+    );
+    let rows: Vec<Vec<f64>> = lines
+        .map(|l| l.split(',').map(|x| x.parse().unwrap()).collect())
+        .collect();
+    assert_eq!(rows.len(), 50_001);
+    assert_eq!(rows[0][0], 0.0);
+    assert_eq!(rows.last().unwrap()[0], 5.0);
+    assert!(
+        rows.iter()
+            .all(|r| r.len() == 10 && r.iter().all(|x| x.is_finite()))
+    );
+    // Initial acceleration T / I1 = 0.45 / 0.5.
+    assert!((rows[0][3] - 0.9).abs() < 1e-15);
+
+    // The summary agrees with the history it summarizes.
+    let s = summary(&json);
+    assert_eq!(s["status"], "completed");
+    assert_eq!(s["model"], "ip_b1mm");
+    assert_eq!(s["steps"], 50_000);
+    assert_eq!(s["scheme"], "average_acceleration");
+    let mesh = &s["meshes"][0];
+    let contact: Vec<i64> = rows.iter().map(|r| r[8] as i64).collect();
+    let impacts = contact
+        .windows(2)
+        .filter(|w| w[0] == 0 && w[1] != 0)
+        .count();
+    let changes = contact.windows(2).filter(|w| w[0] != w[1]).count();
+    assert_eq!(mesh["impacts"], impacts as u64);
+    assert_eq!(mesh["contact_changes"].as_array().unwrap().len(), changes);
+    let first = mesh["first_contact_time"].as_f64().unwrap();
+    assert!((first - 1.0 / 3.0).abs() <= 1e-4, "first contact {first}");
+    let max_force = rows.iter().map(|r| r[9].abs()).fold(0.0, f64::max);
+    assert_eq!(mesh["max_abs_force"].as_f64().unwrap(), max_force);
+    assert!(s["newton_iterations"]["total"].as_u64().unwrap() >= 50_000);
+}
+
+#[test]
+fn overrides_and_decimation_shape_the_output() {
+    let dir = scratch("overrides");
+    let model = dir.join("m.json");
+    let mut v: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(root().join("fixtures/ip_tip.json")).unwrap(),
+    )
+    .unwrap();
+    v["output"]["every"] = serde_json::json!(7);
+    std::fs::write(&model, v.to_string()).unwrap();
+    let csv = dir.join("out.csv");
+    let o = clunk(&[
+        "simulate",
+        model.to_str().unwrap(),
+        "--out",
+        csv.to_str().unwrap(),
+        "--dt",
+        "1e-3",
+        "--t-end",
+        "1.0",
+        "--scheme",
+        "linear-acceleration",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = std::fs::read_to_string(&csv).unwrap();
+    let times: Vec<f64> = text
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').next().unwrap().parse().unwrap())
+        .collect();
+    // Grid points 0, 7, ..., 994 and the last, 1000.
+    assert_eq!(times.len(), 143 + 1);
+    assert!((times[1] - 7e-3).abs() < 1e-15);
+    assert_eq!(*times.last().unwrap(), 1.0);
+}
+
+#[test]
+fn every_zero_writes_no_history_to_standard_output() {
+    let dir = scratch("quiet");
+    let model = dir.join("m.json");
+    let mut v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(root().join("fixtures/ip_b0.json")).unwrap())
+            .unwrap();
+    v["output"]["every"] = serde_json::json!(0);
+    std::fs::write(&model, v.to_string()).unwrap();
+    let o = clunk(&["simulate", model.to_str().unwrap(), "--t-end", "0.1"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(o.stdout.is_empty());
+}
+
+#[test]
+fn bad_input_exits_2_naming_file_field_and_expectation() {
+    let dir = scratch("bad");
+    let model = dir.join("bad.json");
+    let text = std::fs::read_to_string(root().join("fixtures/ip_b1mm.json"))
+        .unwrap()
+        .replace("\"backlash\": 0.001", "\"backlash\": -0.001");
+    std::fs::write(&model, text).unwrap();
+    let o = clunk(&["simulate", model.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2));
+    let err = stderr(&o);
+    assert!(err.contains("bad.json"), "{err}");
+    assert!(
+        err.contains("meshes[0].backlash: expected a finite number >= 0, found -0.001"),
+        "{err}"
+    );
+
+    let o = clunk(&["simulate", "fixtures/no_such_model.json"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        stderr(&o).contains("no_such_model.json: cannot read the model"),
+        "{}",
+        stderr(&o)
+    );
+
+    let o = clunk(&["simulate", "fixtures/ip_b1mm.json", "--dt", "-1"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        stderr(&o).contains("solver.dt: expected a finite number > 0"),
+        "{}",
+        stderr(&o)
+    );
+
+    let o = clunk(&["simulate"]);
+    assert_eq!(o.status.code(), Some(2));
+    let o = clunk(&["simulate", "fixtures/ip_b1mm.json", "--scheme", "euler"]);
+    assert_eq!(o.status.code(), Some(2));
+}
+
+#[test]
+fn a_failed_run_exits_1_and_keeps_what_it_wrote() {
+    let dir = scratch("failed");
+    let model = dir.join("stiff.json");
+    // A softening cubic spring that runs away under 80 N: k u + cubic u^3 with cubic = -10
+    // loses stiffness at |u| = sqrt(20 / 30), short of the static deflection, so the mass
+    // runs off and Newton fails once the tangent is no longer positive.
+    let text = std::fs::read_to_string(root().join("fixtures/sdof_force1_neg.json"))
+        .unwrap()
+        .replace("\"cubic\": -0.1", "\"cubic\": -10.0");
+    std::fs::write(&model, text).unwrap();
+    let (csv, json) = (dir.join("out.csv"), dir.join("out.json"));
+    std::fs::write(&csv, "an earlier result\n").unwrap();
+    let o = clunk(&[
+        "simulate",
+        model.to_str().unwrap(),
+        "--out",
+        csv.to_str().unwrap(),
+        "--summary",
+        json.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    let err = stderr(&o);
+    assert!(err.contains("simulation failed"), "{err}");
+    assert!(err.contains("out.csv.partial"), "{err}");
+    // The earlier file of the same name is untouched; the partial history is complete rows.
+    assert_eq!(
+        std::fs::read_to_string(&csv).unwrap(),
+        "an earlier result\n"
+    );
+    let partial = std::fs::read_to_string(dir.join("out.csv.partial")).unwrap();
+    assert!(partial.ends_with('\n'));
+    let rows = partial.lines().count() - 1;
+    assert!(rows >= 1);
+    let s = summary(&json);
+    assert_eq!(s["status"], "failed");
+    assert!(s["error"].as_str().unwrap().contains("t = "));
+    assert_eq!(s["rows_written"], rows as u64);
+}

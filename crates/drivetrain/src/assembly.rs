@@ -1,0 +1,272 @@
+//! A validated model assembled into the system `M u'' + P(u', u) = F(t)` the integrator solves.
+
+use faer::MatMut;
+use integrator::{Residual, Stepper};
+use nonlin::{Backlash, Contact, CubicSpring};
+
+use crate::{Issue, Model, Signal};
+
+/// A spring-damper between two nodes (`None` is ground).
+#[derive(Clone, Debug)]
+struct SpringElement {
+    from: Option<usize>,
+    to: Option<usize>,
+    law: CubicSpring,
+    damping: f64,
+}
+
+/// A gear mesh between two DOFs.
+#[derive(Clone, Debug)]
+struct MeshElement {
+    driver: usize,
+    driven: usize,
+    driver_radius: f64,
+    driven_radius: f64,
+    stiffness: f64,
+    damping: f64,
+    law: Backlash,
+}
+
+/// The state of one mesh at one instant.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct MeshReading {
+    /// Relative displacement along the line of action (m), seed eq. 8.
+    pub delta: f64,
+    /// Its rate (m/s).
+    pub delta_dot: f64,
+    /// Contact state of eq. 9's classifier.
+    pub contact: Contact,
+    /// Mesh force along the line of action (N), positive when the drive flank pushes.
+    pub force: f64,
+}
+
+impl MeshElement {
+    fn read(&self, u: &[f64], v: &[f64]) -> MeshReading {
+        let delta = self.driver_radius * u[self.driver] - self.driven_radius * u[self.driven];
+        let delta_dot = self.driver_radius * v[self.driver] - self.driven_radius * v[self.driven];
+        let contact = self.law.contact(delta);
+        // Damping acts fully in contact and with the ratio alpha inside the clearance.
+        let g = if contact.is_engaged() {
+            1.0
+        } else {
+            self.law.alpha()
+        };
+        let force =
+            self.stiffness * self.law.force_in(contact, delta) + self.damping * g * delta_dot;
+        MeshReading {
+            delta,
+            delta_dot,
+            contact,
+            force,
+        }
+    }
+}
+
+/// A drivetrain ready to integrate: diagonal inertias, spring-dampers (linear or cubic) and
+/// backlash meshes, and the loads.
+///
+/// With `x = u_from - u_to`, a spring adds `k x + cubic x^3 + c x'` to `P_from` and subtracts it
+/// from `P_to`. A mesh with force `F = k f(delta) + c g delta'` (eqs. 8-9) adds
+/// `driver_radius F` to `P_driver` and `-driven_radius F` to `P_driven`, so that
+/// `P = F grad(delta)`: the driver feels `-driver_radius F` as a load, the driven
+/// `+driven_radius F`.
+#[derive(Clone, Debug)]
+pub struct Drivetrain {
+    dof_names: Vec<String>,
+    inertia: Vec<f64>,
+    springs: Vec<SpringElement>,
+    mesh_names: Vec<String>,
+    meshes: Vec<MeshElement>,
+    loads: Vec<(usize, Signal)>,
+}
+
+impl Drivetrain {
+    /// Assembles a model.
+    ///
+    /// # Errors
+    /// The model's validation issues ([`Model::validate`]).
+    pub fn new(model: &Model) -> Result<Self, Vec<Issue>> {
+        model.validate()?;
+        let node = |name: &str| model.dof_index(name);
+        // Validation has resolved every DOF reference; ground maps to None.
+        let dof = |name: &str| node(name).unwrap_or(usize::MAX);
+        let springs = model
+            .springs
+            .iter()
+            .map(|s| SpringElement {
+                from: node(&s.from),
+                to: node(&s.to),
+                law: CubicSpring {
+                    k: s.stiffness,
+                    alpha: s.cubic,
+                },
+                damping: s.damping,
+            })
+            .collect();
+        let mut meshes = Vec::with_capacity(model.meshes.len());
+        for (i, m) in model.meshes.iter().enumerate() {
+            let law = Backlash::new(0.5 * m.backlash, m.alpha).map_err(|e| {
+                vec![Issue {
+                    path: format!("meshes[{i}]"),
+                    expected: "a valid backlash law".into(),
+                    found: e.to_string(),
+                }]
+            })?;
+            meshes.push(MeshElement {
+                driver: dof(&m.driver),
+                driven: dof(&m.driven),
+                driver_radius: m.driver_radius,
+                driven_radius: m.driven_radius,
+                stiffness: m.stiffness,
+                damping: m.damping,
+                law,
+            });
+        }
+        Ok(Self {
+            dof_names: model.dofs.iter().map(|d| d.name.clone()).collect(),
+            inertia: model.dofs.iter().map(|d| d.inertia).collect(),
+            springs,
+            mesh_names: model.meshes.iter().map(|m| m.name.clone()).collect(),
+            meshes,
+            loads: model
+                .loads
+                .iter()
+                .map(|l| (dof(&l.dof), l.signal.clone()))
+                .collect(),
+        })
+    }
+
+    /// A stepper at the model's initial state with its solver options, starting at t = 0.
+    ///
+    /// # Errors
+    /// As [`Stepper::new`].
+    pub fn stepper(&self, model: &Model) -> Result<Stepper<&Self>, integrator::Error> {
+        let (u0, v0) = model.initial_state();
+        Stepper::new(
+            self,
+            model.solver.newmark(),
+            model.solver.newton(),
+            0.0,
+            &u0,
+            &v0,
+        )
+    }
+
+    /// DOF names, in model order.
+    #[must_use]
+    pub fn dof_names(&self) -> &[String] {
+        &self.dof_names
+    }
+
+    /// Mesh names, in model order.
+    #[must_use]
+    pub fn mesh_names(&self) -> &[String] {
+        &self.mesh_names
+    }
+
+    /// The state of mesh `m` at displacements `u` and velocities `v`.
+    ///
+    /// # Panics
+    /// If `m` is not a mesh index or the vectors are too short.
+    #[must_use]
+    pub fn mesh(&self, m: usize, u: &[f64], v: &[f64]) -> MeshReading {
+        self.meshes[m].read(u, v)
+    }
+
+    /// The half-clearance `b` of mesh `m` (m).
+    #[must_use]
+    pub fn half_clearance(&self, m: usize) -> f64 {
+        self.meshes[m].law.half_clearance()
+    }
+}
+
+fn at(u: &[f64], i: Option<usize>) -> f64 {
+    i.map_or(0.0, |i| u[i])
+}
+
+impl Residual for Drivetrain {
+    fn dim(&self) -> usize {
+        self.inertia.len()
+    }
+
+    fn mass(&self, mut m: MatMut<'_, f64>) {
+        m.fill(0.0);
+        for (i, &j) in self.inertia.iter().enumerate() {
+            m[(i, i)] = j;
+        }
+    }
+
+    fn internal_force(&self, u: &[f64], v: &[f64], p: &mut [f64]) {
+        p.fill(0.0);
+        for s in &self.springs {
+            let x = at(u, s.from) - at(u, s.to);
+            let xd = at(v, s.from) - at(v, s.to);
+            let f = s.law.force(x) + s.damping * xd;
+            if let Some(i) = s.from {
+                p[i] += f;
+            }
+            if let Some(j) = s.to {
+                p[j] -= f;
+            }
+        }
+        for m in &self.meshes {
+            let f = m.read(u, v).force;
+            p[m.driver] += m.driver_radius * f;
+            p[m.driven] -= m.driven_radius * f;
+        }
+    }
+
+    fn add_tangent(&self, u: &[f64], _v: &[f64], cu: f64, cv: f64, mut s: MatMut<'_, f64>) {
+        for e in &self.springs {
+            let x = at(u, e.from) - at(u, e.to);
+            let k = cu * e.law.slope(x) + cv * e.damping;
+            if let Some(i) = e.from {
+                s[(i, i)] += k;
+            }
+            if let Some(j) = e.to {
+                s[(j, j)] += k;
+            }
+            if let (Some(i), Some(j)) = (e.from, e.to) {
+                s[(i, j)] -= k;
+                s[(j, i)] -= k;
+            }
+        }
+        for m in &self.meshes {
+            let delta = m.driver_radius * u[m.driver] - m.driven_radius * u[m.driven];
+            let contact = m.law.contact(delta);
+            let g = if contact.is_engaged() {
+                1.0
+            } else {
+                m.law.alpha()
+            };
+            // d delta / du = (driver_radius, -driven_radius): the block k r r^T.
+            let k = cu * m.stiffness * m.law.slope_in(contact) + cv * m.damping * g;
+            let (i, j, ri, rj) = (m.driver, m.driven, m.driver_radius, m.driven_radius);
+            s[(i, i)] += k * ri * ri;
+            s[(j, j)] += k * rj * rj;
+            s[(i, j)] -= k * ri * rj;
+            s[(j, i)] -= k * ri * rj;
+        }
+    }
+
+    fn external_force(&self, t: f64, f: &mut [f64]) {
+        f.fill(0.0);
+        for (i, s) in &self.loads {
+            f[*i] += s.eval(t);
+        }
+    }
+
+    fn external_force_before(&self, t: f64, f: &mut [f64]) {
+        f.fill(0.0);
+        for (i, s) in &self.loads {
+            f[*i] += s.eval_before(t);
+        }
+    }
+
+    fn next_breakpoint(&self, t: f64) -> Option<f64> {
+        self.loads
+            .iter()
+            .filter_map(|(_, s)| s.next_breakpoint(t))
+            .reduce(f64::min)
+    }
+}

@@ -1,0 +1,292 @@
+//! The model file: a lumped drivetrain, its loads and how to solve it, in SI units.
+//!
+//! `docs/model-format.md` documents every field with its unit and default.
+
+use std::path::Path;
+
+use integrator::{Newmark, Newton};
+use serde::{Deserialize, Serialize};
+
+use crate::{LoadError, Signal};
+
+/// The name of the fixed node that springs may attach to.
+pub const GROUND: &str = "ground";
+
+/// A drivetrain model as written in its JSON file.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Model {
+    /// Model name, reported in the summary.
+    pub name: String,
+    /// Free text (default: empty).
+    #[serde(default)]
+    pub description: String,
+    /// Degrees of freedom, each an inertia (rotation, rad) or a mass (translation, m).
+    pub dofs: Vec<Dof>,
+    /// Shafts and other springs, with dampers in parallel (default: none).
+    #[serde(default)]
+    pub springs: Vec<Spring>,
+    /// Gear meshes with backlash (default: none).
+    #[serde(default)]
+    pub meshes: Vec<Mesh>,
+    /// External torques (or forces) (default: none).
+    #[serde(default)]
+    pub loads: Vec<Load>,
+    /// Initial displacements and velocities; DOFs not listed start at rest at 0 (default: all).
+    #[serde(default)]
+    pub initial: Vec<Initial>,
+    /// Time span, step and integration scheme.
+    pub solver: Solver,
+    /// What to write (default: every step).
+    #[serde(default)]
+    pub output: Output,
+}
+
+/// A degree of freedom.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Dof {
+    /// Unique name (letters, digits, `_`, `-`), not `ground`.
+    pub name: String,
+    /// Inertia (kg m^2) or mass (kg), > 0.
+    pub inertia: f64,
+}
+
+/// A spring with a parallel damper between two DOFs, or a DOF and ground, acting on
+/// `x = u_from - u_to`: force `stiffness x + cubic x^3 + damping x'`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Spring {
+    /// Unique name.
+    pub name: String,
+    /// DOF name or `ground`.
+    pub from: String,
+    /// DOF name or `ground`.
+    pub to: String,
+    /// Linear stiffness (N m/rad or N/m), >= 0.
+    pub stiffness: f64,
+    /// Viscous damping (N m s/rad or N s/m), >= 0 (default: 0).
+    #[serde(default)]
+    pub damping: f64,
+    /// Cubic coefficient (N m/rad^3 or N/m^3), any sign (default: 0).
+    #[serde(default)]
+    pub cubic: f64,
+}
+
+/// A gear mesh: relative displacement along the line of action
+/// `delta = driver_radius u_driver - driven_radius u_driven` (seed eq. 8), force
+/// `stiffness f(delta) + damping g delta'` with `f` of eq. 9 and `g = 1` in contact, `alpha`
+/// inside the clearance.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Mesh {
+    /// Unique name.
+    pub name: String,
+    /// Driving gear's DOF (not ground).
+    pub driver: String,
+    /// Driven gear's DOF (not ground).
+    pub driven: String,
+    /// Driver base radius (m), > 0.
+    pub driver_radius: f64,
+    /// Driven base radius (m), > 0.
+    pub driven_radius: f64,
+    /// Mesh stiffness along the line of action (N/m), > 0.
+    pub stiffness: f64,
+    /// Mesh damping along the line of action (N s/m), >= 0 (default: 0).
+    #[serde(default)]
+    pub damping: f64,
+    /// Total free play along the line of action (m), >= 0; eq. 9's half-clearance is
+    /// `b = backlash / 2`.
+    pub backlash: f64,
+    /// Stiffness (and damping) ratio inside the clearance, in [0, 1] (default: 0).
+    #[serde(default)]
+    pub alpha: f64,
+}
+
+/// An external load on a DOF.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Load {
+    /// The DOF loaded.
+    pub dof: String,
+    /// Its history (N m or N).
+    pub signal: Signal,
+}
+
+/// The initial state of one DOF.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Initial {
+    /// The DOF.
+    pub dof: String,
+    /// Displacement (rad or m) (default: 0).
+    #[serde(default)]
+    pub u: f64,
+    /// Velocity (rad/s or m/s) (default: 0).
+    #[serde(default)]
+    pub v: f64,
+}
+
+/// A named Newmark scheme.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum Scheme {
+    /// gamma = 1/2, beta = 1/4.
+    #[default]
+    AverageAcceleration,
+    /// gamma = 1/2, beta = 1/6, the seed's choice.
+    LinearAcceleration,
+    /// gamma and beta given in `solver.gamma`, `solver.beta`.
+    Newmark,
+}
+
+impl Scheme {
+    /// The name as written in the model file.
+    #[must_use]
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::AverageAcceleration => "average_acceleration",
+            Self::LinearAcceleration => "linear_acceleration",
+            Self::Newmark => "newmark",
+        }
+    }
+}
+
+/// Time span and integration options.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Solver {
+    /// End time (s), > 0; the run starts at 0.
+    pub t_end: f64,
+    /// Time step (s), > 0.
+    pub dt: f64,
+    /// Newmark scheme (default: `average_acceleration`).
+    #[serde(default)]
+    pub scheme: Scheme,
+    /// gamma, with `scheme = "newmark"` only.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub gamma: Option<f64>,
+    /// beta, with `scheme = "newmark"` only.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub beta: Option<f64>,
+    /// Newton relative tolerance (-) (default: 1e-10).
+    #[serde(default = "default_tol")]
+    pub tol: f64,
+    /// Newton iterations per step (default: 30).
+    #[serde(default = "default_max_iter")]
+    pub max_iter: usize,
+}
+
+fn default_tol() -> f64 {
+    Newton::default().tol
+}
+
+fn default_max_iter() -> usize {
+    Newton::default().max_iter
+}
+
+impl Solver {
+    /// The Newmark parameters of the scheme (unchecked: see [`Model::validate`]).
+    #[must_use]
+    pub fn newmark(&self) -> Newmark {
+        match self.scheme {
+            Scheme::AverageAcceleration => Newmark::AVERAGE_ACCELERATION,
+            Scheme::LinearAcceleration => Newmark::LINEAR_ACCELERATION,
+            Scheme::Newmark => Newmark {
+                gamma: self.gamma.unwrap_or(f64::NAN),
+                beta: self.beta.unwrap_or(f64::NAN),
+            },
+        }
+    }
+
+    /// The Newton options.
+    #[must_use]
+    pub fn newton(&self) -> Newton {
+        Newton {
+            tol: self.tol,
+            max_iter: self.max_iter,
+        }
+    }
+}
+
+/// Output options.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Output {
+    /// Write every `every`-th grid point (and the last); 0 writes no time history (default: 1).
+    pub every: u64,
+}
+
+impl Default for Output {
+    fn default() -> Self {
+        Self { every: 1 }
+    }
+}
+
+impl Model {
+    /// Parses a model from JSON text; `source` names it in errors (a file path, say).
+    ///
+    /// # Errors
+    /// [`LoadError::Parse`] with the field path of the first syntax or type error; the model
+    /// is not validated (see [`Model::validate`]).
+    pub fn from_json(text: &str, source: &str) -> Result<Self, LoadError> {
+        let de = &mut serde_json::Deserializer::from_str(text);
+        serde_path_to_error::deserialize(de).map_err(|e| {
+            let path = e.path().to_string();
+            let inner = e.into_inner();
+            LoadError::Parse {
+                source_name: source.to_owned(),
+                path: if path == "." { String::new() } else { path },
+                line: inner.line(),
+                column: inner.column(),
+                message: inner.to_string(),
+            }
+        })
+    }
+
+    /// Reads, parses and validates a model file.
+    ///
+    /// # Errors
+    /// [`LoadError::Io`] when the file cannot be read or is not UTF-8, [`LoadError::Parse`],
+    /// or [`LoadError::Invalid`] with every problem found.
+    pub fn from_path(path: &Path) -> Result<Self, LoadError> {
+        let source = path.display().to_string();
+        let bytes = std::fs::read(path).map_err(|e| LoadError::Io {
+            source_name: source.clone(),
+            message: e.to_string(),
+        })?;
+        let text = String::from_utf8(bytes).map_err(|e| LoadError::Io {
+            source_name: source.clone(),
+            message: format!(
+                "not UTF-8 text (invalid byte at offset {})",
+                e.utf8_error().valid_up_to()
+            ),
+        })?;
+        let model = Self::from_json(&text, &source)?;
+        model.validate().map_err(|issues| LoadError::Invalid {
+            source_name: source,
+            issues,
+        })?;
+        Ok(model)
+    }
+
+    /// The index of a DOF by name.
+    #[must_use]
+    pub fn dof_index(&self, name: &str) -> Option<usize> {
+        self.dofs.iter().position(|d| d.name == name)
+    }
+
+    /// The initial displacements and velocities, in DOF order.
+    #[must_use]
+    pub fn initial_state(&self) -> (Vec<f64>, Vec<f64>) {
+        let n = self.dofs.len();
+        let (mut u, mut v) = (vec![0.0; n], vec![0.0; n]);
+        for init in &self.initial {
+            if let Some(i) = self.dof_index(&init.dof) {
+                u[i] = init.u;
+                v[i] = init.v;
+            }
+        }
+        (u, v)
+    }
+}

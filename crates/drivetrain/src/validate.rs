@@ -1,0 +1,280 @@
+//! The rules a model must keep before any step is taken.
+
+use std::collections::HashMap;
+
+use nonlin::Backlash;
+
+use crate::model::GROUND;
+use crate::{Issue, Model, Scheme, Signal};
+
+/// Collects issues while walking a model.
+struct Checker {
+    issues: Vec<Issue>,
+}
+
+impl Checker {
+    fn push(
+        &mut self,
+        path: impl Into<String>,
+        expected: impl Into<String>,
+        found: impl Into<String>,
+    ) {
+        self.issues.push(Issue {
+            path: path.into(),
+            expected: expected.into(),
+            found: found.into(),
+        });
+    }
+
+    fn positive(&mut self, path: String, x: f64) {
+        if !(x.is_finite() && x > 0.0) {
+            self.push(path, "a finite number > 0", fmt_num(x));
+        }
+    }
+
+    fn non_negative(&mut self, path: String, x: f64) {
+        if !(x.is_finite() && x >= 0.0) {
+            self.push(path, "a finite number >= 0", fmt_num(x));
+        }
+    }
+
+    fn finite(&mut self, path: String, x: f64) {
+        if !x.is_finite() {
+            self.push(path, "a finite number", fmt_num(x));
+        }
+    }
+
+    fn name(&mut self, path: String, name: &str, seen: &mut HashMap<String, String>) {
+        let ok = !name.is_empty()
+            && name
+                .chars()
+                .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-');
+        if !ok {
+            self.push(
+                path,
+                "a name of letters, digits, '_' or '-'",
+                format!("{name:?}"),
+            );
+        } else if name == GROUND {
+            self.push(
+                path,
+                "a name other than the reserved \"ground\"",
+                "\"ground\"",
+            );
+        } else if let Some(first) = seen.get(name) {
+            self.push(
+                path,
+                format!("a unique name (\"{name}\" is already {first})"),
+                format!("{name:?}"),
+            );
+        } else {
+            seen.insert(name.to_owned(), path);
+        }
+    }
+
+    /// A reference to a DOF (or, where allowed, ground).
+    fn dof_ref(&mut self, path: String, name: &str, model: &Model, ground_ok: bool) {
+        if name == GROUND {
+            if !ground_ok {
+                self.push(path, "the name of a DOF (not ground)", "\"ground\"");
+            }
+        } else if model.dof_index(name).is_none() {
+            let names: Vec<&str> = model.dofs.iter().map(|d| d.name.as_str()).collect();
+            let expected = if ground_ok {
+                format!("one of the DOFs {names:?} or \"ground\"")
+            } else {
+                format!("one of the DOFs {names:?}")
+            };
+            self.push(path, expected, format!("{name:?}"));
+        }
+    }
+
+    fn times(&mut self, path: &str, times: &[f64], values: &[f64]) {
+        if times.is_empty() {
+            self.push(format!("{path}.times"), "at least one time", "[]");
+        }
+        if times.len() != values.len() {
+            self.push(
+                format!("{path}.values"),
+                format!("{} values, one per time", times.len()),
+                format!("{}", values.len()),
+            );
+        }
+        for (i, t) in times.iter().enumerate() {
+            self.finite(format!("{path}.times[{i}]"), *t);
+        }
+        for (i, w) in times.windows(2).enumerate() {
+            // Non-finite times are reported by the loop above.
+            if w[1] <= w[0] {
+                self.push(
+                    format!("{path}.times[{}]", i + 1),
+                    format!(
+                        "a time > times[{i}] = {} (strictly increasing)",
+                        fmt_num(w[0])
+                    ),
+                    fmt_num(w[1]),
+                );
+            }
+        }
+        for (i, v) in values.iter().enumerate() {
+            self.finite(format!("{path}.values[{i}]"), *v);
+        }
+    }
+}
+
+fn fmt_num(x: f64) -> String {
+    format!("{x}")
+}
+
+impl Model {
+    /// Checks every rule of the format: unique names, resolved references, positive inertias,
+    /// radii and steps, non-negative backlash and damping, finite numbers, increasing times, a
+    /// usable scheme.
+    ///
+    /// # Errors
+    /// Every [`Issue`] found, in document order.
+    pub fn validate(&self) -> Result<(), Vec<Issue>> {
+        let mut c = Checker { issues: Vec::new() };
+        if self.name.trim().is_empty() {
+            c.push("name", "a non-empty model name", "\"\"");
+        }
+        let mut names = HashMap::new();
+        if self.dofs.is_empty() {
+            c.push("dofs", "at least one DOF", "[]");
+        }
+        for (i, d) in self.dofs.iter().enumerate() {
+            c.name(format!("dofs[{i}].name"), &d.name, &mut names);
+            c.positive(format!("dofs[{i}].inertia"), d.inertia);
+        }
+        for (i, s) in self.springs.iter().enumerate() {
+            let p = format!("springs[{i}]");
+            c.name(format!("{p}.name"), &s.name, &mut names);
+            c.dof_ref(format!("{p}.from"), &s.from, self, true);
+            c.dof_ref(format!("{p}.to"), &s.to, self, true);
+            if s.from == s.to {
+                c.push(
+                    format!("{p}.to"),
+                    format!("a node other than from = {:?}", s.from),
+                    format!("{:?}", s.to),
+                );
+            }
+            c.non_negative(format!("{p}.stiffness"), s.stiffness);
+            c.non_negative(format!("{p}.damping"), s.damping);
+            c.finite(format!("{p}.cubic"), s.cubic);
+        }
+        for (i, m) in self.meshes.iter().enumerate() {
+            let p = format!("meshes[{i}]");
+            c.name(format!("{p}.name"), &m.name, &mut names);
+            c.dof_ref(format!("{p}.driver"), &m.driver, self, false);
+            c.dof_ref(format!("{p}.driven"), &m.driven, self, false);
+            if m.driver == m.driven {
+                c.push(
+                    format!("{p}.driven"),
+                    format!("a DOF other than driver = {:?}", m.driver),
+                    format!("{:?}", m.driven),
+                );
+            }
+            c.positive(format!("{p}.driver_radius"), m.driver_radius);
+            c.positive(format!("{p}.driven_radius"), m.driven_radius);
+            c.positive(format!("{p}.stiffness"), m.stiffness);
+            c.non_negative(format!("{p}.damping"), m.damping);
+            c.non_negative(format!("{p}.backlash"), m.backlash);
+            if Backlash::new(0.0, m.alpha).is_err() {
+                c.push(format!("{p}.alpha"), "a ratio in [0, 1]", fmt_num(m.alpha));
+            }
+        }
+        for (i, l) in self.loads.iter().enumerate() {
+            let p = format!("loads[{i}]");
+            c.dof_ref(format!("{p}.dof"), &l.dof, self, false);
+            let p = format!("{p}.signal");
+            match &l.signal {
+                Signal::Constant { value } => c.finite(format!("{p}.value"), *value),
+                Signal::Harmonic {
+                    amplitude,
+                    omega,
+                    phase,
+                    offset,
+                } => {
+                    c.finite(format!("{p}.amplitude"), *amplitude);
+                    c.finite(format!("{p}.omega"), *omega);
+                    c.finite(format!("{p}.phase"), *phase);
+                    c.finite(format!("{p}.offset"), *offset);
+                }
+                Signal::Steps { times, values } | Signal::Table { times, values } => {
+                    c.times(&p, times, values);
+                }
+            }
+        }
+        let mut initial_seen: HashMap<&str, usize> = HashMap::new();
+        for (i, init) in self.initial.iter().enumerate() {
+            let p = format!("initial[{i}]");
+            c.dof_ref(format!("{p}.dof"), &init.dof, self, false);
+            if let Some(first) = initial_seen.insert(&init.dof, i) {
+                c.push(
+                    format!("{p}.dof"),
+                    format!("a DOF not already set by initial[{first}]"),
+                    format!("{:?}", init.dof),
+                );
+            }
+            c.finite(format!("{p}.u"), init.u);
+            c.finite(format!("{p}.v"), init.v);
+        }
+        let s = &self.solver;
+        c.positive("solver.t_end".into(), s.t_end);
+        c.positive("solver.dt".into(), s.dt);
+        if s.dt.is_finite() && s.t_end.is_finite() && s.dt > s.t_end {
+            c.push(
+                "solver.dt",
+                format!("a step <= t_end = {}", fmt_num(s.t_end)),
+                fmt_num(s.dt),
+            );
+        }
+        if !(s.tol > 0.0 && s.tol < 1.0) {
+            c.push("solver.tol", "a tolerance in (0, 1)", fmt_num(s.tol));
+        }
+        if s.max_iter == 0 {
+            c.push("solver.max_iter", "at least 1 iteration", "0");
+        }
+        match s.scheme {
+            Scheme::Newmark => {
+                match s.gamma {
+                    Some(g) if g.is_finite() && g >= 0.5 => {}
+                    Some(g) => c.push("solver.gamma", "a finite gamma >= 1/2", fmt_num(g)),
+                    None => c.push(
+                        "solver.gamma",
+                        "gamma, required with scheme \"newmark\"",
+                        "nothing",
+                    ),
+                }
+                match s.beta {
+                    Some(b) if b.is_finite() && b > 0.0 => {}
+                    Some(b) => c.push("solver.beta", "a finite beta > 0", fmt_num(b)),
+                    None => c.push(
+                        "solver.beta",
+                        "beta, required with scheme \"newmark\"",
+                        "nothing",
+                    ),
+                }
+            }
+            named => {
+                for (field, value) in [("gamma", s.gamma), ("beta", s.beta)] {
+                    if let Some(x) = value {
+                        c.push(
+                            format!("solver.{field}"),
+                            format!(
+                                "no {field} with scheme {:?} (use scheme \"newmark\")",
+                                named.name()
+                            ),
+                            fmt_num(x),
+                        );
+                    }
+                }
+            }
+        }
+        if c.issues.is_empty() {
+            Ok(())
+        } else {
+            Err(c.issues)
+        }
+    }
+}

@@ -1,0 +1,221 @@
+//! The canonical fixtures against closed forms, symmetry, and failure reporting.
+
+use std::path::PathBuf;
+
+use drivetrain::{Drivetrain, MeshMonitor, Model, Signal};
+use integrator::{Error, History, TimeGrid};
+
+fn fixture(name: &str) -> Model {
+    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("../../fixtures")
+        .join(format!("{name}.json"));
+    Model::from_path(&path).unwrap_or_else(|e| panic!("{e}"))
+}
+
+/// Runs a model on its own grid, recording every grid point and the meshes' events.
+fn simulate(model: &Model) -> Result<(History, MeshMonitor), Error> {
+    let system = Drivetrain::new(model).expect("valid model");
+    let grid = TimeGrid::new(0.0, model.solver.t_end, model.solver.dt)?;
+    let mut stepper = system.stepper(model)?;
+    let (mut history, mut monitor) = (History::new(), MeshMonitor::new());
+    stepper.run(&grid, (&mut history, &mut monitor))?;
+    Ok((history, monitor))
+}
+
+/// Unit-step response of `m u'' + c u' + k u = H(t)` from rest, underdamped
+/// (Chopra, Dynamics of Structures, eq. 4.3.3):
+/// `u = (1/k) (1 - e^{-zeta w t} (cos wd t + zeta / sqrt(1 - zeta^2) sin wd t))`.
+fn unit_step_response(m: f64, c: f64, k: f64, t: f64) -> f64 {
+    if t < 0.0 {
+        return 0.0;
+    }
+    let w = (k / m).sqrt();
+    let zeta = c / (2.0 * (k * m).sqrt());
+    let s = (1.0 - zeta * zeta).sqrt();
+    let wd = w * s;
+    (1.0 - (-zeta * w * t).exp() * ((wd * t).cos() + zeta / s * (wd * t).sin())) / k
+}
+
+/// The closed-form response of the linear SDOF fixtures (m = 1 kg, c = 1 N s/m, k = 20 N/m) to
+/// a `steps` or `constant` load, by superposition of step responses.
+fn sdof_closed_form(signal: &Signal, t: f64) -> f64 {
+    let h = |t0: f64| unit_step_response(1.0, 1.0, 20.0, t - t0);
+    match signal {
+        Signal::Constant { value } => value * h(0.0),
+        Signal::Steps { times, values } => {
+            let mut prev = 0.0;
+            let mut u = 0.0;
+            for (t0, v) in times.iter().zip(values) {
+                u += (v - prev) * h(*t0);
+                prev = *v;
+            }
+            u
+        }
+        other => panic!("no closed form here for {other:?}"),
+    }
+}
+
+fn max_error_against_closed_form(model: &Model) -> f64 {
+    let (history, _) = simulate(model).unwrap();
+    let signal = &model.loads[0].signal;
+    history
+        .t
+        .iter()
+        .zip(history.displacement(0))
+        .map(|(&t, u)| (u - sdof_closed_form(signal, t)).abs())
+        .fold(0.0, f64::max)
+}
+
+#[test]
+fn linear_sdof_converges_at_second_order_to_its_closed_form() {
+    // Average acceleration is second order (Geradin & Rixen, sec. 7.3.3). force3's jump at
+    // t = 10 s lies on every grid, where the stepper balances the force before the jump and
+    // restarts the acceleration after it, so it keeps second order too.
+    for name in ["sdof_force1_lin", "sdof_force3_lin"] {
+        let mut model = fixture(name);
+        let errors: Vec<f64> = [1e-2, 5e-3, 2.5e-3]
+            .iter()
+            .map(|&dt| {
+                model.solver.dt = dt;
+                max_error_against_closed_form(&model)
+            })
+            .collect();
+        for w in errors.windows(2) {
+            let p = (w[0] / w[1]).log2();
+            assert!(
+                (p - 2.0).abs() <= 0.2,
+                "{name}: max errors {errors:?}, observed order {p}"
+            );
+        }
+        // The fixture's own dt = 1e-3 is accurate to a few 1e-6 of the static deflection 4 m.
+        model.solver.dt = 1e-3;
+        assert!(max_error_against_closed_form(&model) < 1e-4);
+    }
+}
+
+#[test]
+fn a_jump_off_the_grid_is_landed_on() {
+    // force3 with its jump moved to t = 10.0137 s, off a 1e-2 s grid: the stepper splits the
+    // step there. The error stays second order, as if the jump were on the grid.
+    let mut model = fixture("sdof_force3_lin");
+    model.loads[0].signal = Signal::Steps {
+        times: vec![0.0, 10.0137],
+        values: vec![80.0, 0.0],
+    };
+    let errors: Vec<f64> = [1e-2, 5e-3, 2.5e-3]
+        .iter()
+        .map(|&dt| {
+            model.solver.dt = dt;
+            max_error_against_closed_form(&model)
+        })
+        .collect();
+    for w in errors.windows(2) {
+        let p = (w[0] / w[1]).log2();
+        assert!(
+            (p - 2.0).abs() <= 0.2,
+            "max errors {errors:?}, observed order {p}"
+        );
+    }
+}
+
+#[test]
+fn cubic_sdof_settles_on_its_static_equilibrium() {
+    // With damping 1 N s/m the transient decays like e^{-t/2}: by t = 40 s it is e^-20 ~ 2e-9 of
+    // the initial amplitude, so u(40) is the root of 20 u + alpha u^3 = 80 to about 1e-8.
+    for (name, alpha) in [("sdof_force1_neg", -0.1), ("sdof_force1_pos", 0.1)] {
+        let model = fixture(name);
+        let (history, _) = simulate(&model).unwrap();
+        let u_end = history.displacement(0).last().unwrap();
+        // Newton on the static equation, from the linear solution.
+        let mut u = 4.0f64;
+        for _ in 0..50 {
+            u -= (20.0 * u + alpha * u.powi(3) - 80.0) / (20.0 + 3.0 * alpha * u * u);
+        }
+        assert!(
+            (u_end - u).abs() < 1e-6,
+            "{name}: u(40) = {u_end}, static root {u}"
+        );
+    }
+}
+
+#[test]
+fn impact_pair_first_contact_matches_free_flight() {
+    // Until contact, gear_in accelerates freely under T: R1 u1 = R1 T t^2 / (2 I1) reaches the
+    // half-clearance b at t = sqrt(2 I1 b / (R1 T)) = 1/3 s. The grid sees it within one step.
+    let model = fixture("ip_b1mm");
+    let (i1, b, r1, torque): (f64, f64, f64, f64) = (0.5, 0.5e-3, 0.01, 0.45);
+    let expected = (2.0 * i1 * b / (r1 * torque)).sqrt();
+    assert!((expected - 1.0 / 3.0).abs() < 1e-12);
+    let (_, monitor) = simulate(&model).unwrap();
+    let mesh = &monitor.summaries()[0];
+    let t = mesh.first_contact_time.expect("the gears meet");
+    assert!(
+        t >= expected && t - expected <= model.solver.dt,
+        "first contact {t}, expected {expected}"
+    );
+    assert_eq!(mesh.contact_changes[0].from, 0);
+    assert_eq!(mesh.contact_changes[0].to, 1);
+    assert!(mesh.impacts >= 1);
+}
+
+fn mirrored(mut model: Model) -> Model {
+    for load in &mut model.loads {
+        match &mut load.signal {
+            Signal::Constant { value } => *value = -*value,
+            Signal::Steps { values, .. } => values.iter_mut().for_each(|v| *v = -*v),
+            other => panic!("mirror not written for {other:?}"),
+        }
+    }
+    model
+}
+
+#[test]
+fn a_mirrored_torque_gives_a_mirrored_response() {
+    // Every element law is odd (eq. 9 and the linear springs), so negating the load negates
+    // u, v, a and every contact state, and the mesh events come in mirrored pairs.
+    for name in ["ip_b1mm", "ip_tip"] {
+        let model = fixture(name);
+        let (h, mon) = simulate(&model).unwrap();
+        let (hm, monm) = simulate(&mirrored(model)).unwrap();
+        assert_eq!(h.len(), hm.len());
+        let scale = h.u.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+        for (x, y) in h.u.iter().zip(&hm.u).chain(h.v.iter().zip(&hm.v)) {
+            assert!(
+                (x + y).abs() <= 1e-12 * scale.max(1.0),
+                "{name}: {x} vs {y}"
+            );
+        }
+        let (a, b) = (&mon.summaries()[0], &monm.summaries()[0]);
+        assert_eq!(a.impacts, b.impacts);
+        assert_eq!(a.contact_changes.len(), b.contact_changes.len());
+        for (c, d) in a.contact_changes.iter().zip(&b.contact_changes) {
+            assert_eq!((c.t, c.from, c.to), (d.t, -d.from, -d.to));
+        }
+    }
+}
+
+#[test]
+fn tip_out_reverses_the_contact() {
+    // After the torque reverses at 2.5 s the gears cross the lash and engage the back flank.
+    let (_, mon) = simulate(&fixture("ip_tip")).unwrap();
+    let changes = &mon.summaries()[0].contact_changes;
+    assert!(
+        changes.iter().any(|c| c.t > 2.5 && c.to == -1),
+        "{changes:?}"
+    );
+    assert!(changes.iter().filter(|c| c.t < 2.5).all(|c| c.to != -1));
+}
+
+#[test]
+fn one_newton_iteration_is_reported_as_non_convergence() {
+    // A step of the linear regime needs two iterations (one to solve, one to confirm).
+    let mut model = fixture("ip_b1mm");
+    model.solver.max_iter = 1;
+    match simulate(&model) {
+        Err(Error::NotConverged { t, step, iter, .. }) => {
+            assert_eq!((step, iter), (1, 1));
+            assert!((t - model.solver.dt).abs() < 1e-18);
+        }
+        other => panic!("expected NotConverged, got {:?}", other.map(|_| ())),
+    }
+}

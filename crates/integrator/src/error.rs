@@ -1,0 +1,103 @@
+//! Why a time integration could not start or could not go on.
+
+/// An integration failure. Every variant that arises while stepping says when (`t`, the time the
+/// step was heading for, in the system's time unit, s for drivetrains), which step (`step`,
+/// counted from 1) and, where it applies, which Newton iteration.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum Error {
+    /// Newmark parameters outside the implicit family this stepper supports.
+    #[error(
+        "Newmark parameters gamma = {gamma}, beta = {beta}: expected finite gamma >= 1/2 and beta > 0"
+    )]
+    Scheme {
+        /// The gamma given.
+        gamma: f64,
+        /// The beta given.
+        beta: f64,
+    },
+    /// Newton options that cannot converge.
+    #[error(
+        "Newton options tol = {tol}, max_iter = {max_iter}: expected 0 < tol < 1 and max_iter >= 1"
+    )]
+    Newton {
+        /// The tolerance given.
+        tol: f64,
+        /// The iteration limit given.
+        max_iter: usize,
+    },
+    /// A time step that is not a positive finite number.
+    #[error("time step dt = {dt}: expected a finite dt > 0")]
+    TimeStep {
+        /// The step given.
+        dt: f64,
+    },
+    /// The initial state is not finite, or the initial acceleration could not be computed.
+    #[error("initial state at t = {t} is not finite (DOF {dof})")]
+    InitialState {
+        /// The start time.
+        t: f64,
+        /// The first offending DOF index.
+        dof: usize,
+    },
+    /// The mass matrix is singular: `M a0 = F(0) - P(v0, u0)` has no unique solution.
+    #[error("mass matrix is singular (pivot {pivot} of the LU factorization is {value:e})")]
+    SingularMass {
+        /// Index of the zero pivot.
+        pivot: usize,
+        /// Its value.
+        value: f64,
+    },
+    /// The effective matrix `S` of eq. 6 is singular at some iterate.
+    #[error(
+        "effective matrix S (eq. 6) is singular at t = {t}, step {step}, iteration {iter} (pivot {pivot} is {value:e})"
+    )]
+    SingularTangent {
+        /// Target time of the step.
+        t: f64,
+        /// Step index, from 1.
+        step: u64,
+        /// Newton iteration, from 1.
+        iter: usize,
+        /// Index of the zero pivot.
+        pivot: usize,
+        /// Its value.
+        value: f64,
+    },
+    /// Newton-Raphson did not meet both convergence tests within `max_iter` iterations.
+    #[error(
+        "Newton-Raphson did not converge at t = {t}, step {step}, after {iter} iterations: \
+         residual {residual:e} (relative {rel_residual:e}), increment relative {rel_increment:e}, \
+         tolerance {tol:e}; try a smaller dt or a larger max_iter"
+    )]
+    NotConverged {
+        /// Target time of the step.
+        t: f64,
+        /// Step index, from 1.
+        step: u64,
+        /// Iterations spent.
+        iter: usize,
+        /// Infinity norm of the last residual `psi` (eq. 4), in force units.
+        residual: f64,
+        /// That norm relative to the force scale.
+        rel_residual: f64,
+        /// Infinity norm of the last increment relative to the displacement scale.
+        rel_increment: f64,
+        /// The tolerance both relative norms had to meet.
+        tol: f64,
+    },
+    /// The state or the residual became NaN or infinite.
+    #[error(
+        "state is not finite at t = {t}, step {step}, iteration {iter} (DOF {dof}); the step is likely too large for the stiffness, or the model unstable"
+    )]
+    NonFinite {
+        /// Target time of the step.
+        t: f64,
+        /// Step index, from 1.
+        step: u64,
+        /// Newton iteration, from 1.
+        iter: usize,
+        /// The first offending DOF index.
+        dof: usize,
+    },
+}

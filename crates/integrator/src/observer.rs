@@ -1,0 +1,147 @@
+//! Sinks that watch an integration as it runs.
+
+use std::ops::ControlFlow;
+
+use crate::State;
+
+/// Why [`crate::Stepper::run`] returned without error.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum RunEnd {
+    /// The end time was reached.
+    Finished,
+    /// An observer asked to stop at the given grid point.
+    Stopped {
+        /// Index of the last grid point reached.
+        step: u64,
+    },
+}
+
+/// Receives the initial state and every accepted step of a run; returning
+/// `ControlFlow::Break(())` stops the run after that step. Both methods default to doing nothing.
+pub trait Observer<R: ?Sized> {
+    /// Called once with the initial state (step 0), after the initial acceleration is known.
+    fn initial(&mut self, system: &R, state: &State<'_>) -> ControlFlow<()> {
+        let _ = (system, state);
+        ControlFlow::Continue(())
+    }
+
+    /// Called at each grid point `step = 1..=steps` once the state has reached it.
+    fn step(&mut self, system: &R, step: u64, state: &State<'_>) -> ControlFlow<()> {
+        let _ = (system, step, state);
+        ControlFlow::Continue(())
+    }
+}
+
+/// The observer that watches nothing.
+impl<R: ?Sized> Observer<R> for () {}
+
+impl<R: ?Sized, O: Observer<R> + ?Sized> Observer<R> for &mut O {
+    fn initial(&mut self, system: &R, state: &State<'_>) -> ControlFlow<()> {
+        (**self).initial(system, state)
+    }
+    fn step(&mut self, system: &R, step: u64, state: &State<'_>) -> ControlFlow<()> {
+        (**self).step(system, step, state)
+    }
+}
+
+/// Two observers watching the same run; the run stops when either asks.
+impl<R: ?Sized, A: Observer<R>, B: Observer<R>> Observer<R> for (A, B) {
+    fn initial(&mut self, system: &R, state: &State<'_>) -> ControlFlow<()> {
+        let a = self.0.initial(system, state);
+        let b = self.1.initial(system, state);
+        if a.is_break() || b.is_break() {
+            ControlFlow::Break(())
+        } else {
+            ControlFlow::Continue(())
+        }
+    }
+    fn step(&mut self, system: &R, step: u64, state: &State<'_>) -> ControlFlow<()> {
+        let a = self.0.step(system, step, state);
+        let b = self.1.step(system, step, state);
+        if a.is_break() || b.is_break() {
+            ControlFlow::Break(())
+        } else {
+            ControlFlow::Continue(())
+        }
+    }
+}
+
+/// Records every observed state in memory: times, and displacements, velocities and
+/// accelerations as rows of `dim` values. For studies and tests; long runs should stream instead.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct History {
+    /// Times of the recorded points.
+    pub t: Vec<f64>,
+    /// Displacements, `dim` per point.
+    pub u: Vec<f64>,
+    /// Velocities, `dim` per point.
+    pub v: Vec<f64>,
+    /// Accelerations, `dim` per point.
+    pub a: Vec<f64>,
+}
+
+impl History {
+    /// An empty history.
+    #[must_use]
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// The number of recorded points.
+    #[must_use]
+    pub fn len(&self) -> usize {
+        self.t.len()
+    }
+
+    /// Whether nothing was recorded.
+    #[must_use]
+    pub fn is_empty(&self) -> bool {
+        self.t.is_empty()
+    }
+
+    /// The number of DOFs per point (0 when empty).
+    #[must_use]
+    pub fn dim(&self) -> usize {
+        self.u.len().checked_div(self.t.len()).unwrap_or(0)
+    }
+
+    /// The state of point `k`.
+    ///
+    /// # Panics
+    /// If `k >= self.len()`.
+    #[must_use]
+    pub fn state(&self, k: usize) -> State<'_> {
+        let n = self.dim();
+        let r = k * n..(k + 1) * n;
+        State {
+            t: self.t[k],
+            u: &self.u[r.clone()],
+            v: &self.v[r.clone()],
+            a: &self.a[r],
+        }
+    }
+
+    /// One DOF's displacement over time.
+    pub fn displacement(&self, dof: usize) -> impl Iterator<Item = f64> + '_ {
+        let n = self.dim();
+        self.u.iter().skip(dof).step_by(n.max(1)).copied()
+    }
+
+    fn push(&mut self, state: &State<'_>) {
+        self.t.push(state.t);
+        self.u.extend_from_slice(state.u);
+        self.v.extend_from_slice(state.v);
+        self.a.extend_from_slice(state.a);
+    }
+}
+
+impl<R: ?Sized> Observer<R> for History {
+    fn initial(&mut self, _system: &R, state: &State<'_>) -> ControlFlow<()> {
+        self.push(state);
+        ControlFlow::Continue(())
+    }
+    fn step(&mut self, _system: &R, _step: u64, state: &State<'_>) -> ControlFlow<()> {
+        self.push(state);
+        ControlFlow::Continue(())
+    }
+}

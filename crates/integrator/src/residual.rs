@@ -1,0 +1,126 @@
+//! The interface between a mechanical system and the integrator.
+
+use faer::{Mat, MatMut};
+
+/// A second-order system `M u'' + P(u', u) = F(t)` (seed eq. 1), as the integrator sees it.
+///
+/// Every method writes into a buffer the caller owns and must not allocate: the stepper calls
+/// them inside its step loop. Vectors have length [`Residual::dim`], matrices are `dim x dim`;
+/// a wrong length is a programmer error and may panic.
+pub trait Residual {
+    /// The number of degrees of freedom `n`.
+    fn dim(&self) -> usize;
+
+    /// Writes the (constant) mass matrix `M` into `m`, every entry.
+    fn mass(&self, m: MatMut<'_, f64>);
+
+    /// Writes the internal force `P(v, u)` into `p`.
+    fn internal_force(&self, u: &[f64], v: &[f64], p: &mut [f64]);
+
+    /// Adds `cu K_t + cv C_t` into `s`, where `K_t = dP/du` and `C_t = dP/dv` at `(u, v)`.
+    ///
+    /// With `cu = 1`, `cv = a3` added onto `a4 M` this is the effective matrix of eq. 6.
+    fn add_tangent(&self, u: &[f64], v: &[f64], cu: f64, cv: f64, s: MatMut<'_, f64>);
+
+    /// Writes the external force `F(t)` into `f`; at a jump, the value just after it.
+    fn external_force(&self, t: f64, f: &mut [f64]);
+
+    /// Writes the left limit `F(t^-)` into `f`: the force a step ending at a jump of the load
+    /// balances. Defaults to [`Residual::external_force`], right for continuous loads.
+    fn external_force_before(&self, t: f64, f: &mut [f64]) {
+        self.external_force(t, f);
+    }
+
+    /// The first time strictly after `t` at which `F` jumps or has a kink, if any. The stepper
+    /// lands a step on each such time and restarts from the force just after it, so that no
+    /// step straddles a discontinuity. Defaults to none.
+    fn next_breakpoint(&self, t: f64) -> Option<f64> {
+        let _ = t;
+        None
+    }
+}
+
+impl<T: Residual + ?Sized> Residual for &T {
+    fn dim(&self) -> usize {
+        (**self).dim()
+    }
+    fn mass(&self, m: MatMut<'_, f64>) {
+        (**self).mass(m);
+    }
+    fn internal_force(&self, u: &[f64], v: &[f64], p: &mut [f64]) {
+        (**self).internal_force(u, v, p);
+    }
+    fn add_tangent(&self, u: &[f64], v: &[f64], cu: f64, cv: f64, s: MatMut<'_, f64>) {
+        (**self).add_tangent(u, v, cu, cv, s);
+    }
+    fn external_force(&self, t: f64, f: &mut [f64]) {
+        (**self).external_force(t, f);
+    }
+    fn external_force_before(&self, t: f64, f: &mut [f64]) {
+        (**self).external_force_before(t, f);
+    }
+    fn next_breakpoint(&self, t: f64) -> Option<f64> {
+        (**self).next_breakpoint(t)
+    }
+}
+
+/// A linear system `M u'' + C u' + K u = F(t)` with dense matrices and a load function
+/// `force(t, f)` that writes `F(t)` into `f`.
+pub struct LinearSystem<F> {
+    m: Mat<f64>,
+    c: Mat<f64>,
+    k: Mat<f64>,
+    force: F,
+}
+
+impl<F: Fn(f64, &mut [f64])> LinearSystem<F> {
+    /// A linear system from its matrices and load.
+    ///
+    /// # Panics
+    /// If the matrices are not square and of one size.
+    #[track_caller]
+    pub fn new(m: Mat<f64>, c: Mat<f64>, k: Mat<f64>, force: F) -> Self {
+        let n = m.nrows();
+        assert!(
+            [m.ncols(), c.nrows(), c.ncols(), k.nrows(), k.ncols()]
+                .iter()
+                .all(|&d| d == n),
+            "M, C and K must all be {n} x {n}"
+        );
+        Self { m, c, k, force }
+    }
+}
+
+impl<F: Fn(f64, &mut [f64])> Residual for LinearSystem<F> {
+    fn dim(&self) -> usize {
+        self.m.nrows()
+    }
+
+    fn mass(&self, mut m: MatMut<'_, f64>) {
+        m.copy_from(&self.m);
+    }
+
+    fn internal_force(&self, u: &[f64], v: &[f64], p: &mut [f64]) {
+        let n = self.dim();
+        for (i, pi) in p.iter_mut().enumerate().take(n) {
+            let mut s = 0.0;
+            for j in 0..n {
+                s += self.k[(i, j)] * u[j] + self.c[(i, j)] * v[j];
+            }
+            *pi = s;
+        }
+    }
+
+    fn add_tangent(&self, _u: &[f64], _v: &[f64], cu: f64, cv: f64, mut s: MatMut<'_, f64>) {
+        let n = self.dim();
+        for j in 0..n {
+            for i in 0..n {
+                s[(i, j)] += cu * self.k[(i, j)] + cv * self.c[(i, j)];
+            }
+        }
+    }
+
+    fn external_force(&self, t: f64, f: &mut [f64]) {
+        (self.force)(t, f);
+    }
+}

@@ -1,0 +1,18 @@
+//! Work counters of an integration.
+
+/// What an integration has cost so far. Counters only grow; tests may assert them exactly.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Stats {
+    /// Accepted steps.
+    pub steps: u64,
+    /// Newton iterations over all steps (one linear solve each).
+    pub iterations: u64,
+    /// The largest number of Newton iterations one step took.
+    pub max_iterations: usize,
+    /// Evaluations of the internal force `P`.
+    pub residual_evals: u64,
+    /// Evaluations of the tangents `K_t`, `C_t`.
+    pub tangent_evals: u64,
+    /// LU factorizations of the effective matrix (and of `M` at start-up).
+    pub factorizations: u64,
+}

@@ -1,0 +1,318 @@
+//! The stepper against closed forms and invariants of linear and nonlinear oscillators.
+
+use faer::{Mat, MatMut, mat};
+use integrator::{Error, LinearSystem, Newmark, Newton, Residual, Stepper, TimeGrid};
+
+/// Free damped oscillator `m u'' + c u' + k u = 0`, `u(0) = u0`, `v(0) = 0`, underdamped:
+/// `u = u0 e^{-zeta w t} (cos wd t + zeta / sqrt(1 - zeta^2) sin wd t)` (Chopra, eq. 2.2.4).
+fn free_damped(m: f64, c: f64, k: f64, u0: f64, t: f64) -> f64 {
+    let w = (k / m).sqrt();
+    let zeta = c / (2.0 * (k * m).sqrt());
+    let wd = w * (1.0 - zeta * zeta).sqrt();
+    u0 * (-zeta * w * t).exp()
+        * ((wd * t).cos() + zeta / (1.0 - zeta * zeta).sqrt() * (wd * t).sin())
+}
+
+fn sdof(m: f64, c: f64, k: f64) -> LinearSystem<impl Fn(f64, &mut [f64])> {
+    LinearSystem::new(mat![[m]], mat![[c]], mat![[k]], |_t, f: &mut [f64]| {
+        f[0] = 0.0
+    })
+}
+
+fn error_at(scheme: Newmark, dt: f64) -> f64 {
+    let (m, c, k) = (1.0, 1.0, 20.0);
+    let grid = TimeGrid::new(0.0, 2.0, dt).unwrap();
+    let mut s = Stepper::new(
+        sdof(m, c, k),
+        scheme,
+        Newton::default(),
+        0.0,
+        &[1.0],
+        &[0.0],
+    )
+    .unwrap();
+    s.run(&grid, ()).unwrap();
+    (s.state().u[0] - free_damped(m, c, k, 1.0, 2.0)).abs()
+}
+
+#[test]
+fn both_schemes_converge_at_second_order_on_a_damped_oscillator() {
+    // Newmark with gamma = 1/2 is second-order accurate (Geradin & Rixen, sec. 7.3.3):
+    // halving dt divides the global error by 4, so the observed order log2(e1/e2) is 2 up to
+    // the O(dt) change of the leading error term over this range (a few hundredths).
+    for scheme in [Newmark::AVERAGE_ACCELERATION, Newmark::LINEAR_ACCELERATION] {
+        let e: Vec<f64> = [1e-2, 5e-3, 2.5e-3]
+            .iter()
+            .map(|&dt| error_at(scheme, dt))
+            .collect();
+        for w in e.windows(2) {
+            let p = (w[0] / w[1]).log2();
+            assert!((p - 2.0).abs() < 0.1, "{scheme:?}: errors {e:?}, order {p}");
+        }
+    }
+}
+
+#[test]
+fn average_acceleration_conserves_the_energy_of_an_undamped_system() {
+    // The trapezoidal rule conserves the quadratic invariant v'Mv/2 + u'Ku/2 of a linear
+    // undamped system exactly (Geradin & Rixen, sec. 7.3.4), whatever dt: only round-off remains.
+    let m = mat![[2.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 3.0]];
+    let k = mat![
+        [300.0, -100.0, 0.0],
+        [-100.0, 250.0, -150.0],
+        [0.0, -150.0, 150.0]
+    ];
+    let energy = |u: &[f64], v: &[f64]| {
+        let mut e = 0.0;
+        for i in 0..3 {
+            for j in 0..3 {
+                e += 0.5 * (m[(i, j)] * v[i] * v[j] + k[(i, j)] * u[i] * u[j]);
+            }
+        }
+        e
+    };
+    let sys = LinearSystem::new(
+        m.clone(),
+        Mat::zeros(3, 3),
+        k.clone(),
+        |_t, f: &mut [f64]| {
+            f.fill(0.0);
+        },
+    );
+    let (u0, v0) = ([0.1, -0.2, 0.3], [1.0, 0.0, -0.5]);
+    let e0 = energy(&u0, &v0);
+    // dt far beyond the highest period's stability limit of explicit schemes.
+    let mut s = Stepper::new(
+        sys,
+        Newmark::AVERAGE_ACCELERATION,
+        Newton::default(),
+        0.0,
+        &u0,
+        &v0,
+    )
+    .unwrap();
+    for _ in 0..10_000 {
+        s.step(0.05).unwrap();
+        let st = s.state();
+        let drift = (energy(st.u, st.v) - e0).abs() / e0;
+        assert!(
+            drift < 1e-10,
+            "relative energy drift {drift} at t = {}",
+            st.t
+        );
+    }
+}
+
+#[test]
+fn a_linear_step_takes_two_iterations_and_the_counters_say_so() {
+    // The first Newton iteration solves a linear system exactly; the second confirms it (the
+    // residual test needs the residual after an increment). One residual, one tangent and one
+    // factorization per iteration, plus the start-up factorization of M and residual.
+    let grid = TimeGrid::new(0.0, 1.0, 0.01).unwrap();
+    let mut s = Stepper::new(
+        sdof(1.0, 1.0, 20.0),
+        Newmark::default(),
+        Newton::default(),
+        0.0,
+        &[1.0],
+        &[0.0],
+    )
+    .unwrap();
+    s.run(&grid, ()).unwrap();
+    let st = s.stats();
+    assert_eq!(st.steps, 100);
+    assert_eq!(st.iterations, 200);
+    assert_eq!(st.max_iterations, 2);
+    assert_eq!(st.residual_evals, 201);
+    assert_eq!(st.tangent_evals, 200);
+    assert_eq!(st.factorizations, 201);
+    assert_eq!(s.state().t, 1.0);
+}
+
+/// Duffing oscillator `u'' + u + eps u^3 = 0`, for Newton's behaviour on a smooth nonlinearity.
+struct Duffing {
+    eps: f64,
+}
+
+impl Residual for Duffing {
+    fn dim(&self) -> usize {
+        1
+    }
+    fn mass(&self, mut m: MatMut<'_, f64>) {
+        m[(0, 0)] = 1.0;
+    }
+    fn internal_force(&self, u: &[f64], _v: &[f64], p: &mut [f64]) {
+        p[0] = u[0] + self.eps * u[0].powi(3);
+    }
+    fn add_tangent(&self, u: &[f64], _v: &[f64], cu: f64, _cv: f64, mut s: MatMut<'_, f64>) {
+        s[(0, 0)] += cu * (1.0 + 3.0 * self.eps * u[0] * u[0]);
+    }
+    fn external_force(&self, _t: f64, f: &mut [f64]) {
+        f[0] = 0.0;
+    }
+}
+
+#[test]
+fn average_acceleration_conserves_the_midpoint_energy_of_a_duffing_oscillator() {
+    // For a nonlinear spring the trapezoidal rule conserves energy only to O(dt^2) per period
+    // with no secular drift; its error stays bounded over many periods.
+    let sys = Duffing { eps: 0.5 };
+    let energy = |u: f64, v: f64| 0.5 * v * v + 0.5 * u * u + 0.125 * u.powi(4);
+    let mut s = Stepper::new(
+        &sys,
+        Newmark::default(),
+        Newton::default(),
+        0.0,
+        &[1.0],
+        &[0.0],
+    )
+    .unwrap();
+    let e0 = energy(1.0, 0.0);
+    let mut worst = 0.0f64;
+    for _ in 0..20_000 {
+        s.step(1e-2).unwrap();
+        let st = s.state();
+        worst = worst.max((energy(st.u[0], st.v[0]) - e0).abs() / e0);
+    }
+    // Local energy error of the trapezoidal rule on a quartic potential: of order
+    // (omega dt)^2 eps / 8 ~ 1e-5 here; a drifting scheme would exceed 1e-3 over 30 periods.
+    assert!(worst < 1e-4, "worst relative energy error {worst}");
+    assert!(
+        s.stats().max_iterations <= 4,
+        "Newton should converge quadratically"
+    );
+}
+
+#[test]
+fn non_convergence_is_an_error_that_leaves_the_state_unchanged() {
+    let newton = Newton {
+        tol: 1e-10,
+        max_iter: 1,
+    };
+    let mut s = Stepper::new(
+        Duffing { eps: 0.5 },
+        Newmark::default(),
+        newton,
+        0.0,
+        &[1.0],
+        &[0.0],
+    )
+    .unwrap();
+    let before = (s.state().u[0], s.state().v[0], s.state().a[0]);
+    match s.step(0.1) {
+        Err(Error::NotConverged {
+            t,
+            step,
+            iter,
+            residual,
+            ..
+        }) => {
+            assert!((t - 0.1).abs() < 1e-15);
+            assert_eq!(step, 1);
+            assert_eq!(iter, 1);
+            assert!(residual > 0.0 && residual.is_finite());
+        }
+        other => panic!("expected NotConverged, got {other:?}"),
+    }
+    let st = s.state();
+    assert_eq!((st.u[0], st.v[0], st.a[0]), before);
+    assert_eq!(st.t, 0.0);
+    assert_eq!(s.step_index(), 0);
+}
+
+#[test]
+fn a_blow_up_is_reported_as_non_finite() {
+    // A huge softening cubic drives the Newton iterate to infinity in one increment.
+    let sys = Duffing { eps: -1e300 };
+    let mut s = Stepper::new(
+        sys,
+        Newmark::default(),
+        Newton::default(),
+        0.0,
+        &[1.0],
+        &[0.0],
+    )
+    .unwrap();
+    let err = s.step(1.0).unwrap_err();
+    assert!(
+        matches!(
+            err,
+            Error::NonFinite { step: 1, .. }
+                | Error::NotConverged { .. }
+                | Error::SingularTangent { .. }
+        ),
+        "{err:?}"
+    );
+}
+
+#[test]
+fn singular_mass_and_bad_options_are_refused() {
+    let sys = LinearSystem::new(
+        mat![[0.0]],
+        mat![[0.0]],
+        mat![[1.0]],
+        |_t, f: &mut [f64]| f[0] = 0.0,
+    );
+    assert!(matches!(
+        Stepper::new(
+            sys,
+            Newmark::default(),
+            Newton::default(),
+            0.0,
+            &[0.0],
+            &[0.0]
+        ),
+        Err(Error::SingularMass { pivot: 0, .. })
+    ));
+    let bad = Newmark {
+        gamma: 0.5,
+        beta: 0.0,
+    };
+    assert!(matches!(
+        Stepper::new(
+            sdof(1.0, 0.0, 1.0),
+            bad,
+            Newton::default(),
+            0.0,
+            &[0.0],
+            &[0.0]
+        ),
+        Err(Error::Scheme { .. })
+    ));
+    assert!(matches!(
+        Stepper::new(
+            sdof(1.0, 0.0, 1.0),
+            Newmark::default(),
+            Newton::default(),
+            0.0,
+            &[f64::NAN],
+            &[0.0]
+        ),
+        Err(Error::InitialState { dof: 0, .. })
+    ));
+    let mut s = Stepper::new(
+        sdof(1.0, 0.0, 1.0),
+        Newmark::default(),
+        Newton::default(),
+        0.0,
+        &[0.0],
+        &[0.0],
+    )
+    .unwrap();
+    assert!(matches!(s.step(0.0), Err(Error::TimeStep { .. })));
+    assert!(matches!(s.step(f64::NAN), Err(Error::TimeStep { .. })));
+}
+
+#[test]
+fn the_time_grid_lands_on_its_end() {
+    let g = TimeGrid::new(0.0, 5.0, 1e-4).unwrap();
+    assert_eq!(g.steps(), 50_000);
+    assert_eq!(g.time(50_000), 5.0);
+    assert_eq!(g.time(1), 1e-4);
+    let g = TimeGrid::new(0.0, 1.0, 0.3).unwrap();
+    assert_eq!(g.steps(), 4);
+    assert!((g.time(3) - 0.9).abs() < 1e-15);
+    assert_eq!(g.time(4), 1.0);
+    assert!(TimeGrid::new(0.0, 0.0, 0.1).is_err());
+    assert!(TimeGrid::new(0.0, 1.0, -0.1).is_err());
+}
