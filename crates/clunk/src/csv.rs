@@ -78,9 +78,11 @@ impl<W: Write> CsvWriter<W> {
         for m in 0..system.mesh_names().len() {
             let r = system.mesh(m, state.u, state.v);
             self.push(r.delta);
-            self.line.push(b',');
-            self.line
-                .extend_from_slice(r.contact.as_i8().to_string().as_bytes());
+            self.line.extend_from_slice(match r.contact.as_i8() {
+                -1 => b",-1",
+                0 => b",0",
+                _ => b",1",
+            });
             self.push(r.force);
         }
         self.rows += 1;
