@@ -43,10 +43,10 @@ impl<R: ?Sized> Observer<R> for Progress {
         match &self.bar {
             Some(bar) => bar.set_position(step),
             None if self.start.elapsed() > Duration::from_secs(1) => {
-                let bar = ProgressBar::new(self.steps);
+                let bar = ProgressBar::new(self.steps).with_elapsed(self.start.elapsed());
                 bar.set_style(
                     ProgressStyle::with_template(
-                        "{elapsed_precise} [{bar:40}] {pos}/{len} steps, eta {eta}",
+                        "{elapsed_precise} [{bar:30}] {percent:>3}% of {len} steps, eta {eta}",
                     )
                     .unwrap_or_else(|_| ProgressStyle::default_bar()),
                 );
