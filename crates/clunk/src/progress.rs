@@ -41,12 +41,18 @@ impl<R: ?Sized> Observer<R> for Progress {
             return ControlFlow::Continue(());
         }
         match &self.bar {
-            Some(bar) => bar.set_position(step),
+            Some(bar) => {
+                bar.set_position(step);
+                // Remaining time at the mean rate so far.
+                let elapsed = self.start.elapsed().as_secs_f64();
+                let eta = elapsed * (self.steps - step.min(self.steps)) as f64 / step.max(1) as f64;
+                bar.set_message(format!(", {eta:.0} s left"));
+            }
             None if self.start.elapsed() > Duration::from_secs(1) => {
                 let bar = ProgressBar::new(self.steps).with_elapsed(self.start.elapsed());
                 bar.set_style(
                     ProgressStyle::with_template(
-                        "{elapsed_precise} [{bar:30}] {percent:>3}% of {len} steps, eta {eta}",
+                        "{elapsed_precise} [{bar:30}] {percent:>3}% of {len} steps{msg}",
                     )
                     .unwrap_or_else(|_| ProgressStyle::default_bar()),
                 );
