@@ -41,6 +41,11 @@ pub struct MeshReading {
 }
 
 impl MeshElement {
+    /// Whether eq. 9 has kinks: a clearance with less stiffness inside it than outside.
+    fn switches(&self) -> bool {
+        self.law.half_clearance() > 0.0 && self.law.alpha() < 1.0
+    }
+
     fn read(&self, u: &[f64], v: &[f64]) -> MeshReading {
         let delta = self.driver_radius * u[self.driver] - self.driven_radius * u[self.driven];
         let delta_dot = self.driver_radius * v[self.driver] - self.driven_radius * v[self.driven];
@@ -268,5 +273,25 @@ impl Residual for Drivetrain {
             .iter()
             .filter_map(|(_, s)| s.next_breakpoint(t))
             .reduce(f64::min)
+    }
+
+    /// Two per mesh with a clearance: `delta - b` (drive flank engaged where > 0) and
+    /// `-delta - b` (back flank engaged where > 0), the branches of eq. 9's classifier.
+    fn event_count(&self) -> usize {
+        2 * self.meshes.iter().filter(|m| m.switches()).count()
+    }
+
+    fn events(&self, u: &[f64], _v: &[f64], g: &mut [f64]) {
+        for (m, g) in self
+            .meshes
+            .iter()
+            .filter(|m| m.switches())
+            .zip(g.chunks_exact_mut(2))
+        {
+            let delta = m.driver_radius * u[m.driver] - m.driven_radius * u[m.driven];
+            let b = m.law.half_clearance();
+            g[0] = delta - b;
+            g[1] = -delta - b;
+        }
     }
 }

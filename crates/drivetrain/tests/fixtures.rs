@@ -4,6 +4,7 @@ use std::path::PathBuf;
 
 use drivetrain::{Drivetrain, MeshMonitor, Model, Signal};
 use integrator::{Error, History, TimeGrid};
+use reference::closed_form::Oscillator;
 
 fn fixture(name: &str) -> Model {
     let path = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
@@ -22,35 +23,16 @@ fn simulate(model: &Model) -> Result<(History, MeshMonitor), Error> {
     Ok((history, monitor))
 }
 
-/// Unit-step response of `m u'' + c u' + k u = H(t)` from rest, underdamped
-/// (Chopra, Dynamics of Structures, eq. 4.3.3):
-/// `u = (1/k) (1 - e^{-zeta w t} (cos wd t + zeta / sqrt(1 - zeta^2) sin wd t))`.
-fn unit_step_response(m: f64, c: f64, k: f64, t: f64) -> f64 {
-    if t < 0.0 {
-        return 0.0;
-    }
-    let w = (k / m).sqrt();
-    let zeta = c / (2.0 * (k * m).sqrt());
-    let s = (1.0 - zeta * zeta).sqrt();
-    let wd = w * s;
-    (1.0 - (-zeta * w * t).exp() * ((wd * t).cos() + zeta / s * (wd * t).sin())) / k
-}
-
-/// The closed-form response of the linear SDOF fixtures (m = 1 kg, c = 1 N s/m, k = 20 N/m) to
-/// a `steps` or `constant` load, by superposition of step responses.
+/// The closed-form response of the linear SDOF fixtures (m = 1 kg, c = 1 N s/m, k = 20 N/m).
 fn sdof_closed_form(signal: &Signal, t: f64) -> f64 {
-    let h = |t0: f64| unit_step_response(1.0, 1.0, 20.0, t - t0);
+    let osc = Oscillator {
+        m: 1.0,
+        c: 1.0,
+        k: 20.0,
+    };
     match signal {
-        Signal::Constant { value } => value * h(0.0),
-        Signal::Steps { times, values } => {
-            let mut prev = 0.0;
-            let mut u = 0.0;
-            for (t0, v) in times.iter().zip(values) {
-                u += (v - prev) * h(*t0);
-                prev = *v;
-            }
-            u
-        }
+        Signal::Constant { value } => value * osc.unit_step(t),
+        Signal::Steps { times, values } => osc.steps(times, values, t),
         other => panic!("no closed form here for {other:?}"),
     }
 }

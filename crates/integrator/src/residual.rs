@@ -38,6 +38,19 @@ pub trait Residual {
         let _ = t;
         None
     }
+
+    /// The number of event functions: functions of the state whose sign selects a branch of a
+    /// piecewise force law, so that `P` has a kink or a jump where one changes sign (a backlash
+    /// flank, say). Defaults to none.
+    fn event_count(&self) -> usize {
+        0
+    }
+
+    /// Writes the event functions `g_i(u, v)`, `i < event_count()`, into `g`; branch `i` is
+    /// active where `g_i > 0`. Defaults to writing nothing.
+    fn events(&self, u: &[f64], v: &[f64], g: &mut [f64]) {
+        let _ = (u, v, g);
+    }
 }
 
 impl<T: Residual + ?Sized> Residual for &T {
@@ -61,6 +74,12 @@ impl<T: Residual + ?Sized> Residual for &T {
     }
     fn next_breakpoint(&self, t: f64) -> Option<f64> {
         (**self).next_breakpoint(t)
+    }
+    fn event_count(&self) -> usize {
+        (**self).event_count()
+    }
+    fn events(&self, u: &[f64], v: &[f64], g: &mut [f64]) {
+        (**self).events(u, v, g);
     }
 }
 

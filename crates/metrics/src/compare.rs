@@ -15,6 +15,12 @@ pub enum MetricsError {
     /// Nothing to average.
     #[error("empty series")]
     Empty,
+    /// Sample times that do not strictly increase.
+    #[error("times not strictly increasing at index {index}")]
+    NotIncreasing {
+        /// The first offending index.
+        index: usize,
+    },
     /// A value is NaN or infinite.
     #[error("non-finite value at index {index}")]
     NonFinite {
@@ -55,6 +61,49 @@ pub fn mae(reference: &[f64], simulated: &[f64]) -> Result<f64, MetricsError> {
         .map(|(r, x)| (r - x).abs())
         .sum();
     Ok(sum / reference.len() as f64)
+}
+
+/// Root-mean-square error `sqrt((1/N) sum (ref_i - x_i)^2)`, in the series' unit.
+///
+/// # Errors
+/// As [`mae`].
+pub fn rmse(reference: &[f64], simulated: &[f64]) -> Result<f64, MetricsError> {
+    check(reference, simulated)?;
+    let sum: f64 = reference
+        .iter()
+        .zip(simulated)
+        .map(|(r, x)| (r - x).powi(2))
+        .sum();
+    Ok((sum / reference.len() as f64).sqrt())
+}
+
+/// Largest absolute error `max |ref_i - x_i|`, in the series' unit.
+///
+/// # Errors
+/// As [`mae`].
+pub fn max_abs(reference: &[f64], simulated: &[f64]) -> Result<f64, MetricsError> {
+    check(reference, simulated)?;
+    Ok(reference
+        .iter()
+        .zip(simulated)
+        .map(|(r, x)| (r - x).abs())
+        .fold(0.0, f64::max))
+}
+
+/// RMSE normalised by the reference's range `max ref - min ref` (-); `None` for a constant
+/// reference.
+///
+/// # Errors
+/// As [`mae`].
+pub fn nrmse(reference: &[f64], simulated: &[f64]) -> Result<Option<f64>, MetricsError> {
+    let e = rmse(reference, simulated)?;
+    let (lo, hi) = reference
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &r| {
+            (lo.min(r), hi.max(r))
+        });
+    let range = hi - lo;
+    Ok((range > 0.0).then(|| e / range))
 }
 
 /// A mean percentage error and how many samples it left out.
@@ -105,6 +154,17 @@ mod tests {
         assert!((m.percent.unwrap() - 17.5).abs() < 1e-12);
         let none = mpe(&[0.0, 0.0], &[1.0, 1.0], 0.0).unwrap();
         assert_eq!((none.percent, none.skipped), (None, 2));
+    }
+
+    #[test]
+    fn rmse_max_and_nrmse_by_hand() {
+        let r = [0.0, 2.0, 4.0, 2.0];
+        let x = [1.0, 2.0, 4.0, -1.0];
+        // Errors 1, 0, 0, 3: mean square 10/4, max 3, range 4.
+        assert!((rmse(&r, &x).unwrap() - 2.5f64.sqrt()).abs() < 1e-15);
+        assert_eq!(max_abs(&r, &x).unwrap(), 3.0);
+        assert!((nrmse(&r, &x).unwrap().unwrap() - 2.5f64.sqrt() / 4.0).abs() < 1e-15);
+        assert_eq!(nrmse(&[1.0, 1.0], &[1.0, 2.0]).unwrap(), None);
     }
 
     #[test]

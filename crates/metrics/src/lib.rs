@@ -1,9 +1,15 @@
-//! Error metrics between a simulated series and a reference on the same time points, as the
-//! seed's validation tables use them.
+//! Comparing simulated time histories with references: the error metrics of the seed's
+//! validation tables, resampling onto common time points, phase portraits, and contact events
+//! read off a contact-state series.
 //!
 //! The functions take plain slices and know nothing of models or integrators: they are for
-//! comparing numbers, not for producing them.
+//! comparing and summarizing numbers, not for producing them.
 
 mod compare;
+mod contact;
+mod phase;
+pub mod resample;
 
-pub use compare::{MetricsError, Mpe, mae, mpe};
+pub use compare::{MetricsError, Mpe, mae, max_abs, mpe, nrmse, rmse};
+pub use contact::{ContactEvents, Transition};
+pub use phase::PhasePortrait;
