@@ -36,6 +36,8 @@ struct Summary<'a> {
     /// Steps taken, counting the extra ones that land on load breakpoints.
     integrator_steps: u64,
     newton_iterations: NewtonSummary,
+    /// Steps that failed and were retried as two half steps.
+    retries: u64,
     /// Wall-clock time of the integration (s).
     wall_time_s: f64,
     /// Time-history rows written.
@@ -186,6 +188,7 @@ pub fn run(args: &SimulateArgs) -> Result<(), Failure> {
             total: stats.iterations,
             max_per_step: stats.max_iterations,
         },
+        retries: stats.retries,
         wall_time_s: wall,
         rows_written: rows,
         meshes: monitor.summaries(),

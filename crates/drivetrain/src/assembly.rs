@@ -178,6 +178,26 @@ impl Drivetrain {
         self.meshes[m].read(u, v)
     }
 
+    /// The mesh and flank of event function `event` ([`Residual::events`]): events come in
+    /// pairs, drive flank (`Contact::Positive`) then back flank, for each mesh with a clearance.
+    #[must_use]
+    pub fn event_owner(&self, event: usize) -> Option<(usize, Contact)> {
+        let (m, _) = self
+            .meshes
+            .iter()
+            .enumerate()
+            .filter(|(_, m)| m.switches())
+            .nth(event / 2)?;
+        Some((
+            m,
+            if event.is_multiple_of(2) {
+                Contact::Positive
+            } else {
+                Contact::Negative
+            },
+        ))
+    }
+
     /// The half-clearance `b` of mesh `m` (m).
     #[must_use]
     pub fn half_clearance(&self, m: usize) -> f64 {

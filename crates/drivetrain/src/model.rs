@@ -205,6 +205,7 @@ impl Solver {
         Newton {
             tol: self.tol,
             max_iter: self.max_iter,
+            ..Newton::default()
         }
     }
 }

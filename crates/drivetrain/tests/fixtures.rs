@@ -190,13 +190,16 @@ fn tip_out_reverses_the_contact() {
 
 #[test]
 fn one_newton_iteration_is_reported_as_non_convergence() {
-    // A step of the linear regime needs two iterations (one to solve, one to confirm).
+    // A step of the linear regime needs two iterations (one to solve, one to confirm), at any
+    // step size: halving cannot help, and the deepest attempt, dt / 2^8 from the start, is the
+    // failure reported.
     let mut model = fixture("ip_b1mm");
     model.solver.max_iter = 1;
+    let dt = model.solver.dt;
     match simulate(&model) {
         Err(Error::NotConverged { t, step, iter, .. }) => {
             assert_eq!((step, iter), (1, 1));
-            assert!((t - model.solver.dt).abs() < 1e-18);
+            assert!((t - dt / 256.0).abs() < 1e-18, "t = {t}");
         }
         other => panic!("expected NotConverged, got {:?}", other.map(|_| ())),
     }

@@ -101,3 +101,15 @@ pub enum Error {
         dof: usize,
     },
 }
+
+impl Error {
+    /// Whether this is a failure of one step that a shorter step may cure (non-convergence, a
+    /// non-finite state, a singular tangent), rather than of the set-up.
+    #[must_use]
+    pub fn is_step_failure(&self) -> bool {
+        matches!(
+            self,
+            Self::NotConverged { .. } | Self::NonFinite { .. } | Self::SingularTangent { .. }
+        )
+    }
+}

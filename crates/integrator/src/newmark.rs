@@ -88,6 +88,9 @@ pub struct Newton {
     pub tol: f64,
     /// Iterations allowed per step (default: 30).
     pub max_iter: usize,
+    /// How many times a failed step may be halved before the failure is reported (default: 8,
+    /// down to dt / 256).
+    pub max_halvings: u32,
 }
 
 impl Newton {
@@ -112,6 +115,7 @@ impl Default for Newton {
         Self {
             tol: 1e-10,
             max_iter: 30,
+            max_halvings: 8,
         }
     }
 }
@@ -137,18 +141,12 @@ mod tests {
         assert!(Newmark::new(0.5, 0.0).is_err());
         assert!(Newmark::new(f64::NAN, 0.25).is_err());
         assert!(Newmark::new(0.6, 0.3025).is_ok());
+        let newton = Newton::default();
+        assert!(Newton { tol: 0.0, ..newton }.validate().is_err());
         assert!(
             Newton {
-                tol: 0.0,
-                max_iter: 5
-            }
-            .validate()
-            .is_err()
-        );
-        assert!(
-            Newton {
-                tol: 1e-8,
-                max_iter: 0
+                max_iter: 0,
+                ..newton
             }
             .validate()
             .is_err()

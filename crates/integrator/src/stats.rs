@@ -15,4 +15,6 @@ pub struct Stats {
     pub tangent_evals: u64,
     /// LU factorizations of the effective matrix (and of `M` at start-up).
     pub factorizations: u64,
+    /// Steps that failed and were retried as two half steps.
+    pub retries: u64,
 }

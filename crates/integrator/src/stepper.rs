@@ -96,8 +96,10 @@ impl TimeGrid {
 /// beta dt^2 K_t` stays of order `M` as `dt -> 0` instead of growing like `dt^-2`, so the
 /// acceleration is not recovered from a difference of nearly equal displacements.
 ///
-/// A step is tried on separate trial vectors and committed only when it converges: a failed
-/// step leaves the state as it was.
+/// A step is tried on separate trial vectors and committed only when it converges. A step that
+/// fails (Newton does not converge, the state is not finite, the tangent is singular) is retried
+/// as two half steps, recursively, up to [`Newton::max_halvings`] levels; if that fails too, the
+/// state is left as it was before the step.
 pub struct Stepper<R> {
     system: R,
     scheme: Newmark,
@@ -113,7 +115,36 @@ pub struct Stepper<R> {
     v: Vec<f64>,
     a: Vec<f64>,
     trial: Trial,
+    /// The state before a step that needed halving, restored if the halving fails too.
+    backup: Backup,
     stats: Stats,
+}
+
+/// A copy of the committed state.
+struct Backup {
+    t: f64,
+    step: u64,
+    u: Vec<f64>,
+    v: Vec<f64>,
+    a: Vec<f64>,
+}
+
+impl Backup {
+    fn save(&mut self, t: f64, step: u64, u: &[f64], v: &[f64], a: &[f64]) {
+        self.t = t;
+        self.step = step;
+        self.u.copy_from_slice(u);
+        self.v.copy_from_slice(v);
+        self.a.copy_from_slice(a);
+    }
+
+    fn restore(&self, t: &mut f64, step: &mut u64, u: &mut [f64], v: &mut [f64], a: &mut [f64]) {
+        *t = self.t;
+        *step = self.step;
+        u.copy_from_slice(&self.u);
+        v.copy_from_slice(&self.v);
+        a.copy_from_slice(&self.a);
+    }
 }
 
 /// Scratch of one step attempt.
@@ -213,6 +244,13 @@ impl<R: Residual> Stepper<R> {
             v: v0.to_vec(),
             a: vec![0.0; n],
             trial: Trial::new(n),
+            backup: Backup {
+                t: t0,
+                step: 0,
+                u: vec![0.0; n],
+                v: vec![0.0; n],
+                a: vec![0.0; n],
+            },
             stats: Stats {
                 factorizations: 1,
                 ..Stats::default()
@@ -269,7 +307,8 @@ impl<R: Residual> Stepper<R> {
         self.stats
     }
 
-    /// Advances the state by `dt`, returning the Newton iterations the step took.
+    /// Advances the state by `dt`, returning the Newton iterations the step took (all its
+    /// halves, when it needed halving).
     ///
     /// A breakpoint of the load ([`Residual::next_breakpoint`]) inside the step splits it:
     /// the stepper lands on the breakpoint with the force just before it, restarts the
@@ -325,7 +364,7 @@ impl<R: Residual> Stepper<R> {
                 Some(b) if b <= t1 + snap => (b, true),
                 _ => (t1, false),
             };
-            iterations += self.commit_step(target, at_break)?;
+            iterations += self.advance(target, at_break)?;
             if at_break {
                 self.restart_acceleration()
                     .map_err(|dof| Error::NonFinite {
@@ -339,6 +378,48 @@ impl<R: Residual> Stepper<R> {
                 return Ok(iterations);
             }
         }
+    }
+
+    /// Steps to `t1`; when the step fails, retries it as two half steps, each of which may be
+    /// halved again, down to `Newton::max_halvings` levels (counted in [`Stats::retries`]).
+    /// On a failure at the deepest level the state is restored to where this call started.
+    fn advance(&mut self, t1: f64, at_break: bool) -> Result<usize, Error> {
+        match self.commit_step(t1, at_break) {
+            Ok(iterations) => Ok(iterations),
+            Err(e) if self.newton.max_halvings == 0 || !e.is_step_failure() => Err(e),
+            Err(_) => {
+                self.backup
+                    .save(self.t, self.step, &self.u, &self.v, &self.a);
+                let result = self.halve(t1, at_break, 1);
+                if result.is_err() {
+                    self.backup.restore(
+                        &mut self.t,
+                        &mut self.step,
+                        &mut self.u,
+                        &mut self.v,
+                        &mut self.a,
+                    );
+                }
+                result
+            }
+        }
+    }
+
+    /// Covers `[self.t, t1]` in two halves at halving level `level`.
+    fn halve(&mut self, t1: f64, at_break: bool, level: u32) -> Result<usize, Error> {
+        self.stats.retries += 1;
+        let mid = 0.5 * (self.t + t1);
+        let mut iterations = 0;
+        for (target, brk) in [(mid, false), (t1, at_break)] {
+            iterations += match self.commit_step(target, brk) {
+                Ok(i) => i,
+                Err(e) if level >= self.newton.max_halvings || !e.is_step_failure() => {
+                    return Err(e);
+                }
+                Err(_) => self.halve(target, brk, level + 1)?,
+            };
+        }
+        Ok(iterations)
     }
 
     /// Tries one step to `t1` and commits it on convergence.

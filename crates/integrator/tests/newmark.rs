@@ -186,8 +186,9 @@ fn average_acceleration_conserves_the_midpoint_energy_of_a_duffing_oscillator() 
 #[test]
 fn non_convergence_is_an_error_that_leaves_the_state_unchanged() {
     let newton = Newton {
-        tol: 1e-10,
         max_iter: 1,
+        max_halvings: 0,
+        ..Newton::default()
     };
     let mut s = Stepper::new(
         Duffing { eps: 0.5 },
@@ -315,4 +316,69 @@ fn the_time_grid_lands_on_its_end() {
     assert_eq!(g.time(4), 1.0);
     assert!(TimeGrid::new(0.0, 0.0, 0.1).is_err());
     assert!(TimeGrid::new(0.0, 1.0, -0.1).is_err());
+}
+
+#[test]
+fn a_failed_step_is_retried_as_two_halves() {
+    // Four iterations are not enough for one step of 2 s on this Duffing oscillator, but are
+    // for steps of 1 s: the step is halved once, and its halves are exactly two steps of 1 s.
+    let newton = Newton {
+        max_iter: 4,
+        ..Newton::default()
+    };
+    let start = |newton| {
+        Stepper::new(
+            Duffing { eps: 0.5 },
+            Newmark::default(),
+            newton,
+            0.0,
+            &[1.0],
+            &[0.0],
+        )
+        .unwrap()
+    };
+    let mut plain = start(Newton {
+        max_halvings: 0,
+        ..newton
+    });
+    assert!(matches!(plain.step(2.0), Err(Error::NotConverged { .. })));
+
+    let mut halved = start(newton);
+    halved.step(2.0).unwrap();
+    let mut two = start(newton);
+    two.step(1.0).unwrap();
+    two.step(1.0).unwrap();
+    let (h, w) = (halved.state(), two.state());
+    assert_eq!((h.t, h.u, h.v, h.a), (w.t, w.u, w.v, w.a));
+    assert_eq!(halved.stats().retries, 1);
+    assert_eq!(halved.stats().steps, 2);
+}
+
+#[test]
+fn exhausted_halvings_report_the_failure_and_restore_the_state() {
+    // One iteration never converges (a step needs two), at any step size: every level fails.
+    let newton = Newton {
+        max_iter: 1,
+        max_halvings: 3,
+        ..Newton::default()
+    };
+    let mut s = Stepper::new(
+        Duffing { eps: 0.5 },
+        Newmark::default(),
+        newton,
+        0.0,
+        &[1.0],
+        &[0.0],
+    )
+    .unwrap();
+    let err = s.step(0.8).unwrap_err();
+    // The deepest attempt, a step of 0.8 / 2^3 from the start, is the one reported.
+    assert!(
+        matches!(err, Error::NotConverged { step: 1, iter: 1, t, .. } if (t - 0.1).abs() < 1e-15),
+        "{err:?}"
+    );
+    assert_eq!(s.stats().retries, 3);
+    let st = s.state();
+    assert_eq!((st.t, st.u[0], st.v[0]), (0.0, 1.0, 0.0));
+    assert_eq!(s.step_index(), 0);
 }

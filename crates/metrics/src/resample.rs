@@ -21,7 +21,10 @@ fn check(t: &[f64], lens: &[usize]) -> Result<(), MetricsError> {
             });
         }
     }
-    match t.windows(2).position(|w| w[1].is_nan() || w[0].is_nan() || w[1] <= w[0]) {
+    match t
+        .windows(2)
+        .position(|w| w[1].is_nan() || w[0].is_nan() || w[1] <= w[0])
+    {
         Some(i) => Err(MetricsError::NotIncreasing { index: i + 1 }),
         None => Ok(()),
     }

@@ -1,0 +1,420 @@
+//! The study's figures, after the seed's: SDOF histories (Figs. 4-5), variable stiffness
+//! (Fig. 7), SDOF phase portraits (Figs. 8-9), the impact pair's histories (Figs. 13-14) and
+//! phase portraits (Fig. 15), and the error against the step.
+
+use std::path::Path;
+
+use drivetrain::{Drivetrain, Model, Scheme};
+use integrator::History;
+use plotters::prelude::*;
+
+use crate::plot::{Curve, PALETTE, loglog, panel, thin};
+use crate::study::{self, CaseResult};
+
+/// Buckets per curve: enough for a smooth line, few enough for a small file.
+const BUCKETS: usize = 1500;
+
+/// Newmark in the SDOF figures: the seed's scheme at the coarsest step, where it visibly departs.
+const SDOF_DT: f64 = 0.1;
+/// Reference sampling of the SDOF figures.
+const SDOF_REF_DT: f64 = 0.01;
+/// Newmark in the impact-pair figures.
+const IP_DT: f64 = 1e-3;
+/// Reference sampling of the impact-pair figures.
+const IP_REF_DT: f64 = 1e-4;
+
+fn curve(
+    label: String,
+    color: RGBColor,
+    dashed: bool,
+    x: impl Iterator<Item = f64>,
+    y: impl Iterator<Item = f64>,
+) -> Curve {
+    let points: Vec<(f64, f64)> = x.zip(y).collect();
+    Curve {
+        label,
+        color,
+        dashed,
+        points: if dashed || points.len() > 2 * BUCKETS {
+            thin(&points, BUCKETS)
+        } else {
+            points
+        },
+    }
+}
+
+/// A DOF's displacement or velocity over a history.
+fn series(h: &History, dof: usize, velocity: bool) -> Vec<f64> {
+    let n = h.dim();
+    let x = if velocity { &h.v } else { &h.u };
+    x.iter().skip(dof).step_by(n).copied().collect()
+}
+
+fn accel(h: &History, dof: usize) -> Vec<f64> {
+    h.a.iter().skip(dof).step_by(h.dim()).copied().collect()
+}
+
+fn load(root: &Path, name: &str) -> Result<Model, String> {
+    Model::from_path(&root.join("fixtures").join(format!("{name}.json"))).map_err(|e| e.to_string())
+}
+
+fn svg_area(path: &Path, size: (u32, u32)) -> DrawingArea<SVGBackend<'_>, plotters::coord::Shift> {
+    let area = SVGBackend::new(path, size).into_drawing_area();
+    let _ = area.fill(&WHITE);
+    area
+}
+
+fn present<DB: DrawingBackend>(
+    area: &DrawingArea<DB, plotters::coord::Shift>,
+    path: &Path,
+) -> Result<(), String> {
+    area.present()
+        .map_err(|e| format!("{}: {e}", path.display()))
+}
+
+/// Writes every figure into `dir`; returns each file name with its caption.
+pub fn write_all(
+    root: &Path,
+    dir: &Path,
+    results: &[CaseResult],
+) -> Result<Vec<(String, String)>, String> {
+    std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+    let mut out = Vec::new();
+    let alphas = [("neg", "-0.1"), ("lin", "0"), ("pos", "+0.1")];
+    let forces = [
+        ("force1", "80 N"),
+        ("force2", "80 sin(2t) N"),
+        ("force3", "80 N on [0, 10) s"),
+    ];
+
+    // Figs. 4-5: u(t) of the three cubic coefficients under each force; Fig. 8-9 phase
+    // portraits; Fig. 7 tangent stiffness.
+    let mut runs = Vec::new();
+    for (force, _) in forces {
+        let mut per_alpha = Vec::new();
+        for (tag, _) in alphas {
+            let model = load(root, &format!("sdof_{force}_{tag}"))?;
+            let (nm, _, _) = study::newmark(&model, Scheme::LinearAcceleration, SDOF_DT)?;
+            let rf = study::reference(&model, SDOF_REF_DT)?.history;
+            per_alpha.push((model.springs[0].cubic, nm, rf));
+        }
+        runs.push(per_alpha);
+    }
+    for (f, (force, desc)) in forces.iter().enumerate() {
+        let file = format!("sdof_{force}.svg");
+        let path = dir.join(&file);
+        let area = svg_area(&path, (900, 420));
+        let mut curves = Vec::new();
+        for (i, ((_, alpha), (_, nm, rf))) in alphas.iter().zip(&runs[f]).enumerate() {
+            curves.push(curve(
+                format!("alpha = {alpha}: reference"),
+                PALETTE[i],
+                false,
+                rf.t.iter().copied(),
+                series(rf, 0, false).into_iter(),
+            ));
+            curves.push(curve(
+                format!("alpha = {alpha}: Newmark LA, dt = {SDOF_DT} s"),
+                PALETTE[i],
+                true,
+                nm.t.iter().copied(),
+                series(nm, 0, false).into_iter(),
+            ));
+        }
+        panel(
+            &area,
+            &format!("SDOF cubic spring under {desc}: displacement"),
+            "t (s)",
+            "u (m)",
+            &curves,
+        )?;
+        present(&area, &path)?;
+        out.push((
+            file,
+            format!(
+                "SDOF displacement under {force} for alpha = -0.1, 0, +0.1 N/m^3 (seed Figs. 4-5)"
+            ),
+        ));
+    }
+
+    let file = "sdof_stiffness.svg".to_string();
+    let path = dir.join(&file);
+    let area = svg_area(&path, (900, 900));
+    for (f, sub) in area.split_evenly((3, 1)).iter().enumerate() {
+        let mut curves = Vec::new();
+        for (i, (alpha, nm, rf)) in runs[f].iter().enumerate().filter(|(_, r)| r.0 != 0.0) {
+            let kt = |h: &History| {
+                series(h, 0, false)
+                    .into_iter()
+                    .map(|u| 20.0 + 3.0 * alpha * u * u)
+                    .collect::<Vec<_>>()
+            };
+            curves.push(curve(
+                format!("alpha = {alpha:+}: reference"),
+                PALETTE[i],
+                false,
+                rf.t.iter().copied(),
+                kt(rf).into_iter(),
+            ));
+            curves.push(curve(
+                format!("alpha = {alpha:+}: Newmark LA, dt = {SDOF_DT} s"),
+                PALETTE[i],
+                true,
+                nm.t.iter().copied(),
+                kt(nm).into_iter(),
+            ));
+        }
+        panel(
+            sub,
+            &format!("Tangent stiffness k + 3 alpha u^2 under {}", forces[f].1),
+            "t (s)",
+            "k_t (N/m)",
+            &curves,
+        )?;
+    }
+    present(&area, &path)?;
+    out.push((
+        file,
+        "SDOF tangent stiffness k + 3 alpha u^2 against time (seed Fig. 7)".into(),
+    ));
+
+    let file = "sdof_phase.svg".to_string();
+    let path = dir.join(&file);
+    let area = svg_area(&path, (1350, 450));
+    for (f, sub) in area.split_evenly((1, 3)).iter().enumerate() {
+        let mut curves = Vec::new();
+        for (i, ((_, alpha), (_, nm, rf))) in alphas.iter().zip(&runs[f]).enumerate() {
+            curves.push(curve(
+                format!("alpha = {alpha}: reference"),
+                PALETTE[i],
+                false,
+                series(rf, 0, false).into_iter(),
+                series(rf, 0, true).into_iter(),
+            ));
+            curves.push(curve(
+                format!("alpha = {alpha}: Newmark LA"),
+                PALETTE[i],
+                true,
+                series(nm, 0, false).into_iter(),
+                series(nm, 0, true).into_iter(),
+            ));
+        }
+        panel(
+            sub,
+            &format!("Phase portrait under {}", forces[f].1),
+            "u (m)",
+            "v (m/s)",
+            &curves,
+        )?;
+    }
+    present(&area, &path)?;
+    out.push((
+        file,
+        "SDOF phase portraits of the three cubic coefficients (seed Figs. 8-9)".into(),
+    ));
+
+    // Figs. 13-15: the impact pair.
+    let mut ip = Vec::new();
+    for name in ["ip_b0", "ip_b1mm"] {
+        let model = load(root, name)?;
+        let system = Drivetrain::new(&model).map_err(|i| format!("{i:?}"))?;
+        let (nm, _, _) = study::newmark(&model, Scheme::LinearAcceleration, IP_DT)?;
+        let rf = study::reference(&model, IP_REF_DT)?.history;
+        ip.push((name, system, nm, rf));
+    }
+    for (name, system, nm, rf) in &ip {
+        let file = format!("{name}_history.svg");
+        let path = dir.join(&file);
+        let area = svg_area(&path, (900, 1300));
+        let subs = area.split_evenly((5, 1));
+        let mesh = |h: &History, f: &dyn Fn(drivetrain::MeshReading) -> f64| -> Vec<f64> {
+            (0..h.len())
+                .map(|k| {
+                    let s = h.state(k);
+                    f(system.mesh(0, s.u, s.v))
+                })
+                .collect()
+        };
+        let dofs = system.dof_names();
+        type Getter<'g> = Box<dyn Fn(&History, usize) -> Vec<f64> + 'g>;
+        let rows: [(&str, &str, Getter); 3] = [
+            (
+                "angle",
+                "u (rad)",
+                Box::new(|h: &History, i| series(h, i, false)),
+            ),
+            (
+                "angular velocity",
+                "v (rad/s)",
+                Box::new(|h: &History, i| series(h, i, true)),
+            ),
+            (
+                "angular acceleration",
+                "a (rad/s^2)",
+                Box::new(|h: &History, i| accel(h, i)),
+            ),
+        ];
+        for (sub, (what, unit, get)) in subs.iter().zip(rows.iter()) {
+            let mut curves = Vec::new();
+            for (i, dof) in dofs.iter().enumerate() {
+                curves.push(curve(
+                    format!("{dof}: reference"),
+                    PALETTE[i],
+                    false,
+                    rf.t.iter().copied(),
+                    get(rf, i).into_iter(),
+                ));
+                curves.push(curve(
+                    format!("{dof}: Newmark LA, dt = {IP_DT} s"),
+                    PALETTE[i],
+                    true,
+                    nm.t.iter().copied(),
+                    get(nm, i).into_iter(),
+                ));
+            }
+            panel(sub, &format!("{name}: {what}"), "t (s)", unit, &curves)?;
+        }
+        let delta = |h: &History| mesh(h, &|r| r.delta);
+        let contact = |h: &History| mesh(h, &|r| f64::from(r.contact.as_i8()));
+        panel(
+            &subs[3],
+            &format!("{name}: mesh deflection"),
+            "t (s)",
+            "delta (m)",
+            &[
+                curve(
+                    "reference".into(),
+                    PALETTE[0],
+                    false,
+                    rf.t.iter().copied(),
+                    delta(rf).into_iter(),
+                ),
+                curve(
+                    format!("Newmark LA, dt = {IP_DT} s"),
+                    PALETTE[1],
+                    true,
+                    nm.t.iter().copied(),
+                    delta(nm).into_iter(),
+                ),
+            ],
+        )?;
+        panel(
+            &subs[4],
+            &format!("{name}: contact state"),
+            "t (s)",
+            "contact (-1, 0, +1)",
+            &[
+                curve(
+                    "reference".into(),
+                    PALETTE[0],
+                    false,
+                    rf.t.iter().copied(),
+                    contact(rf).into_iter(),
+                ),
+                curve(
+                    format!("Newmark LA, dt = {IP_DT} s"),
+                    PALETTE[1],
+                    true,
+                    nm.t.iter().copied(),
+                    contact(nm).into_iter(),
+                ),
+            ],
+        )?;
+        present(&area, &path)?;
+        let b = if *name == "ip_b0" {
+            "no backlash"
+        } else {
+            "1 mm backlash"
+        };
+        out.push((file, format!("Impact pair, {b}: angles, velocities, accelerations, mesh deflection, contact state (seed Figs. 13-14)")));
+    }
+
+    let file = "ip_phase.svg".to_string();
+    let path = dir.join(&file);
+    let area = svg_area(&path, (1100, 850));
+    for (k, sub) in area.split_evenly((2, 2)).iter().enumerate() {
+        let (name, system, nm, rf) = &ip[k / 2];
+        let i = k % 2;
+        let dof = &system.dof_names()[i];
+        panel(
+            sub,
+            &format!("{name}: {dof}"),
+            "u (rad)",
+            "v (rad/s)",
+            &[
+                curve(
+                    "reference".into(),
+                    PALETTE[0],
+                    false,
+                    series(rf, i, false).into_iter(),
+                    series(rf, i, true).into_iter(),
+                ),
+                curve(
+                    format!("Newmark LA, dt = {IP_DT} s"),
+                    PALETTE[1],
+                    true,
+                    series(nm, i, false).into_iter(),
+                    series(nm, i, true).into_iter(),
+                ),
+            ],
+        )?;
+    }
+    present(&area, &path)?;
+    out.push((
+        file,
+        "Impact pair phase portraits, backlash 0 and 1 mm (seed Fig. 15)".into(),
+    ));
+
+    // Error against step.
+    let file = "convergence.svg".to_string();
+    let path = dir.join(&file);
+    let area = svg_area(&path, (1300, 520));
+    let halves = area.split_evenly((1, 2));
+    for (sub, (family, title)) in halves
+        .iter()
+        .zip([("sdof", "SDOF cases"), ("ip", "Impact pair")])
+    {
+        let mut curves = Vec::new();
+        for (color, c) in results
+            .iter()
+            .filter(|c| c.name.starts_with(family))
+            .enumerate()
+        {
+            let pts: Vec<(f64, f64)> = c
+                .runs
+                .iter()
+                .filter(|r| r.scheme == Scheme::AverageAcceleration.name())
+                .filter_map(|r| r.u_error().map(|(e, _)| (r.dt, e)))
+                .collect();
+            let palette: [RGBColor; 9] = [
+                PALETTE[0],
+                PALETTE[1],
+                PALETTE[2],
+                PALETTE[3],
+                RGBColor(200, 140, 0),
+                RGBColor(0, 160, 170),
+                RGBColor(90, 90, 90),
+                RGBColor(170, 0, 120),
+                RGBColor(100, 160, 0),
+            ];
+            curves.push(Curve {
+                label: c.name.clone(),
+                color: palette[color % palette.len()],
+                dashed: false,
+                points: pts,
+            });
+        }
+        loglog(
+            sub,
+            &format!("{title}: largest u error, average acceleration"),
+            "max |u - u_ref| (m or rad)",
+            &curves,
+        )?;
+    }
+    present(&area, &path)?;
+    out.push((
+        file,
+        "Largest displacement error against the step, average acceleration".into(),
+    ));
+    Ok(out)
+}

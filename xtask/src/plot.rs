@@ -1,0 +1,228 @@
+//! SVG line charts: panels of curves with labelled, unit-bearing axes.
+
+use plotters::coord::Shift;
+use plotters::prelude::*;
+
+/// The colours of successive curves.
+pub const PALETTE: [RGBColor; 4] = [
+    RGBColor(0, 90, 181),
+    RGBColor(220, 50, 32),
+    RGBColor(0, 140, 70),
+    RGBColor(120, 60, 160),
+];
+
+/// One curve of a panel.
+pub struct Curve {
+    /// Legend text.
+    pub label: String,
+    /// Colour.
+    pub color: RGBColor,
+    /// Dashed (Newmark) or solid (reference).
+    pub dashed: bool,
+    /// The points, in data units.
+    pub points: Vec<(f64, f64)>,
+}
+
+/// At most `2 buckets` points that keep each bucket's lowest and highest value, so that spikes
+/// (impacts) survive the thinning.
+pub fn thin(points: &[(f64, f64)], buckets: usize) -> Vec<(f64, f64)> {
+    if points.len() <= 2 * buckets {
+        return points.to_vec();
+    }
+    let per = points.len().div_ceil(buckets);
+    let mut out = Vec::with_capacity(2 * buckets + 1);
+    for chunk in points.chunks(per) {
+        let lo = chunk.iter().min_by(|a, b| a.1.total_cmp(&b.1)).copied();
+        let hi = chunk.iter().max_by(|a, b| a.1.total_cmp(&b.1)).copied();
+        if let (Some(lo), Some(hi)) = (lo, hi) {
+            if lo.0 <= hi.0 {
+                out.extend([lo, hi]);
+            } else {
+                out.extend([hi, lo]);
+            }
+        }
+    }
+    if let Some(&last) = points.last() {
+        out.push(last);
+    }
+    out
+}
+
+/// A tick label readable at the axis' scale: plain decimals for ranges from 1e-2 to 1e4,
+/// scientific otherwise, and 0 for a tick that is 0 to round-off.
+fn tick(value: f64, lo: f64, hi: f64) -> String {
+    let span = (hi - lo).abs().max(f64::MIN_POSITIVE);
+    if value.abs() < 1e-9 * span {
+        return "0".into();
+    }
+    let magnitude = lo.abs().max(hi.abs());
+    if (1e-2..1e4).contains(&magnitude) {
+        // Enough decimals to tell ticks a tenth of the span apart.
+        let decimals = (-(span / 10.0).log10()).ceil().max(0.0) as usize;
+        format!("{value:.decimals$}")
+    } else {
+        format!("{value:.2e}")
+    }
+}
+
+/// The colour of a Newmark curve: its reference's, darker.
+fn darker(c: RGBColor) -> RGBColor {
+    let f = |x: u8| (f64::from(x) * 0.55) as u8;
+    RGBColor(f(c.0), f(c.1), f(c.2))
+}
+
+fn bounds(curves: &[Curve], axis: impl Fn(&(f64, f64)) -> f64) -> (f64, f64) {
+    let (lo, hi) = curves
+        .iter()
+        .flat_map(|c| c.points.iter().map(&axis))
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), x| {
+            (lo.min(x), hi.max(x))
+        });
+    if !lo.is_finite() {
+        return (0.0, 1.0);
+    }
+    let pad = if hi > lo {
+        0.05 * (hi - lo)
+    } else {
+        0.5 * lo.abs().max(1e-12)
+    };
+    (lo - pad, hi + pad)
+}
+
+/// Draws one panel with a title, axis descriptions (with units) and a legend.
+pub fn panel<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    title: &str,
+    x_desc: &str,
+    y_desc: &str,
+    curves: &[Curve],
+) -> Result<(), String> {
+    let err = |e: DrawingAreaErrorKind<DB::ErrorType>| format!("{title}: {e}");
+    let (x0, x1) = bounds(curves, |p| p.0);
+    let (y0, y1) = bounds(curves, |p| p.1);
+    let mut chart = ChartBuilder::on(area)
+        .caption(title, ("sans-serif", 16))
+        .margin(8)
+        .x_label_area_size(36)
+        .y_label_area_size(70)
+        .build_cartesian_2d(x0..x1, y0..y1)
+        .map_err(err)?;
+    chart
+        .configure_mesh()
+        .x_desc(x_desc)
+        .y_desc(y_desc)
+        .x_labels(8)
+        .y_labels(6)
+        .x_label_formatter(&|x| tick(*x, x0, x1))
+        .y_label_formatter(&|y| tick(*y, y0, y1))
+        .light_line_style(WHITE.mix(0.0))
+        .draw()
+        .map_err(err)?;
+    for c in curves {
+        let color = if c.dashed { darker(c.color) } else { c.color };
+        let style = ShapeStyle::from(&color).stroke_width(if c.dashed { 2 } else { 1 });
+        let legend = move |(x, y): (i32, i32)| PathElement::new(vec![(x, y), (x + 16, y)], color);
+        if c.dashed {
+            chart
+                .draw_series(DashedLineSeries::new(c.points.iter().copied(), 6, 4, style))
+                .map_err(err)?
+                .label(c.label.clone())
+                .legend(legend);
+        } else {
+            chart
+                .draw_series(LineSeries::new(c.points.iter().copied(), style))
+                .map_err(err)?
+                .label(c.label.clone())
+                .legend(legend);
+        }
+    }
+    chart
+        .configure_series_labels()
+        .position(SeriesLabelPosition::UpperRight)
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK.mix(0.4))
+        .label_font(("sans-serif", 11))
+        .draw()
+        .map_err(err)?;
+    Ok(())
+}
+
+/// A log-log panel of error against step, one marked line per curve, with a dt^2 guide.
+pub fn loglog<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    title: &str,
+    y_desc: &str,
+    curves: &[Curve],
+) -> Result<(), String> {
+    let err = |e: DrawingAreaErrorKind<DB::ErrorType>| format!("{title}: {e}");
+    let positive = |c: &Curve| {
+        c.points
+            .iter()
+            .copied()
+            .filter(|p| p.0 > 0.0 && p.1 > 0.0)
+            .collect::<Vec<_>>()
+    };
+    let all: Vec<(f64, f64)> = curves.iter().flat_map(positive).collect();
+    let (mut x0, mut x1, mut y0, mut y1) = (f64::INFINITY, 0.0f64, f64::INFINITY, 0.0f64);
+    for (x, y) in &all {
+        x0 = x0.min(*x);
+        x1 = x1.max(*x);
+        y0 = y0.min(*y);
+        y1 = y1.max(*y);
+    }
+    if all.is_empty() {
+        return Ok(());
+    }
+    let mut chart = ChartBuilder::on(area)
+        .caption(title, ("sans-serif", 16))
+        .margin(8)
+        .x_label_area_size(36)
+        .y_label_area_size(70)
+        .build_cartesian_2d(
+            (x0 / 2.0..x1 * 2.0).log_scale(),
+            (y0 / 10.0..y1 * 10.0).log_scale(),
+        )
+        .map_err(err)?;
+    chart
+        .configure_mesh()
+        .x_desc("dt (s)")
+        .y_desc(y_desc)
+        .x_label_formatter(&|x| format!("{x:.0e}"))
+        .y_label_formatter(&|y| format!("{y:.0e}"))
+        .draw()
+        .map_err(err)?;
+    for c in curves {
+        let pts = positive(c);
+        let color = c.color;
+        let style = ShapeStyle::from(&color).stroke_width(1);
+        chart
+            .draw_series(LineSeries::new(pts.iter().copied(), style))
+            .map_err(err)?
+            .label(c.label.clone())
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 16, y)], color));
+        chart
+            .draw_series(pts.iter().map(|&p| Circle::new(p, 3, color.filled())))
+            .map_err(err)?;
+    }
+    // The slope-2 guide through the smallest error at the largest step.
+    let guide = [(x1, y0 * 10.0), (x1 / 100.0, y0 * 10.0 / 1e4)];
+    chart
+        .draw_series(DashedLineSeries::new(
+            guide,
+            4,
+            4,
+            ShapeStyle::from(&BLACK).stroke_width(1),
+        ))
+        .map_err(err)?
+        .label("slope 2")
+        .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 16, y)], BLACK));
+    chart
+        .configure_series_labels()
+        .position(SeriesLabelPosition::LowerRight)
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK.mix(0.4))
+        .label_font(("sans-serif", 11))
+        .draw()
+        .map_err(err)?;
+    Ok(())
+}

@@ -1,0 +1,576 @@
+//! The convergence study: every case, scheme and step against the independent reference.
+
+use std::path::Path;
+
+use drivetrain::{Drivetrain, MeshMonitor, Model, Scheme};
+use integrator::{History, Residual, Stats, TimeGrid};
+use metrics::{ContactEvents, max_abs};
+use reference::closed_form::Oscillator;
+use reference::{Options, Solution};
+use serde::Serialize;
+
+/// The two schemes of the study: the seed's, then clunk's default.
+pub const SCHEMES: [Scheme; 2] = [Scheme::LinearAcceleration, Scheme::AverageAcceleration];
+
+/// Reference tolerances: local error 1e-12 relative, 1e-14 absolute, steps of at most 0.1 ms so
+/// that no contact episode of the impact pair (>= 10 ms) can be stepped over.
+pub const REFERENCE: Options = Options {
+    rtol: 1e-12,
+    atol: 1e-14,
+    h_max: 1e-4,
+    max_steps: 100_000_000,
+};
+
+/// Errors below this fraction of the series' scale are round-off: no order is read from them.
+pub const ROUND_OFF: f64 = 1e-11;
+
+/// MPE leaves out samples where `|ref| < MPE_FLOOR max |ref|`.
+pub const MPE_FLOOR: f64 = 1e-3;
+
+/// One model of the study and the steps to run it at.
+#[derive(Clone, Debug)]
+pub struct CasePlan {
+    /// Fixture name.
+    pub name: String,
+    /// The model (its own `solver.dt` and `scheme` are replaced per run).
+    pub model: Model,
+    /// Steps, coarse to fine (s).
+    pub dts: Vec<f64>,
+}
+
+/// The study's cases: the 12 fixtures at the steps.
+pub fn full_plan(root: &Path) -> Result<Vec<CasePlan>, String> {
+    let mut plan = Vec::new();
+    for force in ["force1", "force2", "force3"] {
+        for alpha in ["neg", "lin", "pos"] {
+            plan.push(format!("sdof_{force}_{alpha}"));
+        }
+    }
+    plan.extend(["ip_b0", "ip_b1mm", "ip_tip"].map(String::from));
+    plan.into_iter()
+        .map(|name| {
+            let path = root.join("fixtures").join(format!("{name}.json"));
+            let model = Model::from_path(&path).map_err(|e| e.to_string())?;
+            let dts = if name.starts_with("sdof") {
+                vec![0.1, 0.01, 0.001, 0.0001]
+            } else {
+                vec![0.01, 0.001, 0.0001, 0.00001]
+            };
+            Ok(CasePlan { name, model, dts })
+        })
+        .collect()
+}
+
+/// Errors of one series against its reference.
+#[derive(Clone, Debug, Serialize)]
+pub struct SeriesErrors {
+    /// Column name, e.g. `gear_in.u` or `mesh.delta`.
+    pub name: String,
+    /// Mean absolute error (series unit).
+    pub mae: f64,
+    /// Mean percentage error (%), over samples with |ref| >= MPE_FLOOR max|ref|.
+    pub mpe: Option<f64>,
+    /// Samples MPE left out.
+    pub mpe_skipped: usize,
+    /// Root-mean-square error (series unit).
+    pub rmse: f64,
+    /// Largest absolute error (series unit).
+    pub max: f64,
+    /// RMSE over the reference's range (-).
+    pub nrmse: Option<f64>,
+    /// Largest |ref| (series unit), the scale of the errors.
+    pub scale: f64,
+}
+
+impl SeriesErrors {
+    fn new(name: String, reference: &[f64], simulated: &[f64]) -> Result<Self, String> {
+        let e = |r: Result<f64, metrics::MetricsError>| r.map_err(|e| format!("{name}: {e}"));
+        let scale = reference.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+        let mpe =
+            metrics::mpe(reference, simulated, MPE_FLOOR * scale).map_err(|e| e.to_string())?;
+        Ok(Self {
+            mae: e(metrics::mae(reference, simulated))?,
+            mpe: mpe.percent,
+            mpe_skipped: mpe.skipped,
+            rmse: e(metrics::rmse(reference, simulated))?,
+            max: e(max_abs(reference, simulated))?,
+            nrmse: metrics::nrmse(reference, simulated).map_err(|e| e.to_string())?,
+            scale,
+            name,
+        })
+    }
+
+    /// Whether the error is above round-off.
+    pub fn resolved(&self) -> bool {
+        self.max > ROUND_OFF * self.scale
+    }
+}
+
+/// Contact timing of one mesh against the reference.
+#[derive(Clone, Debug, Serialize)]
+pub struct MeshEvents {
+    /// Mesh name.
+    pub name: String,
+    /// First grid point in contact (s).
+    pub first_contact: Option<f64>,
+    /// The reference's first contact (s): the located crossing for a mesh with a clearance.
+    pub first_contact_reference: Option<f64>,
+    /// Newmark's first contact less the reference's (s).
+    pub first_contact_error: Option<f64>,
+    /// Impacts Newmark saw on its grid.
+    pub impacts: u64,
+    /// Entries into contact of the reference (located crossings, or grid states without a
+    /// clearance).
+    pub impacts_reference: u64,
+}
+
+/// One Newmark run against the reference.
+#[derive(Clone, Debug, Serialize)]
+pub struct RunResult {
+    /// `linear_acceleration` or `average_acceleration`.
+    pub scheme: &'static str,
+    /// Step (s).
+    pub dt: f64,
+    /// Grid steps.
+    pub steps: u64,
+    /// Newton iterations over the run.
+    pub newton_iterations: u64,
+    /// Steps that failed and were retried as two halves.
+    pub retries: u64,
+    /// Why Newmark failed, if it did; the metrics are then absent.
+    pub failure: Option<String>,
+    /// u of each DOF.
+    pub u: Vec<SeriesErrors>,
+    /// delta of each mesh.
+    pub delta: Vec<SeriesErrors>,
+    /// Contact events of each mesh.
+    pub events: Vec<MeshEvents>,
+}
+
+impl RunResult {
+    /// The largest u error over the DOFs, relative to the largest |u| of the reference.
+    pub fn u_error(&self) -> Option<(f64, bool)> {
+        let max = self
+            .u
+            .iter()
+            .map(|s| s.max)
+            .fold(None, |m: Option<f64>, x| Some(m.map_or(x, |m| m.max(x))))?;
+        Some((max, self.u.iter().any(SeriesErrors::resolved)))
+    }
+
+    /// The largest delta error over the meshes.
+    pub fn delta_error(&self) -> Option<(f64, bool)> {
+        let max = self
+            .delta
+            .iter()
+            .map(|s| s.max)
+            .fold(None, |m: Option<f64>, x| Some(m.map_or(x, |m| m.max(x))))?;
+        Some((max, self.delta.iter().any(SeriesErrors::resolved)))
+    }
+}
+
+/// The observed order between two consecutive steps, `ln(e1/e2) / ln(dt1/dt2)`.
+#[derive(Clone, Debug, Serialize)]
+pub struct Order {
+    /// Scheme.
+    pub scheme: &'static str,
+    /// Coarser step (s).
+    pub dt_coarse: f64,
+    /// Finer step (s).
+    pub dt_fine: f64,
+    /// From the largest u error; `None` where the finer error is round-off.
+    pub u: Option<f64>,
+    /// From the largest delta error (meshes only).
+    pub delta: Option<f64>,
+}
+
+/// The reference itself against a closed form, where there is one.
+#[derive(Clone, Debug, Serialize)]
+pub struct ReferenceCheck {
+    /// What was compared.
+    pub what: String,
+    /// The largest difference relative to the scale (-), or the absolute time error (s).
+    pub difference: f64,
+}
+
+/// Everything the study found for one case.
+#[derive(Clone, Debug, Serialize)]
+pub struct CaseResult {
+    /// Fixture name.
+    pub name: String,
+    /// Whether the force law or the load has kinks (backlash, steps).
+    pub kinked: bool,
+    /// Every run, by scheme then step.
+    pub runs: Vec<RunResult>,
+    /// Observed orders, by scheme, between consecutive steps.
+    pub orders: Vec<Order>,
+    /// Reference checks against closed forms.
+    pub reference_checks: Vec<ReferenceCheck>,
+    /// Reference work at the finest step: accepted steps, rejected steps.
+    pub reference_steps: (u64, u64),
+}
+
+/// A Newmark run: its history on the grid and its mesh events.
+pub fn newmark(
+    model: &Model,
+    scheme: Scheme,
+    dt: f64,
+) -> Result<(History, MeshMonitor, Stats), String> {
+    let mut model = model.clone();
+    model.solver.dt = dt;
+    model.solver.scheme = scheme;
+    let system = Drivetrain::new(&model).map_err(|i| format!("{i:?}"))?;
+    let grid = TimeGrid::new(0.0, model.solver.t_end, dt).map_err(|e| e.to_string())?;
+    let mut stepper = system.stepper(&model).map_err(|e| e.to_string())?;
+    let (mut history, mut monitor) = (History::new(), MeshMonitor::new());
+    stepper
+        .run(&grid, (&mut history, &mut monitor))
+        .map_err(|e| e.to_string())?;
+    Ok((history, monitor, stepper.stats()))
+}
+
+/// The grid of a model at step `dt`, as Newmark steps it.
+pub fn grid_times(model: &Model, dt: f64) -> Result<Vec<f64>, String> {
+    let grid = TimeGrid::new(0.0, model.solver.t_end, dt).map_err(|e| e.to_string())?;
+    Ok((0..=grid.steps()).map(|k| grid.time(k)).collect())
+}
+
+/// The reference on the grid of step `dt`.
+pub fn reference(model: &Model, dt: f64) -> Result<Solution, String> {
+    let system = Drivetrain::new(model).map_err(|i| format!("{i:?}"))?;
+    let (u0, v0) = model.initial_state();
+    reference::solve(&system, 0.0, &u0, &v0, &grid_times(model, dt)?, &REFERENCE)
+        .map_err(|e| format!("reference: {e}"))
+}
+
+/// A column of a history: DOF `i`'s displacements.
+fn column(h: &History, i: usize) -> Vec<f64> {
+    h.displacement(i).collect()
+}
+
+/// Mesh `m`'s delta along a history.
+fn deltas(system: &Drivetrain, h: &History, m: usize) -> Vec<f64> {
+    (0..h.len())
+        .map(|k| {
+            let s = h.state(k);
+            system.mesh(m, s.u, s.v).delta
+        })
+        .collect()
+}
+
+/// The reference's contact events of mesh `m`: first entry into contact and number of entries.
+fn reference_events(system: &Drivetrain, sol: &Solution, m: usize) -> (Option<f64>, u64) {
+    if system.event_count() == 0
+        || !(0..system.event_count()).any(|e| system.event_owner(e).is_some_and(|(o, _)| o == m))
+    {
+        let states: Vec<i8> = (0..sol.history.len())
+            .map(|k| {
+                let s = sol.history.state(k);
+                system.mesh(m, s.u, s.v).contact.as_i8()
+            })
+            .collect();
+        let ev = ContactEvents::from_series(&sol.history.t, &states);
+        return (ev.first_contact, ev.impacts as u64);
+    }
+    let entries: Vec<f64> = sol
+        .crossings
+        .iter()
+        .filter(|c| c.rising && system.event_owner(c.event).is_some_and(|(o, _)| o == m))
+        .map(|c| c.t)
+        .collect();
+    (entries.first().copied(), entries.len() as u64)
+}
+
+/// A Newmark run's errors against the reference.
+struct Comparison {
+    u: Vec<SeriesErrors>,
+    delta: Vec<SeriesErrors>,
+    events: Vec<MeshEvents>,
+}
+
+/// Compares a Newmark run with the reference on the same grid.
+fn compare(
+    system: &Drivetrain,
+    nm: &History,
+    monitor: &MeshMonitor,
+    sol: &Solution,
+) -> Result<Comparison, String> {
+    let r = &sol.history;
+    if r.len() != nm.len() || r.t.iter().zip(&nm.t).any(|(a, b)| a != b) {
+        return Err("reference and Newmark grids differ".into());
+    }
+    let mut u = Vec::new();
+    for (i, name) in system.dof_names().iter().enumerate() {
+        u.push(SeriesErrors::new(
+            format!("{name}.u"),
+            &column(r, i),
+            &column(nm, i),
+        )?);
+    }
+    let mut delta = Vec::new();
+    let mut events = Vec::new();
+    for (m, name) in system.mesh_names().iter().enumerate() {
+        delta.push(SeriesErrors::new(
+            format!("{name}.delta"),
+            &deltas(system, r, m),
+            &deltas(system, nm, m),
+        )?);
+        let summary = &monitor.summaries()[m];
+        let (first_ref, impacts_ref) = reference_events(system, sol, m);
+        events.push(MeshEvents {
+            name: name.clone(),
+            first_contact: summary.first_contact_time,
+            first_contact_reference: first_ref,
+            first_contact_error: summary
+                .first_contact_time
+                .zip(first_ref)
+                .map(|(a, b)| a - b),
+            impacts: summary.impacts,
+            impacts_reference: impacts_ref,
+        });
+    }
+    Ok(Comparison { u, delta, events })
+}
+
+fn order(coarse: Option<(f64, bool)>, fine: Option<(f64, bool)>, ratio: f64) -> Option<f64> {
+    let ((e1, _), (e2, resolved)) = (coarse?, fine?);
+    (resolved && e2 > 0.0).then(|| (e1 / e2).ln() / ratio.ln())
+}
+
+/// Whether a model has kinks: a mesh with a clearance or a `steps` load.
+pub fn kinked(model: &Model) -> bool {
+    model
+        .meshes
+        .iter()
+        .any(|m| m.backlash > 0.0 && m.alpha < 1.0)
+        || model
+            .loads
+            .iter()
+            .any(|l| matches!(l.signal, drivetrain::Signal::Steps { .. }))
+}
+
+/// The closed form of a linear SDOF fixture, if it is one.
+fn closed_form(model: &Model) -> Option<impl Fn(f64) -> f64> {
+    let [dof] = model.dofs.as_slice() else {
+        return None;
+    };
+    let [spring] = model.springs.as_slice() else {
+        return None;
+    };
+    let [load] = model.loads.as_slice() else {
+        return None;
+    };
+    if spring.cubic != 0.0
+        || !model.meshes.is_empty()
+        || !model.initial.iter().all(|i| i.u == 0.0 && i.v == 0.0)
+    {
+        return None;
+    }
+    let osc = Oscillator {
+        m: dof.inertia,
+        c: spring.damping,
+        k: spring.stiffness,
+    };
+    let signal = load.signal.clone();
+    Some(move |t: f64| match &signal {
+        drivetrain::Signal::Constant { value } => value * osc.unit_step(t),
+        drivetrain::Signal::Harmonic {
+            amplitude,
+            omega,
+            phase,
+            offset,
+        } if *phase == 0.0 && *offset == 0.0 => osc.harmonic(*amplitude, *omega, t),
+        drivetrain::Signal::Steps { times, values } => osc.steps(times, values, t),
+        _ => f64::NAN,
+    })
+}
+
+/// Runs one case: the reference at each step, both schemes at each step, their comparison.
+/// `tick` is called after each Newmark run.
+pub fn run_case(plan: &CasePlan, mut tick: impl FnMut()) -> Result<CaseResult, String> {
+    let system = Drivetrain::new(&plan.model).map_err(|i| format!("{i:?}"))?;
+    let mut runs: Vec<Vec<RunResult>> = vec![Vec::new(); SCHEMES.len()];
+    let mut reference_checks = Vec::new();
+    let mut reference_steps = (0, 0);
+    for (k, &dt) in plan.dts.iter().enumerate() {
+        let sol = reference(&plan.model, dt)?;
+        if k + 1 == plan.dts.len() {
+            reference_steps = (sol.steps, sol.rejected);
+            if let Some(exact) = closed_form(&plan.model) {
+                let r = &sol.history;
+                let scale = r.t.iter().map(|&t| exact(t).abs()).fold(0.0, f64::max);
+                let diff =
+                    r.t.iter()
+                        .zip(r.displacement(0))
+                        .map(|(&t, u)| (u - exact(t)).abs())
+                        .fold(0.0, f64::max);
+                reference_checks.push(ReferenceCheck {
+                    what: format!("max |u_ref - u_exact| / max |u_exact| on the dt = {dt} grid"),
+                    difference: diff / scale,
+                });
+            }
+            // The reference against itself at a 100 times looser tolerance: an upper estimate of
+            // its own error.
+            let loose = Options {
+                rtol: 100.0 * REFERENCE.rtol,
+                atol: 100.0 * REFERENCE.atol,
+                ..REFERENCE
+            };
+            let (u0, v0) = plan.model.initial_state();
+            let other = reference::solve(&system, 0.0, &u0, &v0, &sol.history.t, &loose)
+                .map_err(|e| format!("reference: {e}"))?;
+            let scale = sol.history.u.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+            let diff = max_abs(&sol.history.u, &other.history.u).map_err(|e| e.to_string())?;
+            reference_checks.push(ReferenceCheck {
+                what: format!(
+                    "max |u_ref - u_ref(100 x tolerance)| / max |u_ref| on the dt = {dt} grid"
+                ),
+                difference: diff / scale,
+            });
+            if plan.name == "ip_b1mm" {
+                let (first, _) = reference_events(&system, &sol, 0);
+                if let Some(t) = first {
+                    reference_checks.push(ReferenceCheck {
+                        what: "first contact t_ref - sqrt(2 I1 b / (R1 T)) (s)".into(),
+                        difference: t - 1.0 / 3.0,
+                    });
+                }
+            }
+        }
+        for (s, &scheme) in SCHEMES.iter().enumerate() {
+            let result = match newmark(&plan.model, scheme, dt) {
+                Ok((history, monitor, stats)) => {
+                    let Comparison { u, delta, events } =
+                        compare(&system, &history, &monitor, &sol)?;
+                    RunResult {
+                        scheme: scheme.name(),
+                        dt,
+                        steps: (history.len() - 1) as u64,
+                        newton_iterations: stats.iterations,
+                        retries: stats.retries,
+                        failure: None,
+                        u,
+                        delta,
+                        events,
+                    }
+                }
+                Err(failure) => RunResult {
+                    scheme: scheme.name(),
+                    dt,
+                    steps: 0,
+                    newton_iterations: 0,
+                    retries: 0,
+                    failure: Some(failure),
+                    u: Vec::new(),
+                    delta: Vec::new(),
+                    events: Vec::new(),
+                },
+            };
+            runs[s].push(result);
+            tick();
+        }
+    }
+    let mut orders = Vec::new();
+    for (s, scheme_runs) in runs.iter().enumerate() {
+        for w in scheme_runs.windows(2) {
+            let ratio = w[0].dt / w[1].dt;
+            orders.push(Order {
+                scheme: SCHEMES[s].name(),
+                dt_coarse: w[0].dt,
+                dt_fine: w[1].dt,
+                u: order(w[0].u_error(), w[1].u_error(), ratio),
+                delta: order(w[0].delta_error(), w[1].delta_error(), ratio),
+            });
+        }
+    }
+    Ok(CaseResult {
+        name: plan.name.clone(),
+        kinked: kinked(&plan.model),
+        runs: runs.into_iter().flatten().collect(),
+        orders,
+        reference_checks,
+        reference_steps,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn reduced(root: &Path, name: &str, t_end: f64, dts: &[f64]) -> CasePlan {
+        let mut model =
+            Model::from_path(&root.join("fixtures").join(format!("{name}.json"))).unwrap();
+        model.solver.t_end = t_end;
+        CasePlan {
+            name: name.into(),
+            model,
+            dts: dts.to_vec(),
+        }
+    }
+
+    #[test]
+    fn the_smooth_cases_converge_at_second_order_through_the_study() {
+        // Newmark with gamma = 1/2 is second order (Geradin & Rixen sec. 7.3.3): halving dt
+        // divides the error by 4 once omega dt << 1 (here omega dt <= 0.09 for the SDOF,
+        // <= 0.2 for the impact pair's mesh mode), up to the O(dt) change of the leading term.
+        let root = crate::root();
+        let plans = [
+            reduced(&root, "sdof_force1_pos", 10.0, &[0.02, 0.01, 0.005]),
+            reduced(&root, "sdof_force2_neg", 10.0, &[0.02, 0.01, 0.005]),
+            reduced(&root, "sdof_force1_lin", 10.0, &[0.02, 0.01, 0.005]),
+            reduced(&root, "ip_b0", 0.5, &[1e-3, 5e-4, 2.5e-4]),
+        ];
+        for plan in &plans {
+            let result = run_case(plan, || {}).unwrap();
+            assert_eq!(result.runs.len(), 2 * plan.dts.len());
+            assert!(result.runs.iter().all(|r| r.failure.is_none()));
+            for o in &result.orders {
+                let p =
+                    o.u.unwrap_or_else(|| panic!("{}: no order measured", plan.name));
+                assert!(
+                    (p - 2.0).abs() <= 0.2,
+                    "{} {}: order {p} between {} and {}",
+                    plan.name,
+                    o.scheme,
+                    o.dt_coarse,
+                    o.dt_fine
+                );
+            }
+            // Errors fall monotonically with dt.
+            for scheme in SCHEMES {
+                let e: Vec<f64> = result
+                    .runs
+                    .iter()
+                    .filter(|r| r.scheme == scheme.name())
+                    .map(|r| r.u_error().unwrap().0)
+                    .collect();
+                assert!(e.windows(2).all(|w| w[1] < w[0]), "{}: {e:?}", plan.name);
+            }
+        }
+        // The linear case checks the reference against its closed form.
+        let lin = run_case(&plans[2], || {}).unwrap();
+        let check = lin
+            .reference_checks
+            .iter()
+            .find(|c| c.what.contains("u_exact"))
+            .unwrap();
+        assert!(check.difference <= 1e-9, "{check:?}");
+    }
+
+    #[test]
+    fn mesh_events_are_compared_with_the_located_crossings() {
+        // ip_b1mm to 0.5 s: one contact episode. Newmark's first grid point in contact follows
+        // the exact crossing at 1/3 s by less than a step; both see one impact.
+        let root = crate::root();
+        let plan = reduced(&root, "ip_b1mm", 0.5, &[1e-3]);
+        let result = run_case(&plan, || {}).unwrap();
+        for run in &result.runs {
+            let ev = &run.events[0];
+            let reference = ev.first_contact_reference.unwrap();
+            assert!((reference - 1.0 / 3.0).abs() < 1e-12);
+            let err = ev.first_contact_error.unwrap();
+            assert!((0.0..=run.dt).contains(&err), "first contact error {err}");
+            assert_eq!((ev.impacts, ev.impacts_reference), (1, 1));
+        }
+    }
+}
