@@ -94,7 +94,7 @@ pub fn write_all(
         let mut per_alpha = Vec::new();
         for (tag, _) in alphas {
             let model = load(root, &format!("sdof_{force}_{tag}"))?;
-            let (nm, _, _) = study::newmark(&model, Scheme::LinearAcceleration, SDOF_DT)?;
+            let (nm, _, _) = study::newmark(&model, Scheme::LinearAcceleration, true, SDOF_DT)?;
             let rf = study::reference(&model, SDOF_REF_DT)?.history;
             per_alpha.push((model.springs[0].cubic, nm, rf));
         }
@@ -218,7 +218,7 @@ pub fn write_all(
     for name in ["ip_b0", "ip_b1mm"] {
         let model = load(root, name)?;
         let system = Drivetrain::new(&model).map_err(|i| format!("{i:?}"))?;
-        let (nm, _, _) = study::newmark(&model, Scheme::LinearAcceleration, IP_DT)?;
+        let (nm, _, _) = study::newmark(&model, Scheme::LinearAcceleration, true, IP_DT)?;
         let rf = study::reference(&model, IP_REF_DT)?.history;
         ip.push((name, system, nm, rf));
     }
@@ -265,7 +265,7 @@ pub fn write_all(
                     get(rf, i).into_iter(),
                 ));
                 curves.push(curve(
-                    format!("{dof}: Newmark LA, dt = {IP_DT} s"),
+                    format!("{dof}: Newmark LA+ev, dt = {IP_DT} s"),
                     PALETTE[i],
                     true,
                     nm.t.iter().copied(),
@@ -290,7 +290,7 @@ pub fn write_all(
                     delta(rf).into_iter(),
                 ),
                 curve(
-                    format!("Newmark LA, dt = {IP_DT} s"),
+                    format!("Newmark LA+ev, dt = {IP_DT} s"),
                     PALETTE[1],
                     true,
                     nm.t.iter().copied(),
@@ -312,7 +312,7 @@ pub fn write_all(
                     contact(rf).into_iter(),
                 ),
                 curve(
-                    format!("Newmark LA, dt = {IP_DT} s"),
+                    format!("Newmark LA+ev, dt = {IP_DT} s"),
                     PALETTE[1],
                     true,
                     nm.t.iter().copied(),
@@ -350,7 +350,7 @@ pub fn write_all(
                     series(rf, i, true).into_iter(),
                 ),
                 curve(
-                    format!("Newmark LA, dt = {IP_DT} s"),
+                    format!("Newmark LA+ev, dt = {IP_DT} s"),
                     PALETTE[1],
                     true,
                     series(nm, i, false).into_iter(),
@@ -374,35 +374,42 @@ pub fn write_all(
         .iter()
         .zip([("sdof", "SDOF cases"), ("ip", "Impact pair")])
     {
+        let palette: [RGBColor; 9] = [
+            PALETTE[0],
+            PALETTE[1],
+            PALETTE[2],
+            PALETTE[3],
+            RGBColor(200, 140, 0),
+            RGBColor(0, 160, 170),
+            RGBColor(90, 90, 90),
+            RGBColor(170, 0, 120),
+            RGBColor(100, 160, 0),
+        ];
         let mut curves = Vec::new();
-        for (color, c) in results
-            .iter()
-            .filter(|c| c.name.starts_with(family))
-            .enumerate()
-        {
-            let pts: Vec<(f64, f64)> = c
-                .runs
-                .iter()
-                .filter(|r| r.scheme == Scheme::AverageAcceleration.name())
-                .filter_map(|r| r.u_error().map(|(e, _)| (r.dt, e)))
-                .collect();
-            let palette: [RGBColor; 9] = [
-                PALETTE[0],
-                PALETTE[1],
-                PALETTE[2],
-                PALETTE[3],
-                RGBColor(200, 140, 0),
-                RGBColor(0, 160, 170),
-                RGBColor(90, 90, 90),
-                RGBColor(170, 0, 120),
-                RGBColor(100, 160, 0),
-            ];
-            curves.push(Curve {
-                label: c.name.clone(),
-                color: palette[color % palette.len()],
-                dashed: false,
-                points: pts,
-            });
+        for c in results.iter().filter(|c| c.name.starts_with(family)) {
+            for located in [false, true] {
+                let pts: Vec<(f64, f64)> = c
+                    .runs
+                    .iter()
+                    .filter(|r| {
+                        r.scheme == Scheme::AverageAcceleration.name() && r.located == located
+                    })
+                    .filter_map(|r| r.u_error().map(|(e, _)| (r.dt, e)))
+                    .collect();
+                if pts.is_empty() {
+                    continue;
+                }
+                curves.push(Curve {
+                    label: if located {
+                        format!("{}, events located", c.name)
+                    } else {
+                        c.name.clone()
+                    },
+                    color: palette[curves.len() % palette.len()],
+                    dashed: false,
+                    points: pts,
+                });
+            }
         }
         loglog(
             sub,

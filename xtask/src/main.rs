@@ -10,6 +10,7 @@ mod study;
 
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
+use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::Instant;
 
 use indicatif::{ProgressBar, ProgressStyle};
@@ -86,19 +87,49 @@ fn convergence() -> Result<(), String> {
     let plan = study::full_plan(&root)?;
     let total: usize = plan
         .iter()
-        .map(|c| c.dts.len() * study::SCHEMES.len())
+        .map(|c| c.dts.len() * study::variants(&c.model).len())
         .sum();
     let bar = ProgressBar::new(total as u64);
     bar.set_style(
         ProgressStyle::with_template("{elapsed_precise} [{bar:30}] {pos}/{len} runs {msg}")
             .unwrap_or_else(|_| ProgressStyle::default_bar()),
     );
-    let mut results = Vec::new();
-    for case in &plan {
-        bar.set_message(case.name.clone());
-        results.push(study::run_case(case, || bar.inc(1))?);
+    // The cases are independent: run them on every core, the costliest (the impact pair, last
+    // in the plan) first; the results keep the plan's order.
+    let next = AtomicUsize::new(0);
+    let workers = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let mut slots: Vec<Option<Result<study::CaseResult, String>>> =
+        (0..plan.len()).map(|_| None).collect();
+    let done: Vec<(usize, Result<study::CaseResult, String>)> = std::thread::scope(|scope| {
+        let handles: Vec<_> = (0..workers)
+            .map(|_| {
+                scope.spawn(|| {
+                    let mut mine = Vec::new();
+                    loop {
+                        let k = next.fetch_add(1, Ordering::Relaxed);
+                        if k >= plan.len() {
+                            return mine;
+                        }
+                        let i = plan.len() - 1 - k;
+                        mine.push((i, study::run_case(&plan[i], || bar.inc(1))));
+                    }
+                })
+            })
+            .collect();
+        handles
+            .into_iter()
+            .flat_map(|h| h.join().unwrap_or_default())
+            .collect()
+    });
+    for (i, r) in done {
+        slots[i] = Some(r);
     }
     bar.finish_and_clear();
+    let results = slots
+        .into_iter()
+        .enumerate()
+        .map(|(i, r)| r.unwrap_or_else(|| Err(format!("{}: not run", plan[i].name))))
+        .collect::<Result<Vec<_>, _>>()?;
     let json_path = root.join("target").join("convergence.json");
     std::fs::create_dir_all(root.join("target")).map_err(|e| e.to_string())?;
     let json = serde_json::to_string_pretty(&results).map_err(|e| e.to_string())?;

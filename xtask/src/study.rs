@@ -12,6 +12,26 @@ use serde::Serialize;
 /// The two schemes of the study: the seed's, then clunk's default.
 pub const SCHEMES: [Scheme; 2] = [Scheme::LinearAcceleration, Scheme::AverageAcceleration];
 
+/// The runs of each case and step: each scheme with contact switched at step ends (plain), then
+/// with contact transitions located inside the steps. Models without contact events run plain
+/// only, the two being the same there.
+pub const VARIANTS: [(Scheme, bool); 4] = [
+    (Scheme::LinearAcceleration, false),
+    (Scheme::AverageAcceleration, false),
+    (Scheme::LinearAcceleration, true),
+    (Scheme::AverageAcceleration, true),
+];
+
+/// The variants a model runs with.
+pub fn variants(model: &Model) -> &'static [(Scheme, bool)] {
+    let has_events = Drivetrain::new(model).is_ok_and(|d| d.event_count() > 0);
+    if has_events {
+        &VARIANTS
+    } else {
+        &VARIANTS[..2]
+    }
+}
+
 /// Reference tolerances: local error 1e-12 relative, 1e-14 absolute, steps of at most 0.1 ms so
 /// that no contact episode of the impact pair (>= 10 ms) can be stepped over.
 pub const REFERENCE: Options = Options {
@@ -54,7 +74,7 @@ pub fn full_plan(root: &Path) -> Result<Vec<CasePlan>, String> {
             let dts = if name.starts_with("sdof") {
                 vec![0.1, 0.01, 0.001, 0.0001]
             } else {
-                vec![0.01, 0.001, 0.0001, 0.00001]
+                vec![1e-2, 1e-3, 1e-4, 1e-5, 1e-6]
             };
             Ok(CasePlan { name, model, dts })
         })
@@ -129,6 +149,8 @@ pub struct MeshEvents {
 pub struct RunResult {
     /// `linear_acceleration` or `average_acceleration`.
     pub scheme: &'static str,
+    /// Whether contact transitions were located inside the steps.
+    pub located: bool,
     /// Step (s).
     pub dt: f64,
     /// Grid steps.
@@ -174,6 +196,8 @@ impl RunResult {
 pub struct Order {
     /// Scheme.
     pub scheme: &'static str,
+    /// Whether contact transitions were located.
+    pub located: bool,
     /// Coarser step (s).
     pub dt_coarse: f64,
     /// Finer step (s).
@@ -210,15 +234,17 @@ pub struct CaseResult {
     pub reference_steps: (u64, u64),
 }
 
-/// A Newmark run: its history on the grid and its mesh events.
+/// A Newmark run: its history on the grid (and at located events) and its mesh events.
 pub fn newmark(
     model: &Model,
     scheme: Scheme,
+    locate: bool,
     dt: f64,
 ) -> Result<(History, MeshMonitor, Stats), String> {
     let mut model = model.clone();
     model.solver.dt = dt;
     model.solver.scheme = scheme;
+    model.solver.locate_events = locate;
     let system = Drivetrain::new(&model).map_err(|i| format!("{i:?}"))?;
     let grid = TimeGrid::new(0.0, model.solver.t_end, dt).map_err(|e| e.to_string())?;
     let mut stepper = system.stepper(&model).map_err(|e| e.to_string())?;
@@ -389,7 +415,8 @@ fn closed_form(model: &Model) -> Option<impl Fn(f64) -> f64> {
 /// `tick` is called after each Newmark run.
 pub fn run_case(plan: &CasePlan, mut tick: impl FnMut()) -> Result<CaseResult, String> {
     let system = Drivetrain::new(&plan.model).map_err(|i| format!("{i:?}"))?;
-    let mut runs: Vec<Vec<RunResult>> = vec![Vec::new(); SCHEMES.len()];
+    let variants = variants(&plan.model);
+    let mut runs: Vec<Vec<RunResult>> = vec![Vec::new(); variants.len()];
     let mut reference_checks = Vec::new();
     let mut reference_steps = (0, 0);
     for (k, &dt) in plan.dts.iter().enumerate() {
@@ -437,13 +464,14 @@ pub fn run_case(plan: &CasePlan, mut tick: impl FnMut()) -> Result<CaseResult, S
                 }
             }
         }
-        for (s, &scheme) in SCHEMES.iter().enumerate() {
-            let result = match newmark(&plan.model, scheme, dt) {
+        for (s, &(scheme, located)) in variants.iter().enumerate() {
+            let result = match newmark(&plan.model, scheme, located, dt) {
                 Ok((history, monitor, stats)) => {
                     let Comparison { u, delta, events } =
                         compare(&system, &history, &monitor, &sol)?;
                     RunResult {
                         scheme: scheme.name(),
+                        located,
                         dt,
                         steps: (history.len() - 1) as u64,
                         newton_iterations: stats.iterations,
@@ -456,6 +484,7 @@ pub fn run_case(plan: &CasePlan, mut tick: impl FnMut()) -> Result<CaseResult, S
                 }
                 Err(failure) => RunResult {
                     scheme: scheme.name(),
+                    located,
                     dt,
                     steps: 0,
                     newton_iterations: 0,
@@ -475,7 +504,8 @@ pub fn run_case(plan: &CasePlan, mut tick: impl FnMut()) -> Result<CaseResult, S
         for w in scheme_runs.windows(2) {
             let ratio = w[0].dt / w[1].dt;
             orders.push(Order {
-                scheme: SCHEMES[s].name(),
+                scheme: variants[s].0.name(),
+                located: variants[s].1,
                 dt_coarse: w[0].dt,
                 dt_fine: w[1].dt,
                 u: order(w[0].u_error(), w[1].u_error(), ratio),
@@ -522,7 +552,10 @@ mod tests {
         ];
         for plan in &plans {
             let result = run_case(plan, || {}).unwrap();
-            assert_eq!(result.runs.len(), 2 * plan.dts.len());
+            assert_eq!(
+                result.runs.len(),
+                variants(&plan.model).len() * plan.dts.len()
+            );
             assert!(result.runs.iter().all(|r| r.failure.is_none()));
             for o in &result.orders {
                 let p =

@@ -4,10 +4,11 @@ use std::io::{self, Write};
 use std::ops::ControlFlow;
 
 use drivetrain::Drivetrain;
-use integrator::{Observer, State};
+use integrator::{Event, Observer, State};
 
 /// Writes `t`, then `<dof>.u,<dof>.v,<dof>.a` per DOF and `<mesh>.delta,<mesh>.contact,<mesh>.force`
-/// per mesh, every `every`-th grid point and the last; floats in shortest round-trip form.
+/// per mesh, every `every`-th grid point and the last, and a row at every located event (its `t`
+/// off the grid); floats in shortest round-trip form.
 /// A write error stops the run and is kept for the caller.
 pub struct CsvWriter<W: Write> {
     out: W,
@@ -76,7 +77,7 @@ impl<W: Write> CsvWriter<W> {
             self.push(state.a[i]);
         }
         for m in 0..system.mesh_names().len() {
-            let r = system.mesh(m, state.u, state.v);
+            let r = system.mesh_in(m, state.regime, state.u, state.v);
             self.push(r.delta);
             self.line.extend_from_slice(match r.contact.as_i8() {
                 -1 => b",-1",
@@ -114,6 +115,18 @@ impl<W: Write> Observer<&Drivetrain> for CsvWriter<W> {
 
     fn step(&mut self, system: &&Drivetrain, step: u64, state: &State<'_>) -> ControlFlow<()> {
         if self.every == 0 || (!step.is_multiple_of(self.every) && step != self.last) {
+            return ControlFlow::Continue(());
+        }
+        self.row(system, state)
+    }
+
+    fn event(
+        &mut self,
+        system: &&Drivetrain,
+        _event: &Event,
+        state: &State<'_>,
+    ) -> ControlFlow<()> {
+        if self.every == 0 {
             return ControlFlow::Continue(());
         }
         self.row(system, state)

@@ -45,6 +45,9 @@ struct SimulateArgs {
     /// Override solver.scheme.
     #[arg(long, value_enum)]
     scheme: Option<SchemeArg>,
+    /// Switch contact states at step ends only (solver.locate_events = false).
+    #[arg(long)]
+    no_locate: bool,
 }
 
 #[derive(Clone, Copy, Debug, ValueEnum)]

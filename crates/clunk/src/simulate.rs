@@ -69,6 +69,9 @@ fn load(args: &SimulateArgs) -> Result<Model, Failure> {
     if let Some(t_end) = args.t_end {
         model.solver.t_end = t_end;
     }
+    if args.no_locate {
+        model.solver.locate_events = false;
+    }
     if let Some(s) = args.scheme {
         model.solver.scheme = match s {
             SchemeArg::AverageAcceleration => Scheme::AverageAcceleration,

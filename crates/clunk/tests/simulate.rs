@@ -55,33 +55,55 @@ fn the_impact_pair_writes_a_complete_history_and_summary() {
     let rows: Vec<Vec<f64>> = lines
         .map(|l| l.split(',').map(|x| x.parse().unwrap()).collect())
         .collect();
-    assert_eq!(rows.len(), 50_001);
     assert_eq!(rows[0][0], 0.0);
     assert_eq!(rows.last().unwrap()[0], 5.0);
     assert!(
         rows.iter()
             .all(|r| r.len() == 10 && r.iter().all(|x| x.is_finite()))
     );
+    assert!(
+        rows.windows(2).all(|w| w[1][0] >= w[0][0]),
+        "rows in time order"
+    );
     // Initial acceleration T / I1 = 0.45 / 0.5.
     assert!((rows[0][3] - 0.9).abs() < 1e-15);
 
-    // The summary agrees with the history it summarizes.
+    // The summary agrees with the history it summarizes: one extra row at each located
+    // contact change, the contact column changing exactly there.
     let s = summary(&json);
     assert_eq!(s["status"], "completed");
     assert_eq!(s["model"], "ip_b1mm");
     assert_eq!(s["steps"], 50_000);
     assert_eq!(s["scheme"], "average_acceleration");
     let mesh = &s["meshes"][0];
+    let changes: Vec<f64> = mesh["contact_changes"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|c| c["t"].as_f64().unwrap())
+        .collect();
+    assert!(!changes.is_empty());
+    let event_rows = rows.iter().filter(|r| changes.contains(&r[0])).count();
+    assert_eq!(event_rows, changes.len());
+    assert_eq!(rows.len(), 50_001 + changes.len());
+    for w in rows.windows(2) {
+        if w[0][8] != w[1][8] {
+            assert!(
+                changes.contains(&w[1][0]),
+                "contact changes at t = {} off an event",
+                w[1][0]
+            );
+        }
+    }
     let contact: Vec<i64> = rows.iter().map(|r| r[8] as i64).collect();
     let impacts = contact
         .windows(2)
-        .filter(|w| w[0] == 0 && w[1] != 0)
+        .filter(|w| w[1] != 0 && w[0] != w[1])
         .count();
-    let changes = contact.windows(2).filter(|w| w[0] != w[1]).count();
     assert_eq!(mesh["impacts"], impacts as u64);
-    assert_eq!(mesh["contact_changes"].as_array().unwrap().len(), changes);
+    // The first contact is the located crossing at sqrt(2 I1 b / (R1 T)) = 1/3 s.
     let first = mesh["first_contact_time"].as_f64().unwrap();
-    assert!((first - 1.0 / 3.0).abs() <= 1e-4, "first contact {first}");
+    assert!((first - 1.0 / 3.0).abs() <= 1e-9, "first contact {first}");
     let max_force = rows.iter().map(|r| r[9].abs()).fold(0.0, f64::max);
     assert_eq!(mesh["max_abs_force"].as_f64().unwrap(), max_force);
     assert!(s["newton_iterations"]["total"].as_u64().unwrap() >= 50_000);
@@ -109,6 +131,8 @@ fn overrides_and_decimation_shape_the_output() {
         "1.0",
         "--scheme",
         "linear-acceleration",
+        // Contact changes at step ends only: no event rows between the grid rows.
+        "--no-locate",
     ]);
     assert!(o.status.success(), "{}", stderr(&o));
     let text = std::fs::read_to_string(&csv).unwrap();

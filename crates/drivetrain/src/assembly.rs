@@ -46,10 +46,14 @@ impl MeshElement {
         self.law.half_clearance() > 0.0 && self.law.alpha() < 1.0
     }
 
-    fn read(&self, u: &[f64], v: &[f64]) -> MeshReading {
-        let delta = self.driver_radius * u[self.driver] - self.driven_radius * u[self.driven];
+    fn delta(&self, u: &[f64]) -> f64 {
+        self.driver_radius * u[self.driver] - self.driven_radius * u[self.driven]
+    }
+
+    /// The reading on the given contact state (eq. 9's branch), whatever delta says.
+    fn read_in(&self, contact: Contact, u: &[f64], v: &[f64]) -> MeshReading {
+        let delta = self.delta(u);
         let delta_dot = self.driver_radius * v[self.driver] - self.driven_radius * v[self.driven];
-        let contact = self.law.contact(delta);
         // Damping acts fully in contact and with the ratio alpha inside the clearance.
         let g = if contact.is_engaged() {
             1.0
@@ -82,6 +86,8 @@ pub struct Drivetrain {
     springs: Vec<SpringElement>,
     mesh_names: Vec<String>,
     meshes: Vec<MeshElement>,
+    /// For each mesh with a clearance, the index of its first event function.
+    event_base: Vec<Option<usize>>,
     loads: Vec<(usize, Signal)>,
 }
 
@@ -127,7 +133,18 @@ impl Drivetrain {
                 law,
             });
         }
+        let mut next = 0;
+        let event_base = meshes
+            .iter()
+            .map(|m| {
+                m.switches().then(|| {
+                    next += 2;
+                    next - 2
+                })
+            })
+            .collect();
         Ok(Self {
+            event_base,
             dof_names: model.dofs.iter().map(|d| d.name.clone()).collect(),
             inertia: model.dofs.iter().map(|d| d.inertia).collect(),
             springs,
@@ -141,20 +158,23 @@ impl Drivetrain {
         })
     }
 
-    /// A stepper at the model's initial state with its solver options, starting at t = 0.
+    /// A stepper at the model's initial state with its solver options (scheme, Newton, event
+    /// location), starting at t = 0.
     ///
     /// # Errors
     /// As [`Stepper::new`].
     pub fn stepper(&self, model: &Model) -> Result<Stepper<&Self>, integrator::Error> {
         let (u0, v0) = model.initial_state();
-        Stepper::new(
+        let mut stepper = Stepper::new(
             self,
             model.solver.newmark(),
             model.solver.newton(),
             0.0,
             &u0,
             &v0,
-        )
+        )?;
+        stepper.set_events(model.solver.events())?;
+        Ok(stepper)
     }
 
     /// DOF names, in model order.
@@ -169,13 +189,45 @@ impl Drivetrain {
         &self.mesh_names
     }
 
-    /// The state of mesh `m` at displacements `u` and velocities `v`.
+    /// The state of mesh `m` at displacements `u` and velocities `v`, its contact state from
+    /// the sign of `|delta| - b`.
     ///
     /// # Panics
     /// If `m` is not a mesh index or the vectors are too short.
     #[must_use]
     pub fn mesh(&self, m: usize, u: &[f64], v: &[f64]) -> MeshReading {
-        self.meshes[m].read(u, v)
+        let e = &self.meshes[m];
+        e.read_in(e.law.contact(e.delta(u)), u, v)
+    }
+
+    /// The state of mesh `m` on the integrator's regime (`State::regime`): at a located event
+    /// the contact state is the one switched to, whatever round-off says of `|delta| - b`.
+    /// Without a regime (an empty slice) it is [`Self::mesh`].
+    ///
+    /// # Panics
+    /// As [`Self::mesh`].
+    #[must_use]
+    pub fn mesh_in(&self, m: usize, regime: &[bool], u: &[f64], v: &[f64]) -> MeshReading {
+        self.meshes[m].read_in(self.contact(m, regime, u), u, v)
+    }
+
+    /// Mesh `m`'s contact state on a regime, or from its delta.
+    fn contact(&self, m: usize, regime: &[bool], u: &[f64]) -> Contact {
+        match self.event_base[m] {
+            Some(e) if e + 1 < regime.len() => {
+                if regime[e] {
+                    Contact::Positive
+                } else if regime[e + 1] {
+                    Contact::Negative
+                } else {
+                    Contact::Free
+                }
+            }
+            _ => {
+                let mesh = &self.meshes[m];
+                mesh.law.contact(mesh.delta(u))
+            }
+        }
     }
 
     /// The mesh and flank of event function `event` ([`Residual::events`]): events come in
@@ -222,6 +274,14 @@ impl Residual for Drivetrain {
     }
 
     fn internal_force(&self, u: &[f64], v: &[f64], p: &mut [f64]) {
+        self.internal_force_in(&[], u, v, p);
+    }
+
+    fn add_tangent(&self, u: &[f64], v: &[f64], cu: f64, cv: f64, s: MatMut<'_, f64>) {
+        self.add_tangent_in(&[], u, v, cu, cv, s);
+    }
+
+    fn internal_force_in(&self, regime: &[bool], u: &[f64], v: &[f64], p: &mut [f64]) {
         p.fill(0.0);
         for s in &self.springs {
             let x = at(u, s.from) - at(u, s.to);
@@ -234,14 +294,22 @@ impl Residual for Drivetrain {
                 p[j] -= f;
             }
         }
-        for m in &self.meshes {
-            let f = m.read(u, v).force;
+        for (k, m) in self.meshes.iter().enumerate() {
+            let f = m.read_in(self.contact(k, regime, u), u, v).force;
             p[m.driver] += m.driver_radius * f;
             p[m.driven] -= m.driven_radius * f;
         }
     }
 
-    fn add_tangent(&self, u: &[f64], _v: &[f64], cu: f64, cv: f64, mut s: MatMut<'_, f64>) {
+    fn add_tangent_in(
+        &self,
+        regime: &[bool],
+        u: &[f64],
+        _v: &[f64],
+        cu: f64,
+        cv: f64,
+        mut s: MatMut<'_, f64>,
+    ) {
         for e in &self.springs {
             let x = at(u, e.from) - at(u, e.to);
             let k = cu * e.law.slope(x) + cv * e.damping;
@@ -256,9 +324,8 @@ impl Residual for Drivetrain {
                 s[(j, i)] -= k;
             }
         }
-        for m in &self.meshes {
-            let delta = m.driver_radius * u[m.driver] - m.driven_radius * u[m.driven];
-            let contact = m.law.contact(delta);
+        for (idx, m) in self.meshes.iter().enumerate() {
+            let contact = self.contact(idx, regime, u);
             let g = if contact.is_engaged() {
                 1.0
             } else {
@@ -308,7 +375,7 @@ impl Residual for Drivetrain {
             .filter(|m| m.switches())
             .zip(g.chunks_exact_mut(2))
         {
-            let delta = m.driver_radius * u[m.driver] - m.driven_radius * u[m.driven];
+            let delta = m.delta(u);
             let b = m.law.half_clearance();
             g[0] = delta - b;
             g[1] = -delta - b;

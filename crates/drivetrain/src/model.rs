@@ -138,6 +138,10 @@ pub enum Scheme {
     LinearAcceleration,
     /// gamma and beta given in `solver.gamma`, `solver.beta`.
     Newmark,
+    /// Chung & Hulbert's generalized-alpha, damping the highest frequencies to `solver.rho_inf`.
+    GeneralizedAlpha,
+    /// Hilber-Hughes-Taylor alpha with `solver.hht_alpha` in [-1/3, 0].
+    Hht,
 }
 
 impl Scheme {
@@ -148,6 +152,8 @@ impl Scheme {
             Self::AverageAcceleration => "average_acceleration",
             Self::LinearAcceleration => "linear_acceleration",
             Self::Newmark => "newmark",
+            Self::GeneralizedAlpha => "generalized_alpha",
+            Self::Hht => "hht",
         }
     }
 }
@@ -169,13 +175,35 @@ pub struct Solver {
     /// beta, with `scheme = "newmark"` only.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub beta: Option<f64>,
+    /// High-frequency spectral radius in [0, 1], with `scheme = "generalized_alpha"` only.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rho_inf: Option<f64>,
+    /// alpha in [-1/3, 0], with `scheme = "hht"` only.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub hht_alpha: Option<f64>,
     /// Newton relative tolerance (-) (default: 1e-10).
     #[serde(default = "default_tol")]
     pub tol: f64,
     /// Newton iterations per step (default: 30).
     #[serde(default = "default_max_iter")]
     pub max_iter: usize,
+    /// Locate every contact transition inside its step and switch the mesh's regime there
+    /// (default: true); false switches it at the step ends only.
+    #[serde(default = "default_locate")]
+    pub locate_events: bool,
 }
+
+fn default_locate() -> bool {
+    true
+}
+
+/// Parameters that fail [`Newmark::validate`], for a scheme whose own parameter is invalid.
+const INVALID: Newmark = Newmark {
+    gamma: f64::NAN,
+    beta: f64::NAN,
+    alpha_m: 0.0,
+    alpha_f: 0.0,
+};
 
 fn default_tol() -> f64 {
     Newton::default().tol
@@ -195,7 +223,22 @@ impl Solver {
             Scheme::Newmark => Newmark {
                 gamma: self.gamma.unwrap_or(f64::NAN),
                 beta: self.beta.unwrap_or(f64::NAN),
+                alpha_m: 0.0,
+                alpha_f: 0.0,
             },
+            Scheme::GeneralizedAlpha => {
+                Newmark::generalized_alpha(self.rho_inf.unwrap_or(f64::NAN)).unwrap_or(INVALID)
+            }
+            Scheme::Hht => Newmark::hht(self.hht_alpha.unwrap_or(f64::NAN)).unwrap_or(INVALID),
+        }
+    }
+
+    /// The event options of the integrator.
+    #[must_use]
+    pub fn events(&self) -> integrator::Events {
+        integrator::Events {
+            locate: self.locate_events,
+            ..integrator::Events::default()
         }
     }
 

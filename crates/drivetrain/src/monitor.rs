@@ -2,16 +2,17 @@
 
 use std::ops::ControlFlow;
 
-use integrator::{Observer, State};
+use integrator::{Event, Observer, State};
 use nonlin::Contact;
 use serde::Serialize;
 
 use crate::Drivetrain;
 
-/// A change of a mesh's contact state, seen at the first grid point in the new state.
+/// A change of a mesh's contact state: at the located crossing when the integrator locates
+/// events, else at the first grid point in the new state.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
 pub struct ContactChange {
-    /// Time of the grid point (s).
+    /// Time of the change (s).
     pub t: f64,
     /// State before (-1, 0, +1).
     pub from: i8,
@@ -65,7 +66,7 @@ impl MeshMonitor {
 
     fn see(&mut self, system: &Drivetrain, state: &State<'_>) {
         for (m, summary) in self.summaries.iter_mut().enumerate() {
-            let r = system.mesh(m, state.u, state.v);
+            let r = system.mesh_in(m, state.regime, state.u, state.v);
             summary.max_abs_force = summary.max_abs_force.max(r.force.abs());
             if r.contact.is_engaged() && summary.first_contact_time.is_none() {
                 summary.first_contact_time = Some(state.t);
@@ -103,10 +104,10 @@ impl Observer<&Drivetrain> for MeshMonitor {
             })
             .collect();
         self.last = (0..system.mesh_names().len())
-            .map(|m| system.mesh(m, state.u, state.v).contact)
+            .map(|m| system.mesh_in(m, state.regime, state.u, state.v).contact)
             .collect();
         for (m, s) in self.summaries.iter_mut().enumerate() {
-            let r = system.mesh(m, state.u, state.v);
+            let r = system.mesh_in(m, state.regime, state.u, state.v);
             s.max_abs_force = r.force.abs();
             if r.contact.is_engaged() {
                 s.first_contact_time = Some(state.t);
@@ -116,6 +117,16 @@ impl Observer<&Drivetrain> for MeshMonitor {
     }
 
     fn step(&mut self, system: &&Drivetrain, _step: u64, state: &State<'_>) -> ControlFlow<()> {
+        self.see(system, state);
+        ControlFlow::Continue(())
+    }
+
+    fn event(
+        &mut self,
+        system: &&Drivetrain,
+        _event: &Event,
+        state: &State<'_>,
+    ) -> ControlFlow<()> {
         self.see(system, state);
         ControlFlow::Continue(())
     }

@@ -235,40 +235,42 @@ impl Model {
         if s.max_iter == 0 {
             c.push("solver.max_iter", "at least 1 iteration", "0");
         }
-        match s.scheme {
-            Scheme::Newmark => {
-                match s.gamma {
-                    Some(g) if g.is_finite() && g >= 0.5 => {}
-                    Some(g) => c.push("solver.gamma", "a finite gamma >= 1/2", fmt_num(g)),
-                    None => c.push(
-                        "solver.gamma",
-                        "gamma, required with scheme \"newmark\"",
-                        "nothing",
+        // Each scheme's own parameters: required with it, refused with any other.
+        let params: [(&str, Option<f64>, Scheme); 4] = [
+            ("gamma", s.gamma, Scheme::Newmark),
+            ("beta", s.beta, Scheme::Newmark),
+            ("rho_inf", s.rho_inf, Scheme::GeneralizedAlpha),
+            ("hht_alpha", s.hht_alpha, Scheme::Hht),
+        ];
+        for (field, value, owner) in params {
+            let path = format!("solver.{field}");
+            match (value, s.scheme == owner) {
+                (None, true) => c.push(
+                    path,
+                    format!("{field}, required with scheme {:?}", owner.name()),
+                    "nothing",
+                ),
+                (Some(x), false) => c.push(
+                    path,
+                    format!(
+                        "no {field} with scheme {:?} (it belongs to scheme {:?})",
+                        s.scheme.name(),
+                        owner.name()
                     ),
-                }
-                match s.beta {
-                    Some(b) if b.is_finite() && b > 0.0 => {}
-                    Some(b) => c.push("solver.beta", "a finite beta > 0", fmt_num(b)),
-                    None => c.push(
-                        "solver.beta",
-                        "beta, required with scheme \"newmark\"",
-                        "nothing",
-                    ),
-                }
-            }
-            named => {
-                for (field, value) in [("gamma", s.gamma), ("beta", s.beta)] {
-                    if let Some(x) = value {
-                        c.push(
-                            format!("solver.{field}"),
-                            format!(
-                                "no {field} with scheme {:?} (use scheme \"newmark\")",
-                                named.name()
-                            ),
-                            fmt_num(x),
-                        );
+                    fmt_num(x),
+                ),
+                (Some(x), true) => {
+                    let (ok, expected) = match field {
+                        "gamma" => (x.is_finite() && x >= 0.5, "a finite gamma >= 1/2"),
+                        "beta" => (x.is_finite() && x > 0.0, "a finite beta > 0"),
+                        "rho_inf" => ((0.0..=1.0).contains(&x), "a spectral radius in [0, 1]"),
+                        _ => ((-1.0 / 3.0..=0.0).contains(&x), "an alpha in [-1/3, 0]"),
+                    };
+                    if !ok {
+                        c.push(path, expected, fmt_num(x));
                     }
                 }
+                (None, false) => {}
             }
         }
         if c.issues.is_empty() {

@@ -204,3 +204,28 @@ fn one_newton_iteration_is_reported_as_non_convergence() {
         other => panic!("expected NotConverged, got {:?}", other.map(|_| ())),
     }
 }
+
+#[test]
+fn generalized_alpha_with_rho_one_reproduces_average_acceleration_through_impacts() {
+    // Within each contact regime the system is linear and the rho_inf = 1 residual is the mean
+    // of the trapezoidal rule's at n and n+1; at every located event both restart from the
+    // equation of motion. The two runs agree to the Newton tolerance (1e-10), events included.
+    let aa = fixture("ip_b1mm");
+    let mut ga = aa.clone();
+    ga.solver.scheme = drivetrain::Scheme::GeneralizedAlpha;
+    ga.solver.rho_inf = Some(1.0);
+    let (h1, m1) = simulate(&aa).unwrap();
+    let (h2, m2) = simulate(&ga).unwrap();
+    let scale = h1.u.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+    for (x, y) in h1.u.iter().zip(&h2.u) {
+        assert!((x - y).abs() <= 1e-10 * scale, "{x} vs {y}");
+    }
+    let (c1, c2) = (
+        &m1.summaries()[0].contact_changes,
+        &m2.summaries()[0].contact_changes,
+    );
+    assert_eq!(c1.len(), c2.len());
+    for (a, b) in c1.iter().zip(c2) {
+        assert!((a.t - b.t).abs() < 1e-12, "{} vs {}", a.t, b.t);
+    }
+}

@@ -237,7 +237,33 @@ fn solver_options_must_be_usable() {
     assert_issue(
         |v| v["solver"]["beta"] = json!(0.3),
         "solver.beta",
-        "use scheme \"newmark\"",
+        "belongs to scheme \"newmark\"",
+    );
+    assert_issue(
+        |v| v["solver"]["scheme"] = json!("generalized_alpha"),
+        "solver.rho_inf",
+        "required",
+    );
+    assert_issue(
+        |v| {
+            v["solver"]["scheme"] = json!("generalized_alpha");
+            v["solver"]["rho_inf"] = json!(1.5);
+        },
+        "solver.rho_inf",
+        "[0, 1]",
+    );
+    assert_issue(
+        |v| {
+            v["solver"]["scheme"] = json!("hht");
+            v["solver"]["hht_alpha"] = json!(0.1);
+        },
+        "solver.hht_alpha",
+        "[-1/3, 0]",
+    );
+    assert_issue(
+        |v| v["solver"]["rho_inf"] = json!(0.5),
+        "solver.rho_inf",
+        "belongs to scheme \"generalized_alpha\"",
     );
 }
 

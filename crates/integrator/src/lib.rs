@@ -32,7 +32,7 @@ mod stepper;
 
 pub use error::Error;
 pub use newmark::{Newmark, Newton};
-pub use observer::{History, Observer, RunEnd};
+pub use observer::{Event, History, Observer, RunEnd};
 pub use residual::{LinearSystem, Residual};
 pub use stats::Stats;
-pub use stepper::{State, Stepper, TimeGrid};
+pub use stepper::{Events, State, Stepper, TimeGrid};

@@ -2,20 +2,30 @@
 
 use crate::Error;
 
-/// The Newmark parameters: `gamma` weighs the accelerations in the velocity update, `beta` in the
-/// displacement update (seed eqs. 3 and 7; Geradin & Rixen, Mechanical Vibrations, 3rd ed.,
-/// sec. 7.3; Chopra, Dynamics of Structures, sec. 5.4).
+/// The parameters of the Newmark family and of its alpha extensions.
 ///
-/// With `gamma = 1/2` the scheme is second-order accurate and free of numerical damping;
-/// `gamma > 1/2` damps high frequencies at the cost of first order. It is unconditionally stable
-/// for linear systems when `2 beta >= gamma >= 1/2`; linear acceleration (`beta = 1/6`) is stable
-/// only for `omega dt <= 2 sqrt(3)` (Chopra, table 5.3.2).
+/// `gamma` weighs the accelerations in the velocity update, `beta` in the displacement update
+/// (seed eqs. 3 and 7; Geradin & Rixen, Mechanical Vibrations, 3rd ed., sec. 7.3; Chopra,
+/// Dynamics of Structures, sec. 5.4). With `gamma = 1/2` the scheme is second-order accurate and
+/// free of numerical damping; `gamma > 1/2` damps high frequencies at the cost of first order.
+/// It is unconditionally stable for linear systems when `2 beta >= gamma >= 1/2`; linear
+/// acceleration (`beta = 1/6`) is stable only for `omega dt <= 2 sqrt(3)` (Chopra, table 5.3.2).
+///
+/// `alpha_m` and `alpha_f` shift where the equation of motion is balanced: the residual is
+/// `(1 - alpha_m) M a_{n+1} + alpha_m M a_n + (1 - alpha_f) (P_{n+1} - F_{n+1}) +
+/// alpha_f (P_n - F_n)`. Both 0 is Newmark; `alpha_m = 0` is HHT-alpha (Hilber, Hughes & Taylor
+/// 1977); both chosen from `rho_inf` is the generalized-alpha method (Chung & Hulbert 1993), which
+/// damps the highest frequencies to the spectral radius `rho_inf` while staying second order.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Newmark {
     /// Velocity weight `gamma` (-), at least 1/2.
     pub gamma: f64,
     /// Displacement weight `beta` (-), positive.
     pub beta: f64,
+    /// Weight of the previous step's inertia, `alpha_m` (-) (default: 0).
+    pub alpha_m: f64,
+    /// Weight of the previous step's forces, `alpha_f` (-), in [0, 1/2] (default: 0).
+    pub alpha_f: f64,
 }
 
 impl Newmark {
@@ -24,12 +34,16 @@ impl Newmark {
     pub const AVERAGE_ACCELERATION: Self = Self {
         gamma: 0.5,
         beta: 0.25,
+        alpha_m: 0.0,
+        alpha_f: 0.0,
     };
 
     /// Linear acceleration, the seed's choice: `gamma = 1/2`, `beta = 1/6`.
     pub const LINEAR_ACCELERATION: Self = Self {
         gamma: 0.5,
         beta: 1.0 / 6.0,
+        alpha_m: 0.0,
+        alpha_f: 0.0,
     };
 
     /// Explicit parameters.
@@ -39,19 +53,90 @@ impl Newmark {
     /// brings negative numerical damping and `beta = 0` an explicit scheme, which the effective
     /// matrix of eq. 6 cannot express.
     pub fn new(gamma: f64, beta: f64) -> Result<Self, Error> {
-        if gamma.is_finite() && beta.is_finite() && gamma >= 0.5 && beta > 0.0 {
-            Ok(Self { gamma, beta })
-        } else {
-            Err(Error::Scheme { gamma, beta })
+        Self {
+            gamma,
+            beta,
+            alpha_m: 0.0,
+            alpha_f: 0.0,
         }
+        .validate()
+    }
+
+    /// The generalized-alpha method with high-frequency spectral radius `rho_inf` in [0, 1]
+    /// (Chung & Hulbert, J. Appl. Mech. 60, 1993, eqs. 25-27): `alpha_m = (2 rho - 1)/(rho + 1)`,
+    /// `alpha_f = rho/(rho + 1)`, `gamma = 1/2 - alpha_m + alpha_f`,
+    /// `beta = (1 - alpha_m + alpha_f)^2 / 4`. `rho_inf = 1` is average acceleration (no
+    /// damping); `rho_inf = 0` annihilates the highest frequencies in one step.
+    ///
+    /// # Errors
+    /// [`Error::Scheme`] for `rho_inf` outside [0, 1].
+    pub fn generalized_alpha(rho_inf: f64) -> Result<Self, Error> {
+        if !(0.0..=1.0).contains(&rho_inf) {
+            return Err(Error::Scheme {
+                gamma: f64::NAN,
+                beta: f64::NAN,
+            });
+        }
+        let alpha_m = (2.0 * rho_inf - 1.0) / (rho_inf + 1.0);
+        let alpha_f = rho_inf / (rho_inf + 1.0);
+        let gamma = 0.5 - alpha_m + alpha_f;
+        let beta = 0.25 * (1.0 - alpha_m + alpha_f).powi(2);
+        Self {
+            gamma,
+            beta,
+            alpha_m,
+            alpha_f,
+        }
+        .validate()
+    }
+
+    /// The HHT-alpha method with `alpha` in [-1/3, 0] (Hilber, Hughes & Taylor, Earthquake Eng.
+    /// Struct. Dyn. 5, 1977): `alpha_f = -alpha`, `gamma = (1 - 2 alpha)/2`,
+    /// `beta = (1 - alpha)^2 / 4`. `alpha = 0` is average acceleration.
+    ///
+    /// # Errors
+    /// [`Error::Scheme`] for `alpha` outside [-1/3, 0].
+    pub fn hht(alpha: f64) -> Result<Self, Error> {
+        if !(-1.0 / 3.0..=0.0).contains(&alpha) {
+            return Err(Error::Scheme {
+                gamma: f64::NAN,
+                beta: f64::NAN,
+            });
+        }
+        Self {
+            gamma: 0.5 - alpha,
+            beta: 0.25 * (1.0 - alpha).powi(2),
+            alpha_m: 0.0,
+            alpha_f: -alpha,
+        }
+        .validate()
     }
 
     /// Checks the parameters of a value built field by field.
     ///
     /// # Errors
-    /// As [`Self::new`].
+    /// [`Error::Scheme`] unless `gamma >= 1/2`, `beta > 0`, `0 <= alpha_f <= 1/2` and
+    /// `alpha_m <= alpha_f`, all finite (`alpha_m < 1` follows).
     pub fn validate(self) -> Result<Self, Error> {
-        Self::new(self.gamma, self.beta)
+        let Self {
+            gamma,
+            beta,
+            alpha_m,
+            alpha_f,
+        } = self;
+        let finite = [gamma, beta, alpha_m, alpha_f]
+            .iter()
+            .all(|x| x.is_finite());
+        if finite
+            && gamma >= 0.5
+            && beta > 0.0
+            && (0.0..=0.5).contains(&alpha_f)
+            && alpha_m <= alpha_f
+        {
+            Ok(self)
+        } else {
+            Err(Error::Scheme { gamma, beta })
+        }
     }
 
     /// `a3 = gamma / (beta dt)`: the velocity correction per unit displacement correction (eq. 6).
@@ -141,6 +226,22 @@ mod tests {
         assert!(Newmark::new(0.5, 0.0).is_err());
         assert!(Newmark::new(f64::NAN, 0.25).is_err());
         assert!(Newmark::new(0.6, 0.3025).is_ok());
+        // rho_inf = 1 is the trapezoidal rule; rho_inf = 0.5 by Chung & Hulbert's formulas:
+        // alpha_m = 0, alpha_f = 1/3, gamma = 5/6, beta = 4/9.
+        let ga = Newmark::generalized_alpha(1.0).unwrap();
+        assert_eq!(
+            (ga.gamma, ga.beta, ga.alpha_m, ga.alpha_f),
+            (0.5, 0.25, 0.5, 0.5)
+        );
+        let ga = Newmark::generalized_alpha(0.5).unwrap();
+        assert!(ga.alpha_m.abs() < 1e-15 && (ga.alpha_f - 1.0 / 3.0).abs() < 1e-15);
+        assert!((ga.gamma - 5.0 / 6.0).abs() < 1e-15 && (ga.beta - 4.0 / 9.0).abs() < 1e-15);
+        let h = Newmark::hht(-0.1).unwrap();
+        assert!(
+            (h.gamma - 0.6).abs() < 1e-15 && (h.beta - 0.3025).abs() < 1e-15 && h.alpha_f == 0.1
+        );
+        assert!(Newmark::generalized_alpha(1.5).is_err());
+        assert!(Newmark::hht(-0.5).is_err());
         let newton = Newton::default();
         assert!(Newton { tol: 0.0, ..newton }.validate().is_err());
         assert!(

@@ -16,6 +16,15 @@ pub enum RunEnd {
     },
 }
 
+/// A located sign change of an event function ([`crate::Residual::events`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Event {
+    /// Which event function.
+    pub index: usize,
+    /// Whether its branch became active (`g` turned positive) or inactive.
+    pub rising: bool,
+}
+
 /// Receives the initial state and every accepted step of a run; returning
 /// `ControlFlow::Break(())` stops the run after that step. Both methods default to doing nothing.
 pub trait Observer<R: ?Sized> {
@@ -30,6 +39,14 @@ pub trait Observer<R: ?Sized> {
         let _ = (system, step, state);
         ControlFlow::Continue(())
     }
+
+    /// Called at each located event, with the state there on the new regime (`state.regime`
+    /// already switched, the acceleration restarted). Breaking stops the run at the next grid
+    /// point.
+    fn event(&mut self, system: &R, event: &Event, state: &State<'_>) -> ControlFlow<()> {
+        let _ = (system, event, state);
+        ControlFlow::Continue(())
+    }
 }
 
 /// The observer that watches nothing.
@@ -41,6 +58,9 @@ impl<R: ?Sized, O: Observer<R> + ?Sized> Observer<R> for &mut O {
     }
     fn step(&mut self, system: &R, step: u64, state: &State<'_>) -> ControlFlow<()> {
         (**self).step(system, step, state)
+    }
+    fn event(&mut self, system: &R, event: &Event, state: &State<'_>) -> ControlFlow<()> {
+        (**self).event(system, event, state)
     }
 }
 
@@ -64,6 +84,15 @@ impl<R: ?Sized, A: Observer<R>, B: Observer<R>> Observer<R> for (A, B) {
             ControlFlow::Continue(())
         }
     }
+    fn event(&mut self, system: &R, event: &Event, state: &State<'_>) -> ControlFlow<()> {
+        let a = self.0.event(system, event, state);
+        let b = self.1.event(system, event, state);
+        if a.is_break() || b.is_break() {
+            ControlFlow::Break(())
+        } else {
+            ControlFlow::Continue(())
+        }
+    }
 }
 
 /// Records every observed state in memory: times, and displacements, velocities and
@@ -78,6 +107,8 @@ pub struct History {
     pub v: Vec<f64>,
     /// Accelerations, `dim` per point.
     pub a: Vec<f64>,
+    /// Active branches, one flag per event function per point.
+    pub regime: Vec<bool>,
 }
 
 impl History {
@@ -113,11 +144,13 @@ impl History {
     pub fn state(&self, k: usize) -> State<'_> {
         let n = self.dim();
         let r = k * n..(k + 1) * n;
+        let ne = self.regime.len().checked_div(self.t.len()).unwrap_or(0);
         State {
             t: self.t[k],
             u: &self.u[r.clone()],
             v: &self.v[r.clone()],
             a: &self.a[r],
+            regime: &self.regime[k * ne..(k + 1) * ne],
         }
     }
 
@@ -132,6 +165,7 @@ impl History {
         self.u.extend_from_slice(state.u);
         self.v.extend_from_slice(state.v);
         self.a.extend_from_slice(state.a);
+        self.regime.extend_from_slice(state.regime);
     }
 }
 

@@ -51,6 +51,29 @@ pub trait Residual {
     fn events(&self, u: &[f64], v: &[f64], g: &mut [f64]) {
         let _ = (u, v, g);
     }
+
+    /// The internal force on given branches: `regime[i]` says whether branch `i` is active,
+    /// whatever the sign of `g_i(u, v)`. The stepper calls it when it locates events, so that
+    /// within a step the force law is the smooth law of one regime. Defaults to
+    /// [`Residual::internal_force`], right for systems without events.
+    fn internal_force_in(&self, regime: &[bool], u: &[f64], v: &[f64], p: &mut [f64]) {
+        let _ = regime;
+        self.internal_force(u, v, p);
+    }
+
+    /// The tangents on given branches, as [`Residual::add_tangent`]. Defaults to it.
+    fn add_tangent_in(
+        &self,
+        regime: &[bool],
+        u: &[f64],
+        v: &[f64],
+        cu: f64,
+        cv: f64,
+        s: MatMut<'_, f64>,
+    ) {
+        let _ = regime;
+        self.add_tangent(u, v, cu, cv, s);
+    }
 }
 
 impl<T: Residual + ?Sized> Residual for &T {
@@ -80,6 +103,20 @@ impl<T: Residual + ?Sized> Residual for &T {
     }
     fn events(&self, u: &[f64], v: &[f64], g: &mut [f64]) {
         (**self).events(u, v, g);
+    }
+    fn internal_force_in(&self, regime: &[bool], u: &[f64], v: &[f64], p: &mut [f64]) {
+        (**self).internal_force_in(regime, u, v, p);
+    }
+    fn add_tangent_in(
+        &self,
+        regime: &[bool],
+        u: &[f64],
+        v: &[f64],
+        cu: f64,
+        cv: f64,
+        s: MatMut<'_, f64>,
+    ) {
+        (**self).add_tangent_in(regime, u, v, cu, cv, s);
     }
 }
 

@@ -3,11 +3,12 @@
 /// What an integration has cost so far. Counters only grow; tests may assert them exactly.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct Stats {
-    /// Accepted steps.
+    /// Accepted steps, counting those that land on breakpoints and events.
     pub steps: u64,
-    /// Newton iterations over all steps (one linear solve each).
+    /// Newton iterations over all step attempts, failed ones and event searches included (one
+    /// linear solve each).
     pub iterations: u64,
-    /// The largest number of Newton iterations one step took.
+    /// The largest number of Newton iterations one converged step attempt took.
     pub max_iterations: usize,
     /// Evaluations of the internal force `P`.
     pub residual_evals: u64,
@@ -17,4 +18,6 @@ pub struct Stats {
     pub factorizations: u64,
     /// Steps that failed and were retried as two half steps.
     pub retries: u64,
+    /// Located events (regime switches).
+    pub events: u64,
 }

@@ -1,11 +1,9 @@
 //! The nonlinear Newmark stepper (seed eqs. 3-7).
 
-use std::ops::ControlFlow;
-
 use faer::Mat;
 
 use crate::lu::DenseLu;
-use crate::{Error, Newmark, Newton, Observer, Residual, RunEnd, Stats};
+use crate::{Error, Event, Newmark, Newton, Observer, Residual, RunEnd, Stats};
 
 /// A view of the integrated state at time `t`: displacements `u`, velocities `v = u'` and
 /// accelerations `a = u''`, in the system's units.
@@ -19,6 +17,8 @@ pub struct State<'a> {
     pub v: &'a [f64],
     /// Accelerations.
     pub a: &'a [f64],
+    /// The active branch of each event function ([`Residual::events`]).
+    pub regime: &'a [bool],
 }
 
 /// A uniform time grid `t_k = t0 + k dt`, `k = 0..=steps`, whose last point is `t_end` exactly.
@@ -80,6 +80,31 @@ impl TimeGrid {
     }
 }
 
+/// How the stepper treats the kinks that event functions mark ([`Residual::events`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Events {
+    /// Locate each sign change inside its step, land a step on it and switch the regime there
+    /// (default: true). Off, the force law follows the sign of each `g_i` at every Newton
+    /// iterate, and a change of regime is seen only at the end of a step.
+    pub locate: bool,
+    /// How closely a located event is bracketed in time, as a fraction of the step (default:
+    /// 1e-10).
+    pub tol: f64,
+}
+
+impl Default for Events {
+    fn default() -> Self {
+        Self {
+            locate: true,
+            tol: 1e-10,
+        }
+    }
+}
+
+/// Regime switches allowed at one instant before the stepper stops locating there and lets
+/// the state's signs decide (a grazing contact that would otherwise chatter).
+const MAX_SWITCHES_AT_ONCE: u32 = 4;
+
 /// Integrates a [`Residual`] system by the nonlinear Newmark method with Newton-Raphson
 /// iterations, owning every buffer it uses: after [`Stepper::new`] no step allocates.
 ///
@@ -96,14 +121,24 @@ impl TimeGrid {
 /// beta dt^2 K_t` stays of order `M` as `dt -> 0` instead of growing like `dt^-2`, so the
 /// acceleration is not recovered from a difference of nearly equal displacements.
 ///
-/// A step is tried on separate trial vectors and committed only when it converges. A step that
-/// fails (Newton does not converge, the state is not finite, the tangent is singular) is retried
-/// as two half steps, recursively, up to [`Newton::max_halvings`] levels; if that fails too, the
-/// state is left as it was before the step.
+/// **Kinks.** A load breakpoint ([`Residual::next_breakpoint`]) is landed on: the step ends
+/// there with the load just before it and the acceleration restarts from the load just after
+/// it. With [`Events::locate`], the force law is that of the current regime throughout a step
+/// ([`Residual::internal_force_in`]); when the step's end disagrees with the regime, the
+/// crossing `g_i = 0` is found by regula falsi (Illinois) on the step length, each trial a
+/// Newton solve of the frozen regime, the step is taken to it, the regime switched, the
+/// acceleration restarted, and observers told ([`Observer::event`]). Every step then integrates
+/// a smooth law, which keeps the scheme's order through impacts.
+///
+/// **Failures.** A step is tried on separate trial vectors and committed only when it
+/// converges. A step that fails (Newton does not converge, the state is not finite, the tangent
+/// is singular) is retried as two half steps, recursively, up to [`Newton::max_halvings`]
+/// levels; if that fails too, the state is restored to where the step began.
 pub struct Stepper<R> {
     system: R,
     scheme: Newmark,
     newton: Newton,
+    events: Events,
     mass: Mat<f64>,
     /// Factors of `M`, for accelerations consistent with the forces.
     mass_lu: DenseLu,
@@ -114,9 +149,21 @@ pub struct Stepper<R> {
     u: Vec<f64>,
     v: Vec<f64>,
     a: Vec<f64>,
+    /// The active branch of each event function.
+    regime: Vec<bool>,
     trial: Trial,
     /// The state before a step that needed halving, restored if the halving fails too.
     backup: Backup,
+    /// Event functions at the start and at the end of a step.
+    g_start: Vec<f64>,
+    g_end: Vec<f64>,
+    /// The events switched at the last landing.
+    switched: Vec<usize>,
+    /// The committed step's share of the alpha-weighted residual,
+    /// `alpha_m M a_n + alpha_f (P_n - F_n)` (zero for plain Newmark).
+    history: Vec<f64>,
+    /// An observer asked to stop at an event.
+    stop: bool,
     stats: Stats,
 }
 
@@ -127,24 +174,7 @@ struct Backup {
     u: Vec<f64>,
     v: Vec<f64>,
     a: Vec<f64>,
-}
-
-impl Backup {
-    fn save(&mut self, t: f64, step: u64, u: &[f64], v: &[f64], a: &[f64]) {
-        self.t = t;
-        self.step = step;
-        self.u.copy_from_slice(u);
-        self.v.copy_from_slice(v);
-        self.a.copy_from_slice(a);
-    }
-
-    fn restore(&self, t: &mut f64, step: &mut u64, u: &mut [f64], v: &mut [f64], a: &mut [f64]) {
-        *t = self.t;
-        *step = self.step;
-        u.copy_from_slice(&self.u);
-        v.copy_from_slice(&self.v);
-        a.copy_from_slice(&self.a);
-    }
+    regime: Vec<bool>,
 }
 
 /// Scratch of one step attempt.
@@ -196,9 +226,32 @@ fn mat_vec(m: &Mat<f64>, x: &[f64], y: &mut [f64]) {
     }
 }
 
+/// The internal force on the regime (locating) or on the state's own signs.
+fn internal<R: Residual>(
+    system: &R,
+    locate: bool,
+    regime: &[bool],
+    u: &[f64],
+    v: &[f64],
+    p: &mut [f64],
+) {
+    if locate {
+        system.internal_force_in(regime, u, v, p);
+    } else {
+        system.internal_force(u, v, p);
+    }
+}
+
+fn classify(g: &[f64], regime: &mut [bool]) {
+    for (r, gi) in regime.iter_mut().zip(g) {
+        *r = *gi > 0.0;
+    }
+}
+
 impl<R: Residual> Stepper<R> {
     /// A stepper at time `t0` with displacements `u0` and velocities `v0`; the initial
-    /// acceleration solves `M a0 = F(t0) - P(v0, u0)`.
+    /// acceleration solves `M a0 = F(t0) - P(v0, u0)`, the initial regime is the signs of the
+    /// event functions there. Events are located (see [`Stepper::set_events`]).
     ///
     /// # Errors
     /// [`Error::Scheme`] or [`Error::Newton`] for invalid options, [`Error::InitialState`] for a
@@ -231,10 +284,16 @@ impl<R: Residual> Stepper<R> {
             pivot: z.index,
             value: z.value,
         })?;
+        let ne = system.event_count();
+        let mut g_start = vec![0.0; ne];
+        let mut regime = vec![false; ne];
+        system.events(u0, v0, &mut g_start);
+        classify(&g_start, &mut regime);
         let mut stepper = Self {
             system,
             scheme,
             newton,
+            events: Events::default(),
             mass,
             mass_lu,
             lu: DenseLu::new(n),
@@ -243,14 +302,21 @@ impl<R: Residual> Stepper<R> {
             u: u0.to_vec(),
             v: v0.to_vec(),
             a: vec![0.0; n],
-            trial: Trial::new(n),
             backup: Backup {
                 t: t0,
                 step: 0,
                 u: vec![0.0; n],
                 v: vec![0.0; n],
                 a: vec![0.0; n],
+                regime: regime.clone(),
             },
+            regime,
+            trial: Trial::new(n),
+            g_start,
+            g_end: vec![0.0; ne],
+            switched: Vec::with_capacity(ne),
+            history: vec![0.0; n],
+            stop: false,
             stats: Stats {
                 factorizations: 1,
                 ..Stats::default()
@@ -262,19 +328,69 @@ impl<R: Residual> Stepper<R> {
         Ok(stepper)
     }
 
-    /// Sets the acceleration consistent with the forces at the current state, solving
-    /// `M a = F(t) - P(v, u)` (the initial condition of seed eq. 1); on a non-finite result,
-    /// the offending DOF.
+    /// Sets how events are treated.
+    ///
+    /// # Errors
+    /// [`Error::Newton`] unless `0 < tol < 1` (reported with the Newton options' shape).
+    pub fn set_events(&mut self, events: Events) -> Result<(), Error> {
+        if !(events.tol > 0.0 && events.tol < 1.0) {
+            return Err(Error::Newton {
+                tol: events.tol,
+                max_iter: self.newton.max_iter,
+            });
+        }
+        self.events = events;
+        Ok(())
+    }
+
+    /// Sets the acceleration consistent with the forces at the current state and regime,
+    /// solving `M a = F(t) - P(v, u)` (the initial condition of seed eq. 1); on a non-finite
+    /// result, the offending DOF.
     fn restart_acceleration(&mut self) -> Result<(), usize> {
         let tr = &mut self.trial;
-        self.system.internal_force(&self.u, &self.v, &mut tr.p);
+        internal(
+            &self.system,
+            self.events.locate,
+            &self.regime,
+            &self.u,
+            &self.v,
+            &mut tr.p,
+        );
         self.stats.residual_evals += 1;
         self.system.external_force(self.t, &mut tr.f);
         for ((ai, fi), pi) in self.a.iter_mut().zip(&tr.f).zip(&tr.p) {
             *ai = fi - pi;
         }
         self.mass_lu.solve_in_place(&mut self.a);
-        first_non_finite(&[&self.a]).map_or(Ok(()), Err)
+        first_non_finite(&[&self.a]).map_or(Ok(()), Err)?;
+        self.refresh_history();
+        Ok(())
+    }
+
+    /// Recomputes `alpha_m M a_n + alpha_f (P_n - F_n)` at the committed state, for the
+    /// alpha-weighted residual of the next step (nothing to do for plain Newmark).
+    fn refresh_history(&mut self) {
+        let Newmark {
+            alpha_m, alpha_f, ..
+        } = self.scheme;
+        if alpha_m == 0.0 && alpha_f == 0.0 {
+            return;
+        }
+        let tr = &mut self.trial;
+        internal(
+            &self.system,
+            self.events.locate,
+            &self.regime,
+            &self.u,
+            &self.v,
+            &mut tr.p,
+        );
+        self.stats.residual_evals += 1;
+        self.system.external_force(self.t, &mut tr.f);
+        mat_vec(&self.mass, &self.a, &mut tr.ma);
+        for i in 0..self.history.len() {
+            self.history[i] = alpha_m * tr.ma[i] + alpha_f * (tr.p[i] - tr.f[i]);
+        }
     }
 
     /// The system being integrated.
@@ -289,6 +405,7 @@ impl<R: Residual> Stepper<R> {
             u: &self.u,
             v: &self.v,
             a: &self.a,
+            regime: &self.regime,
         }
     }
 
@@ -307,27 +424,25 @@ impl<R: Residual> Stepper<R> {
         self.stats
     }
 
-    /// Advances the state by `dt`, returning the Newton iterations the step took (all its
-    /// halves, when it needed halving).
+    /// Advances the state by `dt`, returning the Newton iterations spent (on every part of the
+    /// step: halves, landings on breakpoints and events).
     ///
-    /// A breakpoint of the load ([`Residual::next_breakpoint`]) inside the step splits it:
-    /// the stepper lands on the breakpoint with the force just before it, restarts the
-    /// acceleration from the force just after it, and goes on. A breakpoint within `1e-9 dt`
-    /// of the step's end replaces that end.
+    /// A breakpoint of the load within `1e-9 dt` of the step's end replaces that end.
     ///
     /// # Errors
     /// [`Error::TimeStep`] for a `dt` that is not positive and finite; otherwise the step's
-    /// failure ([`Error::NotConverged`], [`Error::NonFinite`], [`Error::SingularTangent`]), in
-    /// which case the state is left unchanged.
+    /// failure ([`Error::NotConverged`], [`Error::NonFinite`], [`Error::SingularTangent`]) once
+    /// halving could not cure it, in which case the state is left where the failing part began.
     pub fn step(&mut self, dt: f64) -> Result<usize, Error> {
         if !(dt.is_finite() && dt > 0.0) {
             return Err(Error::TimeStep { dt });
         }
-        self.step_to(self.t + dt)
+        self.step_to(self.t + dt, &mut ())
     }
 
     /// Steps from the current time over `grid` (whose `t0` should be the current time), calling
-    /// `observer` on the current state and at every grid point `k = 1..=steps`.
+    /// `observer` on the current state, at every located event and at every grid point
+    /// `k = 1..=steps`.
     ///
     /// # Errors
     /// The first step failure; the steps before it stay committed and observed.
@@ -339,15 +454,17 @@ impl<R: Residual> Stepper<R> {
         if observer.initial(&self.system, &self.state()).is_break() {
             return Ok(RunEnd::Stopped { step: 0 });
         }
+        self.stop = false;
         for k in 1..=grid.steps() {
-            self.step_to(grid.time(k))?;
+            self.step_to(grid.time(k), &mut observer)?;
             let state = State {
                 t: self.t,
                 u: &self.u,
                 v: &self.v,
                 a: &self.a,
+                regime: &self.regime,
             };
-            if let ControlFlow::Break(()) = observer.step(&self.system, k, &state) {
+            if observer.step(&self.system, k, &state).is_break() || self.stop {
                 return Ok(RunEnd::Stopped { step: k });
             }
         }
@@ -356,7 +473,7 @@ impl<R: Residual> Stepper<R> {
 
     /// Advances to `t1`, landing on every load breakpoint on the way; returns the Newton
     /// iterations spent.
-    fn step_to(&mut self, t1: f64) -> Result<usize, Error> {
+    fn step_to<O: Observer<R>>(&mut self, t1: f64, observer: &mut O) -> Result<usize, Error> {
         let snap = 1e-9 * (t1 - self.t);
         let mut iterations = 0;
         loop {
@@ -364,7 +481,7 @@ impl<R: Residual> Stepper<R> {
                 Some(b) if b <= t1 + snap => (b, true),
                 _ => (t1, false),
             };
-            iterations += self.advance(target, at_break)?;
+            iterations += self.advance(target, at_break, 0, observer)?;
             if at_break {
                 self.restart_acceleration()
                     .map_err(|dof| Error::NonFinite {
@@ -380,66 +497,236 @@ impl<R: Residual> Stepper<R> {
         }
     }
 
-    /// Steps to `t1`; when the step fails, retries it as two half steps, each of which may be
-    /// halved again, down to `Newton::max_halvings` levels (counted in [`Stats::retries`]).
-    /// On a failure at the deepest level the state is restored to where this call started.
-    fn advance(&mut self, t1: f64, at_break: bool) -> Result<usize, Error> {
-        match self.commit_step(t1, at_break) {
-            Ok(iterations) => Ok(iterations),
-            Err(e) if self.newton.max_halvings == 0 || !e.is_step_failure() => Err(e),
-            Err(_) => {
-                self.backup
-                    .save(self.t, self.step, &self.u, &self.v, &self.a);
-                let result = self.halve(t1, at_break, 1);
-                if result.is_err() {
-                    self.backup.restore(
-                        &mut self.t,
-                        &mut self.step,
-                        &mut self.u,
-                        &mut self.v,
-                        &mut self.a,
-                    );
+    /// Steps to `t1` (a load breakpoint if `at_break`), landing on each located event on the
+    /// way; a failed step is retried as two halves down to `max_halvings` levels (`level`
+    /// counts them), and if that fails the state is restored to where the failing part began.
+    fn advance<O: Observer<R>>(
+        &mut self,
+        t1: f64,
+        at_break: bool,
+        level: u32,
+        observer: &mut O,
+    ) -> Result<usize, Error> {
+        let mut iterations = 0;
+        let mut switches_here = 0;
+        loop {
+            match self.try_step(t1, at_break) {
+                Ok(it) => {
+                    iterations += it;
+                    let locate = self.events.locate
+                        && !self.regime.is_empty()
+                        && switches_here < MAX_SWITCHES_AT_ONCE;
+                    if locate {
+                        let t_before = self.t;
+                        if let Some(extra) = self.land_on_event(t1, observer)? {
+                            iterations += extra;
+                            switches_here = if self.t == t_before {
+                                switches_here + 1
+                            } else {
+                                0
+                            };
+                            continue;
+                        }
+                    }
+                    self.commit(t1);
+                    if self.events.locate && switches_here >= MAX_SWITCHES_AT_ONCE {
+                        // A chattering graze: let the state's signs decide the regime.
+                        self.system.events(&self.u, &self.v, &mut self.g_end);
+                        classify(&self.g_end, &mut self.regime);
+                    }
+                    return Ok(iterations);
                 }
-                result
+                Err(e) if e.is_step_failure() && level < self.newton.max_halvings => {
+                    if level == 0 {
+                        self.backup.save(
+                            self.t,
+                            self.step,
+                            &self.u,
+                            &self.v,
+                            &self.a,
+                            &self.regime,
+                        );
+                    }
+                    self.stats.retries += 1;
+                    let mid = 0.5 * (self.t + t1);
+                    let halves = self
+                        .advance(mid, false, level + 1, observer)
+                        .and_then(|first| {
+                            Ok(first + self.advance(t1, at_break, level + 1, observer)?)
+                        });
+                    match halves {
+                        Ok(it) => return Ok(iterations + it),
+                        Err(e) => {
+                            if level == 0 {
+                                self.backup.restore(
+                                    &mut self.t,
+                                    &mut self.step,
+                                    &mut self.u,
+                                    &mut self.v,
+                                    &mut self.a,
+                                    &mut self.regime,
+                                );
+                            }
+                            return Err(e);
+                        }
+                    }
+                }
+                Err(e) => return Err(e),
             }
         }
     }
 
-    /// Covers `[self.t, t1]` in two halves at halving level `level`.
-    fn halve(&mut self, t1: f64, at_break: bool, level: u32) -> Result<usize, Error> {
-        self.stats.retries += 1;
-        let mid = 0.5 * (self.t + t1);
-        let mut iterations = 0;
-        for (target, brk) in [(mid, false), (t1, at_break)] {
-            iterations += match self.commit_step(target, brk) {
-                Ok(i) => i,
-                Err(e) if level >= self.newton.max_halvings || !e.is_step_failure() => {
-                    return Err(e);
-                }
-                Err(_) => self.halve(target, brk, level + 1)?,
-            };
+    /// With a converged trial step to `t1` in hand: if its end leaves the regime, finds the first
+    /// crossing, commits a step to it, switches the regime there, restarts the acceleration and
+    /// tells the observer. Returns the Newton iterations spent, or `None` when the trial stays
+    /// in its regime.
+    fn land_on_event<O: Observer<R>>(
+        &mut self,
+        t1: f64,
+        observer: &mut O,
+    ) -> Result<Option<usize>, Error> {
+        self.system
+            .events(&self.trial.u, &self.trial.v, &mut self.g_end);
+        let mismatch =
+            |g: &[f64], regime: &[bool]| g.iter().zip(regime).any(|(gi, r)| (*gi > 0.0) != *r);
+        if !mismatch(&self.g_end, &self.regime) {
+            return Ok(None);
         }
-        Ok(iterations)
+        self.system.events(&self.u, &self.v, &mut self.g_start);
+        let span = t1 - self.t;
+        let width = (self.events.tol * span).max(4.0 * f64::EPSILON * self.t.abs());
+        let mut iterations = 0;
+        // The earliest crossing over the events that left their regime.
+        let mut first = span;
+        for i in 0..self.regime.len() {
+            let (g0, g1) = (self.g_start[i], self.g_end[i]);
+            if (g1 > 0.0) == self.regime[i] {
+                continue;
+            }
+            if (g0 > 0.0) == (g1 > 0.0) {
+                // Already past the flank at the start (a graze right after a switch).
+                first = 0.0;
+                continue;
+            }
+            let (h, it) = self.crossing(i, span.min(first), g0, g1, width)?;
+            iterations += it;
+            first = first.min(h);
+        }
+        if first > 0.0 {
+            iterations += self.try_step(self.t + first, false)?;
+            self.commit(self.t + first);
+            self.system.events(&self.u, &self.v, &mut self.g_end);
+        } else {
+            self.g_end.copy_from_slice(&self.g_start);
+        }
+        // Switch every event whose sign now disagrees with its regime: the one located and any
+        // that crossed within the same bracket.
+        self.switched.clear();
+        for i in 0..self.regime.len() {
+            if (self.g_end[i] > 0.0) != self.regime[i] {
+                self.regime[i] = !self.regime[i];
+                self.switched.push(i);
+            }
+        }
+        self.stats.events += self.switched.len() as u64;
+        self.restart_acceleration()
+            .map_err(|dof| Error::NonFinite {
+                t: self.t,
+                step: self.step,
+                iter: 0,
+                dof,
+            })?;
+        let state = State {
+            t: self.t,
+            u: &self.u,
+            v: &self.v,
+            a: &self.a,
+            regime: &self.regime,
+        };
+        for &index in &self.switched {
+            let event = Event {
+                index,
+                rising: self.regime[index],
+            };
+            if observer.event(&self.system, &event, &state).is_break() {
+                self.stop = true;
+            }
+        }
+        Ok(Some(iterations))
     }
 
-    /// Tries one step to `t1` and commits it on convergence.
-    fn commit_step(&mut self, t1: f64, at_break: bool) -> Result<usize, Error> {
-        let iterations = self.try_step(t1, at_break)?;
+    /// The step length `h` in `(0, hi]` at which event `i` changes sign along the frozen
+    /// regime, by regula falsi with the Illinois modification (Dahlquist & Bjorck, Numerical
+    /// Methods, sec. 6.2), bracketed to `width`; returns the end of the bracket past the
+    /// crossing and the Newton iterations spent.
+    fn crossing(
+        &mut self,
+        i: usize,
+        hi: f64,
+        g_lo: f64,
+        g_hi: f64,
+        width: f64,
+    ) -> Result<(f64, usize), Error> {
+        let (mut lo, mut hi, mut g_lo, mut g_hi) = (0.0, hi, g_lo, g_hi);
+        let mut iterations = 0;
+        let mut side = 0i8;
+        for _ in 0..200 {
+            if hi - lo <= width {
+                break;
+            }
+            let mut h = lo + (hi - lo) * g_lo / (g_lo - g_hi);
+            // Stay inside the bracket by a fraction of it, or bisect.
+            let margin = 0.01 * (hi - lo);
+            if !(h > lo + margin && h < hi - margin) {
+                h = 0.5 * (lo + hi);
+            }
+            iterations += self.try_step(self.t + h, false)?;
+            self.system
+                .events(&self.trial.u, &self.trial.v, &mut self.g_end);
+            let g = self.g_end[i];
+            if (g > 0.0) == (g_lo > 0.0) {
+                lo = h;
+                g_lo = g;
+                if side == -1 {
+                    g_hi *= 0.5;
+                }
+                side = -1;
+            } else {
+                hi = h;
+                g_hi = g;
+                if side == 1 {
+                    g_lo *= 0.5;
+                }
+                side = 1;
+            }
+        }
+        Ok((hi, iterations))
+    }
+
+    /// Makes the trial step to `t1` the committed state.
+    fn commit(&mut self, t1: f64) {
         std::mem::swap(&mut self.u, &mut self.trial.u);
         std::mem::swap(&mut self.v, &mut self.trial.v);
         std::mem::swap(&mut self.a, &mut self.trial.a);
         self.t = t1;
         self.step += 1;
         self.stats.steps += 1;
-        self.stats.iterations += iterations as u64;
-        self.stats.max_iterations = self.stats.max_iterations.max(iterations);
-        Ok(iterations)
+        if !self.events.locate && !self.regime.is_empty() {
+            self.system.events(&self.u, &self.v, &mut self.g_end);
+            classify(&self.g_end, &mut self.regime);
+        }
+        self.refresh_history();
     }
 
     /// Solves the step to `t1` into the trial vectors, leaving the committed state untouched;
     /// `at_break`: `t1` is a load breakpoint, balanced with the force just before it.
     fn try_step(&mut self, t1: f64, at_break: bool) -> Result<usize, Error> {
-        let Newmark { gamma, beta } = self.scheme;
+        let Newmark {
+            gamma,
+            beta,
+            alpha_m,
+            alpha_f,
+        } = self.scheme;
         let dt = t1 - self.t;
         let step = self.step + 1;
         let tol = self.newton.tol;
@@ -463,11 +750,20 @@ impl<R: Residual> Stepper<R> {
         let mut residual = f64::INFINITY;
         for iter in 1..=self.newton.max_iter {
             // Residual, eq. 4.
-            self.system.internal_force(&tr.u, &tr.v, &mut tr.p);
+            internal(
+                &self.system,
+                self.events.locate,
+                &self.regime,
+                &tr.u,
+                &tr.v,
+                &mut tr.p,
+            );
             self.stats.residual_evals += 1;
             mat_vec(&self.mass, &tr.a, &mut tr.ma);
+            // With the alpha weights: (1 - alpha_m) M a + (1 - alpha_f) (P - F) + history.
+            let (wm, wf) = (1.0 - alpha_m, 1.0 - alpha_f);
             for i in 0..tr.x.len() {
-                tr.x[i] = -(tr.ma[i] + tr.p[i] - tr.f[i]);
+                tr.x[i] = -(wm * tr.ma[i] + wf * (tr.p[i] - tr.f[i]) + self.history[i]);
             }
             if let Some(dof) = first_non_finite(&[&tr.x]) {
                 return Err(Error::NonFinite {
@@ -481,10 +777,20 @@ impl<R: Residual> Stepper<R> {
             let force_scale = norm_inf(&tr.f).max(norm_inf(&tr.p)).max(norm_inf(&tr.ma));
             rel_residual = residual / force_scale;
             let residual_ok = residual <= tol * force_scale;
-            // Effective matrix, eq. 6 (times beta dt^2), and increment, eq. 5.
-            self.lu.matrix_mut().copy_from(&self.mass);
-            self.system
-                .add_tangent(&tr.u, &tr.v, cu, cv, self.lu.matrix_mut());
+            // Effective matrix, eq. 6 (times beta dt^2, with the alpha weights), and increment,
+            // eq. 5.
+            let mut s = self.lu.matrix_mut();
+            for j in 0..s.ncols() {
+                for i in 0..s.nrows() {
+                    s[(i, j)] = wm * self.mass[(i, j)];
+                }
+            }
+            if self.events.locate {
+                self.system
+                    .add_tangent_in(&self.regime, &tr.u, &tr.v, wf * cu, wf * cv, s);
+            } else {
+                self.system.add_tangent(&tr.u, &tr.v, wf * cu, wf * cv, s);
+            }
             self.stats.tangent_evals += 1;
             self.stats.factorizations += 1;
             self.lu.factor().map_err(|z| Error::SingularTangent {
@@ -516,9 +822,12 @@ impl<R: Residual> Stepper<R> {
             });
             rel_increment = increment / disp_scale;
             if residual_ok && increment <= tol * disp_scale {
+                self.stats.iterations += iter as u64;
+                self.stats.max_iterations = self.stats.max_iterations.max(iter);
                 return Ok(iter);
             }
         }
+        self.stats.iterations += self.newton.max_iter as u64;
         Err(Error::NotConverged {
             t: t1,
             step,
@@ -528,5 +837,33 @@ impl<R: Residual> Stepper<R> {
             rel_increment,
             tol,
         })
+    }
+}
+
+impl Backup {
+    fn save(&mut self, t: f64, step: u64, u: &[f64], v: &[f64], a: &[f64], regime: &[bool]) {
+        self.t = t;
+        self.step = step;
+        self.u.copy_from_slice(u);
+        self.v.copy_from_slice(v);
+        self.a.copy_from_slice(a);
+        self.regime.copy_from_slice(regime);
+    }
+
+    fn restore(
+        &self,
+        t: &mut f64,
+        step: &mut u64,
+        u: &mut [f64],
+        v: &mut [f64],
+        a: &mut [f64],
+        regime: &mut [bool],
+    ) {
+        *t = self.t;
+        *step = self.step;
+        u.copy_from_slice(&self.u);
+        v.copy_from_slice(&self.v);
+        a.copy_from_slice(&self.a);
+        regime.copy_from_slice(&self.regime);
     }
 }

@@ -266,6 +266,8 @@ fn singular_mass_and_bad_options_are_refused() {
         Err(Error::SingularMass { pivot: 0, .. })
     ));
     let bad = Newmark {
+        alpha_m: 0.0,
+        alpha_f: 0.0,
         gamma: 0.5,
         beta: 0.0,
     };
@@ -381,4 +383,87 @@ fn exhausted_halvings_report_the_failure_and_restore_the_state() {
     let st = s.state();
     assert_eq!((st.t, st.u[0], st.v[0]), (0.0, 1.0, 0.0));
     assert_eq!(s.step_index(), 0);
+}
+
+/// A damped, forced 2-DOF chain, for comparing schemes step by step.
+fn forced_chain() -> LinearSystem<impl Fn(f64, &mut [f64])> {
+    LinearSystem::new(
+        mat![[2.0, 0.0], [0.0, 1.0]],
+        mat![[0.3, -0.1], [-0.1, 0.1]],
+        mat![[300.0, -100.0], [-100.0, 100.0]],
+        |t: f64, f: &mut [f64]| {
+            f[0] = (3.0 * t).sin();
+            f[1] = 0.5;
+        },
+    )
+}
+
+fn final_state(scheme: Newmark, steps: usize, dt: f64) -> Vec<f64> {
+    let mut s = Stepper::new(
+        forced_chain(),
+        scheme,
+        Newton::default(),
+        0.0,
+        &[0.01, 0.0],
+        &[0.0, 0.2],
+    )
+    .unwrap();
+    for _ in 0..steps {
+        s.step(dt).unwrap();
+    }
+    let st = s.state();
+    st.u.iter().chain(st.v).chain(st.a).copied().collect()
+}
+
+#[test]
+fn generalized_alpha_with_rho_one_and_hht_with_zero_are_average_acceleration() {
+    // rho_inf = 1 gives alpha_m = alpha_f = 1/2, gamma = 1/2, beta = 1/4: the residual is the
+    // mean of the trapezoidal rule's at n and n+1, and the one at n vanishes, so the steps agree
+    // to round-off (Chung & Hulbert 1993). HHT with alpha = 0 is the trapezoidal rule itself.
+    let aa = final_state(Newmark::AVERAGE_ACCELERATION, 2000, 1e-2);
+    for scheme in [
+        Newmark::generalized_alpha(1.0).unwrap(),
+        Newmark::hht(0.0).unwrap(),
+    ] {
+        let other = final_state(scheme, 2000, 1e-2);
+        let scale = aa.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+        for (x, y) in aa.iter().zip(&other) {
+            assert!((x - y).abs() <= 1e-12 * scale, "{scheme:?}: {x} vs {y}");
+        }
+    }
+}
+
+#[test]
+fn generalized_alpha_damps_an_unresolved_mode_and_keeps_second_order() {
+    // A mode with omega dt = 1000: the amplification matrix tends to a triple eigenvalue
+    // -rho_inf (Chung & Hulbert 1993, sec. 3), a Jordan block, so n steps leave of order
+    // n^2 rho_inf^n of it: 30 steps at rho_inf = 0.5, 900 * 0.5^30 ~ 1e-6. The trapezoidal rule
+    // keeps all of it.
+    let stiff = || {
+        LinearSystem::new(
+            mat![[1.0]],
+            mat![[0.0]],
+            mat![[1e6]],
+            |_t, f: &mut [f64]| f[0] = 0.0,
+        )
+    };
+    let after = |scheme| {
+        let mut s = Stepper::new(stiff(), scheme, Newton::default(), 0.0, &[1.0], &[0.0]).unwrap();
+        for _ in 0..30 {
+            s.step(1.0).unwrap();
+        }
+        s.state().u[0].abs()
+    };
+    assert!(after(Newmark::generalized_alpha(0.5).unwrap()) < 1e-4);
+    assert!(after(Newmark::AVERAGE_ACCELERATION) > 0.5);
+    // On the resolved damped oscillator the method stays second order.
+    let scheme = Newmark::generalized_alpha(0.5).unwrap();
+    let e: Vec<f64> = [1e-2, 5e-3, 2.5e-3]
+        .iter()
+        .map(|&dt| error_at(scheme, dt))
+        .collect();
+    for w in e.windows(2) {
+        let p = (w[0] / w[1]).log2();
+        assert!((p - 2.0).abs() < 0.1, "errors {e:?}, order {p}");
+    }
 }
