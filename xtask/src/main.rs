@@ -130,13 +130,21 @@ fn convergence() -> Result<(), String> {
         .enumerate()
         .map(|(i, r)| r.unwrap_or_else(|| Err(format!("{}: not run", plan[i].name))))
         .collect::<Result<Vec<_>, _>>()?;
+    let ip = plan
+        .iter()
+        .find(|c| c.name == "ip_b1mm")
+        .ok_or("fixture ip_b1mm is missing")?;
+    let effort = study::effort(&ip.model)?;
     let json_path = root.join("target").join("convergence.json");
     std::fs::create_dir_all(root.join("target")).map_err(|e| e.to_string())?;
-    let json = serde_json::to_string_pretty(&results).map_err(|e| e.to_string())?;
+    let json = serde_json::to_string_pretty(
+        &serde_json::json!({ "cases": results, "effort_ip_b1mm": effort }),
+    )
+    .map_err(|e| e.to_string())?;
     std::fs::write(&json_path, json).map_err(|e| format!("{}: {e}", json_path.display()))?;
     let figures = figures::write_all(&root, &root.join("docs").join("figures"), &results)?;
     let md_path = root.join("docs").join("convergence.md");
-    std::fs::write(&md_path, report::markdown(&results, &figures))
+    std::fs::write(&md_path, report::markdown(&results, &effort, &figures))
         .map_err(|e| format!("{}: {e}", md_path.display()))?;
     eprintln!(
         "convergence: {total} runs in {:.1} s; wrote {}, {} figures in docs/figures and {}",

@@ -2,7 +2,7 @@
 
 use std::fmt::Write;
 
-use crate::study::{CaseResult, Order, RunResult, SCHEMES};
+use crate::study::{CaseResult, DELTA_TARGET, Effort, Order, RunResult, SCHEMES};
 
 /// `1.23e-4`, or `-` for nothing.
 fn e(x: Option<f64>) -> String {
@@ -113,7 +113,7 @@ fn first_contact_offsets(
 }
 
 /// The markdown report.
-pub fn markdown(results: &[CaseResult], figures: &[(String, String)]) -> String {
+pub fn markdown(results: &[CaseResult], effort: &[Effort], figures: &[(String, String)]) -> String {
     let mut md = String::new();
     let w = &mut md;
     let la = (SCHEMES[0].name(), false);
@@ -325,6 +325,7 @@ pub fn markdown(results: &[CaseResult], figures: &[(String, String)]) -> String 
     }
 
     reading(w, results, [la, aa, la_ev, aa_ev]);
+    accuracy_for_cost(w, effort);
 
     let _ = writeln!(w, "## Figures\n");
     let _ = writeln!(
@@ -419,5 +420,98 @@ fn reading(w: &mut String, results: &[CaseResult], [la, aa, la_ev, aa_ev]: [Vari
         p(tip_coarse),
         p(tip_mid),
         p(tip_fine),
+    );
+}
+
+/// The accuracy-for-cost table of ip_b1mm and what it says.
+fn accuracy_for_cost(w: &mut String, effort: &[Effort]) {
+    let _ = writeln!(w, "## Accuracy for cost: ip_b1mm\n");
+    let _ = writeln!(
+        w,
+        "Average acceleration, each run compared with the reference on its own time points; the \
+         target is max |delta - delta_ref| <= {DELTA_TARGET:e} m, 1e-3 of the half-clearance. \
+         `plain` switches contact at step ends, `located` locates each transition, `adaptive` \
+         locates them and chooses its steps by the Zienkiewicz-Xie estimate (`solver.adaptive`, \
+         dt_min 1e-9 s, dt_max 1e-2 s; the parameter is its tolerance). Wall times are in \
+         `cargo bench` (docs/performance.md).\n"
+    );
+    let _ = writeln!(
+        w,
+        "| method | dt (s) or tol | steps | rejected | Newton iterations | max delta error (m) | meets target |\n|---|---|---|---|---|---|---|"
+    );
+    for e in effort {
+        let _ = writeln!(
+            w,
+            "| {} | {:e} | {} | {} | {} | {} | {} |",
+            e.method,
+            e.parameter,
+            e.steps,
+            e.rejected,
+            e.newton_iterations,
+            self::e(Some(e.max_delta_error)),
+            if e.max_delta_error <= DELTA_TARGET {
+                "yes"
+            } else {
+                "no"
+            }
+        );
+    }
+    let cheapest = |method: &str| {
+        effort
+            .iter()
+            .filter(|e| e.method == method && e.max_delta_error <= DELTA_TARGET)
+            .min_by_key(|e| e.steps)
+    };
+    let (plain, located, adaptive) = (cheapest("plain"), cheapest("located"), cheapest("adaptive"));
+    let describe = |e: Option<&Effort>| {
+        e.map_or_else(
+            || "none of the runs".to_string(),
+            |e| format!("{} steps ({:e})", e.steps, e.parameter),
+        )
+    };
+    let _ = write!(
+        w,
+        "\nThe cheapest run that meets the target: plain {}, located {}, adaptive {}.",
+        describe(plain),
+        describe(located),
+        describe(adaptive)
+    );
+    // The plain runs converge erratically: the step that can be relied on is the largest from
+    // which every finer plain run meets the target too.
+    let mut plain_runs: Vec<&Effort> = effort.iter().filter(|e| e.method == "plain").collect();
+    plain_runs.sort_by(|a, b| b.parameter.total_cmp(&a.parameter));
+    let reliable = plain_runs
+        .iter()
+        .enumerate()
+        .find(|(i, _)| {
+            plain_runs[*i..]
+                .iter()
+                .all(|e| e.max_delta_error <= DELTA_TARGET)
+        })
+        .map(|(_, e)| *e);
+    if let Some(r) = reliable {
+        let _ = write!(
+            w,
+            " The plain runs converge erratically (see the orders above): a finer step is no \
+             guarantee of a smaller error, and only from dt = {:e} s ({} steps) down does every \
+             plain run meet the target.",
+            r.parameter, r.steps
+        );
+        if let Some(a) = adaptive {
+            let _ = write!(
+                w,
+                " Against that, the located adaptive run takes {:.0} times fewer steps{}.",
+                r.steps as f64 / a.steps as f64,
+                plain.map_or_else(String::new, |p| format!(
+                    " ({:.0} times fewer than the cheapest plain run that meets it)",
+                    p.steps as f64 / a.steps as f64
+                ))
+            );
+        }
+    }
+    let _ = writeln!(
+        w,
+        " The located runs converge at second order, and the adaptive ones spend their steps \
+         where the contact dynamics are.\n"
     );
 }

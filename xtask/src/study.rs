@@ -591,9 +591,31 @@ mod tests {
     }
 
     #[test]
+    fn located_events_keep_second_order_through_impacts() {
+        // ip_b1mm to 1 s (two impacts): with events located every step integrates one smooth
+        // regime, so the error falls as dt^2 (within 0.3, the margin of the first pair of steps
+        // below 1e-3 s in the full study); switched at step ends it does not.
+        let root = crate::root();
+        let plan = reduced(&root, "ip_b1mm", 1.0, &[1e-3, 5e-4, 2.5e-4]);
+        let result = run_case(&plan, || {}).unwrap();
+        let located: Vec<f64> = result
+            .orders
+            .iter()
+            .filter(|o| o.located && o.scheme == Scheme::AverageAcceleration.name())
+            .map(|o| o.u.unwrap())
+            .collect();
+        assert_eq!(located.len(), 2);
+        assert!(
+            located.iter().all(|p| (p - 2.0).abs() <= 0.3),
+            "located orders {located:?}"
+        );
+    }
+
+    #[test]
     fn mesh_events_are_compared_with_the_located_crossings() {
-        // ip_b1mm to 0.5 s: one contact episode. Newmark's first grid point in contact follows
-        // the exact crossing at 1/3 s by less than a step; both see one impact.
+        // ip_b1mm to 0.5 s: one contact episode. Plain runs see it at the first grid point in
+        // contact, less than a step after the exact crossing at 1/3 s; located runs at the
+        // crossing itself. All see one impact.
         let root = crate::root();
         let plan = reduced(&root, "ip_b1mm", 0.5, &[1e-3]);
         let result = run_case(&plan, || {}).unwrap();
@@ -602,8 +624,100 @@ mod tests {
             let reference = ev.first_contact_reference.unwrap();
             assert!((reference - 1.0 / 3.0).abs() < 1e-12);
             let err = ev.first_contact_error.unwrap();
-            assert!((0.0..=run.dt).contains(&err), "first contact error {err}");
+            if run.located {
+                assert!(err.abs() <= 1e-9, "located first contact error {err}");
+            } else {
+                assert!((0.0..=run.dt).contains(&err), "first contact error {err}");
+            }
             assert_eq!((ev.impacts, ev.impacts_reference), (1, 1));
         }
     }
+}
+
+/// One run of the accuracy-for-cost comparison.
+#[derive(Clone, Debug, Serialize)]
+pub struct Effort {
+    /// How the run stepped: `plain`, `located` or `adaptive` (located too).
+    pub method: &'static str,
+    /// Its step (s), or for `adaptive` its tolerance.
+    pub parameter: f64,
+    /// Steps taken (landings on events included; accepted ones when adaptive).
+    pub steps: u64,
+    /// Adaptive steps rejected.
+    pub rejected: u64,
+    /// Newton iterations.
+    pub newton_iterations: u64,
+    /// Largest |delta - delta_ref| over the run's own time points (m).
+    pub max_delta_error: f64,
+}
+
+/// The accuracy demanded of ip_b1mm in the comparison: 1e-3 of its half-clearance (m).
+pub const DELTA_TARGET: f64 = 5e-7;
+
+/// Runs a model with average acceleration plain, located and adaptive over a range of steps
+/// and tolerances, each compared with the reference on its own time points.
+pub fn effort(model: &Model) -> Result<Vec<Effort>, String> {
+    let system = Drivetrain::new(model).map_err(|i| format!("{i:?}"))?;
+    let (u0, v0) = model.initial_state();
+    let mut out = Vec::new();
+    let mut measure = |method: &'static str, parameter: f64, m: &Model| -> Result<(), String> {
+        let sys = Drivetrain::new(m).map_err(|i| format!("{i:?}"))?;
+        let mut stepper = sys.stepper(m).map_err(|e| e.to_string())?;
+        let mut history = History::new();
+        match m.solver.adaptive {
+            Some(a) => stepper.run_adaptive(m.solver.t_end, m.solver.dt, &a.into(), &mut history),
+            None => {
+                let grid =
+                    TimeGrid::new(0.0, m.solver.t_end, m.solver.dt).map_err(|e| e.to_string())?;
+                stepper.run(&grid, &mut history)
+            }
+        }
+        .map_err(|e| e.to_string())?;
+        let sol = reference::solve(&system, 0.0, &u0, &v0, &history.t, &REFERENCE)
+            .map_err(|e| format!("reference: {e}"))?;
+        let mut worst = 0.0f64;
+        for mesh in 0..system.mesh_names().len() {
+            worst = worst.max(
+                max_abs(
+                    &deltas(&system, &sol.history, mesh),
+                    &deltas(&system, &history, mesh),
+                )
+                .map_err(|e| e.to_string())?,
+            );
+        }
+        let stats = stepper.stats();
+        out.push(Effort {
+            method,
+            parameter,
+            steps: stats.steps,
+            rejected: stats.rejected,
+            newton_iterations: stats.iterations,
+            max_delta_error: worst,
+        });
+        Ok(())
+    };
+    let mut base = model.clone();
+    base.solver.scheme = Scheme::AverageAcceleration;
+    for dt in [1e-4, 5e-5, 2e-5, 1e-5, 5e-6] {
+        let mut m = base.clone();
+        m.solver.dt = dt;
+        m.solver.locate_events = false;
+        measure("plain", dt, &m)?;
+    }
+    for dt in [1e-3, 5e-4, 2.5e-4, 1e-4] {
+        let mut m = base.clone();
+        m.solver.dt = dt;
+        measure("located", dt, &m)?;
+    }
+    for tol in [1e-4, 1e-5, 1e-6, 1e-7, 1e-8] {
+        let mut m = base.clone();
+        m.solver.dt = 1e-4;
+        m.solver.adaptive = Some(drivetrain::AdaptiveOptions {
+            tol,
+            dt_min: 1e-9,
+            dt_max: 1e-2,
+        });
+        measure("adaptive", tol, &m)?;
+    }
+    Ok(out)
 }

@@ -7,13 +7,13 @@ use drivetrain::Drivetrain;
 use integrator::{Event, Observer, State};
 
 /// Writes `t`, then `<dof>.u,<dof>.v,<dof>.a` per DOF and `<mesh>.delta,<mesh>.contact,<mesh>.force`
-/// per mesh, every `every`-th grid point and the last, and a row at every located event (its `t`
-/// off the grid); floats in shortest round-trip form.
+/// per mesh, every `every`-th step and the last (the one that reaches `t_end`), and a row at every
+/// located event (its `t` between steps); floats in shortest round-trip form.
 /// A write error stops the run and is kept for the caller.
 pub struct CsvWriter<W: Write> {
     out: W,
     every: u64,
-    last: u64,
+    t_end: f64,
     rows: u64,
     last_t: Option<f64>,
     error: Option<io::Error>,
@@ -22,12 +22,12 @@ pub struct CsvWriter<W: Write> {
 }
 
 impl<W: Write> CsvWriter<W> {
-    /// A writer of grid points `0, every, 2 every, ...` and `last`.
-    pub fn new(out: W, every: u64, last: u64) -> Self {
+    /// A writer of steps `0, every, 2 every, ...` and of the one that reaches `t_end`.
+    pub fn new(out: W, every: u64, t_end: f64) -> Self {
         Self {
             out,
             every,
-            last,
+            t_end,
             rows: 0,
             last_t: None,
             error: None,
@@ -114,7 +114,7 @@ impl<W: Write> Observer<&Drivetrain> for CsvWriter<W> {
     }
 
     fn step(&mut self, system: &&Drivetrain, step: u64, state: &State<'_>) -> ControlFlow<()> {
-        if self.every == 0 || (!step.is_multiple_of(self.every) && step != self.last) {
+        if self.every == 0 || (!step.is_multiple_of(self.every) && state.t < self.t_end) {
             return ControlFlow::Continue(());
         }
         self.row(system, state)

@@ -7,9 +7,10 @@ use std::time::{Duration, Instant};
 use indicatif::{ProgressBar, ProgressStyle};
 use integrator::{Observer, State};
 
-/// Shows a bar once a run has lasted a second, when standard error is a terminal.
+/// Shows a bar of simulated time once a run has lasted a second, when standard error is a
+/// terminal.
 pub struct Progress {
-    steps: u64,
+    t_end: f64,
     start: Instant,
     bar: Option<ProgressBar>,
     enabled: bool,
@@ -19,9 +20,9 @@ pub struct Progress {
 const STRIDE: u64 = 4096;
 
 impl Progress {
-    pub fn new(steps: u64) -> Self {
+    pub fn new(t_end: f64) -> Self {
         Self {
-            steps,
+            t_end,
             start: Instant::now(),
             bar: None,
             enabled: std::io::stderr().is_terminal(),
@@ -35,28 +36,36 @@ impl Progress {
     }
 }
 
+/// Positions of the bar: permille of `t_end`.
+const PERMILLE: u64 = 1000;
+
 impl<R: ?Sized> Observer<R> for Progress {
-    fn step(&mut self, _system: &R, step: u64, _state: &State<'_>) -> ControlFlow<()> {
+    fn step(&mut self, _system: &R, step: u64, state: &State<'_>) -> ControlFlow<()> {
         if !self.enabled || !step.is_multiple_of(STRIDE) {
             return ControlFlow::Continue(());
         }
+        let done = (state.t / self.t_end).clamp(0.0, 1.0);
+        let position = (done * PERMILLE as f64) as u64;
         match &self.bar {
             Some(bar) => {
-                bar.set_position(step);
+                bar.set_position(position);
                 // Remaining time at the mean rate so far.
                 let elapsed = self.start.elapsed().as_secs_f64();
-                let eta = elapsed * (self.steps - step.min(self.steps)) as f64 / step.max(1) as f64;
-                bar.set_message(format!(", {eta:.0} s left"));
+                let eta = elapsed * (1.0 - done) / done.max(1e-9);
+                bar.set_message(format!(
+                    "t = {:.4} s of {} s, {eta:.0} s left",
+                    state.t, self.t_end
+                ));
             }
             None if self.start.elapsed() > Duration::from_secs(1) => {
-                let bar = ProgressBar::new(self.steps).with_elapsed(self.start.elapsed());
+                let bar = ProgressBar::new(PERMILLE).with_elapsed(self.start.elapsed());
                 bar.set_style(
                     ProgressStyle::with_template(
-                        "{elapsed_precise} [{bar:30}] {percent:>3}% of {len} steps{msg}",
+                        "{elapsed_precise} [{bar:30}] {percent:>3}% {msg}",
                     )
                     .unwrap_or_else(|_| ProgressStyle::default_bar()),
                 );
-                bar.set_position(step);
+                bar.set_position(position);
                 self.bar = Some(bar);
             }
             None => {}

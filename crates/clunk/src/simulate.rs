@@ -31,10 +31,14 @@ struct Summary<'a> {
     t_end: f64,
     /// Time reached (s).
     t_reached: f64,
-    /// Grid steps in the run.
+    /// Grid steps in the run (accepted steps when adaptive).
     steps: u64,
-    /// Steps taken, counting the extra ones that land on load breakpoints.
+    /// Steps taken, counting the extra ones that land on load breakpoints and events.
     integrator_steps: u64,
+    /// Whether the steps were adaptive.
+    adaptive: bool,
+    /// Adaptive steps rejected by the error estimate.
+    rejected_steps: u64,
     newton_iterations: NewtonSummary,
     /// Steps that failed and were retried as two half steps.
     retries: u64,
@@ -130,13 +134,19 @@ pub fn run(args: &SimulateArgs) -> Result<(), Failure> {
     let mut csv = CsvWriter::new(
         BufWriter::with_capacity(1 << 16, sink),
         model.output.every,
-        grid.steps(),
+        solver.t_end,
     );
     let mut monitor = MeshMonitor::new();
-    let mut progress = Progress::new(grid.steps());
+    let mut progress = Progress::new(solver.t_end);
 
     let started = Instant::now();
-    let result = stepper.run(&grid, (&mut csv, (&mut monitor, &mut progress)));
+    let observers = (&mut csv, (&mut monitor, &mut progress));
+    let result = match solver.adaptive {
+        Some(adaptive) => {
+            stepper.run_adaptive(solver.t_end, solver.dt, &adaptive.into(), observers)
+        }
+        None => stepper.run(&grid, observers),
+    };
     let wall = started.elapsed().as_secs_f64();
     progress.finish();
 
@@ -185,8 +195,14 @@ pub fn run(args: &SimulateArgs) -> Result<(), Failure> {
         dt: solver.dt,
         t_end: solver.t_end,
         t_reached: state.t,
-        steps: grid.steps(),
+        steps: if solver.adaptive.is_some() {
+            stats.steps
+        } else {
+            grid.steps()
+        },
         integrator_steps: stats.steps,
+        adaptive: solver.adaptive.is_some(),
+        rejected_steps: stats.rejected,
         newton_iterations: NewtonSummary {
             total: stats.iterations,
             max_per_step: stats.max_iterations,
@@ -213,10 +229,16 @@ pub fn run(args: &SimulateArgs) -> Result<(), Failure> {
         })?;
     }
     let mut line = format!(
-        "{}: {} steps of {} s to t = {} s in {wall:.3} s, {} Newton iterations (at most {} in a step)",
+        "{}: {} to t = {} s in {wall:.3} s, {} Newton iterations (at most {} in a step)",
         model.name,
-        grid.steps(),
-        solver.dt,
+        if solver.adaptive.is_some() {
+            format!(
+                "{} adaptive steps ({} rejected)",
+                stats.steps, stats.rejected
+            )
+        } else {
+            format!("{} steps of {} s", grid.steps(), solver.dt)
+        },
         state.t,
         stats.iterations,
         stats.max_iterations

@@ -191,6 +191,31 @@ pub struct Solver {
     /// (default: true); false switches it at the step ends only.
     #[serde(default = "default_locate")]
     pub locate_events: bool,
+    /// Adaptive time stepping; `dt` is then the first step tried (default: none, fixed steps).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub adaptive: Option<AdaptiveOptions>,
+}
+
+/// Adaptive time stepping options (see `integrator::Adaptive`).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct AdaptiveOptions {
+    /// Local displacement error per step, relative to the largest |u| (-), in (0, 1).
+    pub tol: f64,
+    /// The smallest step (s), > 0.
+    pub dt_min: f64,
+    /// The largest step (s), >= dt_min.
+    pub dt_max: f64,
+}
+
+impl From<AdaptiveOptions> for integrator::Adaptive {
+    fn from(a: AdaptiveOptions) -> Self {
+        Self {
+            tol: a.tol,
+            dt_min: a.dt_min,
+            dt_max: a.dt_max,
+        }
+    }
 }
 
 fn default_locate() -> bool {

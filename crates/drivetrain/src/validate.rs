@@ -235,6 +235,34 @@ impl Model {
         if s.max_iter == 0 {
             c.push("solver.max_iter", "at least 1 iteration", "0");
         }
+        if let Some(a) = &s.adaptive {
+            if !(a.tol > 0.0 && a.tol < 1.0) {
+                c.push(
+                    "solver.adaptive.tol",
+                    "a relative tolerance in (0, 1)",
+                    fmt_num(a.tol),
+                );
+            }
+            c.positive("solver.adaptive.dt_min".into(), a.dt_min);
+            c.positive("solver.adaptive.dt_max".into(), a.dt_max);
+            if a.dt_max < a.dt_min {
+                c.push(
+                    "solver.adaptive.dt_max",
+                    format!("a step >= dt_min = {}", fmt_num(a.dt_min)),
+                    fmt_num(a.dt_max),
+                );
+            }
+            if s.scheme == Scheme::LinearAcceleration
+                || (s.scheme == Scheme::Newmark
+                    && s.beta.is_some_and(|b| (b - 1.0 / 6.0).abs() <= 1e-3))
+            {
+                c.push(
+                    "solver.adaptive",
+                    "a scheme with beta other than 1/6 (the error estimate (beta - 1/6) dt^2 (a_{n+1} - a_n) vanishes for linear acceleration)",
+                    format!("scheme {:?}", s.scheme.name()),
+                );
+            }
+        }
         // Each scheme's own parameters: required with it, refused with any other.
         let params: [(&str, Option<f64>, Scheme); 4] = [
             ("gamma", s.gamma, Scheme::Newmark),

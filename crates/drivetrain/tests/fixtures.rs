@@ -123,8 +123,10 @@ fn cubic_sdof_settles_on_its_static_equilibrium() {
 #[test]
 fn impact_pair_first_contact_matches_free_flight() {
     // Until contact, gear_in accelerates freely under T: R1 u1 = R1 T t^2 / (2 I1) reaches the
-    // half-clearance b at t = sqrt(2 I1 b / (R1 T)) = 1/3 s. The grid sees it within one step.
-    let model = fixture("ip_b1mm");
+    // half-clearance b at t = sqrt(2 I1 b / (R1 T)) = 1/3 s. Switching contact at step ends,
+    // the grid sees it within one step after.
+    let mut model = fixture("ip_b1mm");
+    model.solver.locate_events = false;
     let (i1, b, r1, torque): (f64, f64, f64, f64) = (0.5, 0.5e-3, 0.01, 0.45);
     let expected = (2.0 * i1 * b / (r1 * torque)).sqrt();
     assert!((expected - 1.0 / 3.0).abs() < 1e-12);
@@ -228,4 +230,125 @@ fn generalized_alpha_with_rho_one_reproduces_average_acceleration_through_impact
     for (a, b) in c1.iter().zip(c2) {
         assert!((a.t - b.t).abs() < 1e-12, "{} vs {}", a.t, b.t);
     }
+}
+
+#[test]
+fn located_first_contact_matches_free_flight_at_every_step() {
+    // With location on, the first contact is the crossing of delta = b itself: it matches
+    // sqrt(2 I1 b / (R1 T)) = 1/3 s to the event tolerance (1e-10 of a step) plus the
+    // integration error of free flight, which is exact for Newmark under a constant load
+    // (the motion is a parabola).
+    for dt in [1e-2, 1e-3, 1e-4, 1e-5] {
+        let mut model = fixture("ip_b1mm");
+        model.solver.t_end = 0.4;
+        model.solver.dt = dt;
+        let (_, monitor) = simulate(&model).unwrap();
+        let t = monitor.summaries()[0].first_contact_time.unwrap();
+        assert!(
+            (t - 1.0 / 3.0).abs() <= 1e-9,
+            "dt = {dt}: first contact {t}"
+        );
+    }
+}
+
+#[test]
+fn adaptive_located_steps_reach_the_accuracy_target_ten_times_cheaper() {
+    // ip_b1mm to max |delta - delta_ref| <= 5e-7 m (1e-3 of b). Plain fixed steps need
+    // dt = 2e-5 s, 250,000 steps, for every finer step to meet it too (docs/convergence.md);
+    // located adaptive steps must do it in a tenth of that.
+    let mut model = fixture("ip_b1mm");
+    model.solver.adaptive = Some(drivetrain::AdaptiveOptions {
+        tol: 1e-8,
+        dt_min: 1e-9,
+        dt_max: 1e-2,
+    });
+    let system = Drivetrain::new(&model).unwrap();
+    let mut stepper = system.stepper(&model).unwrap();
+    let mut history = History::new();
+    let adaptive = model.solver.adaptive.unwrap().into();
+    stepper
+        .run_adaptive(model.solver.t_end, model.solver.dt, &adaptive, &mut history)
+        .unwrap();
+    assert!(
+        stepper.stats().steps <= 25_000,
+        "{} steps",
+        stepper.stats().steps
+    );
+    assert_eq!(*history.t.last().unwrap(), 5.0);
+    let opts = reference::Options {
+        h_max: 1e-4,
+        ..reference::Options::default()
+    };
+    let sol = reference::solve(&system, 0.0, &[0.0, 0.0], &[0.0, 0.0], &history.t, &opts).unwrap();
+    let worst = (0..history.len())
+        .map(|k| {
+            let (a, b) = (history.state(k), sol.history.state(k));
+            (system.mesh(0, a.u, a.v).delta - system.mesh(0, b.u, b.v).delta).abs()
+        })
+        .fold(0.0, f64::max);
+    assert!(worst <= 5e-7, "max delta error {worst:e}");
+}
+
+#[test]
+fn adaptive_steps_refuse_linear_acceleration() {
+    // The Zienkiewicz-Xie estimate is (beta - 1/6) dt^2 (a_{n+1} - a_n): nothing for beta = 1/6.
+    let mut model = fixture("ip_b1mm");
+    model.solver.scheme = drivetrain::Scheme::LinearAcceleration;
+    model.solver.adaptive = Some(drivetrain::AdaptiveOptions {
+        tol: 1e-6,
+        dt_min: 1e-9,
+        dt_max: 1e-2,
+    });
+    let issues = model.validate().unwrap_err();
+    assert!(
+        issues
+            .iter()
+            .any(|i| i.path == "solver.adaptive" && i.expected.contains("beta other than 1/6")),
+        "{issues:?}"
+    );
+    let system = Drivetrain::new(&fixture("ip_b1mm")).unwrap();
+    let mut stepper = system.stepper(&model).unwrap();
+    let adaptive = model.solver.adaptive.unwrap().into();
+    assert!(matches!(
+        stepper.run_adaptive(5.0, 1e-4, &adaptive, ()),
+        Err(Error::Adaptive { .. })
+    ));
+}
+
+#[test]
+fn events_are_observed_at_their_located_times() {
+    // Every contact change the monitor reports comes from an event of the integrator, between
+    // grid points, with the state there already on the new regime.
+    struct Times(Vec<(f64, bool)>);
+    impl integrator::Observer<&Drivetrain> for Times {
+        fn event(
+            &mut self,
+            system: &&Drivetrain,
+            event: &integrator::Event,
+            state: &integrator::State<'_>,
+        ) -> std::ops::ControlFlow<()> {
+            let r = system.mesh_in(0, state.regime, state.u, state.v);
+            let (_, flank) = system.event_owner(event.index).unwrap();
+            assert_eq!(r.contact == flank, event.rising);
+            // On the flank to round-off: |delta| - b within 1e-12 of b.
+            assert!(
+                (r.delta.abs() - system.half_clearance(0)).abs()
+                    <= 1e-12 * system.half_clearance(0) + 1e-18
+            );
+            self.0.push((state.t, event.rising));
+            std::ops::ControlFlow::Continue(())
+        }
+    }
+    let model = fixture("ip_tip");
+    let system = Drivetrain::new(&model).unwrap();
+    let mut stepper = system.stepper(&model).unwrap();
+    let grid = TimeGrid::new(0.0, 5.0, 1e-4).unwrap();
+    let (mut times, mut monitor) = (Times(Vec::new()), MeshMonitor::new());
+    stepper.run(&grid, (&mut times, &mut monitor)).unwrap();
+    let changes = &monitor.summaries()[0].contact_changes;
+    assert_eq!(changes.len(), times.0.len());
+    for (c, (t, _)) in changes.iter().zip(&times.0) {
+        assert_eq!(c.t, *t);
+    }
+    assert_eq!(stepper.stats().events, times.0.len() as u64);
 }

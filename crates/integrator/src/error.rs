@@ -26,6 +26,20 @@ pub enum Error {
         /// The iteration limit given.
         max_iter: usize,
     },
+    /// Adaptive stepping options that cannot work with the scheme.
+    #[error(
+        "adaptive stepping tol = {tol}, dt_min = {dt_min}, dt_max = {dt_max} with beta = {beta}: expected 0 < tol < 1, 0 < dt_min <= dt_max, and beta other than 1/6 (its error estimate vanishes)"
+    )]
+    Adaptive {
+        /// The tolerance given.
+        tol: f64,
+        /// The smallest step given.
+        dt_min: f64,
+        /// The largest step given.
+        dt_max: f64,
+        /// The scheme's beta.
+        beta: f64,
+    },
     /// A time step that is not a positive finite number.
     #[error("time step dt = {dt}: expected a finite dt > 0")]
     TimeStep {

@@ -35,4 +35,4 @@ pub use newmark::{Newmark, Newton};
 pub use observer::{Event, History, Observer, RunEnd};
 pub use residual::{LinearSystem, Residual};
 pub use stats::Stats;
-pub use stepper::{Events, State, Stepper, TimeGrid};
+pub use stepper::{Adaptive, Events, State, Stepper, TimeGrid};

@@ -20,4 +20,6 @@ pub struct Stats {
     pub retries: u64,
     /// Located events (regime switches).
     pub events: u64,
+    /// Adaptive steps rejected by the error estimate.
+    pub rejected: u64,
 }

@@ -101,6 +101,43 @@ impl Default for Events {
     }
 }
 
+/// Adaptive time stepping: the step follows a local error estimate instead of a grid.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Adaptive {
+    /// Local error allowed per step, relative to the largest |u| (-).
+    pub tol: f64,
+    /// The smallest step (s); a step that would need less fails.
+    pub dt_min: f64,
+    /// The largest step (s).
+    pub dt_max: f64,
+}
+
+impl Adaptive {
+    /// Checks the options against a scheme.
+    ///
+    /// # Errors
+    /// [`Error::Adaptive`] unless `0 < tol < 1`, `0 < dt_min <= dt_max` (finite), and the scheme's
+    /// `beta` differs from 1/6 (where the estimate vanishes).
+    pub fn validate(self, scheme: Newmark) -> Result<Self, Error> {
+        let ok = self.tol > 0.0
+            && self.tol < 1.0
+            && self.dt_min > 0.0
+            && self.dt_max.is_finite()
+            && self.dt_min <= self.dt_max
+            && (scheme.beta - 1.0 / 6.0).abs() > 1e-3;
+        if ok {
+            Ok(self)
+        } else {
+            Err(Error::Adaptive {
+                tol: self.tol,
+                dt_min: self.dt_min,
+                dt_max: self.dt_max,
+                beta: scheme.beta,
+            })
+        }
+    }
+}
+
 /// Regime switches allowed at one instant before the stepper stops locating there and lets
 /// the state's signs decide (a grazing contact that would otherwise chatter).
 const MAX_SWITCHES_AT_ONCE: u32 = 4;
@@ -457,18 +494,142 @@ impl<R: Residual> Stepper<R> {
         self.stop = false;
         for k in 1..=grid.steps() {
             self.step_to(grid.time(k), &mut observer)?;
-            let state = State {
-                t: self.t,
-                u: &self.u,
-                v: &self.v,
-                a: &self.a,
-                regime: &self.regime,
-            };
-            if observer.step(&self.system, k, &state).is_break() || self.stop {
+            if self.observe_step(&mut observer, k) {
                 return Ok(RunEnd::Stopped { step: k });
             }
         }
         Ok(RunEnd::Finished)
+    }
+
+    /// Steps from the current time to `t_end` with steps chosen by the local error estimate of
+    /// Zienkiewicz & Xie (Earthquake Eng. Struct. Dyn. 20, 1991),
+    /// `e = (beta - 1/6) dt^2 (a_{n+1} - a_n)`: a step is accepted when
+    /// `|e|_inf <= tol max(|u_n|_inf, |u_{n+1}|_inf)`, and the next is
+    /// `dt (tol / err)^(1/3)` times 0.9, at most 5 times and at least a fifth of the last,
+    /// within `[dt_min, dt_max]`. Load breakpoints and (with [`Events::locate`]) events are
+    /// landed on as on a grid. `observer.step` sees every accepted step, numbered from 1; `dt0` is
+    /// the first step tried.
+    ///
+    /// # Errors
+    /// [`Error::Adaptive`] for invalid options; a step failure that persists at `dt_min`.
+    pub fn run_adaptive<O: Observer<R>>(
+        &mut self,
+        t_end: f64,
+        dt0: f64,
+        adaptive: &Adaptive,
+        mut observer: O,
+    ) -> Result<RunEnd, Error> {
+        let adaptive = adaptive.validate(self.scheme)?;
+        if !(t_end.is_finite() && t_end > self.t && dt0.is_finite() && dt0 > 0.0) {
+            return Err(Error::TimeStep { dt: dt0 });
+        }
+        if observer.initial(&self.system, &self.state()).is_break() {
+            return Ok(RunEnd::Stopped { step: 0 });
+        }
+        self.stop = false;
+        let weight = (self.scheme.beta - 1.0 / 6.0).abs();
+        let mut h = dt0.clamp(adaptive.dt_min, adaptive.dt_max);
+        let mut k = 0u64;
+        let mut switches_here = 0;
+        let snap = 1e-12 * (t_end - self.t);
+        while self.t < t_end - snap {
+            let mut t1 = (self.t + h).min(t_end);
+            if t_end - t1 < adaptive.dt_min.min(snap.max(f64::MIN_POSITIVE)) {
+                t1 = t_end;
+            }
+            let mut at_break = false;
+            if let Some(b) = self.system.next_breakpoint(self.t)
+                && b <= t1 + 1e-9 * (t1 - self.t)
+            {
+                t1 = b;
+                at_break = true;
+            }
+            let h_try = t1 - self.t;
+            match self.try_step(t1, at_break) {
+                Err(e) if e.is_step_failure() && h_try > adaptive.dt_min => {
+                    self.stats.retries += 1;
+                    h = (0.5 * h_try).max(adaptive.dt_min);
+                    continue;
+                }
+                Err(e) => return Err(e),
+                Ok(_) => {}
+            }
+            // Local error estimate against the displacement scale.
+            let scale = norm_inf(&self.u)
+                .max(norm_inf(&self.trial.u))
+                .max(f64::MIN_POSITIVE);
+            let estimate = self
+                .trial
+                .a
+                .iter()
+                .zip(&self.a)
+                .fold(0.0f64, |m, (a1, a0)| m.max((a1 - a0).abs()))
+                * weight
+                * h_try
+                * h_try;
+            let err = estimate / (adaptive.tol * scale);
+            let factor = if err == 0.0 {
+                5.0
+            } else {
+                (0.9 * err.powf(-1.0 / 3.0)).clamp(0.2, 5.0)
+            };
+            if err > 1.0 && h_try > adaptive.dt_min {
+                self.stats.rejected += 1;
+                h = (h_try * factor.min(0.9)).max(adaptive.dt_min);
+                continue;
+            }
+            // A step that leaves its regime ends at the crossing instead, which the observer
+            // sees as an event; the next step starts from there.
+            let locate = self.events.locate && !self.regime.is_empty();
+            if locate && switches_here < MAX_SWITCHES_AT_ONCE {
+                let t_before = self.t;
+                if self.land_on_event(t1, &mut observer)?.is_some() {
+                    switches_here = if self.t == t_before {
+                        switches_here + 1
+                    } else {
+                        0
+                    };
+                    if self.stop {
+                        return Ok(RunEnd::Stopped { step: k });
+                    }
+                    continue;
+                }
+            }
+            self.commit(t1);
+            if locate && switches_here >= MAX_SWITCHES_AT_ONCE {
+                // A chattering graze: let the state's signs decide the regime.
+                self.system.events(&self.u, &self.v, &mut self.g_end);
+                classify(&self.g_end, &mut self.regime);
+            }
+            switches_here = 0;
+            if at_break {
+                self.restart_acceleration()
+                    .map_err(|dof| Error::NonFinite {
+                        t: t1,
+                        step: self.step,
+                        iter: 0,
+                        dof,
+                    })?;
+            }
+            k += 1;
+            if self.observe_step(&mut observer, k) {
+                return Ok(RunEnd::Stopped { step: k });
+            }
+            h = (h_try * factor).clamp(adaptive.dt_min, adaptive.dt_max);
+        }
+        Ok(RunEnd::Finished)
+    }
+
+    /// Shows the committed state to the observer as step `k`; whether the run should stop.
+    fn observe_step<O: Observer<R>>(&mut self, observer: &mut O, k: u64) -> bool {
+        let state = State {
+            t: self.t,
+            u: &self.u,
+            v: &self.v,
+            a: &self.a,
+            regime: &self.regime,
+        };
+        observer.step(&self.system, k, &state).is_break() || self.stop
     }
 
     /// Advances to `t1`, landing on every load breakpoint on the way; returns the Newton

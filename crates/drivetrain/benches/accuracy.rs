@@ -1,0 +1,56 @@
+//! Time to a given accuracy on ip_b1mm: max |delta - delta_ref| <= 5e-7 m (1e-3 of the
+//! half-clearance), reached by plain fixed steps at dt = 2e-5 s, by located fixed steps at
+//! dt = 1e-4 s and by located adaptive steps at tol = 1e-8 (docs/convergence.md, "Accuracy for
+//! cost"). No output: the integration alone.
+
+use std::hint::black_box;
+use std::path::PathBuf;
+
+use criterion::{Criterion, criterion_group, criterion_main};
+use drivetrain::{AdaptiveOptions, Drivetrain, Model};
+use integrator::TimeGrid;
+
+fn ip_b1mm() -> Model {
+    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../fixtures/ip_b1mm.json");
+    Model::from_path(&path).expect("fixture")
+}
+
+fn run(model: &Model) -> f64 {
+    let system = Drivetrain::new(model).expect("valid");
+    let mut stepper = system.stepper(model).expect("start");
+    match model.solver.adaptive {
+        Some(a) => stepper.run_adaptive(model.solver.t_end, model.solver.dt, &a.into(), ()),
+        None => {
+            let grid = TimeGrid::new(0.0, model.solver.t_end, model.solver.dt).expect("grid");
+            stepper.run(&grid, ())
+        }
+    }
+    .expect("run");
+    stepper.state().u[0]
+}
+
+fn time_to_accuracy(c: &mut Criterion) {
+    let mut plain = ip_b1mm();
+    plain.solver.dt = 2e-5;
+    plain.solver.locate_events = false;
+    let located = ip_b1mm();
+    let mut adaptive = ip_b1mm();
+    adaptive.solver.adaptive = Some(AdaptiveOptions {
+        tol: 1e-8,
+        dt_min: 1e-9,
+        dt_max: 1e-2,
+    });
+    let mut group = c.benchmark_group("accuracy/ip_b1mm_delta_5e-7");
+    group.sample_size(10);
+    for (name, model) in [
+        ("plain_dt2e-5", &plain),
+        ("located_dt1e-4", &located),
+        ("adaptive_tol1e-8", &adaptive),
+    ] {
+        group.bench_function(name, |b| b.iter(|| run(black_box(model))));
+    }
+    group.finish();
+}
+
+criterion_group!(benches, time_to_accuracy);
+criterion_main!(benches);
