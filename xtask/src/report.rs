@@ -362,6 +362,25 @@ fn reading(w: &mut String, results: &[CaseResult], [la, aa, la_ev, aa_ev]: [Vari
     let tip_mid = tip.and_then(|c| order_at(c, aa_ev, 1e-4));
     let tip_fine = tip.and_then(|c| order_at(c, aa_ev, 1e-5));
     let tip_coarse = tip.and_then(|c| order_at(c, aa_ev, 1e-3));
+    // The tip-out's slowest impact against its first, from the finest located run.
+    let tip_impacts = tip
+        .and_then(|c| {
+            c.runs
+                .iter()
+                .filter(|r| r.located && r.scheme == aa_ev.0 && r.failure.is_none())
+                .min_by(|x, y| x.dt.total_cmp(&y.dt))
+        })
+        .and_then(|r| r.events.first())
+        .and_then(|e| e.first_impact.zip(e.slowest_impact));
+    let grazing = tip_impacts.map_or_else(String::new, |((_, v_first), (t_slow, v_slow))| {
+        format!(
+            " Its slowest impact, at t = {t_slow:.2} s, arrives at {:.1e} m/s, {:.0} times slower than \
+             the first: an impact's time moves by (velocity error) / delta', so near such grazing \
+             impacts the timing, and the phase of all that follows, is ill-conditioned.",
+            v_slow.abs(),
+            v_first.abs() / v_slow.abs()
+        )
+    });
     let (dt_f, e_b1) = finest(results, "ip_b1mm", aa);
     let (_, e_tip) = finest(results, "ip_tip", aa);
     let (_, e_b1_ev) = finest(results, "ip_b1mm", aa_ev);
@@ -412,7 +431,7 @@ fn reading(w: &mut String, results: &[CaseResult], [la, aa, la_ev, aa_ev]: [Vari
          step the error is {e_b1_ev:.1e} rad (ip_b1mm) and {e_tip_ev:.1e} rad (ip_tip). ip_tip's AA+ev \
          orders are {}, {} and {} from 1e-3 s down: after the tip-out the gears rattle across the lash, \
          and each impact amplifies the phase error of the ones before, so the asymptotic range begins \
-         only once the step resolves that sequence (about 1e-5 s here).\n\
+         only once the step resolves that sequence (about 1e-5 s here).{grazing}\n\
          - **dt = 1e-2 s on the impact pair** cannot resolve the contact dynamics (omega dt = 2 in \
          contact): Newton fails on {retries} steps (ip_b1mm, AA), which the integrator then halves, and \
          the run counts {impacts_coarse} impacts where the reference has {impacts_ref}.\n",

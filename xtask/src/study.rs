@@ -142,6 +142,10 @@ pub struct MeshEvents {
     /// Entries into contact of the reference (located crossings, or grid states without a
     /// clearance).
     pub impacts_reference: u64,
+    /// Newmark's first impact: (t (s), delta' (m/s)).
+    pub first_impact: Option<(f64, f64)>,
+    /// Newmark's slowest impact, the least |delta'| on entering contact: (t (s), delta' (m/s)).
+    pub slowest_impact: Option<(f64, f64)>,
 }
 
 /// One Newmark run against the reference.
@@ -343,6 +347,13 @@ fn compare(
         )?);
         let summary = &monitor.summaries()[m];
         let (first_ref, impacts_ref) = reference_events(system, sol, m);
+        let entries = || {
+            summary
+                .contact_changes
+                .iter()
+                .filter(|c| c.to != 0)
+                .map(|c| (c.t, c.delta_dot))
+        };
         events.push(MeshEvents {
             name: name.clone(),
             first_contact: summary.first_contact_time,
@@ -353,6 +364,8 @@ fn compare(
                 .map(|(a, b)| a - b),
             impacts: summary.impacts,
             impacts_reference: impacts_ref,
+            first_impact: entries().next(),
+            slowest_impact: entries().min_by(|a, b| a.1.abs().total_cmp(&b.1.abs())),
         });
     }
     Ok(Comparison { u, delta, events })
