@@ -11,6 +11,9 @@ use plotters::prelude::*;
 use crate::plot::{Curve, PALETTE, loglog, panel, thin};
 use crate::study::{self, CaseResult};
 
+/// A quantity read off a mesh.
+type MeshQuantity = dyn Fn(drivetrain::MeshReading) -> f64;
+
 /// Buckets per curve: enough for a smooth line, few enough for a small file.
 const BUCKETS: usize = 1500;
 
@@ -227,7 +230,7 @@ pub fn write_all(
         let path = dir.join(&file);
         let area = svg_area(&path, (900, 1300));
         let subs = area.split_evenly((5, 1));
-        let mesh = |h: &History, f: &dyn Fn(drivetrain::MeshReading) -> f64| -> Vec<f64> {
+        let mesh = |h: &History, f: &MeshQuantity| -> Vec<f64> {
             (0..h.len())
                 .map(|k| {
                     let s = h.state(k);
@@ -274,52 +277,36 @@ pub fn write_all(
             }
             panel(sub, &format!("{name}: {what}"), "t (s)", unit, &curves)?;
         }
-        let delta = |h: &History| mesh(h, &|r| r.delta);
-        let contact = |h: &History| mesh(h, &|r| f64::from(r.contact.as_i8()));
-        panel(
-            &subs[3],
-            &format!("{name}: mesh deflection"),
-            "t (s)",
-            "delta (m)",
-            &[
-                curve(
-                    "reference".into(),
-                    PALETTE[0],
-                    false,
-                    rf.t.iter().copied(),
-                    delta(rf).into_iter(),
-                ),
-                curve(
-                    format!("Newmark LA+ev, dt = {IP_DT} s"),
-                    PALETTE[1],
-                    true,
-                    nm.t.iter().copied(),
-                    delta(nm).into_iter(),
-                ),
-            ],
-        )?;
-        panel(
-            &subs[4],
-            &format!("{name}: contact state"),
-            "t (s)",
-            "contact (-1, 0, +1)",
-            &[
-                curve(
-                    "reference".into(),
-                    PALETTE[0],
-                    false,
-                    rf.t.iter().copied(),
-                    contact(rf).into_iter(),
-                ),
-                curve(
-                    format!("Newmark LA+ev, dt = {IP_DT} s"),
-                    PALETTE[1],
-                    true,
-                    nm.t.iter().copied(),
-                    contact(nm).into_iter(),
-                ),
-            ],
-        )?;
+        let mesh_rows: [(&str, &str, &MeshQuantity); 2] = [
+            ("mesh deflection", "delta (m)", &|r| r.delta),
+            ("contact state", "contact (-1, 0, +1)", &|r| {
+                f64::from(r.contact.as_i8())
+            }),
+        ];
+        for (sub, (what, unit, read)) in subs[3..].iter().zip(mesh_rows) {
+            panel(
+                sub,
+                &format!("{name}: {what}"),
+                "t (s)",
+                unit,
+                &[
+                    curve(
+                        "reference".into(),
+                        PALETTE[0],
+                        false,
+                        rf.t.iter().copied(),
+                        mesh(rf, read).into_iter(),
+                    ),
+                    curve(
+                        format!("Newmark LA+ev, dt = {IP_DT} s"),
+                        PALETTE[1],
+                        true,
+                        nm.t.iter().copied(),
+                        mesh(nm, read).into_iter(),
+                    ),
+                ],
+            )?;
+        }
         present(&area, &path)?;
         let b = if *name == "ip_b0" {
             "no backlash"

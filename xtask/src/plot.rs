@@ -1,6 +1,6 @@
 //! SVG line charts: panels of curves with labelled, unit-bearing axes.
 
-use plotters::coord::Shift;
+use plotters::coord::{CoordTranslate, Shift};
 use plotters::prelude::*;
 
 /// The colours of successive curves.
@@ -89,6 +89,20 @@ fn bounds(curves: &[Curve], axis: impl Fn(&(f64, f64)) -> f64) -> (f64, f64) {
     (lo - pad, hi + pad)
 }
 
+/// The legend of a chart's labelled series, on a translucent white box.
+fn legend<'a, DB: DrawingBackend + 'a, CT: CoordTranslate>(
+    chart: &mut ChartContext<'a, DB, CT>,
+    position: SeriesLabelPosition,
+) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
+    chart
+        .configure_series_labels()
+        .position(position)
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK.mix(0.4))
+        .label_font(("sans-serif", 11))
+        .draw()
+}
+
 /// Draws one panel with a title, axis descriptions (with units) and a legend.
 pub fn panel<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
@@ -136,14 +150,7 @@ pub fn panel<DB: DrawingBackend>(
                 .legend(legend);
         }
     }
-    chart
-        .configure_series_labels()
-        .position(SeriesLabelPosition::UpperRight)
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK.mix(0.4))
-        .label_font(("sans-serif", 11))
-        .draw()
-        .map_err(err)?;
+    legend(&mut chart, SeriesLabelPosition::UpperRight).map_err(err)?;
     Ok(())
 }
 
@@ -216,13 +223,6 @@ pub fn loglog<DB: DrawingBackend>(
         .map_err(err)?
         .label("slope 2")
         .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 16, y)], BLACK));
-    chart
-        .configure_series_labels()
-        .position(SeriesLabelPosition::LowerRight)
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK.mix(0.4))
-        .label_font(("sans-serif", 11))
-        .draw()
-        .map_err(err)?;
+    legend(&mut chart, SeriesLabelPosition::LowerRight).map_err(err)?;
     Ok(())
 }

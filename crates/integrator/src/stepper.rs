@@ -380,10 +380,8 @@ impl<R: Residual> Stepper<R> {
         Ok(())
     }
 
-    /// Sets the acceleration consistent with the forces at the current state and regime,
-    /// solving `M a = F(t) - P(v, u)` (the initial condition of seed eq. 1); on a non-finite
-    /// result, the offending DOF.
-    fn restart_acceleration(&mut self) -> Result<(), usize> {
+    /// Evaluates `P` and `F` at the committed state into the trial's force buffers.
+    fn committed_forces(&mut self) {
         let tr = &mut self.trial;
         internal(
             &self.system,
@@ -395,18 +393,34 @@ impl<R: Residual> Stepper<R> {
         );
         self.stats.residual_evals += 1;
         self.system.external_force(self.t, &mut tr.f);
-        for ((ai, fi), pi) in self.a.iter_mut().zip(&tr.f).zip(&tr.p) {
+    }
+
+    /// Sets the acceleration consistent with the forces at the current state and regime,
+    /// solving `M a = F(t) - P(v, u)` (the initial condition of seed eq. 1); on a non-finite
+    /// result, the offending DOF.
+    fn restart_acceleration(&mut self) -> Result<(), usize> {
+        self.committed_forces();
+        for ((ai, fi), pi) in self.a.iter_mut().zip(&self.trial.f).zip(&self.trial.p) {
             *ai = fi - pi;
         }
         self.mass_lu.solve_in_place(&mut self.a);
         first_non_finite(&[&self.a]).map_or(Ok(()), Err)?;
-        self.refresh_history();
+        self.update_history();
         Ok(())
     }
 
-    /// Recomputes `alpha_m M a_n + alpha_f (P_n - F_n)` at the committed state, for the
-    /// alpha-weighted residual of the next step (nothing to do for plain Newmark).
+    /// Recomputes the alpha-weighted residual's history at a newly committed state (nothing to
+    /// do for plain Newmark).
     fn refresh_history(&mut self) {
+        if self.scheme.alpha_m != 0.0 || self.scheme.alpha_f != 0.0 {
+            self.committed_forces();
+            self.update_history();
+        }
+    }
+
+    /// `alpha_m M a_n + alpha_f (P_n - F_n)` from the forces just evaluated at the committed
+    /// state.
+    fn update_history(&mut self) {
         let Newmark {
             alpha_m, alpha_f, ..
         } = self.scheme;
@@ -414,16 +428,6 @@ impl<R: Residual> Stepper<R> {
             return;
         }
         let tr = &mut self.trial;
-        internal(
-            &self.system,
-            self.events.locate,
-            &self.regime,
-            &self.u,
-            &self.v,
-            &mut tr.p,
-        );
-        self.stats.residual_evals += 1;
-        self.system.external_force(self.t, &mut tr.f);
         mat_vec(&self.mass, &self.a, &mut tr.ma);
         for i in 0..self.history.len() {
             self.history[i] = alpha_m * tr.ma[i] + alpha_f * (tr.p[i] - tr.f[i]);
