@@ -362,6 +362,12 @@ impl Residual for Drivetrain {
             .reduce(f64::min)
     }
 
+    /// Linear springs and dampers and backlash meshes are linear within each contact state;
+    /// a cubic spring is not.
+    fn piecewise_linear(&self) -> bool {
+        self.springs.iter().all(|s| s.law.alpha == 0.0)
+    }
+
     /// Two per mesh with a clearance: `delta - b` (drive flank engaged where > 0) and
     /// `-delta - b` (back flank engaged where > 0), the branches of eq. 9's classifier.
     fn event_count(&self) -> usize {

@@ -352,3 +352,90 @@ fn events_are_observed_at_their_located_times() {
     }
     assert_eq!(stepper.stats().events, times.0.len() as u64);
 }
+
+/// A system that hides its piecewise linearity, so that the stepper assembles and factorizes
+/// its tangent at every iterate.
+struct Uncached<'a>(&'a Drivetrain);
+
+impl integrator::Residual for Uncached<'_> {
+    fn dim(&self) -> usize {
+        self.0.dim()
+    }
+    fn mass(&self, m: faer::MatMut<'_, f64>) {
+        self.0.mass(m);
+    }
+    fn internal_force(&self, u: &[f64], v: &[f64], p: &mut [f64]) {
+        self.0.internal_force(u, v, p);
+    }
+    fn add_tangent(&self, u: &[f64], v: &[f64], cu: f64, cv: f64, s: faer::MatMut<'_, f64>) {
+        self.0.add_tangent(u, v, cu, cv, s);
+    }
+    fn external_force(&self, t: f64, f: &mut [f64]) {
+        self.0.external_force(t, f);
+    }
+    fn external_force_before(&self, t: f64, f: &mut [f64]) {
+        self.0.external_force_before(t, f);
+    }
+    fn next_breakpoint(&self, t: f64) -> Option<f64> {
+        self.0.next_breakpoint(t)
+    }
+    fn event_count(&self) -> usize {
+        self.0.event_count()
+    }
+    fn events(&self, u: &[f64], v: &[f64], g: &mut [f64]) {
+        self.0.events(u, v, g);
+    }
+    fn internal_force_in(&self, regime: &[bool], u: &[f64], v: &[f64], p: &mut [f64]) {
+        self.0.internal_force_in(regime, u, v, p);
+    }
+    fn add_tangent_in(
+        &self,
+        regime: &[bool],
+        u: &[f64],
+        v: &[f64],
+        cu: f64,
+        cv: f64,
+        s: faer::MatMut<'_, f64>,
+    ) {
+        self.0.add_tangent_in(regime, u, v, cu, cv, s);
+    }
+}
+
+#[test]
+fn the_tangent_cache_changes_nothing_but_the_work() {
+    // The impact pair is linear in each contact state: with the cache, each state's effective
+    // matrix is factorized once per step size; without it, at every iterate. Results agree to
+    // 1e-12 relative (the cache shares a factorization between steps equal to 1e-12).
+    use integrator::{Residual, Stepper};
+    let model = fixture("ip_tip");
+    let system = Drivetrain::new(&model).unwrap();
+    assert!(system.piecewise_linear());
+    let grid = TimeGrid::new(0.0, model.solver.t_end, model.solver.dt).unwrap();
+    let mut cached = system.stepper(&model).unwrap();
+    let mut plain = Stepper::new(
+        Uncached(&system),
+        model.solver.newmark(),
+        model.solver.newton(),
+        0.0,
+        &[0.0, 0.0],
+        &[0.0, 0.0],
+    )
+    .unwrap();
+    let (mut h1, mut h2) = (History::new(), History::new());
+    cached.run(&grid, &mut h1).unwrap();
+    plain.run(&grid, &mut h2).unwrap();
+    let scale = h1.u.iter().chain(&h1.v).fold(0.0f64, |m, x| m.max(x.abs()));
+    for (x, y) in h1.u.iter().zip(&h2.u).chain(h1.v.iter().zip(&h2.v)) {
+        assert!((x - y).abs() <= 1e-12 * scale, "{x} vs {y}");
+    }
+    assert_eq!(cached.stats().events, plain.stats().events);
+    // Without the cache, one factorization per iteration (and M's). With it, one per contact
+    // state and step length: the regular steps share theirs, and only the event searches (a
+    // new trial length each) and the steps that end or start at an event factorize anew.
+    assert_eq!(plain.stats().factorizations, plain.stats().iterations + 1);
+    let (with, without) = (cached.stats().factorizations, plain.stats().factorizations);
+    assert!(
+        20 * with < without,
+        "{with} factorizations with the cache, {without} without"
+    );
+}

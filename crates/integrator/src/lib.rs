@@ -29,6 +29,7 @@ mod observer;
 mod residual;
 mod stats;
 mod stepper;
+mod tangent_cache;
 
 pub use error::Error;
 pub use newmark::{Newmark, Newton};

@@ -61,6 +61,14 @@ pub trait Residual {
         self.internal_force(u, v, p);
     }
 
+    /// Whether `P` is linear in `(u, v)` within every regime, so that the tangents depend on the
+    /// regime alone (linear springs and dampers, backlash laws). The stepper then keeps the
+    /// factorized effective matrix of each regime it meets and reuses it while the step and the
+    /// regime stay the same. Defaults to false (the tangent is assembled at every iterate).
+    fn piecewise_linear(&self) -> bool {
+        false
+    }
+
     /// The tangents on given branches, as [`Residual::add_tangent`]. Defaults to it.
     fn add_tangent_in(
         &self,
@@ -117,6 +125,9 @@ impl<T: Residual + ?Sized> Residual for &T {
         s: MatMut<'_, f64>,
     ) {
         (**self).add_tangent_in(regime, u, v, cu, cv, s);
+    }
+    fn piecewise_linear(&self) -> bool {
+        (**self).piecewise_linear()
     }
 }
 
@@ -178,5 +189,9 @@ impl<F: Fn(f64, &mut [f64])> Residual for LinearSystem<F> {
 
     fn external_force(&self, t: f64, f: &mut [f64]) {
         (self.force)(t, f);
+    }
+
+    fn piecewise_linear(&self) -> bool {
+        true
     }
 }

@@ -22,4 +22,6 @@ pub struct Stats {
     pub events: u64,
     /// Adaptive steps rejected by the error estimate.
     pub rejected: u64,
+    /// Newton iterations that reused a cached factorization of a piecewise-linear system.
+    pub cache_hits: u64,
 }

@@ -3,6 +3,7 @@
 use faer::Mat;
 
 use crate::lu::DenseLu;
+use crate::tangent_cache::TangentCache;
 use crate::{Error, Event, Newmark, Newton, Observer, Residual, RunEnd, Stats};
 
 /// A view of the integrated state at time `t`: displacements `u`, velocities `v = u'` and
@@ -138,6 +139,10 @@ impl Adaptive {
     }
 }
 
+/// Factorizations a piecewise-linear system keeps: a mesh's three contact states at the usual
+/// step, and room for the halved and event-landing steps.
+const CACHE_ENTRIES: usize = 8;
+
 /// Regime switches allowed at one instant before the stepper stops locating there and lets
 /// the state's signs decide (a grazing contact that would otherwise chatter).
 const MAX_SWITCHES_AT_ONCE: u32 = 4;
@@ -181,6 +186,8 @@ pub struct Stepper<R> {
     mass_lu: DenseLu,
     /// Factors of the effective matrix.
     lu: DenseLu,
+    /// Factorizations per regime, for piecewise-linear systems on a frozen regime.
+    cache: Option<TangentCache>,
     t: f64,
     step: u64,
     u: Vec<f64>,
@@ -322,6 +329,7 @@ impl<R: Residual> Stepper<R> {
             value: z.value,
         })?;
         let ne = system.event_count();
+        let system_is_cacheable = system.piecewise_linear();
         let mut g_start = vec![0.0; ne];
         let mut regime = vec![false; ne];
         system.events(u0, v0, &mut g_start);
@@ -334,6 +342,7 @@ impl<R: Residual> Stepper<R> {
             mass,
             mass_lu,
             lu: DenseLu::new(n),
+            cache: system_is_cacheable.then(|| TangentCache::new(n, ne, CACHE_ENTRIES)),
             t: t0,
             step: 0,
             u: u0.to_vec(),
@@ -549,7 +558,7 @@ impl<R: Residual> Stepper<R> {
                 at_break = true;
             }
             let h_try = t1 - self.t;
-            match self.try_step(t1, at_break) {
+            match self.try_step(t1, at_break, true) {
                 Err(e) if e.is_step_failure() && h_try > adaptive.dt_min => {
                     self.stats.retries += 1;
                     h = (0.5 * h_try).max(adaptive.dt_min);
@@ -675,7 +684,7 @@ impl<R: Residual> Stepper<R> {
         let mut iterations = 0;
         let mut switches_here = 0;
         loop {
-            match self.try_step(t1, at_break) {
+            match self.try_step(t1, at_break, true) {
                 Ok(it) => {
                     iterations += it;
                     let locate = self.events.locate
@@ -778,7 +787,7 @@ impl<R: Residual> Stepper<R> {
             first = first.min(h);
         }
         if first > 0.0 {
-            iterations += self.try_step(self.t + first, false)?;
+            iterations += self.try_step(self.t + first, false, true)?;
             self.commit(self.t + first);
             self.system.events(&self.u, &self.v, &mut self.g_end);
         } else {
@@ -845,7 +854,8 @@ impl<R: Residual> Stepper<R> {
             if !(h > lo + margin && h < hi - margin) {
                 h = 0.5 * (lo + hi);
             }
-            iterations += self.try_step(self.t + h, false)?;
+            // A trial length of its own: not worth a cache entry.
+            iterations += self.try_step(self.t + h, false, false)?;
             self.system
                 .events(&self.trial.u, &self.trial.v, &mut self.g_end);
             let g = self.g_end[i];
@@ -884,8 +894,9 @@ impl<R: Residual> Stepper<R> {
     }
 
     /// Solves the step to `t1` into the trial vectors, leaving the committed state untouched;
-    /// `at_break`: `t1` is a load breakpoint, balanced with the force just before it.
-    fn try_step(&mut self, t1: f64, at_break: bool) -> Result<usize, Error> {
+    /// `at_break`: `t1` is a load breakpoint, balanced with the force just before it; `reuse`:
+    /// the step may take and leave a factorization in the tangent cache.
+    fn try_step(&mut self, t1: f64, at_break: bool, reuse: bool) -> Result<usize, Error> {
         let Newmark {
             gamma,
             beta,
@@ -943,29 +954,51 @@ impl<R: Residual> Stepper<R> {
             rel_residual = residual / force_scale;
             let residual_ok = residual <= tol * force_scale;
             // Effective matrix, eq. 6 (times beta dt^2, with the alpha weights), and increment,
-            // eq. 5.
-            let mut s = self.lu.matrix_mut();
-            for j in 0..s.ncols() {
-                for i in 0..s.nrows() {
-                    s[(i, j)] = wm * self.mass[(i, j)];
+            // eq. 5. On a frozen regime a piecewise-linear system's matrix depends on the regime
+            // and the step alone: factorized once, then reused.
+            let coeffs = [wm, wf * cu, wf * cv];
+            let frozen = self.events.locate || self.regime.is_empty();
+            let cache = self.cache.as_mut().filter(|_| frozen && reuse);
+            let (lu, fresh, slot) = match cache {
+                Some(cache) => match cache.find(&self.regime, &coeffs) {
+                    Some(i) => {
+                        self.stats.cache_hits += 1;
+                        (cache.lu(i), false, Some((i, coeffs)))
+                    }
+                    None => {
+                        let i = cache.slot(&self.regime);
+                        (cache.lu(i), true, Some((i, coeffs)))
+                    }
+                },
+                None => (&mut self.lu, true, None),
+            };
+            if fresh {
+                let mut s = lu.matrix_mut();
+                for j in 0..s.ncols() {
+                    for i in 0..s.nrows() {
+                        s[(i, j)] = wm * self.mass[(i, j)];
+                    }
                 }
+                if self.events.locate {
+                    self.system
+                        .add_tangent_in(&self.regime, &tr.u, &tr.v, wf * cu, wf * cv, s);
+                } else {
+                    self.system.add_tangent(&tr.u, &tr.v, wf * cu, wf * cv, s);
+                }
+                self.stats.tangent_evals += 1;
+                self.stats.factorizations += 1;
+                lu.factor().map_err(|z| Error::SingularTangent {
+                    t: t1,
+                    step,
+                    iter,
+                    pivot: z.index,
+                    value: z.value,
+                })?;
             }
-            if self.events.locate {
-                self.system
-                    .add_tangent_in(&self.regime, &tr.u, &tr.v, wf * cu, wf * cv, s);
-            } else {
-                self.system.add_tangent(&tr.u, &tr.v, wf * cu, wf * cv, s);
+            lu.solve_in_place(&mut tr.x);
+            if fresh && let (Some((i, coeffs)), Some(cache)) = (slot, self.cache.as_mut()) {
+                cache.commit(i, coeffs);
             }
-            self.stats.tangent_evals += 1;
-            self.stats.factorizations += 1;
-            self.lu.factor().map_err(|z| Error::SingularTangent {
-                t: t1,
-                step,
-                iter,
-                pivot: z.index,
-                value: z.value,
-            })?;
-            self.lu.solve_in_place(&mut tr.x);
             // Corrector, eq. 7.
             for i in 0..tr.x.len() {
                 let da = tr.x[i];

@@ -106,8 +106,10 @@ fn average_acceleration_conserves_the_energy_of_an_undamped_system() {
 #[test]
 fn a_linear_step_takes_two_iterations_and_the_counters_say_so() {
     // The first Newton iteration solves a linear system exactly; the second confirms it (the
-    // residual test needs the residual after an increment). One residual, one tangent and one
-    // factorization per iteration, plus the start-up factorization of M and residual.
+    // residual test needs the residual after an increment). One residual per iteration plus the
+    // start-up one. The system is linear, so its effective matrix is assembled and factorized
+    // once (with M's factorization at start-up) and reused by every other iteration: the grid
+    // steps differ only in their last bits.
     let grid = TimeGrid::new(0.0, 1.0, 0.01).unwrap();
     let mut s = Stepper::new(
         sdof(1.0, 1.0, 20.0),
@@ -124,8 +126,9 @@ fn a_linear_step_takes_two_iterations_and_the_counters_say_so() {
     assert_eq!(st.iterations, 200);
     assert_eq!(st.max_iterations, 2);
     assert_eq!(st.residual_evals, 201);
-    assert_eq!(st.tangent_evals, 200);
-    assert_eq!(st.factorizations, 201);
+    assert_eq!(st.tangent_evals, 1);
+    assert_eq!(st.factorizations, 2);
+    assert_eq!(st.cache_hits, 199);
     assert_eq!(s.state().t, 1.0);
 }
 
