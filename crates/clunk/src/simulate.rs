@@ -55,9 +55,22 @@ struct NewtonSummary {
     max_per_step: usize,
 }
 
+/// A model file is a few kB; anything past this is not one, and is refused before it is read.
+const MAX_MODEL_BYTES: u64 = 64 << 20;
+
 fn load(args: &SimulateArgs) -> Result<Model, Failure> {
     let source = args.model.display().to_string();
     let bad = |e: LoadError| Failure::Input(e.to_string());
+    let size = std::fs::metadata(&args.model)
+        .map_err(|e| Failure::Input(format!("{source}: cannot read the model: {e}")))?
+        .len();
+    if size > MAX_MODEL_BYTES {
+        return Err(Failure::Input(format!(
+            "{source}: expected a model file of at most {} MiB, found {:.1} MiB",
+            MAX_MODEL_BYTES >> 20,
+            size as f64 / f64::from(1u32 << 20)
+        )));
+    }
     let text = std::fs::read(&args.model)
         .map_err(|e| Failure::Input(format!("{source}: cannot read the model: {e}")))?;
     let text = String::from_utf8(text).map_err(|e| {
@@ -123,6 +136,15 @@ pub fn run(args: &SimulateArgs) -> Result<(), Failure> {
 
     let (sink, partial): (Box<dyn Write>, Option<PathBuf>) = match &args.out {
         _ if model.output.every == 0 => (Box::new(std::io::sink()), None),
+        // A device or a pipe (/dev/null, a FIFO) is written to as it is: there is no earlier
+        // file to protect and nothing to rename.
+        Some(out) if std::fs::metadata(out).is_ok_and(|m| !m.is_file()) => {
+            let file = std::fs::OpenOptions::new()
+                .write(true)
+                .open(out)
+                .map_err(|e| Failure::Run(format!("cannot open {}: {e}", out.display())))?;
+            (Box::new(file), None)
+        }
         Some(out) => {
             let partial = partial_path(out);
             let file = File::create(&partial)

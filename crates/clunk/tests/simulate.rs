@@ -239,3 +239,18 @@ fn a_failed_run_exits_1_and_keeps_what_it_wrote() {
     assert!(s["error"].as_str().unwrap().contains("t = "));
     assert_eq!(s["rows_written"], rows as u64);
 }
+
+#[test]
+fn a_device_is_written_to_directly() {
+    // /dev/null is no file to replace: nothing may appear beside it.
+    let o = clunk(&[
+        "simulate",
+        "fixtures/ip_b0.json",
+        "--t-end",
+        "0.01",
+        "--out",
+        "/dev/null",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(!Path::new("/dev/null.partial").exists());
+}

@@ -194,6 +194,13 @@ pub struct Solver {
     /// Adaptive time stepping; `dt` is then the first step tried (default: none, fixed steps).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub adaptive: Option<AdaptiveOptions>,
+    /// The most steps `t_end / dt` may ask for before the model is refused (default: 1e9).
+    #[serde(default = "default_max_steps")]
+    pub max_steps: f64,
+}
+
+fn default_max_steps() -> f64 {
+    1e9
 }
 
 /// Adaptive time stepping options (see `integrator::Adaptive`).
@@ -283,12 +290,52 @@ impl Solver {
 #[serde(deny_unknown_fields)]
 pub struct Output {
     /// Write every `every`-th grid point (and the last); 0 writes no time history (default: 1).
+    #[serde(default = "default_every")]
     pub every: u64,
+    /// The largest time history, estimated before the run, that may be written (bytes)
+    /// (default: 4 GiB).
+    #[serde(default = "default_max_bytes")]
+    pub max_bytes: f64,
 }
+
+fn default_every() -> u64 {
+    1
+}
+
+fn default_max_bytes() -> f64 {
+    4.0 * 1024.0 * 1024.0 * 1024.0
+}
+
+/// Bytes of one CSV value in the estimate of a time history's size: a shortest round-trip f64
+/// with its separator is at most 25 characters, typically about 20.
+pub const BYTES_PER_VALUE: f64 = 20.0;
 
 impl Default for Output {
     fn default() -> Self {
-        Self { every: 1 }
+        Self {
+            every: default_every(),
+            max_bytes: default_max_bytes(),
+        }
+    }
+}
+
+impl Model {
+    /// The grid steps that `t_end / dt` asks for.
+    #[must_use]
+    pub fn step_estimate(&self) -> f64 {
+        (self.solver.t_end / self.solver.dt).ceil()
+    }
+
+    /// The size of the time history (bytes) estimated before the run: rows times columns times
+    /// [`BYTES_PER_VALUE`].
+    #[must_use]
+    pub fn output_estimate(&self) -> f64 {
+        if self.output.every == 0 {
+            return 0.0;
+        }
+        let rows = self.step_estimate() / self.output.every as f64 + 1.0;
+        let columns = 1 + 3 * self.dofs.len() + 3 * self.meshes.len();
+        rows * columns as f64 * BYTES_PER_VALUE
     }
 }
 

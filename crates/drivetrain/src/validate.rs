@@ -229,6 +229,42 @@ impl Model {
                 fmt_num(s.dt),
             );
         }
+        if !(s.max_steps.is_finite() && s.max_steps >= 1.0) {
+            c.push(
+                "solver.max_steps",
+                "a finite step limit >= 1",
+                fmt_num(s.max_steps),
+            );
+        } else if s.dt > 0.0 && s.t_end > 0.0 && s.adaptive.is_none() {
+            let steps = self.step_estimate();
+            if steps > s.max_steps {
+                c.push(
+                    "solver.dt",
+                    format!(
+                        "t_end / dt <= solver.max_steps = {:e} steps (raise solver.max_steps to allow more)",
+                        s.max_steps
+                    ),
+                    format!("dt = {} for {steps:e} steps", fmt_num(s.dt)),
+                );
+            }
+        }
+        let o = &self.output;
+        if !(o.max_bytes.is_finite() && o.max_bytes >= 0.0) {
+            c.push(
+                "output.max_bytes",
+                "a finite size >= 0 (bytes)",
+                fmt_num(o.max_bytes),
+            );
+        } else if s.dt > 0.0 && s.adaptive.is_none() && self.output_estimate() > o.max_bytes {
+            c.push(
+                "output.every",
+                format!(
+                    "a time history of at most output.max_bytes = {:.3e} bytes (raise output.every, or output.max_bytes to allow more)",
+                    o.max_bytes
+                ),
+                format!("every = {} for an estimated {:.3e} bytes", o.every, self.output_estimate()),
+            );
+        }
         if !(s.tol > 0.0 && s.tol < 1.0) {
             c.push("solver.tol", "a tolerance in (0, 1)", fmt_num(s.tol));
         }

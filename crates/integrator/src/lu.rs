@@ -1,14 +1,25 @@
 //! Dense LU factorization with partial pivoting into storage allocated once.
+//!
+//! Small systems (n <= [`SMALL`]) use a plain Doolittle elimination with row interchanges,
+//! whose loops cost less than the general kernels' dispatch at that size; larger ones use faer's
+//! blocked in-place LU.
 
 use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
 use faer::linalg::lu::partial_pivoting::{factor, solve};
 use faer::perm::PermRef;
-use faer::{Mat, MatMut, Par};
+use faer::{MatMut, MatRef, Par};
+
+/// The largest dimension factorized by the plain elimination.
+const SMALL: usize = 16;
 
 /// A square matrix, its in-place LU factors, the row permutation and the scratch memory that
 /// factorizing and solving need, all sized at construction.
 pub(crate) struct DenseLu {
-    lu: Mat<f64>,
+    n: usize,
+    /// Column-major storage: the matrix, then its factors.
+    a: Vec<f64>,
+    /// Small: the row interchanged with row `k` at elimination step `k`. Large: faer's forward
+    /// permutation.
     perm: Vec<usize>,
     perm_inv: Vec<usize>,
     mem: MemBuffer,
@@ -23,12 +34,17 @@ pub(crate) struct ZeroPivot {
 
 impl DenseLu {
     pub(crate) fn new(n: usize) -> Self {
-        let req = StackReq::any_of(&[
-            factor::lu_in_place_scratch::<usize, f64>(n, n, Par::Seq, Default::default()),
-            solve::solve_in_place_scratch::<usize, f64>(n, 1, Par::Seq),
-        ]);
+        let req = if n <= SMALL {
+            StackReq::EMPTY
+        } else {
+            StackReq::any_of(&[
+                factor::lu_in_place_scratch::<usize, f64>(n, n, Par::Seq, Default::default()),
+                solve::solve_in_place_scratch::<usize, f64>(n, 1, Par::Seq),
+            ])
+        };
         Self {
-            lu: Mat::zeros(n, n),
+            n,
+            a: vec![0.0; n * n],
             perm: vec![0; n],
             perm_inv: vec![0; n],
             mem: MemBuffer::new(req),
@@ -37,33 +53,32 @@ impl DenseLu {
 
     /// The matrix to fill before [`Self::factor`]; after it, the factors.
     pub(crate) fn matrix_mut(&mut self) -> MatMut<'_, f64> {
-        self.lu.as_mut()
+        MatMut::from_column_major_slice_mut(&mut self.a, self.n, self.n)
     }
 
     /// Factorizes the matrix in place, `P A = L U`.
     ///
-    /// faer's partial-pivoting LU does not report a zero pivot, so each pivot of `U` is checked
-    /// against `n eps max|A_ij|`, the backward-error scale of Gaussian elimination
+    /// Neither kernel stops on a zero pivot (faer's does not report one), so each pivot of `U`
+    /// is checked against `n eps max|A_ij|`, the backward-error scale of Gaussian elimination
     /// (Golub & Van Loan, Matrix Computations, 4th ed., sec. 3.3).
     pub(crate) fn factor(&mut self) -> Result<(), ZeroPivot> {
-        let n = self.lu.nrows();
-        let mut scale = 0.0f64;
-        for j in 0..n {
-            for i in 0..n {
-                scale = scale.max(self.lu[(i, j)].abs());
-            }
+        let n = self.n;
+        let scale = self.a.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+        if n <= SMALL {
+            self.factor_small();
+        } else {
+            factor::lu_in_place(
+                MatMut::from_column_major_slice_mut(&mut self.a, n, n),
+                &mut self.perm,
+                &mut self.perm_inv,
+                Par::Seq,
+                MemStack::new(&mut self.mem),
+                Default::default(),
+            );
         }
-        factor::lu_in_place(
-            self.lu.as_mut(),
-            &mut self.perm,
-            &mut self.perm_inv,
-            Par::Seq,
-            MemStack::new(&mut self.mem),
-            Default::default(),
-        );
         let floor = n as f64 * f64::EPSILON * scale;
         for i in 0..n {
-            let value = self.lu[(i, i)];
+            let value = self.a[i + i * n];
             // A NaN pivot fails this test too.
             if value.is_nan() || value.abs() <= floor {
                 return Err(ZeroPivot { index: i, value });
@@ -72,11 +87,73 @@ impl DenseLu {
         Ok(())
     }
 
+    /// Doolittle elimination with partial pivoting (Golub & Van Loan, alg. 3.4.1): at step k,
+    /// swap in the row with the largest |a_ik|, store the multipliers below the pivot, update
+    /// the trailing block. A zero column is skipped (and reported by the pivot check).
+    fn factor_small(&mut self) {
+        let n = self.n;
+        let a = &mut self.a;
+        for k in 0..n {
+            let mut p = k;
+            for i in k + 1..n {
+                if a[i + k * n].abs() > a[p + k * n].abs() {
+                    p = i;
+                }
+            }
+            self.perm[k] = p;
+            if p != k {
+                for j in 0..n {
+                    a.swap(k + j * n, p + j * n);
+                }
+            }
+            let pivot = a[k + k * n];
+            if pivot == 0.0 {
+                continue;
+            }
+            for i in k + 1..n {
+                a[i + k * n] /= pivot;
+            }
+            for j in k + 1..n {
+                let akj = a[k + j * n];
+                if akj != 0.0 {
+                    for i in k + 1..n {
+                        a[i + j * n] -= a[i + k * n] * akj;
+                    }
+                }
+            }
+        }
+    }
+
     /// Overwrites `rhs` with `A^-1 rhs`, using the factors of the last [`Self::factor`].
     pub(crate) fn solve_in_place(&mut self, rhs: &mut [f64]) {
-        let n = self.lu.nrows();
+        let n = self.n;
+        if n <= SMALL {
+            let a = &self.a;
+            for k in 0..n {
+                rhs.swap(k, self.perm[k]);
+            }
+            // L y = P b (unit lower), then U x = y.
+            for j in 0..n {
+                let yj = rhs[j];
+                if yj != 0.0 {
+                    for i in j + 1..n {
+                        rhs[i] -= a[i + j * n] * yj;
+                    }
+                }
+            }
+            for j in (0..n).rev() {
+                rhs[j] /= a[j + j * n];
+                let xj = rhs[j];
+                if xj != 0.0 {
+                    for i in 0..j {
+                        rhs[i] -= a[i + j * n] * xj;
+                    }
+                }
+            }
+            return;
+        }
         let perm = PermRef::new_checked(&self.perm, &self.perm_inv, n);
-        let lu = self.lu.as_ref();
+        let lu = MatRef::from_column_major_slice(&self.a, n, n);
         solve::solve_in_place(
             lu,
             lu,
@@ -91,6 +168,18 @@ impl DenseLu {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use proptest::prelude::*;
+
+    fn filled(n: usize, a: &[f64]) -> DenseLu {
+        let mut lu = DenseLu::new(n);
+        let mut m = lu.matrix_mut();
+        for j in 0..n {
+            for i in 0..n {
+                m[(i, j)] = a[i + j * n];
+            }
+        }
+        lu
+    }
 
     #[test]
     fn solves_a_pivoting_system() {
@@ -120,5 +209,41 @@ mod tests {
         m[(1, 1)] = 4.0;
         let err = lu.factor().unwrap_err();
         assert_eq!(err.index, 1);
+        // And through faer's kernel, above the small size: a zero last column.
+        let n = SMALL + 2;
+        let mut a = vec![0.0; n * n];
+        for i in 0..n - 1 {
+            a[i + i * n] = 1.0;
+        }
+        assert_eq!(filled(n, &a).factor().unwrap_err().index, n - 1);
+    }
+
+    proptest! {
+        #[test]
+        fn both_kernels_solve_to_the_conditioning(
+            n in 1usize..24,
+            entries in proptest::collection::vec(-1.0..1.0f64, 24 * 24),
+            x in proptest::collection::vec(-1.0..1.0f64, 24),
+        ) {
+            // A diagonally dominant matrix (condition number below 3n), so that the solution's
+            // error is bounded by a small multiple of n eps (Golub & Van Loan, sec. 3.3).
+            let mut a: Vec<f64> = entries[..n * n].to_vec();
+            for i in 0..n {
+                a[i + i * n] += 2.0 * n as f64 * if a[i + i * n] < 0.0 { -1.0 } else { 1.0 };
+            }
+            let x = &x[..n];
+            let mut b = vec![0.0; n];
+            for j in 0..n {
+                for i in 0..n {
+                    b[i] += a[i + j * n] * x[j];
+                }
+            }
+            let mut lu = filled(n, &a);
+            lu.factor().unwrap();
+            lu.solve_in_place(&mut b);
+            for (got, want) in b.iter().zip(x) {
+                prop_assert!((got - want).abs() <= 100.0 * n as f64 * f64::EPSILON);
+            }
+        }
     }
 }
