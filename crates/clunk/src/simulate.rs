@@ -55,31 +55,10 @@ struct NewtonSummary {
     max_per_step: usize,
 }
 
-/// A model file is a few kB; anything past this is not one, and is refused before it is read.
-const MAX_MODEL_BYTES: u64 = 64 << 20;
-
 fn load(args: &SimulateArgs) -> Result<Model, Failure> {
     let source = args.model.display().to_string();
     let bad = |e: LoadError| Failure::Input(e.to_string());
-    let size = std::fs::metadata(&args.model)
-        .map_err(|e| Failure::Input(format!("{source}: cannot read the model: {e}")))?
-        .len();
-    if size > MAX_MODEL_BYTES {
-        return Err(Failure::Input(format!(
-            "{source}: expected a model file of at most {} MiB, found {:.1} MiB",
-            MAX_MODEL_BYTES >> 20,
-            size as f64 / f64::from(1u32 << 20)
-        )));
-    }
-    let text = std::fs::read(&args.model)
-        .map_err(|e| Failure::Input(format!("{source}: cannot read the model: {e}")))?;
-    let text = String::from_utf8(text).map_err(|e| {
-        Failure::Input(format!(
-            "{source}: expected UTF-8 JSON text, found an invalid byte at offset {}",
-            e.utf8_error().valid_up_to()
-        ))
-    })?;
-    let mut model = Model::from_json(&text, &source).map_err(bad)?;
+    let mut model = Model::read(&args.model).map_err(bad)?;
     if let Some(dt) = args.dt {
         model.solver.dt = dt;
     }

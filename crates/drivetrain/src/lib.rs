@@ -38,7 +38,8 @@ mod validate;
 pub use assembly::{Drivetrain, MeshReading};
 pub use error::{Issue, LoadError};
 pub use model::{
-    AdaptiveOptions, Dof, GROUND, Initial, Load, Mesh, Model, Output, Scheme, Solver, Spring,
+    AdaptiveOptions, Dof, GROUND, Initial, Load, MAX_MODEL_BYTES, Mesh, Model, Output, Scheme,
+    Solver, Spring,
 };
 pub use monitor::{ContactChange, MeshMonitor, MeshSummary};
 pub use signal::Signal;

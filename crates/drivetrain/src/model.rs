@@ -9,6 +9,10 @@ use serde::{Deserialize, Serialize};
 
 use crate::{LoadError, Signal};
 
+/// A model file is a few kB; anything past this (64 MiB) is not one, and is refused before it
+/// is read.
+pub const MAX_MODEL_BYTES: u64 = 64 << 20;
+
 /// The name of the fixed node that springs may attach to.
 pub const GROUND: &str = "ground";
 
@@ -360,27 +364,47 @@ impl Model {
         })
     }
 
+    /// Reads and parses a model file, without validating it (see [`Model::validate`]), so that
+    /// a caller may override fields first. Files over [`MAX_MODEL_BYTES`] are refused before
+    /// they are read.
+    ///
+    /// # Errors
+    /// [`LoadError::Io`] when the file cannot be read, is too large or is not UTF-8;
+    /// [`LoadError::Parse`].
+    pub fn read(path: &Path) -> Result<Self, LoadError> {
+        let source = path.display().to_string();
+        let io = |message: String| LoadError::Io {
+            source_name: source.clone(),
+            message,
+        };
+        let size = std::fs::metadata(path)
+            .map_err(|e| io(format!("cannot read the model: {e}")))?
+            .len();
+        if size > MAX_MODEL_BYTES {
+            return Err(io(format!(
+                "expected a model file of at most {} MiB, found {:.1} MiB",
+                MAX_MODEL_BYTES >> 20,
+                size as f64 / f64::from(1u32 << 20)
+            )));
+        }
+        let bytes = std::fs::read(path).map_err(|e| io(format!("cannot read the model: {e}")))?;
+        let text = String::from_utf8(bytes).map_err(|e| {
+            io(format!(
+                "expected UTF-8 JSON text, found an invalid byte at offset {}",
+                e.utf8_error().valid_up_to()
+            ))
+        })?;
+        Self::from_json(&text, &source)
+    }
+
     /// Reads, parses and validates a model file.
     ///
     /// # Errors
-    /// [`LoadError::Io`] when the file cannot be read or is not UTF-8, [`LoadError::Parse`],
-    /// or [`LoadError::Invalid`] with every problem found.
+    /// As [`Model::read`], or [`LoadError::Invalid`] with every problem found.
     pub fn from_path(path: &Path) -> Result<Self, LoadError> {
-        let source = path.display().to_string();
-        let bytes = std::fs::read(path).map_err(|e| LoadError::Io {
-            source_name: source.clone(),
-            message: e.to_string(),
-        })?;
-        let text = String::from_utf8(bytes).map_err(|e| LoadError::Io {
-            source_name: source.clone(),
-            message: format!(
-                "not UTF-8 text (invalid byte at offset {})",
-                e.utf8_error().valid_up_to()
-            ),
-        })?;
-        let model = Self::from_json(&text, &source)?;
+        let model = Self::read(path)?;
         model.validate().map_err(|issues| LoadError::Invalid {
-            source_name: source,
+            source_name: path.display().to_string(),
             issues,
         })?;
         Ok(model)
