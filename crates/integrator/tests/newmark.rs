@@ -155,6 +155,19 @@ impl Residual for Duffing {
     }
 }
 
+/// The Duffing oscillator with eps = 0.5 released from u = 1 at rest.
+fn duffing(newton: Newton) -> Stepper<Duffing> {
+    Stepper::new(
+        Duffing { eps: 0.5 },
+        Newmark::default(),
+        newton,
+        0.0,
+        &[1.0],
+        &[0.0],
+    )
+    .unwrap()
+}
+
 #[test]
 fn average_acceleration_conserves_the_midpoint_energy_of_a_duffing_oscillator() {
     // For a nonlinear spring the trapezoidal rule conserves energy only to O(dt^2) per period
@@ -193,15 +206,7 @@ fn non_convergence_is_an_error_that_leaves_the_state_unchanged() {
         max_halvings: 0,
         ..Newton::default()
     };
-    let mut s = Stepper::new(
-        Duffing { eps: 0.5 },
-        Newmark::default(),
-        newton,
-        0.0,
-        &[1.0],
-        &[0.0],
-    )
-    .unwrap();
+    let mut s = duffing(newton);
     let before = (s.state().u[0], s.state().v[0], s.state().a[0]);
     match s.step(0.1) {
         Err(Error::NotConverged {
@@ -331,26 +336,15 @@ fn a_failed_step_is_retried_as_two_halves() {
         max_iter: 4,
         ..Newton::default()
     };
-    let start = |newton| {
-        Stepper::new(
-            Duffing { eps: 0.5 },
-            Newmark::default(),
-            newton,
-            0.0,
-            &[1.0],
-            &[0.0],
-        )
-        .unwrap()
-    };
-    let mut plain = start(Newton {
+    let mut plain = duffing(Newton {
         max_halvings: 0,
         ..newton
     });
     assert!(matches!(plain.step(2.0), Err(Error::NotConverged { .. })));
 
-    let mut halved = start(newton);
+    let mut halved = duffing(newton);
     halved.step(2.0).unwrap();
-    let mut two = start(newton);
+    let mut two = duffing(newton);
     two.step(1.0).unwrap();
     two.step(1.0).unwrap();
     let (h, w) = (halved.state(), two.state());
@@ -367,15 +361,7 @@ fn exhausted_halvings_report_the_failure_and_restore_the_state() {
         max_halvings: 3,
         ..Newton::default()
     };
-    let mut s = Stepper::new(
-        Duffing { eps: 0.5 },
-        Newmark::default(),
-        newton,
-        0.0,
-        &[1.0],
-        &[0.0],
-    )
-    .unwrap();
+    let mut s = duffing(newton);
     let err = s.step(0.8).unwrap_err();
     // The deepest attempt, a step of 0.8 / 2^3 from the start, is the one reported.
     assert!(
