@@ -115,6 +115,12 @@ pub fn run(args: &SimulateArgs) -> Result<(), Failure> {
 
     let (sink, partial): (Box<dyn Write>, Option<PathBuf>) = match &args.out {
         _ if model.output.every == 0 => (Box::new(std::io::sink()), None),
+        Some(out) if out.is_dir() => {
+            return Err(Failure::Input(format!(
+                "--out {}: expected the path of a CSV file, found a directory",
+                out.display()
+            )));
+        }
         // A device or a pipe (/dev/null, a FIFO) is written to as it is: there is no earlier
         // file to protect and nothing to rename.
         Some(out) if std::fs::metadata(out).is_ok_and(|m| !m.is_file()) => {
