@@ -188,16 +188,11 @@ pub struct Stepper<R> {
     lu: DenseLu,
     /// Factorizations per regime, for piecewise-linear systems on a frozen regime.
     cache: Option<TangentCache>,
-    t: f64,
-    step: u64,
-    u: Vec<f64>,
-    v: Vec<f64>,
-    a: Vec<f64>,
-    /// The active branch of each event function.
-    regime: Vec<bool>,
+    /// The committed state.
+    now: Committed,
     trial: Trial,
     /// The state before a step that needed halving, restored if the halving fails too.
-    backup: Backup,
+    backup: Committed,
     /// Event functions at the start and at the end of a step.
     g_start: Vec<f64>,
     g_end: Vec<f64>,
@@ -211,14 +206,27 @@ pub struct Stepper<R> {
     stats: Stats,
 }
 
-/// A copy of the committed state.
-struct Backup {
+/// A committed state: time, step count, displacements, velocities, accelerations and the active
+/// branch of each event function.
+struct Committed {
     t: f64,
     step: u64,
     u: Vec<f64>,
     v: Vec<f64>,
     a: Vec<f64>,
     regime: Vec<bool>,
+}
+
+impl Committed {
+    /// Copies `other` into this state's buffers (of the same lengths), allocating nothing.
+    fn copy_from(&mut self, other: &Self) {
+        self.t = other.t;
+        self.step = other.step;
+        self.u.copy_from_slice(&other.u);
+        self.v.copy_from_slice(&other.v);
+        self.a.copy_from_slice(&other.a);
+        self.regime.copy_from_slice(&other.regime);
+    }
 }
 
 /// Scratch of one step attempt.
@@ -343,12 +351,7 @@ impl<R: Residual> Stepper<R> {
             mass_lu,
             lu: DenseLu::new(n),
             cache: system_is_cacheable.then(|| TangentCache::new(n, ne, CACHE_ENTRIES)),
-            t: t0,
-            step: 0,
-            u: u0.to_vec(),
-            v: v0.to_vec(),
-            a: vec![0.0; n],
-            backup: Backup {
+            backup: Committed {
                 t: t0,
                 step: 0,
                 u: vec![0.0; n],
@@ -356,7 +359,14 @@ impl<R: Residual> Stepper<R> {
                 a: vec![0.0; n],
                 regime: regime.clone(),
             },
-            regime,
+            now: Committed {
+                t: t0,
+                step: 0,
+                u: u0.to_vec(),
+                v: v0.to_vec(),
+                a: vec![0.0; n],
+                regime,
+            },
             trial: Trial::new(n),
             g_start,
             g_end: vec![0.0; ne],
@@ -395,13 +405,13 @@ impl<R: Residual> Stepper<R> {
         internal(
             &self.system,
             self.events.locate,
-            &self.regime,
-            &self.u,
-            &self.v,
+            &self.now.regime,
+            &self.now.u,
+            &self.now.v,
             &mut tr.p,
         );
         self.stats.residual_evals += 1;
-        self.system.external_force(self.t, &mut tr.f);
+        self.system.external_force(self.now.t, &mut tr.f);
     }
 
     /// Sets the acceleration consistent with the forces at the current state and regime,
@@ -409,11 +419,11 @@ impl<R: Residual> Stepper<R> {
     /// result, the offending DOF.
     fn restart_acceleration(&mut self) -> Result<(), usize> {
         self.committed_forces();
-        for ((ai, fi), pi) in self.a.iter_mut().zip(&self.trial.f).zip(&self.trial.p) {
+        for ((ai, fi), pi) in self.now.a.iter_mut().zip(&self.trial.f).zip(&self.trial.p) {
             *ai = fi - pi;
         }
-        self.mass_lu.solve_in_place(&mut self.a);
-        first_non_finite(&[&self.a]).map_or(Ok(()), Err)?;
+        self.mass_lu.solve_in_place(&mut self.now.a);
+        first_non_finite(&[&self.now.a]).map_or(Ok(()), Err)?;
         self.update_history();
         Ok(())
     }
@@ -437,7 +447,7 @@ impl<R: Residual> Stepper<R> {
             return;
         }
         let tr = &mut self.trial;
-        mat_vec(&self.mass, &self.a, &mut tr.ma);
+        mat_vec(&self.mass, &self.now.a, &mut tr.ma);
         for i in 0..self.history.len() {
             self.history[i] = alpha_m * tr.ma[i] + alpha_f * (tr.p[i] - tr.f[i]);
         }
@@ -451,17 +461,17 @@ impl<R: Residual> Stepper<R> {
     /// The committed state.
     pub fn state(&self) -> State<'_> {
         State {
-            t: self.t,
-            u: &self.u,
-            v: &self.v,
-            a: &self.a,
-            regime: &self.regime,
+            t: self.now.t,
+            u: &self.now.u,
+            v: &self.now.v,
+            a: &self.now.a,
+            regime: &self.now.regime,
         }
     }
 
     /// The number of steps taken.
     pub fn step_index(&self) -> u64 {
-        self.step
+        self.now.step
     }
 
     /// The scheme in use.
@@ -487,7 +497,7 @@ impl<R: Residual> Stepper<R> {
         if !(dt.is_finite() && dt > 0.0) {
             return Err(Error::TimeStep { dt });
         }
-        self.step_to(self.t + dt, &mut ())
+        self.step_to(self.now.t + dt, &mut ())
     }
 
     /// Steps from the current time over `grid` (whose `t0` should be the current time), calling
@@ -533,7 +543,7 @@ impl<R: Residual> Stepper<R> {
         mut observer: O,
     ) -> Result<RunEnd, Error> {
         let adaptive = adaptive.validate(self.scheme)?;
-        if !(t_end.is_finite() && t_end > self.t && dt0.is_finite() && dt0 > 0.0) {
+        if !(t_end.is_finite() && t_end > self.now.t && dt0.is_finite() && dt0 > 0.0) {
             return Err(Error::TimeStep { dt: dt0 });
         }
         if observer.initial(&self.system, &self.state()).is_break() {
@@ -544,20 +554,20 @@ impl<R: Residual> Stepper<R> {
         let mut h = dt0.clamp(adaptive.dt_min, adaptive.dt_max);
         let mut k = 0u64;
         let mut switches_here = 0;
-        let snap = 1e-12 * (t_end - self.t);
-        while self.t < t_end - snap {
-            let mut t1 = (self.t + h).min(t_end);
+        let snap = 1e-12 * (t_end - self.now.t);
+        while self.now.t < t_end - snap {
+            let mut t1 = (self.now.t + h).min(t_end);
             if t_end - t1 < adaptive.dt_min.min(snap.max(f64::MIN_POSITIVE)) {
                 t1 = t_end;
             }
             let mut at_break = false;
-            if let Some(b) = self.system.next_breakpoint(self.t)
-                && b <= t1 + 1e-9 * (t1 - self.t)
+            if let Some(b) = self.system.next_breakpoint(self.now.t)
+                && b <= t1 + 1e-9 * (t1 - self.now.t)
             {
                 t1 = b;
                 at_break = true;
             }
-            let h_try = t1 - self.t;
+            let h_try = t1 - self.now.t;
             match self.try_step(t1, at_break, true) {
                 Err(e) if e.is_step_failure() && h_try > adaptive.dt_min => {
                     self.stats.retries += 1;
@@ -568,14 +578,14 @@ impl<R: Residual> Stepper<R> {
                 Ok(_) => {}
             }
             // Local error estimate against the displacement scale.
-            let scale = norm_inf(&self.u)
+            let scale = norm_inf(&self.now.u)
                 .max(norm_inf(&self.trial.u))
                 .max(f64::MIN_POSITIVE);
             let estimate = self
                 .trial
                 .a
                 .iter()
-                .zip(&self.a)
+                .zip(&self.now.a)
                 .fold(0.0f64, |m, (a1, a0)| m.max((a1 - a0).abs()))
                 * weight
                 * h_try
@@ -593,11 +603,11 @@ impl<R: Residual> Stepper<R> {
             }
             // A step that leaves its regime ends at the crossing instead, which the observer
             // sees as an event; the next step starts from there.
-            let locate = self.events.locate && !self.regime.is_empty();
+            let locate = self.events.locate && !self.now.regime.is_empty();
             if locate && switches_here < MAX_SWITCHES_AT_ONCE {
-                let t_before = self.t;
+                let t_before = self.now.t;
                 if self.land_on_event(t1, &mut observer)?.is_some() {
-                    switches_here = if self.t == t_before {
+                    switches_here = if self.now.t == t_before {
                         switches_here + 1
                     } else {
                         0
@@ -611,15 +621,16 @@ impl<R: Residual> Stepper<R> {
             self.commit(t1);
             if locate && switches_here >= MAX_SWITCHES_AT_ONCE {
                 // A chattering graze: let the state's signs decide the regime.
-                self.system.events(&self.u, &self.v, &mut self.g_end);
-                classify(&self.g_end, &mut self.regime);
+                self.system
+                    .events(&self.now.u, &self.now.v, &mut self.g_end);
+                classify(&self.g_end, &mut self.now.regime);
             }
             switches_here = 0;
             if at_break {
                 self.restart_acceleration()
                     .map_err(|dof| Error::NonFinite {
                         t: t1,
-                        step: self.step,
+                        step: self.now.step,
                         iter: 0,
                         dof,
                     })?;
@@ -636,11 +647,11 @@ impl<R: Residual> Stepper<R> {
     /// Shows the committed state to the observer as step `k`; whether the run should stop.
     fn observe_step<O: Observer<R>>(&mut self, observer: &mut O, k: u64) -> bool {
         let state = State {
-            t: self.t,
-            u: &self.u,
-            v: &self.v,
-            a: &self.a,
-            regime: &self.regime,
+            t: self.now.t,
+            u: &self.now.u,
+            v: &self.now.v,
+            a: &self.now.a,
+            regime: &self.now.regime,
         };
         observer.step(&self.system, k, &state).is_break() || self.stop
     }
@@ -648,10 +659,10 @@ impl<R: Residual> Stepper<R> {
     /// Advances to `t1`, landing on every load breakpoint on the way; returns the Newton
     /// iterations spent.
     fn step_to<O: Observer<R>>(&mut self, t1: f64, observer: &mut O) -> Result<usize, Error> {
-        let snap = 1e-9 * (t1 - self.t);
+        let snap = 1e-9 * (t1 - self.now.t);
         let mut iterations = 0;
         loop {
-            let (target, at_break) = match self.system.next_breakpoint(self.t) {
+            let (target, at_break) = match self.system.next_breakpoint(self.now.t) {
                 Some(b) if b <= t1 + snap => (b, true),
                 _ => (t1, false),
             };
@@ -660,7 +671,7 @@ impl<R: Residual> Stepper<R> {
                 self.restart_acceleration()
                     .map_err(|dof| Error::NonFinite {
                         t: target,
-                        step: self.step,
+                        step: self.now.step,
                         iter: 0,
                         dof,
                     })?;
@@ -688,13 +699,13 @@ impl<R: Residual> Stepper<R> {
                 Ok(it) => {
                     iterations += it;
                     let locate = self.events.locate
-                        && !self.regime.is_empty()
+                        && !self.now.regime.is_empty()
                         && switches_here < MAX_SWITCHES_AT_ONCE;
                     if locate {
-                        let t_before = self.t;
+                        let t_before = self.now.t;
                         if let Some(extra) = self.land_on_event(t1, observer)? {
                             iterations += extra;
-                            switches_here = if self.t == t_before {
+                            switches_here = if self.now.t == t_before {
                                 switches_here + 1
                             } else {
                                 0
@@ -705,24 +716,18 @@ impl<R: Residual> Stepper<R> {
                     self.commit(t1);
                     if self.events.locate && switches_here >= MAX_SWITCHES_AT_ONCE {
                         // A chattering graze: let the state's signs decide the regime.
-                        self.system.events(&self.u, &self.v, &mut self.g_end);
-                        classify(&self.g_end, &mut self.regime);
+                        self.system
+                            .events(&self.now.u, &self.now.v, &mut self.g_end);
+                        classify(&self.g_end, &mut self.now.regime);
                     }
                     return Ok(iterations);
                 }
                 Err(e) if e.is_step_failure() && level < self.newton.max_halvings => {
                     if level == 0 {
-                        self.backup.save(
-                            self.t,
-                            self.step,
-                            &self.u,
-                            &self.v,
-                            &self.a,
-                            &self.regime,
-                        );
+                        self.backup.copy_from(&self.now);
                     }
                     self.stats.retries += 1;
-                    let mid = 0.5 * (self.t + t1);
+                    let mid = 0.5 * (self.now.t + t1);
                     let halves = self
                         .advance(mid, false, level + 1, observer)
                         .and_then(|first| {
@@ -732,14 +737,7 @@ impl<R: Residual> Stepper<R> {
                         Ok(it) => return Ok(iterations + it),
                         Err(e) => {
                             if level == 0 {
-                                self.backup.restore(
-                                    &mut self.t,
-                                    &mut self.step,
-                                    &mut self.u,
-                                    &mut self.v,
-                                    &mut self.a,
-                                    &mut self.regime,
-                                );
+                                self.now.copy_from(&self.backup);
                             }
                             return Err(e);
                         }
@@ -763,18 +761,19 @@ impl<R: Residual> Stepper<R> {
             .events(&self.trial.u, &self.trial.v, &mut self.g_end);
         let mismatch =
             |g: &[f64], regime: &[bool]| g.iter().zip(regime).any(|(gi, r)| (*gi > 0.0) != *r);
-        if !mismatch(&self.g_end, &self.regime) {
+        if !mismatch(&self.g_end, &self.now.regime) {
             return Ok(None);
         }
-        self.system.events(&self.u, &self.v, &mut self.g_start);
-        let span = t1 - self.t;
-        let width = (self.events.tol * span).max(4.0 * f64::EPSILON * self.t.abs());
+        self.system
+            .events(&self.now.u, &self.now.v, &mut self.g_start);
+        let span = t1 - self.now.t;
+        let width = (self.events.tol * span).max(4.0 * f64::EPSILON * self.now.t.abs());
         let mut iterations = 0;
         // The earliest crossing over the events that left their regime.
         let mut first = span;
-        for i in 0..self.regime.len() {
+        for i in 0..self.now.regime.len() {
             let (g0, g1) = (self.g_start[i], self.g_end[i]);
-            if (g1 > 0.0) == self.regime[i] {
+            if (g1 > 0.0) == self.now.regime[i] {
                 continue;
             }
             if (g0 > 0.0) == (g1 > 0.0) {
@@ -787,40 +786,41 @@ impl<R: Residual> Stepper<R> {
             first = first.min(h);
         }
         if first > 0.0 {
-            iterations += self.try_step(self.t + first, false, true)?;
-            self.commit(self.t + first);
-            self.system.events(&self.u, &self.v, &mut self.g_end);
+            iterations += self.try_step(self.now.t + first, false, true)?;
+            self.commit(self.now.t + first);
+            self.system
+                .events(&self.now.u, &self.now.v, &mut self.g_end);
         } else {
             self.g_end.copy_from_slice(&self.g_start);
         }
         // Switch every event whose sign now disagrees with its regime: the one located and any
         // that crossed within the same bracket.
         self.switched.clear();
-        for i in 0..self.regime.len() {
-            if (self.g_end[i] > 0.0) != self.regime[i] {
-                self.regime[i] = !self.regime[i];
+        for i in 0..self.now.regime.len() {
+            if (self.g_end[i] > 0.0) != self.now.regime[i] {
+                self.now.regime[i] = !self.now.regime[i];
                 self.switched.push(i);
             }
         }
         self.stats.events += self.switched.len() as u64;
         self.restart_acceleration()
             .map_err(|dof| Error::NonFinite {
-                t: self.t,
-                step: self.step,
+                t: self.now.t,
+                step: self.now.step,
                 iter: 0,
                 dof,
             })?;
         let state = State {
-            t: self.t,
-            u: &self.u,
-            v: &self.v,
-            a: &self.a,
-            regime: &self.regime,
+            t: self.now.t,
+            u: &self.now.u,
+            v: &self.now.v,
+            a: &self.now.a,
+            regime: &self.now.regime,
         };
         for &index in &self.switched {
             let event = Event {
                 index,
-                rising: self.regime[index],
+                rising: self.now.regime[index],
             };
             if observer.event(&self.system, &event, &state).is_break() {
                 self.stop = true;
@@ -855,7 +855,7 @@ impl<R: Residual> Stepper<R> {
                 h = 0.5 * (lo + hi);
             }
             // A trial length of its own: not worth a cache entry.
-            iterations += self.try_step(self.t + h, false, false)?;
+            iterations += self.try_step(self.now.t + h, false, false)?;
             self.system
                 .events(&self.trial.u, &self.trial.v, &mut self.g_end);
             let g = self.g_end[i];
@@ -880,15 +880,16 @@ impl<R: Residual> Stepper<R> {
 
     /// Makes the trial step to `t1` the committed state.
     fn commit(&mut self, t1: f64) {
-        std::mem::swap(&mut self.u, &mut self.trial.u);
-        std::mem::swap(&mut self.v, &mut self.trial.v);
-        std::mem::swap(&mut self.a, &mut self.trial.a);
-        self.t = t1;
-        self.step += 1;
+        std::mem::swap(&mut self.now.u, &mut self.trial.u);
+        std::mem::swap(&mut self.now.v, &mut self.trial.v);
+        std::mem::swap(&mut self.now.a, &mut self.trial.a);
+        self.now.t = t1;
+        self.now.step += 1;
         self.stats.steps += 1;
-        if !self.events.locate && !self.regime.is_empty() {
-            self.system.events(&self.u, &self.v, &mut self.g_end);
-            classify(&self.g_end, &mut self.regime);
+        if !self.events.locate && !self.now.regime.is_empty() {
+            self.system
+                .events(&self.now.u, &self.now.v, &mut self.g_end);
+            classify(&self.g_end, &mut self.now.regime);
         }
         self.refresh_history();
     }
@@ -903,18 +904,18 @@ impl<R: Residual> Stepper<R> {
             alpha_m,
             alpha_f,
         } = self.scheme;
-        let dt = t1 - self.t;
-        let step = self.step + 1;
+        let dt = t1 - self.now.t;
+        let step = self.now.step + 1;
         let tol = self.newton.tol;
         // Displacement and velocity change per unit acceleration change (eq. 7 times beta dt^2).
         let cu = beta * dt * dt;
         let cv = gamma * dt;
         let tr = &mut self.trial;
         // Predictor, eq. 3.
-        for i in 0..self.u.len() {
+        for i in 0..self.now.u.len() {
             tr.a[i] = 0.0;
-            tr.v[i] = self.v[i] + (1.0 - gamma) * dt * self.a[i];
-            tr.u[i] = self.u[i] + dt * self.v[i] + (0.5 - beta) * dt * dt * self.a[i];
+            tr.v[i] = self.now.v[i] + (1.0 - gamma) * dt * self.now.a[i];
+            tr.u[i] = self.now.u[i] + dt * self.now.v[i] + (0.5 - beta) * dt * dt * self.now.a[i];
         }
         if at_break {
             self.system.external_force_before(t1, &mut tr.f);
@@ -929,7 +930,7 @@ impl<R: Residual> Stepper<R> {
             internal(
                 &self.system,
                 self.events.locate,
-                &self.regime,
+                &self.now.regime,
                 &tr.u,
                 &tr.v,
                 &mut tr.p,
@@ -957,16 +958,16 @@ impl<R: Residual> Stepper<R> {
             // eq. 5. On a frozen regime a piecewise-linear system's matrix depends on the regime
             // and the step alone: factorized once, then reused.
             let coeffs = [wm, wf * cu, wf * cv];
-            let frozen = self.events.locate || self.regime.is_empty();
+            let frozen = self.events.locate || self.now.regime.is_empty();
             let cache = self.cache.as_mut().filter(|_| frozen && reuse);
             let (lu, fresh, slot) = match cache {
-                Some(cache) => match cache.find(&self.regime, &coeffs) {
+                Some(cache) => match cache.find(&self.now.regime, &coeffs) {
                     Some(i) => {
                         self.stats.cache_hits += 1;
                         (cache.lu(i), false, Some((i, coeffs)))
                     }
                     None => {
-                        let i = cache.slot(&self.regime);
+                        let i = cache.slot(&self.now.regime);
                         (cache.lu(i), true, Some((i, coeffs)))
                     }
                 },
@@ -981,7 +982,7 @@ impl<R: Residual> Stepper<R> {
                 }
                 if self.events.locate {
                     self.system
-                        .add_tangent_in(&self.regime, &tr.u, &tr.v, wf * cu, wf * cv, s);
+                        .add_tangent_in(&self.now.regime, &tr.u, &tr.v, wf * cu, wf * cv, s);
                 } else {
                     self.system.add_tangent(&tr.u, &tr.v, wf * cu, wf * cv, s);
                 }
@@ -1015,7 +1016,7 @@ impl<R: Residual> Stepper<R> {
                 });
             }
             let increment = cu * norm_inf(&tr.x);
-            let disp_scale = tr.u.iter().zip(&self.u).fold(0.0f64, |m, (un1, un)| {
+            let disp_scale = tr.u.iter().zip(&self.now.u).fold(0.0f64, |m, (un1, un)| {
                 m.max(un1.abs()).max((un1 - un).abs())
             });
             rel_increment = increment / disp_scale;
@@ -1035,33 +1036,5 @@ impl<R: Residual> Stepper<R> {
             rel_increment,
             tol,
         })
-    }
-}
-
-impl Backup {
-    fn save(&mut self, t: f64, step: u64, u: &[f64], v: &[f64], a: &[f64], regime: &[bool]) {
-        self.t = t;
-        self.step = step;
-        self.u.copy_from_slice(u);
-        self.v.copy_from_slice(v);
-        self.a.copy_from_slice(a);
-        self.regime.copy_from_slice(regime);
-    }
-
-    fn restore(
-        &self,
-        t: &mut f64,
-        step: &mut u64,
-        u: &mut [f64],
-        v: &mut [f64],
-        a: &mut [f64],
-        regime: &mut [bool],
-    ) {
-        *t = self.t;
-        *step = self.step;
-        u.copy_from_slice(&self.u);
-        v.copy_from_slice(&self.v);
-        a.copy_from_slice(&self.a);
-        regime.copy_from_slice(&self.regime);
     }
 }
