@@ -1,19 +1,16 @@
-//! The time-history CSV, written row by row as the grid points arrive.
+//! CSV files written row by row as the integrator reaches each point: the time history and the
+//! energy account.
 
 use std::io::{self, Write};
 use std::ops::ControlFlow;
 
-use drivetrain::Drivetrain;
-use integrator::{Event, Observer, State};
+use drivetrain::{Drivetrain, EnergyLedger};
+use integrator::{Event, Observer, State, Substep};
 
-/// Writes `t`, then `<dof>.u,<dof>.v,<dof>.a` per DOF and `<mesh>.delta,<mesh>.contact,<mesh>.force`
-/// per mesh, every `every`-th step and the last (the one that reaches `t_end`), and a row at every
-/// located event (its `t` between steps); floats in shortest round-trip form.
-/// A write error stops the run and is kept for the caller.
-pub struct CsvWriter<W: Write> {
+/// Rows of floats in shortest round-trip form; a write error is kept for the caller and stops
+/// the run.
+struct Rows<W: Write> {
     out: W,
-    every: u64,
-    t_end: f64,
     rows: u64,
     last_t: Option<f64>,
     error: Option<io::Error>,
@@ -21,13 +18,10 @@ pub struct CsvWriter<W: Write> {
     num: ryu::Buffer,
 }
 
-impl<W: Write> CsvWriter<W> {
-    /// A writer of steps `0, every, 2 every, ...` and of the one that reaches `t_end`.
-    pub fn new(out: W, every: u64, t_end: f64) -> Self {
+impl<W: Write> Rows<W> {
+    fn new(out: W) -> Self {
         Self {
             out,
-            every,
-            t_end,
             rows: 0,
             last_t: None,
             error: None,
@@ -36,18 +30,25 @@ impl<W: Write> CsvWriter<W> {
         }
     }
 
-    /// Rows written so far and the time of the last one.
-    pub fn written(&self) -> (u64, Option<f64>) {
-        (self.rows, self.last_t)
+    /// Writes the header `names` joined by commas.
+    fn header<S: AsRef<str>>(&mut self, names: impl IntoIterator<Item = S>) -> ControlFlow<()> {
+        self.line.clear();
+        for (i, name) in names.into_iter().enumerate() {
+            if i > 0 {
+                self.line.push(b',');
+            }
+            self.line.extend_from_slice(name.as_ref().as_bytes());
+        }
+        self.end_line()
     }
 
-    /// Flushes and returns the sink, or the first write error.
-    pub fn finish(mut self) -> io::Result<W> {
-        if let Some(e) = self.error.take() {
-            return Err(e);
-        }
-        self.out.flush()?;
-        Ok(self.out)
+    /// Starts a data row at time `t`.
+    fn start(&mut self, t: f64) {
+        self.line.clear();
+        self.line
+            .extend_from_slice(self.num.format_finite(t).as_bytes());
+        self.rows += 1;
+        self.last_t = Some(t);
     }
 
     fn push(&mut self, x: f64) {
@@ -56,7 +57,7 @@ impl<W: Write> CsvWriter<W> {
             .extend_from_slice(self.num.format_finite(x).as_bytes());
     }
 
-    fn write_line(&mut self) -> ControlFlow<()> {
+    fn end_line(&mut self) -> ControlFlow<()> {
         self.line.push(b'\n');
         match self.out.write_all(&self.line) {
             Ok(()) => ControlFlow::Continue(()),
@@ -67,28 +68,69 @@ impl<W: Write> CsvWriter<W> {
         }
     }
 
+    fn finish(mut self) -> io::Result<W> {
+        if let Some(e) = self.error.take() {
+            return Err(e);
+        }
+        self.out.flush()?;
+        Ok(self.out)
+    }
+}
+
+/// Whether grid step `step` at time `t` gets a row: every `every`-th and the one that reaches
+/// `t_end`.
+fn wanted(every: u64, t_end: f64, step: u64, t: f64) -> bool {
+    every > 0 && (step.is_multiple_of(every) || t >= t_end)
+}
+
+/// Writes `t`, then `<dof>.u,<dof>.v,<dof>.a` per DOF and `<mesh>.delta,<mesh>.contact,<mesh>.force`
+/// per mesh, every `every`-th step and the last (the one that reaches `t_end`), and a row at every
+/// located event (its `t` between steps). Nothing at all when `every = 0`.
+pub struct CsvWriter<W: Write> {
+    rows: Rows<W>,
+    every: u64,
+    t_end: f64,
+}
+
+impl<W: Write> CsvWriter<W> {
+    /// A writer of steps `0, every, 2 every, ...` and of the one that reaches `t_end`.
+    pub fn new(out: W, every: u64, t_end: f64) -> Self {
+        Self {
+            rows: Rows::new(out),
+            every,
+            t_end,
+        }
+    }
+
+    /// Rows written so far and the time of the last one.
+    pub fn written(&self) -> (u64, Option<f64>) {
+        (self.rows.rows, self.rows.last_t)
+    }
+
+    /// Flushes and returns the sink, or the first write error.
+    pub fn finish(self) -> io::Result<W> {
+        self.rows.finish()
+    }
+
     fn row(&mut self, system: &Drivetrain, state: &State<'_>) -> ControlFlow<()> {
-        self.line.clear();
-        self.line
-            .extend_from_slice(self.num.format_finite(state.t).as_bytes());
+        let r = &mut self.rows;
+        r.start(state.t);
         for i in 0..state.u.len() {
-            self.push(state.u[i]);
-            self.push(state.v[i]);
-            self.push(state.a[i]);
+            r.push(state.u[i]);
+            r.push(state.v[i]);
+            r.push(state.a[i]);
         }
         for m in 0..system.mesh_names().len() {
-            let r = system.mesh_in(m, state.regime, state.u, state.v);
-            self.push(r.delta);
-            self.line.extend_from_slice(match r.contact.as_i8() {
+            let reading = system.mesh_in(m, state.regime, state.u, state.v);
+            r.push(reading.delta);
+            r.line.extend_from_slice(match reading.contact.as_i8() {
                 -1 => b",-1",
                 0 => b",0",
                 _ => b",1",
             });
-            self.push(r.force);
+            r.push(reading.force);
         }
-        self.rows += 1;
-        self.last_t = Some(state.t);
-        self.write_line()
+        r.end_line()
     }
 }
 
@@ -97,24 +139,21 @@ impl<W: Write> Observer<&Drivetrain> for CsvWriter<W> {
         if self.every == 0 {
             return ControlFlow::Continue(());
         }
-        self.line.clear();
-        self.line.push(b't');
-        for d in system.dof_names() {
-            for q in ["u", "v", "a"] {
-                self.line.extend_from_slice(format!(",{d}.{q}").as_bytes());
-            }
-        }
-        for m in system.mesh_names() {
-            for q in ["delta", "contact", "force"] {
-                self.line.extend_from_slice(format!(",{m}.{q}").as_bytes());
-            }
-        }
-        self.write_line()?;
+        let dofs = system
+            .dof_names()
+            .iter()
+            .flat_map(|d| ["u", "v", "a"].map(|q| format!("{d}.{q}")));
+        let meshes = system
+            .mesh_names()
+            .iter()
+            .flat_map(|m| ["delta", "contact", "force"].map(|q| format!("{m}.{q}")));
+        self.rows
+            .header(std::iter::once("t".to_owned()).chain(dofs).chain(meshes))?;
         self.row(system, state)
     }
 
     fn step(&mut self, system: &&Drivetrain, step: u64, state: &State<'_>) -> ControlFlow<()> {
-        if self.every == 0 || (!step.is_multiple_of(self.every) && state.t < self.t_end) {
+        if !wanted(self.every, self.t_end, step, state.t) {
             return ControlFlow::Continue(());
         }
         self.row(system, state)
@@ -130,5 +169,89 @@ impl<W: Write> Observer<&Drivetrain> for CsvWriter<W> {
             return ControlFlow::Continue(());
         }
         self.row(system, state)
+    }
+}
+
+/// Keeps the energy account of the run ([`EnergyLedger`]) and, given a sink, writes it:
+/// `t,kinetic,elastic,dissipated,external_work,residual` (J) at the start, every `every`-th
+/// step, the last, and every located event (with `every = 0`, the first and last rows only).
+pub struct EnergyWriter<W: Write> {
+    ledger: EnergyLedger,
+    rows: Option<Rows<W>>,
+    every: u64,
+    t_end: f64,
+}
+
+impl<W: Write> EnergyWriter<W> {
+    /// A ledger for a run that does (`locate`) or does not locate events, writing to `out`.
+    pub fn new(ledger: EnergyLedger, out: Option<W>, every: u64, t_end: f64) -> Self {
+        Self {
+            ledger,
+            rows: out.map(Rows::new),
+            every,
+            t_end,
+        }
+    }
+
+    /// The account.
+    pub fn ledger(&self) -> &EnergyLedger {
+        &self.ledger
+    }
+
+    /// Flushes and returns the sink, or the first write error.
+    pub fn finish(self) -> io::Result<Option<W>> {
+        self.rows.map(Rows::finish).transpose()
+    }
+
+    fn row(&mut self) -> ControlFlow<()> {
+        let Some(r) = self.rows.as_mut() else {
+            return ControlFlow::Continue(());
+        };
+        let e = self.ledger.energy();
+        r.start(e.t);
+        for x in [
+            e.kinetic,
+            e.elastic,
+            e.dissipated,
+            e.external_work,
+            e.residual,
+        ] {
+            r.push(x);
+        }
+        r.end_line()
+    }
+}
+
+impl<W: Write> Observer<&Drivetrain> for EnergyWriter<W> {
+    fn initial(&mut self, system: &&Drivetrain, state: &State<'_>) -> ControlFlow<()> {
+        self.ledger.initial(system, state)?;
+        if let Some(r) = self.rows.as_mut() {
+            r.header([
+                "t",
+                "kinetic",
+                "elastic",
+                "dissipated",
+                "external_work",
+                "residual",
+            ])?;
+        }
+        self.row()
+    }
+
+    fn substep(&mut self, system: &&Drivetrain, step: &Substep<'_>) {
+        self.ledger.substep(system, step);
+    }
+
+    fn step(&mut self, system: &&Drivetrain, step: u64, state: &State<'_>) -> ControlFlow<()> {
+        self.ledger.step(system, step, state)?;
+        if wanted(self.every, self.t_end, step, state.t) || state.t >= self.t_end {
+            return self.row();
+        }
+        ControlFlow::Continue(())
+    }
+
+    fn event(&mut self, system: &&Drivetrain, event: &Event, state: &State<'_>) -> ControlFlow<()> {
+        self.ledger.event(system, event, state)?;
+        self.row()
     }
 }

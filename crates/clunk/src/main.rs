@@ -33,9 +33,13 @@ struct SimulateArgs {
     /// Time history CSV; standard output if omitted.
     #[arg(long)]
     out: Option<PathBuf>,
-    /// Summary JSON: run statistics and contact events per mesh.
+    /// Summary JSON: run statistics, contact events per mesh and the energy balance.
     #[arg(long)]
     summary: Option<PathBuf>,
+    /// Energy account CSV (J): kinetic, elastic, dissipated, external work and the balance
+    /// residual, at the time history's points.
+    #[arg(long)]
+    energy: Option<PathBuf>,
     /// Override solver.dt (s).
     #[arg(long, allow_hyphen_values = true)]
     dt: Option<f64>,

@@ -5,11 +5,13 @@ use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-use drivetrain::{Drivetrain, LoadError, MeshMonitor, MeshSummary, Model, Scheme};
+use drivetrain::{
+    Drivetrain, EnergyBalance, EnergyLedger, LoadError, MeshMonitor, MeshSummary, Model, Scheme,
+};
 use integrator::{RunEnd, TimeGrid};
 use serde::Serialize;
 
-use crate::csv::CsvWriter;
+use crate::csv::{CsvWriter, EnergyWriter};
 use crate::progress::Progress;
 use crate::{Failure, SchemeArg, SimulateArgs};
 
@@ -47,6 +49,10 @@ struct Summary<'a> {
     /// Time-history rows written.
     rows_written: u64,
     meshes: &'a [MeshSummary],
+    /// The energy balance's largest residual ([`drivetrain::EnergyLedger`]).
+    energy: EnergyBalance,
+    /// The highest natural frequency with every mesh in contact (rad/s).
+    omega_max: Option<f64>,
 }
 
 #[derive(Serialize)]
@@ -102,6 +108,54 @@ fn write_json(path: &Path, value: &impl Serialize) -> Result<(), String> {
     write().map_err(|e| format!("cannot write {}: {e}", path.display()))
 }
 
+/// The stiffest state's frequency and the scheme's stability limit, for warnings and for
+/// explaining a run that grows without bound.
+struct Stability {
+    /// Highest natural frequency with every mesh in contact (rad/s).
+    omega_max: f64,
+    /// The scheme's limit on `omega dt`, if it has one.
+    limit: Option<f64>,
+}
+
+fn instability_cause(stability: Option<&Stability>, dt: f64) -> String {
+    match stability {
+        Some(&Stability {
+            omega_max,
+            limit: Some(limit),
+        }) if omega_max * dt > limit => format!(
+            "the scheme is unstable at omega_max dt = {:.4} > {limit:.4} (omega_max = {omega_max:.4e} \
+             rad/s with every mesh in contact); use average acceleration, or dt below {:.3e} s",
+            omega_max * dt,
+            limit / omega_max
+        ),
+        _ => "a numerical instability of the step; try a smaller dt or average acceleration"
+            .to_owned(),
+    }
+}
+
+/// Opens the file `out` (named by the option `flag` in messages) for a run's output: a regular
+/// file is written as `FILE.partial`, renamed when the run completes; a device or a pipe
+/// (`/dev/null`, a FIFO) is written to as it is, there being no earlier file to protect.
+fn open_output(out: &Path, flag: &str) -> Result<(Box<dyn Write>, Option<PathBuf>), Failure> {
+    if out.is_dir() {
+        return Err(Failure::Input(format!(
+            "{flag} {}: expected the path of a CSV file, found a directory",
+            out.display()
+        )));
+    }
+    if std::fs::metadata(out).is_ok_and(|m| !m.is_file()) {
+        let file = std::fs::OpenOptions::new()
+            .write(true)
+            .open(out)
+            .map_err(|e| Failure::Run(format!("cannot open {}: {e}", out.display())))?;
+        return Ok((Box::new(file), None));
+    }
+    let partial = partial_path(out);
+    let file = File::create(&partial)
+        .map_err(|e| Failure::Run(format!("cannot create {}: {e}", partial.display())))?;
+    Ok((Box::new(file), Some(partial)))
+}
+
 pub fn run(args: &SimulateArgs) -> Result<(), Failure> {
     let model = load(args)?;
     let system = Drivetrain::new(&model)
@@ -109,37 +163,54 @@ pub fn run(args: &SimulateArgs) -> Result<(), Failure> {
     let solver = &model.solver;
     let grid =
         TimeGrid::new(0.0, solver.t_end, solver.dt).map_err(|e| Failure::Input(e.to_string()))?;
+    let stability = system.max_frequency().map(|omega_max| Stability {
+        omega_max,
+        limit: solver.newmark().stability_limit(),
+    });
+    if let Some(s) = &stability
+        && let Some(limit) = s.limit
+        && solver.adaptive.is_none()
+        && s.omega_max * solver.dt > limit
+    {
+        eprintln!(
+            "warning: {}: {} is unstable at this step: omega_max dt = {:.4} > {limit:.4} \
+             (omega_max = {:.4e} rad/s with every mesh in contact); the run will likely grow \
+             without bound. Use average acceleration, or dt below {:.3e} s.",
+            model.name,
+            solver.scheme.name(),
+            s.omega_max * solver.dt,
+            s.omega_max,
+            limit / s.omega_max
+        );
+    }
     let mut stepper = system
         .stepper(&model)
         .map_err(|e| Failure::Run(format!("{}: cannot start: {e}", model.name)))?;
 
-    let (sink, partial): (Box<dyn Write>, Option<PathBuf>) = match &args.out {
-        _ if model.output.every == 0 => (Box::new(std::io::sink()), None),
-        Some(out) if out.is_dir() => {
-            return Err(Failure::Input(format!(
-                "--out {}: expected the path of a CSV file, found a directory",
-                out.display()
-            )));
+    let (sink, partial) = if model.output.every == 0 {
+        (Box::new(std::io::sink()) as Box<dyn Write>, None)
+    } else {
+        match &args.out {
+            Some(out) => open_output(out, "--out")?,
+            None => (Box::new(std::io::stdout().lock()) as Box<dyn Write>, None),
         }
-        // A device or a pipe (/dev/null, a FIFO) is written to as it is: there is no earlier
-        // file to protect and nothing to rename.
-        Some(out) if std::fs::metadata(out).is_ok_and(|m| !m.is_file()) => {
-            let file = std::fs::OpenOptions::new()
-                .write(true)
-                .open(out)
-                .map_err(|e| Failure::Run(format!("cannot open {}: {e}", out.display())))?;
-            (Box::new(file), None)
-        }
-        Some(out) => {
-            let partial = partial_path(out);
-            let file = File::create(&partial)
-                .map_err(|e| Failure::Run(format!("cannot create {}: {e}", partial.display())))?;
-            (Box::new(file), Some(partial))
-        }
-        None => (Box::new(std::io::stdout().lock()), None),
     };
     let mut csv = CsvWriter::new(
         BufWriter::with_capacity(1 << 16, sink),
+        model.output.every,
+        solver.t_end,
+    );
+    // The ledger also watches for numerical instability, so it always runs.
+    let (energy_sink, energy_partial) = match &args.energy {
+        Some(path) => {
+            let (sink, partial) = open_output(path, "--energy")?;
+            (Some(BufWriter::with_capacity(1 << 16, sink)), partial)
+        }
+        None => (None, None),
+    };
+    let mut energy = EnergyWriter::new(
+        EnergyLedger::new(solver.locate_events),
+        energy_sink,
         model.output.every,
         solver.t_end,
     );
@@ -147,7 +218,7 @@ pub fn run(args: &SimulateArgs) -> Result<(), Failure> {
     let mut progress = Progress::new(solver.t_end);
 
     let started = Instant::now();
-    let observers = (&mut csv, (&mut monitor, &mut progress));
+    let observers = (&mut csv, (&mut energy, (&mut monitor, &mut progress)));
     let result = match solver.adaptive {
         Some(adaptive) => {
             stepper.run_adaptive(solver.t_end, solver.dt, &adaptive.into(), observers)
@@ -158,7 +229,18 @@ pub fn run(args: &SimulateArgs) -> Result<(), Failure> {
     progress.finish();
 
     let (rows, last_row_t) = csv.written();
-    let written = csv.finish().and_then(|mut w| w.flush());
+    let balance = energy.ledger().balance();
+    let runaway = energy.ledger().runaway();
+    let written = csv
+        .finish()
+        .and_then(|mut w| w.flush())
+        .map_err(|e| format!("cannot write the time history ({e})"))
+        .and_then(|()| {
+            energy
+                .finish()
+                .map(drop)
+                .map_err(|e| format!("cannot write the energy account ({e})"))
+        });
     let state = stepper.state();
     let stats = stepper.stats();
     let where_kept = |partial: &Option<PathBuf>| match (partial, last_row_t) {
@@ -177,14 +259,24 @@ pub fn run(args: &SimulateArgs) -> Result<(), Failure> {
             where_kept(&partial)
         )),
         (Ok(_), Err(e)) => Some(format!(
-            "{}: cannot write the time history ({e}) at t = {} s{}",
+            "{}: {e} at t = {} s{}",
             model.name,
             state.t,
             where_kept(&partial)
         )),
-        (Ok(RunEnd::Stopped { step }), Ok(())) => {
-            Some(format!("{}: run stopped at step {step}", model.name))
-        }
+        (Ok(RunEnd::Stopped { step }), Ok(())) => Some(match runaway {
+            Some(r) => format!(
+                "{}: simulation failed: the state grows without bound at t = {} s (step {step}): it stores {:.3e} J \
+                 against {:.3e} J supplied by the initial state and the loads; likely cause: {}{}",
+                model.name,
+                r.t,
+                r.stored,
+                r.supplied,
+                instability_cause(stability.as_ref(), solver.dt),
+                where_kept(&partial)
+            ),
+            None => format!("{}: run stopped at step {step}", model.name),
+        }),
         (Ok(RunEnd::Finished), Ok(())) => None,
     };
     let newmark = solver.newmark();
@@ -218,6 +310,8 @@ pub fn run(args: &SimulateArgs) -> Result<(), Failure> {
         wall_time_s: wall,
         rows_written: rows,
         meshes: monitor.summaries(),
+        energy: balance,
+        omega_max: stability.as_ref().map(|s| s.omega_max),
     };
     if let Some(path) = &args.summary {
         write_json(path, &summary).map_err(Failure::Run)?;
@@ -225,15 +319,17 @@ pub fn run(args: &SimulateArgs) -> Result<(), Failure> {
     if let Some(msg) = failure {
         return Err(Failure::Run(msg));
     }
-    if let (Some(partial), Some(out)) = (&partial, &args.out) {
-        // Only now does the complete file replace any earlier one of the same name.
-        std::fs::rename(partial, out).map_err(|e| {
-            Failure::Run(format!(
-                "cannot move {} to {}: {e}",
-                partial.display(),
-                out.display()
-            ))
-        })?;
+    // Only now do the complete files replace any earlier ones of the same names.
+    for (partial, out) in [(&partial, &args.out), (&energy_partial, &args.energy)] {
+        if let (Some(partial), Some(out)) = (partial, out) {
+            std::fs::rename(partial, out).map_err(|e| {
+                Failure::Run(format!(
+                    "cannot move {} to {}: {e}",
+                    partial.display(),
+                    out.display()
+                ))
+            })?;
+        }
     }
     let mut line = format!(
         "{}: {} to t = {} s in {wall:.3} s, {} Newton iterations (at most {} in a step)",

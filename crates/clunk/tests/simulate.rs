@@ -262,3 +262,150 @@ fn a_device_is_written_to_directly() {
     assert!(o.status.success(), "{}", stderr(&o));
     assert!(!Path::new("/dev/null.partial").exists());
 }
+
+#[test]
+fn the_energy_account_balances_and_matches_the_work_of_a_constant_torque() {
+    let dir = scratch("energy");
+    let (csv, energy, json) = (dir.join("h.csv"), dir.join("e.csv"), dir.join("s.json"));
+    let o = clunk(&[
+        "simulate",
+        "fixtures/ip_b1mm.json",
+        "--out",
+        csv.to_str().unwrap(),
+        "--energy",
+        energy.to_str().unwrap(),
+        "--summary",
+        json.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let read = |p: &Path| -> Vec<Vec<f64>> {
+        std::fs::read_to_string(p)
+            .unwrap()
+            .lines()
+            .skip(1)
+            .map(|l| l.split(',').map(|x| x.parse().unwrap()).collect())
+            .collect()
+    };
+    let (history, account) = (read(&csv), read(&energy));
+    assert_eq!(
+        std::fs::read_to_string(&energy).unwrap().lines().next(),
+        Some("t,kinetic,elastic,dissipated,external_work,residual")
+    );
+    // One row per time-history row, at the same times.
+    assert_eq!(account.len(), history.len());
+    for (e, h) in account.iter().zip(&history) {
+        assert_eq!(e[0], h[0]);
+        // The constant 0.45 N m on gear_in from u = 0 does work 0.45 u_in exactly: the
+        // trapezoidal rule is exact on a constant force.
+        let work = 0.45 * h[1];
+        assert!((e[4] - work).abs() <= 1e-12 * work.abs().max(1e-3), "{e:?}");
+        // Kinetic energy from the history's velocities: J = 0.5 kg m^2 each.
+        let kinetic = 0.25 * (h[2] * h[2] + h[5] * h[5]);
+        assert!((e[1] - kinetic).abs() <= 1e-12 * kinetic.max(1e-9));
+    }
+    // Dissipation never decreases and balance holds to round-off (the mesh is linear in each
+    // contact state and the impacts are located).
+    assert!(account.windows(2).all(|w| w[1][3] >= w[0][3]));
+    let s = summary(&json);
+    let balance = &s["energy"];
+    let max = account.iter().map(|e| e[5].abs()).fold(0.0, f64::max);
+    assert!(balance["max_abs_residual"].as_f64().unwrap() >= max);
+    assert!(balance["relative"].as_f64().unwrap() < 1e-10, "{balance}");
+}
+
+#[test]
+fn linear_acceleration_beyond_its_limit_is_warned_of_and_stopped() {
+    // ip_b0's stiffest mode: two 0.5 kg m^2 gears on a 1e8 N/m mesh at 0.01 m radii,
+    // omega = sqrt(2 * 1e4 / 0.5) = 200 rad/s, so linear acceleration needs dt < 2 sqrt(3) / 200
+    // = 0.01732 s.
+    let dir = scratch("unstable");
+    let json = dir.join("s.json");
+    let o = clunk(&[
+        "simulate",
+        "fixtures/ip_b0.json",
+        "--scheme",
+        "linear-acceleration",
+        "--dt",
+        "0.0175",
+        "--out",
+        dir.join("h.csv").to_str().unwrap(),
+        "--summary",
+        json.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    let err = stderr(&o);
+    assert!(
+        err.contains("warning: ip_b0: linear_acceleration is unstable"),
+        "{err}"
+    );
+    assert!(
+        err.contains("the state grows without bound at t = "),
+        "{err}"
+    );
+    assert!(err.contains("dt below 1.732e-2 s"), "{err}");
+    let s = summary(&json);
+    assert_eq!(s["status"], "failed");
+    let w = s["omega_max"].as_f64().unwrap();
+    assert!((w - 200.0).abs() < 0.1, "omega_max {w}");
+    assert!(dir.join("h.csv.partial").exists());
+
+    // Just below the limit: bounded, no warning.
+    let o = clunk(&[
+        "simulate",
+        "fixtures/ip_b0.json",
+        "--scheme",
+        "linear-acceleration",
+        "--dt",
+        "0.0170",
+        "--out",
+        dir.join("h.csv").to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(!stderr(&o).contains("warning"), "{}", stderr(&o));
+}
+
+#[test]
+fn killing_a_run_never_touches_an_earlier_result() {
+    let dir = scratch("killed");
+    let (csv, json, energy) = (dir.join("h.csv"), dir.join("s.json"), dir.join("e.csv"));
+    for p in [&csv, &json, &energy] {
+        std::fs::write(p, "an earlier result\n").unwrap();
+    }
+    // 5 million steps: long enough to be killed in the middle.
+    let mut child = Command::new(env!("CARGO_BIN_EXE_clunk"))
+        .args(["simulate", "fixtures/ip_b1mm.json", "--dt", "1e-6", "--out"])
+        .arg(&csv)
+        .arg("--summary")
+        .arg(&json)
+        .arg("--energy")
+        .arg(&energy)
+        .current_dir(root())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    let partial = dir.join("h.csv.partial");
+    let started = std::time::Instant::now();
+    while std::fs::metadata(&partial).map_or(0, |m| m.len()) < 1 << 20 {
+        assert!(
+            child.try_wait().unwrap().is_none(),
+            "the run ended before it was killed"
+        );
+        assert!(started.elapsed().as_secs() < 120, "no output after 120 s");
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    // SIGKILL: no destructor, no flush, no rename.
+    child.kill().unwrap();
+    child.wait().unwrap();
+    for p in [&csv, &json, &energy] {
+        assert_eq!(
+            std::fs::read_to_string(p).unwrap(),
+            "an earlier result\n",
+            "{}",
+            p.display()
+        );
+    }
+    // What was written so far is there, up to the last buffer flushed.
+    let text = std::fs::read_to_string(&partial).unwrap();
+    assert!(text.starts_with("t,gear_in.u,"));
+    assert!(text.lines().count() > 1000);
+}

@@ -50,18 +50,26 @@ impl MeshElement {
         self.driver_radius * u[self.driver] - self.driven_radius * u[self.driven]
     }
 
+    fn delta_dot(&self, v: &[f64]) -> f64 {
+        self.driver_radius * v[self.driver] - self.driven_radius * v[self.driven]
+    }
+
+    /// The damping coefficient on a contact state (N s/m): full in contact, with the ratio
+    /// alpha inside the clearance.
+    fn damping_in(&self, contact: Contact) -> f64 {
+        if contact.is_engaged() {
+            self.damping
+        } else {
+            self.damping * self.law.alpha()
+        }
+    }
+
     /// The reading on the given contact state (eq. 9's branch), whatever delta says.
     fn read_in(&self, contact: Contact, u: &[f64], v: &[f64]) -> MeshReading {
         let delta = self.delta(u);
-        let delta_dot = self.driver_radius * v[self.driver] - self.driven_radius * v[self.driven];
-        // Damping acts fully in contact and with the ratio alpha inside the clearance.
-        let g = if contact.is_engaged() {
-            1.0
-        } else {
-            self.law.alpha()
-        };
-        let force =
-            self.stiffness * self.law.force_in(contact, delta) + self.damping * g * delta_dot;
+        let delta_dot = self.delta_dot(v);
+        let force = self.stiffness * self.law.force_in(contact, delta)
+            + self.damping_in(contact) * delta_dot;
         MeshReading {
             delta,
             delta_dot,
@@ -250,6 +258,76 @@ impl Drivetrain {
         ))
     }
 
+    /// Kinetic energy `v^T M v / 2` (J).
+    #[must_use]
+    pub fn kinetic_energy(&self, v: &[f64]) -> f64 {
+        0.5 * self
+            .inertia
+            .iter()
+            .zip(v)
+            .map(|(j, v)| j * v * v)
+            .sum::<f64>()
+    }
+
+    /// Elastic energy (J): each spring's `k x^2 / 2 + cubic x^4 / 4` and each mesh's
+    /// `stiffness` times the piecewise-quadratic potential of eq. 9
+    /// ([`nonlin::Backlash::potential`]), a function of the displacements alone.
+    #[must_use]
+    pub fn elastic_energy(&self, u: &[f64]) -> f64 {
+        let springs: f64 = self
+            .springs
+            .iter()
+            .map(|s| s.law.potential(at(u, s.from) - at(u, s.to)))
+            .sum();
+        let meshes: f64 = self
+            .meshes
+            .iter()
+            .map(|m| m.stiffness * m.law.potential(m.delta(u)))
+            .sum();
+        springs + meshes
+    }
+
+    /// The dampers' share of the internal force `P` on a regime (empty: the contact states
+    /// from the displacements), written into `p`: `c x'` per spring and `c g delta'` per mesh,
+    /// distributed as in [`Residual::internal_force`].
+    ///
+    /// # Panics
+    /// If the slices are shorter than [`Residual::dim`].
+    pub fn damping_force_in(&self, regime: &[bool], u: &[f64], v: &[f64], p: &mut [f64]) {
+        p.fill(0.0);
+        for s in &self.springs {
+            let f = s.damping * (at(v, s.from) - at(v, s.to));
+            if let Some(i) = s.from {
+                p[i] += f;
+            }
+            if let Some(j) = s.to {
+                p[j] -= f;
+            }
+        }
+        for (k, m) in self.meshes.iter().enumerate() {
+            let f = m.damping_in(self.contact(k, regime, u)) * m.delta_dot(v);
+            p[m.driver] += m.driver_radius * f;
+            p[m.driven] -= m.driven_radius * f;
+        }
+    }
+
+    /// The highest natural frequency (rad/s) with every mesh in contact, the stiffest state
+    /// ([`integrator::max_frequency`] of `M` and the tangent stiffness at `u = 0`: a cubic
+    /// spring counts with its linear stiffness, so a hardening one raises the figure with
+    /// amplitude). `None` if the eigen-solver fails.
+    #[must_use]
+    pub fn max_frequency(&self) -> Option<f64> {
+        let n = self.dim();
+        let mut m = faer::Mat::zeros(n, n);
+        self.mass(m.as_mut());
+        // The drive flank engaged on every mesh that switches: slope 1 everywhere.
+        let regime: Vec<bool> = (0..self.event_count()).map(|e| e % 2 == 0).collect();
+        let mut k = faer::Mat::zeros(n, n);
+        let zero = vec![0.0; n];
+        self.add_tangent_in(&regime, &zero, &zero, 1.0, 0.0, k.as_mut());
+        integrator::max_frequency(m.as_ref(), k.as_ref())
+    }
+
     /// The half-clearance `b` of mesh `m` (m).
     #[must_use]
     pub fn half_clearance(&self, m: usize) -> f64 {
@@ -326,13 +404,8 @@ impl Residual for Drivetrain {
         }
         for (idx, m) in self.meshes.iter().enumerate() {
             let contact = self.contact(idx, regime, u);
-            let g = if contact.is_engaged() {
-                1.0
-            } else {
-                m.law.alpha()
-            };
             // d delta / du = (driver_radius, -driven_radius): the block k r r^T.
-            let k = cu * m.stiffness * m.law.slope_in(contact) + cv * m.damping * g;
+            let k = cu * m.stiffness * m.law.slope_in(contact) + cv * m.damping_in(contact);
             let (i, j, ri, rj) = (m.driver, m.driven, m.driver_radius, m.driven_radius);
             s[(i, i)] += k * ri * ri;
             s[(j, j)] += k * rj * rj;

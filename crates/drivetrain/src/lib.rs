@@ -4,7 +4,7 @@
 //! A model is a set of DOFs (inertias), spring-dampers between them or to ground (shafts,
 //! linear or cubic), gear meshes with backlash (seed eqs. 8-9) and loads (constant, harmonic,
 //! steps, tables), read from JSON with every quantity in SI units. [`Model`] is the file,
-//! [`Drivetrain`] the assembled system, [`MeshMonitor`] an observer of contact events. This crate
+//! [`Drivetrain`] the assembled system, [`MeshMonitor`] an observer of contact events, [`EnergyLedger`] one of the energy balance. This crate
 //! is for describing and assembling drivetrains; it neither integrates (that is [`integrator`])
 //! nor compares results (that is the metrics crate).
 //!
@@ -29,6 +29,7 @@
 //! ```
 
 mod assembly;
+mod energy;
 mod error;
 mod model;
 mod monitor;
@@ -36,6 +37,7 @@ mod signal;
 mod validate;
 
 pub use assembly::{Drivetrain, MeshReading};
+pub use energy::{Energy, EnergyBalance, EnergyLedger, RUNAWAY_FACTOR, Runaway};
 pub use error::{Issue, LoadError};
 pub use model::{
     AdaptiveOptions, Dof, GROUND, Initial, Load, MAX_MODEL_BYTES, Mesh, Model, Output, Scheme,

@@ -27,13 +27,15 @@ mod lu;
 mod newmark;
 mod observer;
 mod residual;
+mod spectrum;
 mod stats;
 mod stepper;
 mod tangent_cache;
 
 pub use error::Error;
 pub use newmark::{Newmark, Newton};
-pub use observer::{Event, History, Observer, RunEnd};
+pub use observer::{Event, History, Observer, RunEnd, Substep};
 pub use residual::{LinearSystem, Residual};
+pub use spectrum::max_frequency;
 pub use stats::Stats;
 pub use stepper::{Adaptive, Events, State, Stepper, TimeGrid};

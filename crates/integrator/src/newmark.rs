@@ -139,6 +139,31 @@ impl Newmark {
         }
     }
 
+    /// The largest `Omega = omega dt` at which plain Newmark (`alpha_m = alpha_f = 0`) is
+    /// stable on an undamped linear mode of circular frequency `omega`: `None` when it is
+    /// stable at every step (`2 beta >= gamma`), else `1 / sqrt(gamma / 2 - beta)`
+    /// (Hughes, The Finite Element Method, sec. 9.1.1; Chopra, table 5.3.2): `2 sqrt(3)` for
+    /// linear acceleration. The alpha extensions are unconditionally stable as constructed.
+    #[must_use]
+    pub fn stability_limit(&self) -> Option<f64> {
+        let gap = 0.5 * self.gamma - self.beta;
+        (gap > 0.0 && self.alpha_m == 0.0 && self.alpha_f == 0.0).then(|| 1.0 / gap.sqrt())
+    }
+
+    /// The phase advance per step `Omega_bar` of the discrete free vibration of an undamped
+    /// linear mode with `Omega = omega dt`, for plain Newmark with `gamma = 1/2` (no numerical
+    /// damping): `cos Omega_bar = 1 - Omega^2 / (2 (1 + beta Omega^2))` (Geradin & Rixen,
+    /// Mechanical Vibrations, 3rd ed., sec. 7.3.3). The discrete period is
+    /// `2 pi / Omega_bar` steps, so the period elongation is `Omega / Omega_bar - 1`. `None`
+    /// for other schemes and beyond the stability limit.
+    #[must_use]
+    pub fn discrete_phase(&self, omega_dt: f64) -> Option<f64> {
+        let plain = self.gamma == 0.5 && self.alpha_m == 0.0 && self.alpha_f == 0.0;
+        let w2 = omega_dt * omega_dt;
+        let c = 1.0 - w2 / (2.0 * (1.0 + self.beta * w2));
+        (plain && omega_dt >= 0.0 && (-1.0..=1.0).contains(&c)).then(|| c.acos())
+    }
+
     /// `a3 = gamma / (beta dt)`: the velocity correction per unit displacement correction (eq. 6).
     #[inline]
     #[must_use]

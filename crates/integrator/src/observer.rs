@@ -16,6 +16,18 @@ pub enum RunEnd {
     },
 }
 
+/// One committed integrator step, as [`Observer::substep`] sees it.
+#[derive(Clone, Copy, Debug)]
+pub struct Substep<'a> {
+    /// Where the step began (s).
+    pub t0: f64,
+    /// Whether the step ends on a load breakpoint, balanced there with the force just before
+    /// it ([`crate::Residual::external_force_before`]).
+    pub at_break: bool,
+    /// The state the step reached.
+    pub end: State<'a>,
+}
+
 /// A located sign change of an event function ([`crate::Residual::events`]).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Event {
@@ -40,6 +52,16 @@ pub trait Observer<R: ?Sized> {
         ControlFlow::Continue(())
     }
 
+    /// Called after every step the integrator commits, before [`Observer::step`] or
+    /// [`Observer::event`] report the point it reached: grid steps, and also the landings on
+    /// load breakpoints and events and the halves of a retried step, which no other method
+    /// sees. `step.end.regime` is the regime the step integrated (on a located event, the one
+    /// before the switch). For accounting that must follow the integrator exactly, such as an
+    /// energy balance.
+    fn substep(&mut self, system: &R, step: &Substep<'_>) {
+        let _ = (system, step);
+    }
+
     /// Called at each located event, with the state there on the new regime (`state.regime`
     /// already switched, the acceleration restarted). Breaking stops the run at the next grid
     /// point.
@@ -59,8 +81,32 @@ impl<R: ?Sized, O: Observer<R> + ?Sized> Observer<R> for &mut O {
     fn step(&mut self, system: &R, step: u64, state: &State<'_>) -> ControlFlow<()> {
         (**self).step(system, step, state)
     }
+    fn substep(&mut self, system: &R, step: &Substep<'_>) {
+        (**self).substep(system, step);
+    }
     fn event(&mut self, system: &R, event: &Event, state: &State<'_>) -> ControlFlow<()> {
         (**self).event(system, event, state)
+    }
+}
+
+/// An observer that may be absent: `None` watches nothing.
+impl<R: ?Sized, O: Observer<R>> Observer<R> for Option<O> {
+    fn initial(&mut self, system: &R, state: &State<'_>) -> ControlFlow<()> {
+        self.as_mut()
+            .map_or(ControlFlow::Continue(()), |o| o.initial(system, state))
+    }
+    fn step(&mut self, system: &R, step: u64, state: &State<'_>) -> ControlFlow<()> {
+        self.as_mut()
+            .map_or(ControlFlow::Continue(()), |o| o.step(system, step, state))
+    }
+    fn substep(&mut self, system: &R, step: &Substep<'_>) {
+        if let Some(o) = self {
+            o.substep(system, step);
+        }
+    }
+    fn event(&mut self, system: &R, event: &Event, state: &State<'_>) -> ControlFlow<()> {
+        self.as_mut()
+            .map_or(ControlFlow::Continue(()), |o| o.event(system, event, state))
     }
 }
 
@@ -83,6 +129,10 @@ impl<R: ?Sized, A: Observer<R>, B: Observer<R>> Observer<R> for (A, B) {
         } else {
             ControlFlow::Continue(())
         }
+    }
+    fn substep(&mut self, system: &R, step: &Substep<'_>) {
+        self.0.substep(system, step);
+        self.1.substep(system, step);
     }
     fn event(&mut self, system: &R, event: &Event, state: &State<'_>) -> ControlFlow<()> {
         let a = self.0.event(system, event, state);

@@ -4,7 +4,7 @@ use faer::Mat;
 
 use crate::lu::DenseLu;
 use crate::tangent_cache::TangentCache;
-use crate::{Error, Event, Newmark, Newton, Observer, Residual, RunEnd, Stats};
+use crate::{Error, Event, Newmark, Newton, Observer, Residual, RunEnd, Stats, Substep};
 
 /// A view of the integrated state at time `t`: displacements `u`, velocities `v = u'` and
 /// accelerations `a = u''`, in the system's units.
@@ -618,7 +618,7 @@ impl<R: Residual> Stepper<R> {
                     continue;
                 }
             }
-            self.commit(t1);
+            self.commit(t1, at_break, &mut observer);
             if locate && switches_here >= MAX_SWITCHES_AT_ONCE {
                 // A chattering graze: let the state's signs decide the regime.
                 self.system
@@ -713,7 +713,7 @@ impl<R: Residual> Stepper<R> {
                             continue;
                         }
                     }
-                    self.commit(t1);
+                    self.commit(t1, at_break, observer);
                     if self.events.locate && switches_here >= MAX_SWITCHES_AT_ONCE {
                         // A chattering graze: let the state's signs decide the regime.
                         self.system
@@ -787,7 +787,7 @@ impl<R: Residual> Stepper<R> {
         }
         if first > 0.0 {
             iterations += self.try_step(self.now.t + first, false, true)?;
-            self.commit(self.now.t + first);
+            self.commit(self.now.t + first, false, observer);
             self.system
                 .events(&self.now.u, &self.now.v, &mut self.g_end);
         } else {
@@ -878,14 +878,29 @@ impl<R: Residual> Stepper<R> {
         Ok((hi, iterations))
     }
 
-    /// Makes the trial step to `t1` the committed state.
-    fn commit(&mut self, t1: f64) {
+    /// Makes the trial step to `t1` (a load breakpoint if `at_break`) the committed state and
+    /// shows it to the observer ([`Observer::substep`]).
+    fn commit<O: Observer<R>>(&mut self, t1: f64, at_break: bool, observer: &mut O) {
         std::mem::swap(&mut self.now.u, &mut self.trial.u);
         std::mem::swap(&mut self.now.v, &mut self.trial.v);
         std::mem::swap(&mut self.now.a, &mut self.trial.a);
-        self.now.t = t1;
+        let t0 = std::mem::replace(&mut self.now.t, t1);
         self.now.step += 1;
         self.stats.steps += 1;
+        observer.substep(
+            &self.system,
+            &Substep {
+                t0,
+                at_break,
+                end: State {
+                    t: t1,
+                    u: &self.now.u,
+                    v: &self.now.v,
+                    a: &self.now.a,
+                    regime: &self.now.regime,
+                },
+            },
+        );
         if !self.events.locate && !self.now.regime.is_empty() {
             self.system
                 .events(&self.now.u, &self.now.v, &mut self.g_end);

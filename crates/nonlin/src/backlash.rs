@@ -143,20 +143,21 @@ impl Backlash {
         }
     }
 
-    /// The slope `df/ddelta`: 1 in contact, `alpha` inside (and at `|delta| = b`).
+    /// The slope `df/ddelta`: 1 in contact, `alpha` inside (and at `|delta| = b > 0`).
     #[inline]
     #[must_use]
     pub fn slope(&self, delta: f64) -> f64 {
         self.slope_in(self.contact(delta))
     }
 
-    /// The slope of the branch of a given contact state.
+    /// The slope of the branch of a given contact state. Without a clearance (`b = 0`) the
+    /// law is the line `f = delta` and its slope 1 in every state, `delta = 0` included.
     #[inline]
     #[must_use]
     pub fn slope_in(&self, state: Contact) -> f64 {
         match state {
-            Contact::Free => self.alpha,
-            Contact::Positive | Contact::Negative => 1.0,
+            Contact::Free if self.b > 0.0 => self.alpha,
+            _ => 1.0,
         }
     }
 
@@ -258,6 +259,8 @@ mod tests {
             assert_eq!(g.contact(-1e-300), Contact::Negative);
             assert_eq!(g.contact(0.0), Contact::Free);
             assert_eq!(g.potential(2.0), 2.0);
+            // A line through the origin: slope 1 there too, whatever alpha.
+            assert_eq!(g.slope(0.0), 1.0);
         }
     }
 

@@ -71,6 +71,49 @@ impl Oscillator {
     }
 }
 
+/// The exact period (s) of the undamped free oscillation of a mass on a backlash spring
+/// (eq. 9: stiffness `k` outside the half-clearance `b`, `alpha k` inside) from the amplitude
+/// `amplitude > b`, with `omega_n = sqrt(k / m)` (rad/s).
+///
+/// Outside the gap the motion is a harmonic arc about `x_c = (1 - alpha) b` of radius
+/// `R = A - x_c`, spending `t_out = acos(alpha b / R) / omega_n` from the turning point to the
+/// flank, where the speed is `v_b = omega_n sqrt(R^2 - alpha^2 b^2)`. Inside, with
+/// `omega_a = sqrt(alpha) omega_n`, an arc of amplitude `S = sqrt(b^2 + v_b^2 / omega_a^2)`
+/// crosses from the centre to the flank in `t_in = asin(b / S) / omega_a`, or in `b / v_b` when
+/// `alpha = 0`. The period is `4 (t_in + t_out)`; for `alpha = 0` it is
+/// `(2 pi / omega_n) (1 + (2 / pi) b / (A - b))`.
+///
+/// # Panics
+/// Unless `omega_n > 0`, `b >= 0`, `alpha` in [0, 1] and `amplitude > b`.
+#[must_use]
+pub fn backlash_free_period(omega_n: f64, b: f64, alpha: f64, amplitude: f64) -> f64 {
+    assert!(omega_n > 0.0 && b >= 0.0 && (0.0..=1.0).contains(&alpha) && amplitude > b);
+    let x_c = (1.0 - alpha) * b;
+    let r = amplitude - x_c;
+    let t_out = (alpha * b / r).acos() / omega_n;
+    let v_b = omega_n * (r * r - alpha * alpha * b * b).sqrt();
+    let t_in = if alpha == 0.0 {
+        b / v_b
+    } else {
+        let omega_a = alpha.sqrt() * omega_n;
+        let s = (b * b + (v_b / omega_a).powi(2)).sqrt();
+        (b / s).asin() / omega_a
+    };
+    4.0 * (t_in + t_out)
+}
+
+/// The speed (rad/s or m/s) at which a gear released from rest against one flank meets the
+/// other under a constant torque `torque` on its inertia `inertia`, the gap being `2 b` in its
+/// own coordinate: `v = sqrt(2 T (2 b) / J) = sqrt(4 T b / J)` (work-energy over the lash).
+///
+/// # Panics
+/// Unless `torque`, `b` and `inertia` are positive.
+#[must_use]
+pub fn tip_in_impact_velocity(torque: f64, b: f64, inertia: f64) -> f64 {
+    assert!(torque > 0.0 && b > 0.0 && inertia > 0.0);
+    (4.0 * torque * b / inertia).sqrt()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -116,5 +159,31 @@ mod tests {
         // A step up and back down is a step response minus a delayed one.
         let u = o.steps(&[0.0, 10.0], &[80.0, 0.0], 12.0);
         assert!((u - 80.0 * (o.unit_step(12.0) - o.unit_step(2.0))).abs() < 1e-14);
+    }
+
+    #[test]
+    fn backlash_period_reduces_to_its_limits() {
+        let (w, b, a) = (3.0, 0.2, 1.0);
+        // No stiffness inside: the closed form of the dead zone.
+        let dead =
+            (2.0 * std::f64::consts::PI / w) * (1.0 + (2.0 / std::f64::consts::PI) * b / (a - b));
+        assert!((backlash_free_period(w, b, 0.0, a) - dead).abs() < 1e-14);
+        // The same stiffness inside: a linear oscillator.
+        let linear = 2.0 * std::f64::consts::PI / w;
+        assert!((backlash_free_period(w, b, 1.0, a) - linear).abs() < 1e-14);
+        assert!((backlash_free_period(w, 0.0, 0.4, a) - linear).abs() < 1e-14);
+        // Continuous in alpha at 0, and longer for a softer gap.
+        assert!((backlash_free_period(w, b, 1e-12, a) - dead).abs() < 1e-5);
+        let p: Vec<f64> = [0.0, 0.25, 0.5, 0.75, 1.0]
+            .iter()
+            .map(|&al| backlash_free_period(w, b, al, a))
+            .collect();
+        assert!(p.windows(2).all(|q| q[1] < q[0]), "{p:?}");
+    }
+
+    #[test]
+    fn tip_in_velocity_by_hand() {
+        // 0.45 N m over a 2 x 0.05 rad lash on 0.5 kg m^2: v^2 = 2 * 0.45 * 0.1 / 0.5.
+        assert!((tip_in_impact_velocity(0.45, 0.05, 0.5) - 0.18f64.sqrt()).abs() < 1e-15);
     }
 }

@@ -1,0 +1,246 @@
+//! The energy balance of a run, step by step.
+
+use std::ops::ControlFlow;
+
+use integrator::{Event, Observer, Residual, State, Substep};
+use serde::Serialize;
+
+use crate::Drivetrain;
+
+/// The energy account at one instant (J), from the start of the run.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
+pub struct Energy {
+    /// Time (s).
+    pub t: f64,
+    /// `v^T M v / 2`.
+    pub kinetic: f64,
+    /// Springs, cubic springs and meshes ([`Drivetrain::elastic_energy`]).
+    pub elastic: f64,
+    /// Dissipated by the dampers since the start.
+    pub dissipated: f64,
+    /// Work done by the loads since the start.
+    pub external_work: f64,
+    /// The balance `kinetic + elastic + dissipated - external_work - E_0`, with `E_0` the
+    /// kinetic and elastic energy at the start.
+    pub residual: f64,
+}
+
+/// The largest balance residual of a run and the energy it is measured against.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
+pub struct EnergyBalance {
+    /// Largest `|residual|` seen (J).
+    pub max_abs_residual: f64,
+    /// When it was seen (s).
+    pub t_max_residual: f64,
+    /// The energy scale: the largest of `kinetic + |elastic| + dissipated` and
+    /// `|external_work|` seen (J).
+    pub scale: f64,
+    /// `max_abs_residual / scale` (0 when nothing moved).
+    pub relative: f64,
+}
+
+/// A run whose stored energy has outgrown everything put into it: numerical instability.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct Runaway {
+    /// When it was detected (s).
+    pub t: f64,
+    /// `kinetic + elastic` then (J).
+    pub stored: f64,
+    /// The most energy the initial state and the loads had supplied by then,
+    /// `max |E_0| + |external_work|` (J).
+    pub supplied: f64,
+}
+
+/// How many times the energy supplied the stored energy may reach before the run is declared
+/// unstable. A stable scheme stores at most what was supplied, within its own error
+/// (linear acceleration's bounded oscillation of `1 / (1 - Omega^2 / 12)` included, short of
+/// `Omega` within 0.05 % of its limit); an unstable one grows geometrically past any bound.
+pub const RUNAWAY_FACTOR: f64 = 1e3;
+
+/// An observer that keeps the energy account of a run ([`Energy`]) over every step the
+/// integrator commits ([`Observer::substep`]).
+///
+/// The work of the loads and of the dampers over a step from `u_n` to `u_{n+1}` is
+/// `(u_{n+1} - u_n)^T (f_n + f_{n+1}) / 2`, with the forces evaluated as the step saw them: on
+/// its contact regime, and with the load just before a breakpoint the step ends on. For average
+/// acceleration this is the discrete energy identity of the scheme
+/// (Geradin & Rixen, Mechanical Vibrations, 3rd ed., sec. 7.3.4: with `u_{n+1} - u_n =
+/// dt (v_n + v_{n+1}) / 2` and `v_{n+1} - v_n = dt (a_n + a_{n+1}) / 2`, the kinetic energy
+/// changes by `(u_{n+1} - u_n)^T M (a_n + a_{n+1}) / 2`), so the residual is zero up to
+///
+/// - the trapezoidal rule's error on nonlinear springs, for a cubic term exactly
+///   `-cubic (x_{n+1} - x_n)^3 (x_n + x_{n+1}) / 4` per step (linear springs and meshes
+///   between located events are integrated exactly),
+/// - the Newton tolerance (equilibrium holds to `tol` times the force scale) and round-off.
+///
+/// For linear acceleration (`beta = 1/6`), HHT and generalized-alpha, the residual also holds
+/// the scheme's own algorithmic energy (`(beta - 1/4) dt^2 a^T M a / 2` for Newmark with
+/// `gamma = 1/2`; Krenk, Comput. Struct. 84, 2006), and without event location the trapezoidal
+/// error of the kinks crossed inside steps.
+///
+/// The ledger also watches for numerical instability: when the stored energy exceeds
+/// [`RUNAWAY_FACTOR`] times the energy supplied, it stops the run at that grid point and
+/// reports a [`Runaway`].
+#[derive(Clone, Debug)]
+pub struct EnergyLedger {
+    /// Whether the integrator locates events: forces are then evaluated on its regime, else on
+    /// the contact states the displacements give.
+    locate: bool,
+    regime: Vec<bool>,
+    u: Vec<f64>,
+    v: Vec<f64>,
+    /// Scratch: forces at the start and at the end of a step.
+    start: Vec<f64>,
+    end: Vec<f64>,
+    e0: f64,
+    now: Energy,
+    balance: EnergyBalance,
+    supplied: f64,
+    runaway: Option<Runaway>,
+}
+
+impl EnergyLedger {
+    /// A ledger for a run whose integrator does (`locate`) or does not locate events.
+    #[must_use]
+    pub fn new(locate: bool) -> Self {
+        Self {
+            locate,
+            regime: Vec::new(),
+            u: Vec::new(),
+            v: Vec::new(),
+            start: Vec::new(),
+            end: Vec::new(),
+            e0: 0.0,
+            now: Energy::default(),
+            balance: EnergyBalance::default(),
+            supplied: 0.0,
+            runaway: None,
+        }
+    }
+
+    /// The instability detected, if any.
+    #[must_use]
+    pub fn runaway(&self) -> Option<Runaway> {
+        self.runaway
+    }
+
+    /// The account at the last point seen.
+    #[must_use]
+    pub fn energy(&self) -> Energy {
+        self.now
+    }
+
+    /// The largest residual so far.
+    #[must_use]
+    pub fn balance(&self) -> EnergyBalance {
+        self.balance
+    }
+
+    fn update(&mut self, system: &Drivetrain, t: f64, u: &[f64], v: &[f64]) {
+        self.now.t = t;
+        self.now.kinetic = system.kinetic_energy(v);
+        self.now.elastic = system.elastic_energy(u);
+        self.now.residual = self.now.kinetic + self.now.elastic + self.now.dissipated
+            - self.now.external_work
+            - self.e0;
+        self.supplied = self
+            .supplied
+            .max(self.e0.abs() + self.now.external_work.abs());
+        let stored = self.now.kinetic + self.now.elastic;
+        if self.runaway.is_none() && self.supplied > 0.0 && stored > RUNAWAY_FACTOR * self.supplied
+        {
+            self.runaway = Some(Runaway {
+                t,
+                stored,
+                supplied: self.supplied,
+            });
+        }
+        let stored = self.now.kinetic + self.now.elastic.abs() + self.now.dissipated;
+        let b = &mut self.balance;
+        b.scale = b.scale.max(stored).max(self.now.external_work.abs());
+        if self.now.residual.abs() > b.max_abs_residual {
+            b.max_abs_residual = self.now.residual.abs();
+            b.t_max_residual = t;
+        }
+        b.relative = if b.scale > 0.0 {
+            b.max_abs_residual / b.scale
+        } else {
+            0.0
+        };
+        self.u.copy_from_slice(u);
+        self.v.copy_from_slice(v);
+    }
+}
+
+/// The trapezoidal work `(u1 - u0)^T (f0 + f1) / 2` of a force over a step.
+fn work(u0: &[f64], u1: &[f64], f0: &[f64], f1: &[f64]) -> f64 {
+    let mut w = 0.0;
+    for i in 0..u0.len() {
+        w += (u1[i] - u0[i]) * (f0[i] + f1[i]);
+    }
+    0.5 * w
+}
+
+impl Observer<&Drivetrain> for EnergyLedger {
+    fn initial(&mut self, system: &&Drivetrain, state: &State<'_>) -> ControlFlow<()> {
+        let n = state.u.len();
+        self.regime = state.regime.to_vec();
+        for x in [&mut self.u, &mut self.v, &mut self.start, &mut self.end] {
+            x.clear();
+            x.resize(n, 0.0);
+        }
+        self.now = Energy::default();
+        self.balance = EnergyBalance::default();
+        self.supplied = 0.0;
+        self.runaway = None;
+        self.e0 = system.kinetic_energy(state.v) + system.elastic_energy(state.u);
+        self.update(system, state.t, state.u, state.v);
+        ControlFlow::Continue(())
+    }
+
+    fn substep(&mut self, system: &&Drivetrain, step: &Substep<'_>) {
+        let end = &step.end;
+        let Self {
+            locate,
+            regime,
+            u,
+            v,
+            start,
+            end: stop,
+            now,
+            ..
+        } = self;
+        // The loads.
+        system.external_force(step.t0, start);
+        if step.at_break {
+            system.external_force_before(end.t, stop);
+        } else {
+            system.external_force(end.t, stop);
+        }
+        now.external_work += work(u, end.u, start, stop);
+        // The dampers.
+        let regime: &[bool] = if *locate { regime } else { &[] };
+        system.damping_force_in(regime, u, v, start);
+        system.damping_force_in(regime, end.u, end.v, stop);
+        now.dissipated += work(u, end.u, start, stop);
+        self.update(system, end.t, end.u, end.v);
+    }
+
+    fn step(&mut self, _system: &&Drivetrain, _step: u64, _state: &State<'_>) -> ControlFlow<()> {
+        if self.runaway.is_some() {
+            ControlFlow::Break(())
+        } else {
+            ControlFlow::Continue(())
+        }
+    }
+
+    fn event(
+        &mut self,
+        _system: &&Drivetrain,
+        _event: &Event,
+        state: &State<'_>,
+    ) -> ControlFlow<()> {
+        self.regime.copy_from_slice(state.regime);
+        ControlFlow::Continue(())
+    }
+}

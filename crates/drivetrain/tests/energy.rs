@@ -1,0 +1,59 @@
+//! The energy ledger on the canonical fixtures.
+
+use std::path::PathBuf;
+
+use drivetrain::{Drivetrain, EnergyBalance, EnergyLedger, Model};
+use integrator::TimeGrid;
+
+fn fixture(name: &str) -> Model {
+    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("../../fixtures")
+        .join(format!("{name}.json"));
+    Model::from_path(&path).unwrap_or_else(|e| panic!("{e}"))
+}
+
+fn balance(name: &str, locate: bool) -> EnergyBalance {
+    let mut model = fixture(name);
+    model.solver.locate_events = locate;
+    let system = Drivetrain::new(&model).unwrap();
+    let grid = TimeGrid::new(0.0, model.solver.t_end, model.solver.dt).unwrap();
+    let mut stepper = system.stepper(&model).unwrap();
+    let mut ledger = EnergyLedger::new(locate);
+    stepper.run(&grid, &mut ledger).unwrap();
+    assert!(ledger.runaway().is_none());
+    ledger.balance()
+}
+
+/// Linear springs and dampers, backlash meshes between located events and load steps landed on
+/// balance exactly under average acceleration: only round-off (and the Newton tolerance,
+/// 1e-10 of the forces) is left.
+#[test]
+fn piecewise_linear_fixtures_balance_to_round_off() {
+    for name in [
+        "ip_b0",
+        "ip_b1mm",
+        "ip_tip",
+        "sdof_force1_lin",
+        "sdof_force2_lin",
+        "sdof_force3_lin",
+    ] {
+        let b = balance(name, true);
+        assert!(b.scale > 0.0);
+        assert!(b.relative <= 1e-10, "{name}: {b:?}");
+    }
+}
+
+/// Without event location the kinks of eq. 9 fall inside steps, where the trapezoidal rule is
+/// not exact: the ledger shows the error location removes.
+#[test]
+fn unlocated_impacts_leave_a_visible_residual() {
+    for name in ["ip_b1mm", "ip_tip"] {
+        let (located, plain) = (balance(name, true), balance(name, false));
+        assert!(
+            plain.relative > 1e3 * located.relative.max(1e-14),
+            "{name}: {plain:?}"
+        );
+        // Still small: the kinks are crossed within one step of 1e-4 s.
+        assert!(plain.relative < 1e-3, "{name}: {plain:?}");
+    }
+}

@@ -1,0 +1,109 @@
+//! The drivetrain integration against analytic oracles: the free period of a backlash
+//! oscillator and the tip-in impact velocity.
+
+use drivetrain::{Drivetrain, MeshMonitor, Model};
+use integrator::TimeGrid;
+use reference::closed_form::{backlash_free_period, tip_in_impact_velocity};
+use serde_json::json;
+
+fn model(value: serde_json::Value) -> Model {
+    Model::from_json(&value.to_string(), "test").unwrap_or_else(|e| panic!("{e}"))
+}
+
+fn run(model: &Model) -> MeshMonitor {
+    let system = Drivetrain::new(model).expect("valid model");
+    let grid = TimeGrid::new(0.0, model.solver.t_end, model.solver.dt).unwrap();
+    let mut stepper = system.stepper(model).unwrap();
+    let mut monitor = MeshMonitor::new();
+    stepper.run(&grid, &mut monitor).unwrap();
+    monitor
+}
+
+/// Two equal free inertias `J` on one mesh of stiffness `k` and unit radii, released at rest
+/// with `delta = A`: the relative coordinate `delta = u1 - u2` obeys
+/// `delta'' = -(2 k / J) f(delta)`, a backlash oscillator with `omega_n = sqrt(2 k / J)`.
+/// The periods between successive located entries into drive-flank contact converge to
+/// [`backlash_free_period`] at the rate of average acceleration's period error: each harmonic
+/// arc lengthens by at most `Omega^2 / 12` with `Omega = omega_n dt` (free flight is exact).
+#[test]
+fn backlash_oscillator_period_converges_to_the_closed_form() {
+    let (inertia, k, b, amplitude) = (0.5f64, 1e4, 1e-3, 3e-3);
+    let omega_n = (2.0 * k / inertia).sqrt();
+    for alpha in [0.0, 0.3] {
+        let exact = backlash_free_period(omega_n, b, alpha, amplitude);
+        let mut errors = Vec::new();
+        for steps_per_period in [500.0, 1000.0, 2000.0] {
+            let dt = exact / steps_per_period;
+            let m = model(json!({
+                "name": "backlash_oscillator",
+                "dofs": [{"name": "a", "inertia": inertia}, {"name": "b", "inertia": inertia}],
+                "meshes": [{"name": "mesh", "driver": "a", "driven": "b",
+                    "driver_radius": 1.0, "driven_radius": 1.0,
+                    "stiffness": k, "backlash": 2.0 * b, "alpha": alpha}],
+                "initial": [{"dof": "a", "u": 0.5 * amplitude}, {"dof": "b", "u": -0.5 * amplitude}],
+                "solver": {"t_end": 4.2 * exact, "dt": dt, "tol": 1e-12},
+                "output": {"every": 0}
+            }));
+            let monitor = run(&m);
+            let entries: Vec<f64> = monitor.summaries()[0]
+                .contact_changes
+                .iter()
+                .filter(|c| c.to == 1)
+                .map(|c| c.t)
+                .collect();
+            assert!(entries.len() >= 4, "{entries:?}");
+            let omega_dt = omega_n * dt;
+            for p in entries.windows(2).map(|w| w[1] - w[0]) {
+                let rel = p / exact - 1.0;
+                assert!(
+                    rel.abs() <= omega_dt * omega_dt / 12.0,
+                    "alpha {alpha}, {steps_per_period} steps: period {p} against {exact}"
+                );
+            }
+            errors.push((entries[1] - entries[0] - exact).abs());
+        }
+        // Second order: halving dt quarters the error.
+        for w in errors.windows(2) {
+            let order = (w[0] / w[1]).log2();
+            assert!(
+                (order - 2.0).abs() < 0.3,
+                "alpha {alpha}: order {order} ({errors:?})"
+            );
+        }
+    }
+}
+
+/// A gear at rest against its back flank, pushed across the whole lash `2 b` by a constant
+/// torque `T`, meets the drive flank at `sqrt(4 T (b / r) / J)` rad/s, `r` times that along
+/// the line of action; average acceleration integrates the constant acceleration of free
+/// flight exactly, so only the event tolerance (1e-10 of a step) remains.
+#[test]
+fn tip_in_impact_velocity_matches_the_work_of_the_torque() {
+    let (torque, inertia, b) = (0.45f64, 0.5, 5e-4);
+    for r in [1.0, 0.01] {
+        let m = model(json!({
+            "name": "tip_in",
+            "dofs": [{"name": "gear_in", "inertia": inertia}, {"name": "gear_out", "inertia": 0.5}],
+            "springs": [{"name": "shaft", "from": "gear_out", "to": "ground", "stiffness": 10.0}],
+            "meshes": [{"name": "mesh", "driver": "gear_in", "driven": "gear_out",
+                "driver_radius": r, "driven_radius": r,
+                "stiffness": 1e8, "damping": 5e4, "backlash": 2.0 * b}],
+            "loads": [{"dof": "gear_in", "signal": {"kind": "constant", "value": torque}}],
+            "initial": [{"dof": "gear_in", "u": -b / r}],
+            "solver": {"t_end": 1.0, "dt": 1e-3},
+            "output": {"every": 0}
+        }));
+        let monitor = run(&m);
+        let first = monitor.summaries()[0].contact_changes[0];
+        assert_eq!((first.from, first.to), (0, 1));
+        let expected = r * tip_in_impact_velocity(torque, b / r, inertia);
+        assert!(
+            (first.delta_dot - expected).abs() <= 1e-9 * expected,
+            "r {r}: {} against {expected}",
+            first.delta_dot
+        );
+        // And when: 2 b / r = T t^2 / (2 J).
+        let t = (4.0 * (b / r) * inertia / torque).sqrt();
+        assert!((first.t - t).abs() <= 1e-9 * t);
+    }
+}

@@ -1,0 +1,483 @@
+//! Invariants of assembled drivetrains on random models: contact symmetry under negation,
+//! renaming and reordering, swapped meshes; energy that damping can only take away; and the
+//! energy ledger against the scheme's exact energy identity.
+
+use std::ops::ControlFlow;
+
+use drivetrain::{Drivetrain, EnergyLedger, Model};
+use integrator::{Event, History, Observer, State, Substep, TimeGrid};
+use proptest::prelude::*;
+use serde_json::{Value, json};
+
+#[derive(Clone, Debug)]
+enum Load {
+    Constant(f64),
+    Harmonic {
+        amplitude: f64,
+        omega: f64,
+        phase: f64,
+    },
+    /// A step to `v1` at 0 and to `v2` at `t`.
+    Steps {
+        t: f64,
+        v1: f64,
+        v2: f64,
+    },
+}
+
+#[derive(Clone, Debug)]
+struct Spring {
+    from: usize,
+    to: Option<usize>,
+    k: f64,
+    c: f64,
+    cubic: f64,
+}
+
+#[derive(Clone, Debug)]
+struct Mesh {
+    driver: usize,
+    driven: usize,
+    r1: f64,
+    r2: f64,
+    k: f64,
+    c: f64,
+    backlash: f64,
+    alpha: f64,
+}
+
+/// A random drivetrain, rendered to a model file with [`Spec::model`].
+#[derive(Clone, Debug)]
+struct Spec {
+    inertia: Vec<f64>,
+    springs: Vec<Spring>,
+    meshes: Vec<Mesh>,
+    loads: Vec<(usize, Load)>,
+    initial: Vec<(f64, f64)>,
+}
+
+fn name(i: usize) -> String {
+    format!("d{i}")
+}
+
+impl Spec {
+    /// The model file; `order` lists the DOFs in file order, and the element lists are written
+    /// reversed when `reverse`.
+    fn model(&self, order: &[usize], reverse: bool) -> Model {
+        let node = |i: Option<usize>| i.map_or_else(|| "ground".to_owned(), name);
+        let mut springs: Vec<Value> = self
+            .springs
+            .iter()
+            .enumerate()
+            .map(|(i, s)| {
+                json!({"name": format!("s{i}"), "from": name(s.from), "to": node(s.to),
+                    "stiffness": s.k, "damping": s.c, "cubic": s.cubic})
+            })
+            .collect();
+        let mut meshes: Vec<Value> = self
+            .meshes
+            .iter()
+            .enumerate()
+            .map(|(i, m)| {
+                json!({"name": format!("m{i}"), "driver": name(m.driver), "driven": name(m.driven),
+                    "driver_radius": m.r1, "driven_radius": m.r2, "stiffness": m.k,
+                    "damping": m.c, "backlash": m.backlash, "alpha": m.alpha})
+            })
+            .collect();
+        let mut loads: Vec<Value> = self
+            .loads
+            .iter()
+            .map(|(dof, l)| {
+                let signal = match *l {
+                    Load::Constant(value) => json!({"kind": "constant", "value": value}),
+                    Load::Harmonic {
+                        amplitude,
+                        omega,
+                        phase,
+                    } => json!({"kind": "harmonic", "amplitude": amplitude, "omega": omega,
+                        "phase": phase}),
+                    Load::Steps { t, v1, v2 } => {
+                        json!({"kind": "steps", "times": [0.0, t], "values": [v1, v2]})
+                    }
+                };
+                json!({"dof": name(*dof), "signal": signal})
+            })
+            .collect();
+        if reverse {
+            springs.reverse();
+            meshes.reverse();
+            loads.reverse();
+        }
+        let dofs: Vec<Value> = order
+            .iter()
+            .map(|&i| json!({"name": name(i), "inertia": self.inertia[i]}))
+            .collect();
+        let initial: Vec<Value> = order
+            .iter()
+            .map(|&i| json!({"dof": name(i), "u": self.initial[i].0, "v": self.initial[i].1}))
+            .collect();
+        let text = json!({
+            "name": "random", "dofs": dofs, "springs": springs, "meshes": meshes,
+            "loads": loads, "initial": initial,
+            "solver": {"t_end": 0.2, "dt": 1e-4, "tol": 1e-12},
+            "output": {"every": 0}
+        })
+        .to_string();
+        Model::from_json(&text, "random").unwrap_or_else(|e| panic!("{e}"))
+    }
+
+    fn in_order(&self) -> Model {
+        self.model(&(0..self.inertia.len()).collect::<Vec<_>>(), false)
+    }
+
+    fn negated(&self) -> Self {
+        let mut s = self.clone();
+        for (_, l) in &mut s.loads {
+            *l = match *l {
+                Load::Constant(v) => Load::Constant(-v),
+                Load::Harmonic {
+                    amplitude,
+                    omega,
+                    phase,
+                } => Load::Harmonic {
+                    amplitude: -amplitude,
+                    omega,
+                    phase,
+                },
+                Load::Steps { t, v1, v2 } => Load::Steps {
+                    t,
+                    v1: -v1,
+                    v2: -v2,
+                },
+            };
+        }
+        for x in &mut s.initial {
+            *x = (-x.0, -x.1);
+        }
+        s
+    }
+
+    fn swapped(&self) -> Self {
+        let mut s = self.clone();
+        for m in &mut s.meshes {
+            std::mem::swap(&mut m.driver, &mut m.driven);
+            std::mem::swap(&mut m.r1, &mut m.r2);
+        }
+        s
+    }
+}
+
+fn load() -> impl Strategy<Value = Load> {
+    prop_oneof![
+        (-1.0..1.0f64).prop_map(Load::Constant),
+        (-1.0..1.0f64, 5.0..200.0f64, 0.0..6.3f64).prop_map(|(amplitude, omega, phase)| {
+            Load::Harmonic {
+                amplitude,
+                omega,
+                phase,
+            }
+        }),
+        (0.01..0.19f64, -1.0..1.0f64, -1.0..1.0f64).prop_map(|(t, v1, v2)| Load::Steps {
+            t,
+            v1,
+            v2
+        }),
+    ]
+}
+
+/// Random drivetrains of 2 to 4 DOFs; `damped` gives every element some damping, `cubic`
+/// allows cubic springs, `loaded` adds loads.
+fn spec(damped: bool, cubic: bool, loaded: bool) -> impl Strategy<Value = Spec> {
+    let c_lo = if damped { 0.01 } else { 0.0 };
+    (2usize..=4)
+        .prop_flat_map(move |n| {
+            let spring = (0..n, 0..=n, 1.0..50.0f64, c_lo..0.3f64, -1e3..1e3f64).prop_map(
+                move |(from, to, k, c, cu)| Spring {
+                    from,
+                    // `n` or the DOF itself is ground.
+                    to: (to != n && to != from).then_some(to),
+                    k,
+                    c: if damped { c } else { 0.0 },
+                    cubic: if cubic { cu } else { 0.0 },
+                },
+            );
+            let mesh = (
+                0..n,
+                1..n,
+                0.02..0.1f64,
+                0.02..0.1f64,
+                1e4..1e6f64,
+                c_lo * 100.0..20.0f64,
+                prop_oneof![Just(0.0), 1e-4..2e-3f64],
+                prop_oneof![Just(0.0), 0.0..1.0f64],
+            )
+                .prop_map(move |(driver, shift, r1, r2, k, c, backlash, alpha)| Mesh {
+                    driver,
+                    driven: (driver + shift) % n,
+                    r1,
+                    r2,
+                    k,
+                    c: if damped { c } else { 0.0 },
+                    backlash,
+                    alpha,
+                });
+            (
+                prop::collection::vec(0.05..1.0f64, n),
+                prop::collection::vec(spring, 1..=n),
+                prop::collection::vec(mesh, 1..=2),
+                prop::collection::vec((0..n, load()), if loaded { 1..=2 } else { 0..=0 }),
+                prop::collection::vec((-1e-2..1e-2f64, -0.5..0.5f64), n),
+            )
+        })
+        .prop_map(|(inertia, springs, meshes, loads, initial)| Spec {
+            inertia,
+            springs,
+            meshes,
+            loads,
+            initial,
+        })
+}
+
+/// The run's grid points and, per point, every mesh's (delta, contact, force).
+struct Run {
+    history: History,
+    meshes: Vec<Vec<(f64, i8, f64)>>,
+    dofs: Vec<String>,
+    mesh_names: Vec<String>,
+}
+
+fn run(model: &Model) -> Run {
+    let system = Drivetrain::new(model).expect("valid model");
+    let grid = TimeGrid::new(0.0, model.solver.t_end, model.solver.dt).unwrap();
+    let mut stepper = system.stepper(model).unwrap();
+    let mut history = History::new();
+    stepper.run(&grid, &mut history).unwrap();
+    let (n, e) = (
+        system.dof_names().len(),
+        history.regime.len() / history.t.len(),
+    );
+    let meshes = (0..history.t.len())
+        .map(|k| {
+            let (u, v) = (&history.u[k * n..][..n], &history.v[k * n..][..n]);
+            let regime = &history.regime[k * e..][..e];
+            (0..system.mesh_names().len())
+                .map(|m| {
+                    let r = system.mesh_in(m, regime, u, v);
+                    (r.delta, r.contact.as_i8(), r.force)
+                })
+                .collect()
+        })
+        .collect();
+    Run {
+        history,
+        meshes,
+        dofs: system.dof_names().to_vec(),
+        mesh_names: system.mesh_names().to_vec(),
+    }
+}
+
+fn scale(x: &[f64]) -> f64 {
+    x.iter().fold(f64::MIN_POSITIVE, |m, v| m.max(v.abs()))
+}
+
+/// `|a - sign b| <= tol max|a|`, elementwise.
+fn close(a: &[f64], b: &[f64], sign: f64, tol: f64) -> Result<(), TestCaseError> {
+    prop_assert_eq!(a.len(), b.len());
+    let s = scale(a);
+    for (i, (x, y)) in a.iter().zip(b).enumerate() {
+        prop_assert!(
+            (x - sign * y).abs() <= tol * s,
+            "entry {}: {} against {}",
+            i,
+            x,
+            sign * y
+        );
+    }
+    Ok(())
+}
+
+/// A model's DOF `i` in a run whose DOFs are in another order: the column of each value.
+fn by_name(run: &Run, data: &[f64], names: &[String]) -> Vec<f64> {
+    let n = run.dofs.len();
+    let cols: Vec<usize> = names
+        .iter()
+        .map(|d| run.dofs.iter().position(|x| x == d).unwrap())
+        .collect();
+    data.chunks_exact(n)
+        .flat_map(|row| cols.iter().map(move |&c| row[c]))
+        .collect()
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(32))]
+
+    /// Eq. 9 is odd and its classifier mirror-symmetric, so negating every load and the
+    /// initial state negates the whole response: u, v, a, delta, the contact state and the
+    /// mesh force, at every point.
+    #[test]
+    fn negating_loads_and_initial_state_negates_the_response(s in spec(true, true, true)) {
+        let (a, b) = (run(&s.in_order()), run(&s.negated().in_order()));
+        prop_assert_eq!(&a.history.t, &b.history.t);
+        close(&a.history.u, &b.history.u, -1.0, 1e-12)?;
+        close(&a.history.v, &b.history.v, -1.0, 1e-12)?;
+        close(&a.history.a, &b.history.a, -1.0, 1e-12)?;
+        for (ma, mb) in a.meshes.iter().zip(&b.meshes) {
+            for (x, y) in ma.iter().zip(mb) {
+                prop_assert_eq!(x.1, -y.1);
+                prop_assert!((x.0 + y.0).abs() <= 1e-12 * x.0.abs().max(1e-9));
+                prop_assert!((x.2 + y.2).abs() <= 1e-9 * x.2.abs().max(1e-3));
+            }
+        }
+    }
+
+    /// The order of DOFs, springs, meshes and loads in the file is only the order of the
+    /// columns: the response of each named DOF and mesh is the same, to round-off (sums taken
+    /// in another order).
+    #[test]
+    fn reordering_the_file_changes_nothing_but_the_order(
+        s in spec(true, true, true),
+        seed in any::<u64>(),
+    ) {
+        let n = s.inertia.len();
+        let mut order: Vec<usize> = (0..n).collect();
+        // A permutation from the seed (Fisher-Yates on a small LCG).
+        let mut x = seed;
+        for i in (1..n).rev() {
+            x = x.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            order.swap(i, (x >> 33) as usize % (i + 1));
+        }
+        let (a, b) = (run(&s.in_order()), run(&s.model(&order, true)));
+        prop_assert_eq!(&a.history.t, &b.history.t);
+        let names = a.dofs.clone();
+        close(&a.history.u, &by_name(&b, &b.history.u, &names), 1.0, 1e-9)?;
+        close(&a.history.v, &by_name(&b, &b.history.v, &names), 1.0, 1e-9)?;
+        for (m, mesh) in a.mesh_names.iter().enumerate() {
+            let mb = b.mesh_names.iter().position(|x| x == mesh).unwrap();
+            for (ra, rb) in a.meshes.iter().zip(&b.meshes) {
+                prop_assert_eq!(ra[m].1, rb[mb].1, "mesh {} contact", mesh);
+                prop_assert!((ra[m].0 - rb[mb].0).abs() <= 1e-9 * ra[m].0.abs().max(1e-6));
+            }
+        }
+    }
+
+    /// Swapping a mesh's driver and driven, with their radii, negates its delta, contact state
+    /// and force and leaves the motion unchanged.
+    #[test]
+    fn swapping_driver_and_driven_mirrors_the_mesh(s in spec(true, true, true)) {
+        let (a, b) = (run(&s.in_order()), run(&s.swapped().in_order()));
+        close(&a.history.u, &b.history.u, 1.0, 1e-12)?;
+        close(&a.history.v, &b.history.v, 1.0, 1e-12)?;
+        for (ma, mb) in a.meshes.iter().zip(&b.meshes) {
+            for (x, y) in ma.iter().zip(mb) {
+                prop_assert_eq!(x.1, -y.1);
+                prop_assert!((x.0 + y.0).abs() <= 1e-12 * x.0.abs().max(1e-9));
+            }
+        }
+    }
+
+    /// Without loads, average acceleration with located contact changes integrates each
+    /// regime's linear law exactly in the energy sense, so `E_kin + E_el` can only fall:
+    /// by `dt v_bar^T C v_bar >= 0` a step (Geradin & Rixen sec. 7.3.4), up to the Newton
+    /// tolerance and round-off.
+    #[test]
+    fn damped_unloaded_energy_never_increases(s in spec(true, false, false)) {
+        let model = s.in_order();
+        let system = Drivetrain::new(&model).unwrap();
+        let grid = TimeGrid::new(0.0, model.solver.t_end, model.solver.dt).unwrap();
+        let mut stepper = system.stepper(&model).unwrap();
+        let mut history = History::new();
+        stepper.run(&grid, &mut history).unwrap();
+        let n = system.dof_names().len();
+        let energy: Vec<f64> = history
+            .u
+            .chunks_exact(n)
+            .zip(history.v.chunks_exact(n))
+            .map(|(u, v)| system.kinetic_energy(v) + system.elastic_energy(u))
+            .collect();
+        let e0 = energy[0];
+        for (k, w) in energy.windows(2).enumerate() {
+            prop_assert!(w[1] <= w[0] + 1e-12 * e0, "step {}: {} -> {}", k, w[0], w[1]);
+        }
+    }
+
+    /// The ledger's residual is exactly the trapezoidal rule's error on the cubic springs,
+    /// `sum -cubic (x_{n+1} - x_n)^3 (x_n + x_{n+1}) / 4` over every integrator step: the
+    /// linear parts balance exactly for average acceleration with located events. What is
+    /// left is the Newton tolerance, `tol |du|_1 (|F| + |M a|)` per step, and round-off.
+    #[test]
+    fn the_ledger_residual_is_the_cubic_quadrature_error(s in spec(true, true, true)) {
+        let model = s.in_order();
+        let system = Drivetrain::new(&model).unwrap();
+        let grid = TimeGrid::new(0.0, model.solver.t_end, model.solver.dt).unwrap();
+        let mut stepper = system.stepper(&model).unwrap();
+        let mut check = Check {
+            ledger: EnergyLedger::new(true),
+            springs: s.springs.clone(),
+            inertia: s.inertia.clone(),
+            tol: model.solver.tol,
+            u: Vec::new(),
+            predicted: 0.0,
+            allowance: 0.0,
+            energy_scale: 0.0,
+            worst: 0.0,
+        };
+        stepper.run(&grid, &mut check).unwrap();
+        prop_assert!(check.worst <= 1.0, "residual off its prediction by {} of the allowance", check.worst);
+    }
+}
+
+/// Keeps the energy ledger and checks its residual, at every grid point, against the
+/// predicted cubic quadrature error.
+struct Check {
+    ledger: EnergyLedger,
+    springs: Vec<Spring>,
+    inertia: Vec<f64>,
+    tol: f64,
+    u: Vec<f64>,
+    predicted: f64,
+    allowance: f64,
+    energy_scale: f64,
+    worst: f64,
+}
+
+impl Observer<&Drivetrain> for Check {
+    fn initial(&mut self, system: &&Drivetrain, state: &State<'_>) -> ControlFlow<()> {
+        self.u = state.u.to_vec();
+        self.ledger.initial(system, state)
+    }
+
+    fn event(&mut self, system: &&Drivetrain, event: &Event, state: &State<'_>) -> ControlFlow<()> {
+        self.ledger.event(system, event, state)
+    }
+
+    fn substep(&mut self, system: &&Drivetrain, step: &Substep<'_>) {
+        self.ledger.substep(system, step);
+        let end = &step.end;
+        let x = |u: &[f64], s: &Spring| u[s.from] - s.to.map_or(0.0, |j| u[j]);
+        for sp in &self.springs {
+            let (x0, x1) = (x(&self.u, sp), x(end.u, sp));
+            self.predicted -= sp.cubic * (x1 - x0).powi(3) * (x0 + x1) / 4.0;
+        }
+        let du: f64 = end.u.iter().zip(&self.u).map(|(a, b)| (a - b).abs()).sum();
+        let mut f = vec![0.0; end.u.len()];
+        integrator::Residual::external_force(*system, end.t, &mut f);
+        let ma = end
+            .a
+            .iter()
+            .zip(&self.inertia)
+            .fold(0.0f64, |m, (a, j)| m.max((a * j).abs()));
+        let fmax = f.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+        self.allowance += 2.0 * self.tol * du * (fmax + ma);
+        self.u.copy_from_slice(end.u);
+        let energy = system.kinetic_energy(end.v) + system.elastic_energy(end.u).abs();
+        self.energy_scale = self.energy_scale.max(energy);
+    }
+
+    fn step(&mut self, _: &&Drivetrain, _: u64, _: &State<'_>) -> ControlFlow<()> {
+        // Round-off: a few ulps of the energy scale per step, accumulated.
+        let roundoff = 1e-12 * self.energy_scale.max(f64::MIN_POSITIVE);
+        let off = (self.ledger.energy().residual - self.predicted).abs();
+        self.worst = self.worst.max(off / (self.allowance + roundoff));
+        ControlFlow::Continue(())
+    }
+}
