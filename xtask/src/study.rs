@@ -252,7 +252,7 @@ pub fn newmark(
     let system = Drivetrain::new(&model).map_err(|i| format!("{i:?}"))?;
     let grid = TimeGrid::new(0.0, model.solver.t_end, dt).map_err(|e| e.to_string())?;
     let mut stepper = system.stepper(&model).map_err(|e| e.to_string())?;
-    let (mut history, mut monitor) = (History::new(), MeshMonitor::new());
+    let (mut history, mut monitor) = (History::new(), MeshMonitor::new(locate));
     stepper
         .run(&grid, (&mut history, &mut monitor))
         .map_err(|e| e.to_string())?;

@@ -214,7 +214,7 @@ pub fn run(args: &SimulateArgs) -> Result<(), Failure> {
         model.output.every,
         solver.t_end,
     );
-    let mut monitor = MeshMonitor::new();
+    let mut monitor = MeshMonitor::new(solver.locate_events);
     let mut progress = Progress::new(solver.t_end);
 
     let started = Instant::now();

@@ -328,6 +328,20 @@ impl Drivetrain {
         integrator::max_frequency(m.as_ref(), k.as_ref())
     }
 
+    /// The effective mass of mesh `m` along its line of action (kg):
+    /// `1 / (r_driver^2 / J_driver + r_driven^2 / J_driven)`, the mass whose kinetic energy
+    /// `m_eff delta'^2 / 2` is that of the gears' relative motion.
+    ///
+    /// # Panics
+    /// If `m` is not a mesh index.
+    #[must_use]
+    pub fn effective_mass(&self, m: usize) -> f64 {
+        let e = &self.meshes[m];
+        let flex = e.driver_radius.powi(2) / self.inertia[e.driver]
+            + e.driven_radius.powi(2) / self.inertia[e.driven];
+        1.0 / flex
+    }
+
     /// The half-clearance `b` of mesh `m` (m).
     #[must_use]
     pub fn half_clearance(&self, m: usize) -> f64 {

@@ -43,5 +43,5 @@ pub use model::{
     AdaptiveOptions, Dof, GROUND, Initial, Load, MAX_MODEL_BYTES, Mesh, Model, Output, Scheme,
     Solver, Spring,
 };
-pub use monitor::{ContactChange, MeshMonitor, MeshSummary};
+pub use monitor::{ContactChange, Episode, MeshMonitor, MeshSummary, StateTimes};
 pub use signal::Signal;

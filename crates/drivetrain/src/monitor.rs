@@ -1,12 +1,12 @@
-//! Watching the meshes during a run: contact changes, impacts, peak forces.
+//! Watching the meshes during a run: contact changes, impacts, contact episodes, peak forces.
 
 use std::ops::ControlFlow;
 
-use integrator::{Event, Observer, State};
+use integrator::{Event, Observer, State, Substep};
 use nonlin::Contact;
 use serde::Serialize;
 
-use crate::Drivetrain;
+use crate::{Drivetrain, MeshReading};
 
 /// A change of a mesh's contact state: at the located crossing when the integrator locates
 /// events, else at the first grid point in the new state.
@@ -22,7 +22,51 @@ pub struct ContactChange {
     pub delta_dot: f64,
 }
 
-/// What one mesh did over a run.
+/// One stay of a mesh on one flank, from entering it to leaving it.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct Episode {
+    /// The flank: +1 drive, -1 back.
+    pub flank: i8,
+    /// Whether it began with an impact (false for contact at the start of the run).
+    pub impact: bool,
+    /// Entry time (s).
+    pub start: f64,
+    /// Exit time (s); `None` while still in contact at the end of the run.
+    pub end: Option<f64>,
+    /// Time on the flank so far (s).
+    pub duration: f64,
+    /// `delta'` at entry (m/s): the impact velocity along the line of action.
+    pub impact_velocity: f64,
+    /// `delta'` at exit (m/s), when it left.
+    pub rebound_velocity: Option<f64>,
+    /// Largest `|F|` during the episode (N).
+    pub peak_force: f64,
+    /// `integral F dt` over the episode (N s), trapezoidal over every integrator step.
+    pub impulse: f64,
+}
+
+/// Time spent in each contact state (s).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
+pub struct StateTimes {
+    /// On the back flank (-1).
+    pub negative: f64,
+    /// In the clearance (0).
+    pub free: f64,
+    /// On the drive flank (+1).
+    pub positive: f64,
+}
+
+impl StateTimes {
+    fn add(&mut self, state: Contact, dt: f64) {
+        match state {
+            Contact::Negative => self.negative += dt,
+            Contact::Free => self.free += dt,
+            Contact::Positive => self.positive += dt,
+        }
+    }
+}
+
+/// What one mesh did over a run: its impact report.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct MeshSummary {
     /// Mesh name.
@@ -32,24 +76,57 @@ pub struct MeshSummary {
     /// Entries into contact: transitions to +1 or -1 from free flight (0) or from the other
     /// flank (the lash crossed within one step).
     pub impacts: u64,
+    /// Exits from contact: transitions from +1 or -1.
+    pub separations: u64,
     /// Largest |mesh force| seen (N).
     pub max_abs_force: f64,
+    /// Largest `|delta'|` at an impact (m/s), 0 without impacts.
+    pub max_impact_velocity: f64,
+    /// When that impact happened (s).
+    pub max_impact_time: Option<f64>,
+    /// The mesh's effective mass along the line of action (kg),
+    /// `1 / (r_driver^2 / J_driver + r_driven^2 / J_driven)`.
+    pub effective_mass: f64,
+    /// `sum 1/2 m_eff delta'^2` over the impacts (J): the relative kinetic energy brought into
+    /// contact.
+    pub impact_energy: f64,
+    /// Time in each contact state (s).
+    pub time_in_state: StateTimes,
+    /// Every stay on a flank, in time order.
+    pub episodes: Vec<Episode>,
     /// Every contact change, in time order.
     pub contact_changes: Vec<ContactChange>,
 }
 
-/// An observer that builds a [`MeshSummary`] for every mesh from the grid points it sees.
-#[derive(Clone, Debug, Default)]
+/// An observer that builds a [`MeshSummary`] for every mesh: contact changes at the grid
+/// points and located events it sees, and the episodes' impulse, peak force and the time in
+/// each state over every integrator step ([`Observer::substep`]).
+#[derive(Clone, Debug)]
 pub struct MeshMonitor {
+    /// Whether the integrator locates events: forces then follow its regime, else the contact
+    /// states the displacements give.
+    locate: bool,
     summaries: Vec<MeshSummary>,
     last: Vec<Contact>,
+    /// The state at the end of the last integrator step, and its mesh forces.
+    u: Vec<f64>,
+    v: Vec<f64>,
+    t: f64,
 }
 
 impl MeshMonitor {
-    /// A monitor with nothing seen yet.
+    /// A monitor with nothing seen yet, for a run that does (`locate`) or does not locate
+    /// events.
     #[must_use]
-    pub fn new() -> Self {
-        Self::default()
+    pub fn new(locate: bool) -> Self {
+        Self {
+            locate,
+            summaries: Vec::new(),
+            last: Vec::new(),
+            u: Vec::new(),
+            v: Vec::new(),
+            t: 0.0,
+        }
     }
 
     /// The summaries so far, one per mesh in model order.
@@ -64,56 +141,132 @@ impl MeshMonitor {
         self.summaries
     }
 
+    fn read(
+        &self,
+        system: &Drivetrain,
+        m: usize,
+        regime: &[bool],
+        u: &[f64],
+        v: &[f64],
+    ) -> MeshReading {
+        if self.locate {
+            system.mesh_in(m, regime, u, v)
+        } else {
+            system.mesh(m, u, v)
+        }
+    }
+
     fn see(&mut self, system: &Drivetrain, state: &State<'_>) {
-        for (m, summary) in self.summaries.iter_mut().enumerate() {
-            let r = system.mesh_in(m, state.regime, state.u, state.v);
+        for m in 0..self.summaries.len() {
+            let r = self.read(system, m, state.regime, state.u, state.v);
+            let summary = &mut self.summaries[m];
             summary.max_abs_force = summary.max_abs_force.max(r.force.abs());
             if r.contact.is_engaged() && summary.first_contact_time.is_none() {
                 summary.first_contact_time = Some(state.t);
             }
             let before = self.last[m];
-            if r.contact != before {
-                // Entering a flank is an impact, also straight from the other flank: the whole
-                // lash was then crossed between two grid points.
-                if r.contact.is_engaged() {
-                    summary.impacts += 1;
-                }
-                summary.contact_changes.push(ContactChange {
-                    t: state.t,
-                    from: before.as_i8(),
-                    to: r.contact.as_i8(),
-                    delta_dot: r.delta_dot,
-                });
-                self.last[m] = r.contact;
+            if r.contact == before {
+                continue;
             }
+            if before.is_engaged() {
+                summary.separations += 1;
+                if let Some(e) = summary.episodes.last_mut().filter(|e| e.end.is_none()) {
+                    e.end = Some(state.t);
+                    e.duration = state.t - e.start;
+                    e.rebound_velocity = Some(r.delta_dot);
+                }
+            }
+            // Entering a flank is an impact, also straight from the other flank: the whole
+            // lash was then crossed between two grid points.
+            if r.contact.is_engaged() {
+                summary.impacts += 1;
+                summary.impact_energy += 0.5 * summary.effective_mass * r.delta_dot * r.delta_dot;
+                if r.delta_dot.abs() > summary.max_impact_velocity {
+                    summary.max_impact_velocity = r.delta_dot.abs();
+                    summary.max_impact_time = Some(state.t);
+                }
+                summary.episodes.push(Episode::open(&r, state.t, true));
+            }
+            summary.contact_changes.push(ContactChange {
+                t: state.t,
+                from: before.as_i8(),
+                to: r.contact.as_i8(),
+                delta_dot: r.delta_dot,
+            });
+            self.last[m] = r.contact;
+        }
+    }
+}
+
+impl Episode {
+    fn open(r: &MeshReading, t: f64, impact: bool) -> Self {
+        Self {
+            flank: r.contact.as_i8(),
+            impact,
+            start: t,
+            end: None,
+            duration: 0.0,
+            impact_velocity: r.delta_dot,
+            rebound_velocity: None,
+            peak_force: r.force.abs(),
+            impulse: 0.0,
         }
     }
 }
 
 impl Observer<&Drivetrain> for MeshMonitor {
     fn initial(&mut self, system: &&Drivetrain, state: &State<'_>) -> ControlFlow<()> {
-        self.summaries = system
-            .mesh_names()
-            .iter()
-            .map(|name| MeshSummary {
+        self.u = state.u.to_vec();
+        self.v = state.v.to_vec();
+        self.t = state.t;
+        self.summaries.clear();
+        self.last.clear();
+        for (m, name) in system.mesh_names().iter().enumerate() {
+            let r = self.read(system, m, state.regime, state.u, state.v);
+            let engaged = r.contact.is_engaged();
+            self.summaries.push(MeshSummary {
                 name: name.clone(),
-                first_contact_time: None,
+                first_contact_time: engaged.then_some(state.t),
                 impacts: 0,
-                max_abs_force: 0.0,
+                separations: 0,
+                max_abs_force: r.force.abs(),
+                max_impact_velocity: 0.0,
+                max_impact_time: None,
+                effective_mass: system.effective_mass(m),
+                impact_energy: 0.0,
+                time_in_state: StateTimes::default(),
+                episodes: if engaged {
+                    vec![Episode::open(&r, state.t, false)]
+                } else {
+                    Vec::new()
+                },
                 contact_changes: Vec::new(),
-            })
-            .collect();
-        self.last = (0..system.mesh_names().len())
-            .map(|m| system.mesh_in(m, state.regime, state.u, state.v).contact)
-            .collect();
-        for (m, s) in self.summaries.iter_mut().enumerate() {
-            let r = system.mesh_in(m, state.regime, state.u, state.v);
-            s.max_abs_force = r.force.abs();
-            if r.contact.is_engaged() {
-                s.first_contact_time = Some(state.t);
-            }
+            });
+            self.last.push(r.contact);
         }
         ControlFlow::Continue(())
+    }
+
+    fn substep(&mut self, system: &&Drivetrain, step: &Substep<'_>) {
+        let end = &step.end;
+        let dt = end.t - step.t0;
+        for m in 0..self.summaries.len() {
+            let state = self.last[m];
+            let f0 = self.read(system, m, end.regime, &self.u, &self.v).force;
+            let f1 = self.read(system, m, end.regime, end.u, end.v).force;
+            let summary = &mut self.summaries[m];
+            summary.time_in_state.add(state, dt);
+            if state.is_engaged()
+                && let Some(e) = summary.episodes.last_mut().filter(|e| e.end.is_none())
+            {
+                e.impulse += 0.5 * (f0 + f1) * dt;
+                e.peak_force = e.peak_force.max(f1.abs());
+                e.duration = end.t - e.start;
+            }
+        }
+        self.u.copy_from_slice(end.u);
+        self.v.copy_from_slice(end.v);
+        self.t = end.t;
     }
 
     fn step(&mut self, system: &&Drivetrain, _step: u64, state: &State<'_>) -> ControlFlow<()> {

@@ -18,7 +18,7 @@ fn simulate(model: &Model) -> Result<(History, MeshMonitor), Error> {
     let system = Drivetrain::new(model).expect("valid model");
     let grid = TimeGrid::new(0.0, model.solver.t_end, model.solver.dt)?;
     let mut stepper = system.stepper(model)?;
-    let (mut history, mut monitor) = (History::new(), MeshMonitor::new());
+    let (mut history, mut monitor) = (History::new(), MeshMonitor::new(model.solver.locate_events));
     stepper.run(&grid, (&mut history, &mut monitor))?;
     Ok((history, monitor))
 }
@@ -343,7 +343,7 @@ fn events_are_observed_at_their_located_times() {
     let system = Drivetrain::new(&model).unwrap();
     let mut stepper = system.stepper(&model).unwrap();
     let grid = TimeGrid::new(0.0, 5.0, 1e-4).unwrap();
-    let (mut times, mut monitor) = (Times(Vec::new()), MeshMonitor::new());
+    let (mut times, mut monitor) = (Times(Vec::new()), MeshMonitor::new(true));
     stepper.run(&grid, (&mut times, &mut monitor)).unwrap();
     let changes = &monitor.summaries()[0].contact_changes;
     assert_eq!(changes.len(), times.0.len());

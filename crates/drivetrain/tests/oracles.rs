@@ -14,7 +14,7 @@ fn run(model: &Model) -> MeshMonitor {
     let system = Drivetrain::new(model).expect("valid model");
     let grid = TimeGrid::new(0.0, model.solver.t_end, model.solver.dt).unwrap();
     let mut stepper = system.stepper(model).unwrap();
-    let mut monitor = MeshMonitor::new();
+    let mut monitor = MeshMonitor::new(true);
     stepper.run(&grid, &mut monitor).unwrap();
     monitor
 }
