@@ -8,8 +8,8 @@ use drivetrain::{Drivetrain, Model, Scheme};
 use integrator::History;
 use plotters::prelude::*;
 
-use crate::plot::{Curve, PALETTE, loglog, panel, thin};
 use crate::study::{self, CaseResult};
+use plot::{Curve, PALETTE, loglog, panel, thin};
 
 /// A quantity read off a mesh.
 type MeshQuantity = dyn Fn(drivetrain::MeshReading) -> f64;

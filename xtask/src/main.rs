@@ -4,7 +4,6 @@
 //! this crate's manifest directory.
 
 mod figures;
-mod plot;
 mod report;
 mod study;
 

@@ -2,9 +2,14 @@
 //!
 //! Exit codes: 0 success, 1 the simulation (or writing its output) failed, 2 bad input or usage.
 
+mod analysis;
 mod csv;
+mod plot;
 mod progress;
+mod report;
 mod simulate;
+mod sweep;
+mod threshold;
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -23,6 +28,15 @@ struct Cli {
 enum Command {
     /// Integrate a model and write its time history (CSV) and a summary (JSON).
     Simulate(SimulateArgs),
+    /// Find the value of one model number at which a criterion on the impact report changes,
+    /// by bisection.
+    Threshold(ThresholdArgs),
+    /// Run a grid of parameter values in parallel; one CSV row of impact-report totals per run.
+    Sweep(SweepArgs),
+    /// Join the shards of a sweep, checking that no run is missing or duplicated.
+    Merge(MergeArgs),
+    /// Draw a figure (SVG) from a time history, energy or sweep CSV.
+    Plot(PlotArgs),
 }
 
 /// Arguments of `clunk simulate`.
@@ -52,6 +66,102 @@ struct SimulateArgs {
     /// Switch contact states at step ends only (solver.locate_events = false).
     #[arg(long)]
     no_locate: bool,
+    /// Print the impact report: per mesh totals and every contact episode.
+    #[arg(long)]
+    report: bool,
+}
+
+/// Arguments of `clunk threshold`.
+#[derive(clap::Args, Debug)]
+struct ThresholdArgs {
+    /// The model file.
+    model: PathBuf,
+    /// The number varied, by its path in the model file (e.g. `loads[0].signal.values[1]`).
+    #[arg(long)]
+    param: analysis::ParamPath,
+    /// The interval searched: the criterion must differ at its ends.
+    #[arg(long, num_args = 2, value_names = ["LO", "HI"], allow_hyphen_values = true)]
+    range: Vec<f64>,
+    /// What changes: METRIC OP VALUE with METRIC one of impacts, separations,
+    /// max_impact_velocity (m/s), max_force (N), impact_energy (J), e.g. `impacts>=1`.
+    #[arg(long)]
+    criterion: analysis::Criterion,
+    /// The mesh looked at (default: all, counts summed and maxima over meshes).
+    #[arg(long)]
+    mesh: Option<String>,
+    /// Width of the final bracket, in the parameter's unit (default: 1e-3 of the range).
+    #[arg(long)]
+    tol: Option<f64>,
+    /// Print the result as JSON, with every run.
+    #[arg(long)]
+    json: bool,
+}
+
+/// Arguments of `clunk sweep`.
+#[derive(clap::Args, Debug)]
+struct SweepArgs {
+    /// The model file.
+    model: PathBuf,
+    /// A number varied: PATH=LO:HI:N, N evenly spaced values; repeat for a grid (the first
+    /// varies slowest).
+    #[arg(long = "param", required = true, allow_hyphen_values = true)]
+    params: Vec<sweep::Axis>,
+    /// The results CSV.
+    #[arg(long)]
+    out: PathBuf,
+    /// Runs in parallel (default: the cores available).
+    #[arg(long)]
+    jobs: Option<usize>,
+    /// Run only the runs whose index is I modulo N (0 <= I < N), for job arrays.
+    #[arg(long)]
+    shard: Option<sweep::Shard>,
+    /// The mesh reported (default: all, counts summed and maxima over meshes).
+    #[arg(long)]
+    mesh: Option<String>,
+}
+
+/// Arguments of `clunk merge`.
+#[derive(clap::Args, Debug)]
+struct MergeArgs {
+    /// The shards' CSV files.
+    #[arg(required = true)]
+    shards: Vec<PathBuf>,
+    /// The merged CSV.
+    #[arg(long)]
+    out: PathBuf,
+}
+
+/// Arguments of `clunk plot`.
+#[derive(clap::Args, Debug)]
+struct PlotArgs {
+    /// A CSV written by clunk: a time history (simulate --out), an energy account
+    /// (simulate --energy) or a sweep (sweep --out).
+    result: PathBuf,
+    /// The figure (SVG).
+    #[arg(long)]
+    out: PathBuf,
+    /// What to draw (default: sweep for a sweep file, else history).
+    #[arg(long, value_enum)]
+    kind: Option<PlotKind>,
+    /// The columns drawn, one panel each (phase: the DOFs).
+    #[arg(long, num_args = 1.., value_delimiter = ',')]
+    columns: Vec<String>,
+    /// Vertical lines at these parameter values (sweep), e.g. a threshold.
+    #[arg(long, allow_hyphen_values = true)]
+    mark: Vec<f64>,
+}
+
+/// The kinds of figure.
+#[derive(Clone, Copy, Debug, ValueEnum)]
+enum PlotKind {
+    /// Columns against time, the first mesh's contact state shaded.
+    History,
+    /// Velocity against displacement per DOF.
+    Phase,
+    /// Contact state (-1, 0, +1) against time per mesh.
+    Contact,
+    /// Impact-report totals against the first swept parameter.
+    Sweep,
 }
 
 #[derive(Clone, Copy, Debug, ValueEnum)]
@@ -73,6 +183,10 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Simulate(args) => simulate::run(&args),
+        Command::Threshold(args) => threshold::run(&args),
+        Command::Sweep(args) => sweep::run(&args),
+        Command::Merge(args) => sweep::merge(&args),
+        Command::Plot(args) => plot::run(&args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -356,5 +356,8 @@ pub fn run(args: &SimulateArgs) -> Result<(), Failure> {
         ));
     }
     eprintln!("{line}");
+    if args.report {
+        print!("{}", crate::report::table(monitor.summaries()));
+    }
     Ok(())
 }

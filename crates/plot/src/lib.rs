@@ -1,6 +1,9 @@
-//! SVG line charts: panels of curves with labelled, unit-bearing axes.
+//! SVG line charts: panels of curves with labelled, unit-bearing axes, for the convergence
+//! study's figures and `clunk plot`.
 
 use plotters::coord::{CoordTranslate, Shift};
+use std::path::Path;
+
 use plotters::prelude::*;
 
 /// The colours of successive curves.
@@ -12,6 +15,7 @@ pub const PALETTE: [RGBColor; 4] = [
 ];
 
 /// One curve of a panel.
+#[derive(Clone, Debug)]
 pub struct Curve {
     /// Legend text.
     pub label: String,
@@ -103,6 +107,51 @@ fn legend<'a, DB: DrawingBackend + 'a, CT: CoordTranslate>(
         .draw()
 }
 
+/// A shaded stretch of the x axis (a contact state over time, say).
+#[derive(Clone, Debug)]
+pub struct Band {
+    /// Where it starts and ends, in x units.
+    pub x0: f64,
+    /// End.
+    pub x1: f64,
+    /// Fill colour (drawn translucent).
+    pub color: RGBColor,
+}
+
+/// A panel: title, axis descriptions with units, curves, shaded bands and vertical marks.
+#[derive(Clone, Debug, Default)]
+pub struct Panel {
+    /// Title above the panel.
+    pub title: String,
+    /// x axis description, with its unit.
+    pub x_desc: String,
+    /// y axis description, with its unit.
+    pub y_desc: String,
+    /// The curves.
+    pub curves: Vec<Curve>,
+    /// Shaded stretches of x, behind the curves.
+    pub bands: Vec<Band>,
+    /// Labelled vertical lines (a threshold, say): position and legend text.
+    pub marks: Vec<(f64, String)>,
+    /// Draw the points as markers too (for sparse data such as a sweep).
+    pub markers: bool,
+}
+
+/// Writes `panels`, stacked top to bottom, as an SVG file of `width` by `height` pixels.
+///
+/// # Errors
+/// A message naming the file when it cannot be written.
+pub fn write_svg(path: &Path, width: u32, height: u32, panels: &[Panel]) -> Result<(), String> {
+    let root = SVGBackend::new(path, (width, height)).into_drawing_area();
+    let err = |e: DrawingAreaErrorKind<std::io::Error>| format!("{}: {e}", path.display());
+    root.fill(&WHITE).map_err(err)?;
+    let areas = root.split_evenly((panels.len().max(1), 1));
+    for (area, p) in areas.iter().zip(panels) {
+        draw(area, p)?;
+    }
+    root.present().map_err(err)
+}
+
 /// Draws one panel with a title, axis descriptions (with units) and a legend.
 pub fn panel<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
@@ -111,8 +160,27 @@ pub fn panel<DB: DrawingBackend>(
     y_desc: &str,
     curves: &[Curve],
 ) -> Result<(), String> {
+    draw(
+        area,
+        &Panel {
+            title: title.to_owned(),
+            x_desc: x_desc.to_owned(),
+            y_desc: y_desc.to_owned(),
+            curves: curves.to_vec(),
+            ..Panel::default()
+        },
+    )
+}
+
+/// Draws a [`Panel`] on an area.
+pub fn draw<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, p: &Panel) -> Result<(), String> {
+    let (title, x_desc, y_desc, curves) = (&p.title, &p.x_desc, &p.y_desc, &p.curves[..]);
     let err = |e: DrawingAreaErrorKind<DB::ErrorType>| format!("{title}: {e}");
-    let (x0, x1) = bounds(curves, |p| p.0);
+    let (mut x0, mut x1) = bounds(curves, |p| p.0);
+    for b in &p.bands {
+        x0 = x0.min(b.x0);
+        x1 = x1.max(b.x1);
+    }
     let (y0, y1) = bounds(curves, |p| p.1);
     let mut chart = ChartBuilder::on(area)
         .caption(title, ("sans-serif", 16))
@@ -132,6 +200,27 @@ pub fn panel<DB: DrawingBackend>(
         .light_line_style(WHITE.mix(0.0))
         .draw()
         .map_err(err)?;
+    for b in &p.bands {
+        chart
+            .draw_series(std::iter::once(Rectangle::new(
+                [(b.x0, y0), (b.x1, y1)],
+                b.color.mix(0.18).filled(),
+            )))
+            .map_err(err)?;
+    }
+    for (x, label) in &p.marks {
+        let color = RGBColor(60, 60, 60);
+        chart
+            .draw_series(DashedLineSeries::new(
+                [(*x, y0), (*x, y1)],
+                5,
+                3,
+                ShapeStyle::from(&color).stroke_width(1),
+            ))
+            .map_err(err)?
+            .label(label.clone())
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 16, y)], color));
+    }
     for c in curves {
         let color = if c.dashed { darker(c.color) } else { c.color };
         let style = ShapeStyle::from(&color).stroke_width(if c.dashed { 2 } else { 1 });
@@ -148,6 +237,11 @@ pub fn panel<DB: DrawingBackend>(
                 .map_err(err)?
                 .label(c.label.clone())
                 .legend(legend);
+        }
+        if p.markers {
+            chart
+                .draw_series(c.points.iter().map(|&q| Circle::new(q, 3, color.filled())))
+                .map_err(err)?;
         }
     }
     legend(&mut chart, SeriesLabelPosition::UpperRight).map_err(err)?;

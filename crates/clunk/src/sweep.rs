@@ -1,0 +1,323 @@
+//! `clunk sweep`: the impact-report totals over a grid of parameter values, run in parallel,
+//! optionally one deterministic shard of the grid; `clunk merge` joins the shards.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::str::FromStr;
+
+use indicatif::{ProgressBar, ProgressStyle};
+use rayon::prelude::*;
+
+use crate::analysis::{Base, Metric, ParamPath, Totals, evaluate, select};
+use crate::{Failure, MergeArgs, SweepArgs};
+
+/// `PATH=LO:HI:N`: `N` values from `LO` to `HI`, evenly spaced (`N = 1`: `LO` alone).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Axis {
+    /// The number varied.
+    pub path: ParamPath,
+    /// Its values.
+    pub values: Vec<f64>,
+}
+
+impl FromStr for Axis {
+    type Err = String;
+
+    fn from_str(text: &str) -> Result<Self, String> {
+        let bad = || {
+            format!(
+                "--param {text}: expected PATH=LO:HI:N, for example meshes[0].backlash=1e-4:2e-3:20"
+            )
+        };
+        let (path, range) = text.split_once('=').ok_or_else(bad)?;
+        let parts: Vec<&str> = range.split(':').collect();
+        let [lo, hi, n] = parts[..] else {
+            return Err(bad());
+        };
+        let (lo, hi): (f64, f64) = (
+            lo.parse().map_err(|_| bad())?,
+            hi.parse().map_err(|_| bad())?,
+        );
+        let n: usize = n.parse().map_err(|_| bad())?;
+        if !(lo.is_finite() && hi.is_finite()) || n == 0 {
+            return Err(bad());
+        }
+        let values = (0..n)
+            .map(|i| {
+                if n == 1 {
+                    lo
+                } else {
+                    lo + (hi - lo) * i as f64 / (n - 1) as f64
+                }
+            })
+            .collect();
+        Ok(Self {
+            path: path.parse()?,
+            values,
+        })
+    }
+}
+
+/// `I/N`: the runs whose index is `I` modulo `N`, `0 <= I < N`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Shard {
+    index: usize,
+    count: usize,
+}
+
+impl FromStr for Shard {
+    type Err = String;
+
+    fn from_str(text: &str) -> Result<Self, String> {
+        let bad = || format!("--shard {text}: expected I/N with 0 <= I < N, for example 0/4");
+        let (i, n) = text.split_once('/').ok_or_else(bad)?;
+        let (index, count): (usize, usize) =
+            (i.parse().map_err(|_| bad())?, n.parse().map_err(|_| bad())?);
+        if index >= count {
+            return Err(bad());
+        }
+        Ok(Self { index, count })
+    }
+}
+
+/// The values of run `k` of the grid, the first axis varying slowest.
+fn point(axes: &[Axis], mut k: usize) -> Vec<f64> {
+    let mut values = vec![0.0; axes.len()];
+    for (j, axis) in axes.iter().enumerate().rev() {
+        let n = axis.values.len();
+        values[j] = axis.values[k % n];
+        k /= n;
+    }
+    values
+}
+
+fn number(x: f64) -> String {
+    ryu::Buffer::new().format(x).to_owned()
+}
+
+/// One CSV row: run index, grid size, the parameters, then the totals or the failure.
+fn row(base: &Base, axes: &[Axis], runs: usize, k: usize, mesh: Option<&str>) -> Vec<String> {
+    let values = point(axes, k);
+    let params: Vec<ParamPath> = axes.iter().map(|a| a.path.clone()).collect();
+    let mut fields = vec![k.to_string(), runs.to_string()];
+    fields.extend(values.iter().map(|&x| number(x)));
+    let outcome = base
+        .variant(&params, &values)
+        .and_then(|model| evaluate(&model))
+        .and_then(|meshes| select(&meshes, mesh).map(|m| Totals::of(&m)));
+    match outcome {
+        Ok(t) => {
+            fields.push("completed".into());
+            fields.extend(Metric::ALL.iter().map(|&m| number(t.get(m))));
+            fields.push(t.first_contact_time.map_or_else(String::new, number));
+            fields.push(String::new());
+        }
+        Err(e) => {
+            fields.push("failed".into());
+            fields.extend(std::iter::repeat_n(String::new(), Metric::ALL.len() + 1));
+            fields.push(e);
+        }
+    }
+    fields
+}
+
+fn header(axes: &[Axis]) -> Vec<String> {
+    let mut h = vec!["run".to_owned(), "runs".to_owned()];
+    h.extend(axes.iter().map(|a| a.path.to_string()));
+    h.push("status".into());
+    h.extend(Metric::ALL.iter().map(|m| m.name().to_owned()));
+    h.push("first_contact_time".into());
+    h.push("error".into());
+    h
+}
+
+/// Writes `header` and `rows` to `out` through `out.partial`, renamed when complete.
+fn write_csv(out: &Path, header: &[String], rows: &[Vec<String>]) -> Result<(), Failure> {
+    if out.is_dir() {
+        return Err(Failure::Input(format!(
+            "--out {}: expected the path of a CSV file, found a directory",
+            out.display()
+        )));
+    }
+    let mut partial = out.as_os_str().to_owned();
+    partial.push(".partial");
+    let partial = PathBuf::from(partial);
+    let fail = |e: &dyn std::fmt::Display| {
+        Failure::Run(format!("cannot write {}: {e}", partial.display()))
+    };
+    let mut w = csv::Writer::from_path(&partial).map_err(|e| fail(&e))?;
+    w.write_record(header).map_err(|e| fail(&e))?;
+    for r in rows {
+        w.write_record(r).map_err(|e| fail(&e))?;
+    }
+    w.flush().map_err(|e| fail(&e))?;
+    drop(w);
+    std::fs::rename(&partial, out).map_err(|e| {
+        Failure::Run(format!(
+            "cannot move {} to {}: {e}",
+            partial.display(),
+            out.display()
+        ))
+    })
+}
+
+pub fn run(args: &SweepArgs) -> Result<(), Failure> {
+    let base = Base::read(&args.model)?;
+    let axes = &args.params;
+    let runs = axes
+        .iter()
+        .try_fold(1usize, |n, a| n.checked_mul(a.values.len()))
+        .filter(|&n| n <= 100_000_000)
+        .ok_or_else(|| Failure::Input("--param: expected a grid of at most 1e8 runs".into()))?;
+    let shard = args.shard.unwrap_or(Shard { index: 0, count: 1 });
+    let mine: Vec<usize> = (shard.index..runs).step_by(shard.count).collect();
+    // Every path must lead to a number of the model before any run is spent.
+    let first: Vec<f64> = axes.iter().map(|a| a.values[0]).collect();
+    let params: Vec<ParamPath> = axes.iter().map(|a| a.path.clone()).collect();
+    base.with(&params, &first).map_err(Failure::Input)?;
+    let jobs = args
+        .jobs
+        .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(jobs.max(1))
+        .build()
+        .map_err(|e| Failure::Run(format!("cannot start {jobs} threads: {e}")))?;
+    let progress = ProgressBar::new(mine.len() as u64).with_style(
+        ProgressStyle::with_template("{bar:40} {pos}/{len} runs, {elapsed} elapsed, ETA {eta}")
+            .expect("a valid template"),
+    );
+    let started = std::time::Instant::now();
+    let rows: Vec<Vec<String>> = pool.install(|| {
+        mine.par_iter()
+            .map(|&k| {
+                let r = row(&base, axes, runs, k, args.mesh.as_deref());
+                progress.inc(1);
+                r
+            })
+            .collect()
+    });
+    progress.finish_and_clear();
+    let wall = started.elapsed().as_secs_f64();
+    write_csv(&args.out, &header(axes), &rows)?;
+    let failed = rows
+        .iter()
+        .filter(|r| r[2 + axes.len()] == "failed")
+        .count();
+    eprintln!(
+        "{}: {} of {runs} runs (shard {}/{}) in {wall:.2} s on {jobs} threads, {failed} failed; wrote {}",
+        base.source,
+        rows.len(),
+        shard.index,
+        shard.count,
+        args.out.display()
+    );
+    Ok(())
+}
+
+pub fn merge(args: &MergeArgs) -> Result<(), Failure> {
+    let mut header: Option<(csv::StringRecord, &Path)> = None;
+    let mut runs: Option<usize> = None;
+    let mut rows: BTreeMap<usize, (csv::StringRecord, &Path)> = BTreeMap::new();
+    for path in &args.shards {
+        let bad = |why: String| Failure::Input(format!("{}: {why}", path.display()));
+        let mut r =
+            csv::Reader::from_path(path).map_err(|e| bad(format!("cannot read it: {e}")))?;
+        let h = r.headers().map_err(|e| bad(e.to_string()))?.clone();
+        if h.get(0) != Some("run") || h.get(1) != Some("runs") {
+            return Err(bad(
+                "expected a sweep file, whose columns begin run,runs".into()
+            ));
+        }
+        match &header {
+            Some((first, from)) if *first != h => {
+                return Err(bad(format!(
+                    "expected the columns of {} ({}), found {}",
+                    from.display(),
+                    first.iter().collect::<Vec<_>>().join(","),
+                    h.iter().collect::<Vec<_>>().join(",")
+                )));
+            }
+            Some(_) => {}
+            None => header = Some((h, path)),
+        }
+        for (line, record) in r.records().enumerate() {
+            let record = record.map_err(|e| bad(e.to_string()))?;
+            let field = |i: usize| -> Result<usize, Failure> {
+                record.get(i).and_then(|x| x.parse().ok()).ok_or_else(|| {
+                    bad(format!(
+                        "row {}: expected run and runs as integers",
+                        line + 1
+                    ))
+                })
+            };
+            let (k, n) = (field(0)?, field(1)?);
+            if *runs.get_or_insert(n) != n {
+                return Err(bad(format!(
+                    "row {}: expected runs = {} as in the other shards, found {n}",
+                    line + 1,
+                    runs.unwrap_or(n)
+                )));
+            }
+            if let Some((_, other)) = rows.insert(k, (record, path)) {
+                return Err(bad(format!("run {k} is also in {}", other.display())));
+            }
+        }
+    }
+    let Some((header, _)) = header else {
+        return Err(Failure::Input("merge: expected at least one shard".into()));
+    };
+    let runs = runs.unwrap_or(0);
+    let missing: Vec<usize> = (0..runs).filter(|k| !rows.contains_key(k)).collect();
+    if !missing.is_empty() || rows.keys().any(|&k| k >= runs) {
+        let shown: Vec<String> = missing.iter().take(10).map(ToString::to_string).collect();
+        return Err(Failure::Input(format!(
+            "merge: expected runs 0 to {} once each, found {} missing (runs {}{})",
+            runs.saturating_sub(1),
+            missing.len(),
+            shown.join(", "),
+            if missing.len() > 10 { ", ..." } else { "" }
+        )));
+    }
+    let header: Vec<String> = header.iter().map(str::to_owned).collect();
+    let rows: Vec<Vec<String>> = rows
+        .into_values()
+        .map(|(r, _)| r.iter().map(str::to_owned).collect())
+        .collect();
+    write_csv(&args.out, &header, &rows)?;
+    eprintln!(
+        "merged {} shards, {} runs, into {}",
+        args.shards.len(),
+        rows.len(),
+        args.out.display()
+    );
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn axes_shards_and_grid_points() {
+        let a: Axis = "meshes[0].backlash=0:1:3".parse().unwrap();
+        assert_eq!(a.values, vec![0.0, 0.5, 1.0]);
+        let b: Axis = "loads[0].signal.value=2:9:1".parse().unwrap();
+        assert_eq!(b.values, vec![2.0]);
+        for bad in ["x", "x=1:2", "x=1:2:0", "x=a:2:3", "x=1:2:3:4"] {
+            assert!(bad.parse::<Axis>().is_err(), "{bad}");
+        }
+        let c: Axis = "y=10:20:2".parse().unwrap();
+        let axes = [a, c];
+        let points: Vec<Vec<f64>> = (0..6).map(|k| point(&axes, k)).collect();
+        assert_eq!(points[0], vec![0.0, 10.0]);
+        assert_eq!(points[1], vec![0.0, 20.0]);
+        assert_eq!(points[5], vec![1.0, 20.0]);
+        assert_eq!(
+            "1/3".parse::<Shard>().unwrap(),
+            Shard { index: 1, count: 3 }
+        );
+        for bad in ["3/3", "1", "a/2", "1/0"] {
+            assert!(bad.parse::<Shard>().is_err(), "{bad}");
+        }
+    }
+}
