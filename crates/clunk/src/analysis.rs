@@ -41,7 +41,9 @@ impl std::str::FromStr for ParamPath {
         };
         let mut segments = Vec::new();
         for part in text.split('.') {
-            let (name, mut rest) = part.split_once('[').map_or((part, ""), |(n, r)| (n, r));
+            let (name, mut rest) = part
+                .split_once('[')
+                .map_or((part, None), |(n, r)| (n, Some(r)));
             if name.is_empty() && segments.is_empty() {
                 return Err(bad("it starts with a field name"));
             }
@@ -51,9 +53,9 @@ impl std::str::FromStr for ParamPath {
                 }
                 segments.push(Segment::Field(name.to_owned()));
             }
-            // Indices: `[i]` repeated; `rest` starts after the first `[`.
-            while !rest.is_empty() {
-                let (index, after) = rest
+            // Indices: `[i]` repeated; `rest` starts after each `[`.
+            while let Some(r) = rest {
+                let (index, after) = r
                     .split_once(']')
                     .ok_or_else(|| bad("an index is not closed by ]"))?;
                 let i = index
@@ -61,8 +63,8 @@ impl std::str::FromStr for ParamPath {
                     .map_err(|_| bad(&format!("{index:?} is not an index")))?;
                 segments.push(Segment::Index(i));
                 rest = match after.strip_prefix('[') {
-                    Some(r) => r,
-                    None if after.is_empty() => "",
+                    Some(r) => Some(r),
+                    None if after.is_empty() => None,
                     None => return Err(bad(&format!("unexpected {after:?} after an index"))),
                 };
             }
@@ -245,6 +247,10 @@ pub fn evaluate(model: &Model) -> Result<Vec<MeshSummary>, String> {
 pub enum Metric {
     /// Entries into contact (summed over meshes).
     Impacts,
+    /// Entries into drive-flank contact (+1) (summed).
+    DriveImpacts,
+    /// Entries into back-flank contact (-1): the clunk of a tip-out (summed).
+    BackImpacts,
     /// Exits from contact (summed).
     Separations,
     /// Largest impact velocity `|delta'|` (m/s) (largest over meshes).
@@ -257,8 +263,10 @@ pub enum Metric {
 
 impl Metric {
     /// Every metric, in column order.
-    pub const ALL: [Metric; 5] = [
+    pub const ALL: [Metric; 7] = [
         Metric::Impacts,
+        Metric::DriveImpacts,
+        Metric::BackImpacts,
         Metric::Separations,
         Metric::MaxImpactVelocity,
         Metric::MaxForce,
@@ -269,6 +277,8 @@ impl Metric {
     pub fn name(self) -> &'static str {
         match self {
             Metric::Impacts => "impacts",
+            Metric::DriveImpacts => "drive_impacts",
+            Metric::BackImpacts => "back_impacts",
             Metric::Separations => "separations",
             Metric::MaxImpactVelocity => "max_impact_velocity",
             Metric::MaxForce => "max_force",
@@ -279,7 +289,9 @@ impl Metric {
     /// Its unit, for plots and tables.
     pub fn unit(self) -> &'static str {
         match self {
-            Metric::Impacts | Metric::Separations => "-",
+            Metric::Impacts | Metric::DriveImpacts | Metric::BackImpacts | Metric::Separations => {
+                "-"
+            }
             Metric::MaxImpactVelocity => "m/s",
             Metric::MaxForce => "N",
             Metric::ImpactEnergy => "J",
@@ -292,12 +304,22 @@ impl Metric {
         let max = |f: fn(&MeshSummary) -> f64| meshes.iter().map(|m| f(m)).fold(0.0, f64::max);
         match self {
             Metric::Impacts => sum(|m| m.impacts as f64),
+            Metric::DriveImpacts => sum(|m| flank_impacts(m, 1)),
+            Metric::BackImpacts => sum(|m| flank_impacts(m, -1)),
             Metric::Separations => sum(|m| m.separations as f64),
             Metric::MaxImpactVelocity => max(|m| m.max_impact_velocity),
             Metric::MaxForce => max(|m| m.max_abs_force),
             Metric::ImpactEnergy => sum(|m| m.impact_energy),
         }
     }
+}
+
+/// Impacts onto one flank (+1 drive, -1 back).
+fn flank_impacts(m: &MeshSummary, flank: i8) -> f64 {
+    m.episodes
+        .iter()
+        .filter(|e| e.impact && e.flank == flank)
+        .count() as f64
 }
 
 /// The meshes a criterion looks at: one by name, or all.
@@ -402,6 +424,10 @@ impl Criterion {
 pub struct Totals {
     /// [`Metric::Impacts`].
     pub impacts: f64,
+    /// [`Metric::DriveImpacts`].
+    pub drive_impacts: f64,
+    /// [`Metric::BackImpacts`].
+    pub back_impacts: f64,
     /// [`Metric::Separations`].
     pub separations: f64,
     /// [`Metric::MaxImpactVelocity`] (m/s).
@@ -419,6 +445,8 @@ impl Totals {
     pub fn of(meshes: &[&MeshSummary]) -> Self {
         Self {
             impacts: Metric::Impacts.of(meshes),
+            drive_impacts: Metric::DriveImpacts.of(meshes),
+            back_impacts: Metric::BackImpacts.of(meshes),
             separations: Metric::Separations.of(meshes),
             max_impact_velocity: Metric::MaxImpactVelocity.of(meshes),
             max_force: Metric::MaxForce.of(meshes),
@@ -434,6 +462,8 @@ impl Totals {
     pub fn get(&self, metric: Metric) -> f64 {
         match metric {
             Metric::Impacts => self.impacts,
+            Metric::DriveImpacts => self.drive_impacts,
+            Metric::BackImpacts => self.back_impacts,
             Metric::Separations => self.separations,
             Metric::MaxImpactVelocity => self.max_impact_velocity,
             Metric::MaxForce => self.max_force,
@@ -480,7 +510,7 @@ mod tests {
             .set(&mut v, 1.0)
             .unwrap_err();
         assert!(
-            e.contains("expected a field of the model at loads.sgnal"),
+            e.contains("expected a field of the model at loads[0].sgnal"),
             "{e}"
         );
     }

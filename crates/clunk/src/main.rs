@@ -82,8 +82,9 @@ struct ThresholdArgs {
     /// The interval searched: the criterion must differ at its ends.
     #[arg(long, num_args = 2, value_names = ["LO", "HI"], allow_hyphen_values = true)]
     range: Vec<f64>,
-    /// What changes: METRIC OP VALUE with METRIC one of impacts, separations,
-    /// max_impact_velocity (m/s), max_force (N), impact_energy (J), e.g. `impacts>=1`.
+    /// What changes: METRIC OP VALUE with METRIC one of impacts, drive_impacts, back_impacts,
+    /// separations, max_impact_velocity (m/s), max_force (N), impact_energy (J), e.g.
+    /// `back_impacts>=1`.
     #[arg(long)]
     criterion: analysis::Criterion,
     /// The mesh looked at (default: all, counts summed and maxima over meshes).

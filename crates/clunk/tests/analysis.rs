@@ -168,8 +168,8 @@ fn two_shards_merged_equal_the_whole_sweep() {
     let mut lines = whole.lines();
     assert_eq!(
         lines.next().unwrap(),
-        "run,runs,loads[0].signal.values[1],dofs[1].inertia,status,impacts,separations,\
-         max_impact_velocity,max_force,impact_energy,first_contact_time,error"
+        "run,runs,loads[0].signal.values[1],dofs[1].inertia,status,impacts,drive_impacts,back_impacts,\
+         separations,max_impact_velocity,max_force,impact_energy,first_contact_time,error"
     );
     let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
     assert_eq!(rows.len(), 14);
@@ -181,7 +181,7 @@ fn two_shards_merged_equal_the_whole_sweep() {
     // 0.3 and 0.45 do not, whatever the output inertia.
     for r in &rows {
         let t1: f64 = r[2].parse().unwrap();
-        let separations: f64 = r[6].parse().unwrap();
+        let separations: f64 = r[8].parse().unwrap();
         assert_eq!(separations > 0.0, t1 < 0.225, "{r:?}");
     }
 
