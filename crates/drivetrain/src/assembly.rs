@@ -397,34 +397,67 @@ impl Residual for Drivetrain {
         &self,
         regime: &[bool],
         u: &[f64],
-        _v: &[f64],
+        v: &[f64],
         cu: f64,
         cv: f64,
         mut s: MatMut<'_, f64>,
     ) {
+        self.add_tangent_entries_in(regime, u, v, cu, cv, &mut |i, j, x| s[(i, j)] += x);
+    }
+
+    /// Each spring couples its two nodes and each mesh its two gears: a chain's pattern is
+    /// tridiagonal.
+    fn tangent_pattern(&self) -> Option<Vec<(usize, usize)>> {
+        let springs = self.springs.iter().filter_map(|e| e.from.zip(e.to));
+        let meshes = self.meshes.iter().map(|m| (m.driver, m.driven));
+        Some(springs.chain(meshes).collect())
+    }
+
+    fn mass_entries(&self) -> Vec<(usize, usize, f64)> {
+        self.inertia
+            .iter()
+            .enumerate()
+            .map(|(i, &j)| (i, i, j))
+            .collect()
+    }
+
+    fn add_tangent_entries_in(
+        &self,
+        regime: &[bool],
+        u: &[f64],
+        _v: &[f64],
+        cu: f64,
+        cv: f64,
+        add: &mut dyn FnMut(usize, usize, f64),
+    ) {
+        // `k` on the diagonal of both nodes and `-k` between them, along `x = u_from - u_to`.
+        let mut couple = |a: Option<usize>, b: Option<usize>, ra: f64, rb: f64, k: f64| {
+            if let Some(i) = a {
+                add(i, i, k * ra * ra);
+            }
+            if let Some(j) = b {
+                add(j, j, k * rb * rb);
+            }
+            if let (Some(i), Some(j)) = (a, b) {
+                add(i, j, -k * ra * rb);
+                add(j, i, -k * ra * rb);
+            }
+        };
         for e in &self.springs {
             let x = at(u, e.from) - at(u, e.to);
-            let k = cu * e.law.slope(x) + cv * e.damping;
-            if let Some(i) = e.from {
-                s[(i, i)] += k;
-            }
-            if let Some(j) = e.to {
-                s[(j, j)] += k;
-            }
-            if let (Some(i), Some(j)) = (e.from, e.to) {
-                s[(i, j)] -= k;
-                s[(j, i)] -= k;
-            }
+            couple(e.from, e.to, 1.0, 1.0, cu * e.law.slope(x) + cv * e.damping);
         }
         for (idx, m) in self.meshes.iter().enumerate() {
             let contact = self.contact(idx, regime, u);
             // d delta / du = (driver_radius, -driven_radius): the block k r r^T.
             let k = cu * m.stiffness * m.law.slope_in(contact) + cv * m.damping_in(contact);
-            let (i, j, ri, rj) = (m.driver, m.driven, m.driver_radius, m.driven_radius);
-            s[(i, i)] += k * ri * ri;
-            s[(j, j)] += k * rj * rj;
-            s[(i, j)] -= k * ri * rj;
-            s[(j, i)] -= k * ri * rj;
+            couple(
+                Some(m.driver),
+                Some(m.driven),
+                m.driver_radius,
+                m.driven_radius,
+                k,
+            );
         }
     }
 

@@ -184,7 +184,8 @@ fn work(u0: &[f64], u1: &[f64], f0: &[f64], f1: &[f64]) -> f64 {
 impl Observer<&Drivetrain> for EnergyLedger {
     fn initial(&mut self, system: &&Drivetrain, state: &State<'_>) -> ControlFlow<()> {
         let n = state.u.len();
-        self.regime = state.regime.to_vec();
+        self.regime.clear();
+        self.regime.extend_from_slice(state.regime);
         for x in [&mut self.u, &mut self.v, &mut self.start, &mut self.end] {
             x.clear();
             x.resize(n, 0.0);

@@ -31,6 +31,7 @@
 mod assembly;
 mod energy;
 mod error;
+pub mod examples;
 mod model;
 mod monitor;
 mod signal;
@@ -40,8 +41,8 @@ pub use assembly::{Drivetrain, MeshReading};
 pub use energy::{Energy, EnergyBalance, EnergyLedger, RUNAWAY_FACTOR, Runaway};
 pub use error::{Issue, LoadError};
 pub use model::{
-    AdaptiveOptions, Dof, GROUND, Initial, Load, MAX_MODEL_BYTES, Mesh, Model, Output, Scheme,
-    Solver, Spring,
+    AdaptiveOptions, Dof, GROUND, Initial, Load, MAX_MODEL_BYTES, Mesh, Model, NewtonUpdate,
+    Output, Scheme, Solver, Spring,
 };
 pub use monitor::{ContactChange, Episode, MeshMonitor, MeshSummary, StateTimes};
 pub use signal::Signal;

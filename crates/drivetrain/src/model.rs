@@ -162,6 +162,17 @@ impl Scheme {
     }
 }
 
+/// When the Newton iteration refactorizes the effective matrix.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum NewtonUpdate {
+    /// At every iteration (quadratic convergence).
+    #[default]
+    Full,
+    /// At the first iteration of each step (one factorization a step, linear convergence).
+    Modified,
+}
+
 /// Time span and integration options.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -191,6 +202,11 @@ pub struct Solver {
     /// Newton iterations per step (default: 30).
     #[serde(default = "default_max_iter")]
     pub max_iter: usize,
+    /// `full` Newton refactorizes the effective matrix at every iteration; `modified` at the
+    /// first iteration of each step only (default: `full`). Piecewise-linear models reuse
+    /// their factorizations either way.
+    #[serde(default)]
+    pub newton: NewtonUpdate,
     /// Locate every contact transition inside its step and switch the mesh's regime there
     /// (default: true); false switches it at the step ends only.
     #[serde(default = "default_locate")]
@@ -284,6 +300,7 @@ impl Solver {
         Newton {
             tol: self.tol,
             max_iter: self.max_iter,
+            modified: self.newton == NewtonUpdate::Modified,
             ..Newton::default()
         }
     }

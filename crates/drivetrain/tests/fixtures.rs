@@ -192,10 +192,10 @@ fn tip_out_reverses_the_contact() {
 
 #[test]
 fn one_newton_iteration_is_reported_as_non_convergence() {
-    // A step of the linear regime needs two iterations (one to solve, one to confirm), at any
+    // A step of the cubic spring needs two iterations (one to solve, one to confirm), at any
     // step size: halving cannot help, and the deepest attempt, dt / 2^8 from the start, is the
     // failure reported.
-    let mut model = fixture("ip_b1mm");
+    let mut model = fixture("sdof_force1_neg");
     model.solver.max_iter = 1;
     let dt = model.solver.dt;
     match simulate(&model) {
@@ -205,6 +205,10 @@ fn one_newton_iteration_is_reported_as_non_convergence() {
         }
         other => panic!("expected NotConverged, got {:?}", other.map(|_| ())),
     }
+    // The impact pair is linear in each contact state: one iteration solves each step.
+    let mut model = fixture("ip_b1mm");
+    model.solver.max_iter = 1;
+    assert!(simulate(&model).is_ok());
 }
 
 #[test]
@@ -353,74 +357,19 @@ fn events_are_observed_at_their_located_times() {
     assert_eq!(stepper.stats().events, times.0.len() as u64);
 }
 
-/// A system that hides its piecewise linearity, so that the stepper assembles and factorizes
-/// its tangent at every iterate.
-struct Uncached<'a>(&'a Drivetrain);
-
-impl integrator::Residual for Uncached<'_> {
-    fn dim(&self) -> usize {
-        self.0.dim()
-    }
-    fn mass(&self, m: faer::MatMut<'_, f64>) {
-        self.0.mass(m);
-    }
-    fn internal_force(&self, u: &[f64], v: &[f64], p: &mut [f64]) {
-        self.0.internal_force(u, v, p);
-    }
-    fn add_tangent(&self, u: &[f64], v: &[f64], cu: f64, cv: f64, s: faer::MatMut<'_, f64>) {
-        self.0.add_tangent(u, v, cu, cv, s);
-    }
-    fn external_force(&self, t: f64, f: &mut [f64]) {
-        self.0.external_force(t, f);
-    }
-    fn external_force_before(&self, t: f64, f: &mut [f64]) {
-        self.0.external_force_before(t, f);
-    }
-    fn next_breakpoint(&self, t: f64) -> Option<f64> {
-        self.0.next_breakpoint(t)
-    }
-    fn event_count(&self) -> usize {
-        self.0.event_count()
-    }
-    fn events(&self, u: &[f64], v: &[f64], g: &mut [f64]) {
-        self.0.events(u, v, g);
-    }
-    fn internal_force_in(&self, regime: &[bool], u: &[f64], v: &[f64], p: &mut [f64]) {
-        self.0.internal_force_in(regime, u, v, p);
-    }
-    fn add_tangent_in(
-        &self,
-        regime: &[bool],
-        u: &[f64],
-        v: &[f64],
-        cu: f64,
-        cv: f64,
-        s: faer::MatMut<'_, f64>,
-    ) {
-        self.0.add_tangent_in(regime, u, v, cu, cv, s);
-    }
-}
-
 #[test]
 fn the_tangent_cache_changes_nothing_but_the_work() {
     // The impact pair is linear in each contact state: with the cache, each state's effective
     // matrix is factorized once per step size; without it, at every iterate. Results agree to
     // 1e-12 relative (the cache shares a factorization between steps equal to 1e-12).
-    use integrator::{Residual, Stepper};
+    use integrator::Residual;
     let model = fixture("ip_tip");
     let system = Drivetrain::new(&model).unwrap();
     assert!(system.piecewise_linear());
     let grid = TimeGrid::new(0.0, model.solver.t_end, model.solver.dt).unwrap();
     let mut cached = system.stepper(&model).unwrap();
-    let mut plain = Stepper::new(
-        Uncached(&system),
-        model.solver.newmark(),
-        model.solver.newton(),
-        0.0,
-        &[0.0, 0.0],
-        &[0.0, 0.0],
-    )
-    .unwrap();
+    let mut plain = system.stepper(&model).unwrap();
+    plain.set_tangent_cache(false);
     let (mut h1, mut h2) = (History::new(), History::new());
     cached.run(&grid, &mut h1).unwrap();
     plain.run(&grid, &mut h2).unwrap();

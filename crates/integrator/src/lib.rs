@@ -23,6 +23,7 @@
 //! ```
 
 mod error;
+mod linear;
 mod lu;
 mod newmark;
 mod observer;

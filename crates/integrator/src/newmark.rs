@@ -201,6 +201,12 @@ pub struct Newton {
     /// How many times a failed step may be halved before the failure is reported (default: 8,
     /// down to dt / 256).
     pub max_halvings: u32,
+    /// Modified Newton: the effective matrix is factorized at a step's first iteration and
+    /// reused for the others (one factorization a step, linear convergence); otherwise
+    /// (default) full Newton refactorizes at every iteration (quadratic convergence). Systems
+    /// whose tangent depends on the regime alone ([`crate::Residual::piecewise_linear`])
+    /// reuse their factorizations across steps either way.
+    pub modified: bool,
 }
 
 impl Newton {
@@ -226,6 +232,7 @@ impl Default for Newton {
             tol: 1e-10,
             max_iter: 30,
             max_halvings: 8,
+            modified: false,
         }
     }
 }

@@ -82,6 +82,65 @@ pub trait Residual {
         let _ = regime;
         self.add_tangent(u, v, cu, cv, s);
     }
+
+    /// For large systems: the entries `(i, j)` where `K_t` or `C_t` may be nonzero in any
+    /// regime (either triangle, or both). A system that returns a pattern and has at least 64
+    /// DOFs is solved by the sparse path: a fill-reducing ordering and symbolic Cholesky
+    /// factorization once, numeric `L D L^T` refactorizations into storage allocated at
+    /// construction, with [`Residual::mass_entries`] and [`Residual::add_tangent_entries_in`]
+    /// in place of the dense methods. The effective matrices must then be symmetric.
+    /// Defaults to none: the dense path.
+    fn tangent_pattern(&self) -> Option<Vec<(usize, usize)>> {
+        None
+    }
+
+    /// The nonzero entries `(i, j, M_ij)` of the mass matrix, both triangles. Called once, at
+    /// construction. Defaults to the nonzeros of [`Residual::mass`], which needs a dense
+    /// `n x n` matrix: systems with a pattern should provide their own.
+    fn mass_entries(&self) -> Vec<(usize, usize, f64)> {
+        let n = self.dim();
+        let mut m = Mat::zeros(n, n);
+        self.mass(m.as_mut());
+        let mut entries = Vec::new();
+        for j in 0..n {
+            for i in 0..n {
+                if m[(i, j)] != 0.0 {
+                    entries.push((i, j, m[(i, j)]));
+                }
+            }
+        }
+        entries
+    }
+
+    /// Adds `cu K_t + cv C_t` entry by entry, `add(i, j, value)` for every entry of both
+    /// triangles (repeats add up), on given branches (an empty `regime`: the state's own, as
+    /// [`Residual::add_tangent`]). The sparse path calls it when it factorizes. Defaults to
+    /// going through a dense `n x n` matrix, which allocates: systems with a pattern should
+    /// provide their own.
+    fn add_tangent_entries_in(
+        &self,
+        regime: &[bool],
+        u: &[f64],
+        v: &[f64],
+        cu: f64,
+        cv: f64,
+        add: &mut dyn FnMut(usize, usize, f64),
+    ) {
+        let n = self.dim();
+        let mut s = Mat::zeros(n, n);
+        if regime.is_empty() {
+            self.add_tangent(u, v, cu, cv, s.as_mut());
+        } else {
+            self.add_tangent_in(regime, u, v, cu, cv, s.as_mut());
+        }
+        for j in 0..n {
+            for i in 0..n {
+                if s[(i, j)] != 0.0 {
+                    add(i, j, s[(i, j)]);
+                }
+            }
+        }
+    }
 }
 
 impl<T: Residual + ?Sized> Residual for &T {
@@ -128,6 +187,23 @@ impl<T: Residual + ?Sized> Residual for &T {
     }
     fn piecewise_linear(&self) -> bool {
         (**self).piecewise_linear()
+    }
+    fn tangent_pattern(&self) -> Option<Vec<(usize, usize)>> {
+        (**self).tangent_pattern()
+    }
+    fn mass_entries(&self) -> Vec<(usize, usize, f64)> {
+        (**self).mass_entries()
+    }
+    fn add_tangent_entries_in(
+        &self,
+        regime: &[bool],
+        u: &[f64],
+        v: &[f64],
+        cu: f64,
+        cv: f64,
+        add: &mut dyn FnMut(usize, usize, f64),
+    ) {
+        (**self).add_tangent_entries_in(regime, u, v, cu, cv, add);
     }
 }
 

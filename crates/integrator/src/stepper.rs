@@ -2,7 +2,7 @@
 
 use faer::Mat;
 
-use crate::lu::DenseLu;
+use crate::linear::{Factor, Matrices, SPARSE_FROM};
 use crate::tangent_cache::TangentCache;
 use crate::{Error, Event, Newmark, Newton, Observer, Residual, RunEnd, Stats, Substep};
 
@@ -147,6 +147,13 @@ const CACHE_ENTRIES: usize = 8;
 /// the state's signs decide (a grazing contact that would otherwise chatter).
 const MAX_SWITCHES_AT_ONCE: u32 = 4;
 
+/// A linear step is accepted after its first Newton iteration when no diagonal entry of the
+/// effective matrix outweighs the inertia's by more than this: the solve's round-off grows with
+/// that ratio (about `beta Omega^2` for a mode with `Omega = omega dt`), and beyond it a second
+/// iteration refines the solution (iterative refinement; Golub & Van Loan, Matrix
+/// Computations, 4th ed., sec. 3.5.3).
+const ONE_ITERATION_RATIO: f64 = 16.0;
+
 /// Integrates a [`Residual`] system by the nonlinear Newmark method with Newton-Raphson
 /// iterations, owning every buffer it uses: after [`Stepper::new`] no step allocates.
 ///
@@ -181,13 +188,21 @@ pub struct Stepper<R> {
     scheme: Newmark,
     newton: Newton,
     events: Events,
-    mass: Mat<f64>,
+    /// `M` and the room to assemble effective matrices: dense, or sparse for large systems
+    /// that declare their pattern.
+    matrices: Matrices,
+    /// The diagonal of `M` when it is diagonal (lumped inertias), for a cheaper `M a`.
+    mass_diagonal: Option<Vec<f64>>,
     /// Factors of `M`, for accelerations consistent with the forces.
-    mass_lu: DenseLu,
-    /// Factors of the effective matrix.
-    lu: DenseLu,
+    mass_factor: Factor,
+    /// Factors of the effective matrix, when the cache does not hold them, and how much its
+    /// diagonal outweighs the inertia's.
+    lu: Factor,
+    lu_note: f64,
     /// Factorizations per regime, for piecewise-linear systems on a frozen regime.
     cache: Option<TangentCache>,
+    /// Whether the system is linear within each regime ([`Residual::piecewise_linear`]).
+    piecewise_linear: bool,
     /// The committed state.
     now: Committed,
     trial: Trial,
@@ -267,17 +282,6 @@ fn first_non_finite(xs: &[&[f64]]) -> Option<usize> {
         .find_map(|x| x.iter().position(|xi| !xi.is_finite()))
 }
 
-fn mat_vec(m: &Mat<f64>, x: &[f64], y: &mut [f64]) {
-    y.fill(0.0);
-    for (j, &xj) in x.iter().enumerate() {
-        if xj != 0.0 {
-            for (i, yi) in y.iter_mut().enumerate() {
-                *yi += m[(i, j)] * xj;
-            }
-        }
-    }
-}
-
 /// The internal force on the regime (locating) or on the state's own signs.
 fn internal<R: Residual>(
     system: &R,
@@ -328,14 +332,44 @@ impl<R: Residual> Stepper<R> {
         if let Some(dof) = first_non_finite(&[u0, v0]).or((!t0.is_finite()).then_some(0)) {
             return Err(Error::InitialState { t: t0, dof });
         }
-        let mut mass = Mat::zeros(n, n);
-        system.mass(mass.as_mut());
-        let mut mass_lu = DenseLu::new(n);
-        mass_lu.matrix_mut().copy_from(&mass);
-        mass_lu.factor().map_err(|z| Error::SingularMass {
-            pivot: z.index,
-            value: z.value,
-        })?;
+        let pattern = if n >= SPARSE_FROM {
+            system.tangent_pattern()
+        } else {
+            None
+        };
+        let (mut matrices, mass_diagonal) = match pattern {
+            Some(pattern) => {
+                let entries = system.mass_entries();
+                let diagonal = entries.iter().all(|&(i, j, _)| i == j).then(|| {
+                    let mut d = vec![0.0; n];
+                    for &(i, _, x) in &entries {
+                        d[i] += x;
+                    }
+                    d
+                });
+                let matrices =
+                    Matrices::sparse(n, &entries, &pattern).ok_or(Error::SingularMass {
+                        pivot: 0,
+                        value: f64::NAN,
+                    })?;
+                (matrices, diagonal)
+            }
+            None => {
+                let mut mass = Mat::zeros(n, n);
+                system.mass(mass.as_mut());
+                let diagonal = (0..n)
+                    .all(|j| (0..n).all(|i| i == j || mass[(i, j)] == 0.0))
+                    .then(|| (0..n).map(|i| mass[(i, i)]).collect());
+                (Matrices::dense(mass), diagonal)
+            }
+        };
+        let mut mass_factor = matrices.new_factor();
+        matrices
+            .factor(&mut mass_factor, 1.0, |_| {}, |_| {})
+            .map_err(|z| Error::SingularMass {
+                pivot: z.index,
+                value: z.value,
+            })?;
         let ne = system.event_count();
         let system_is_cacheable = system.piecewise_linear();
         let mut g_start = vec![0.0; ne];
@@ -347,10 +381,14 @@ impl<R: Residual> Stepper<R> {
             scheme,
             newton,
             events: Events::default(),
-            mass,
-            mass_lu,
-            lu: DenseLu::new(n),
-            cache: system_is_cacheable.then(|| TangentCache::new(n, ne, CACHE_ENTRIES)),
+            lu: matrices.new_factor(),
+            lu_note: f64::INFINITY,
+            cache: system_is_cacheable
+                .then(|| TangentCache::new(ne, CACHE_ENTRIES, || matrices.new_factor())),
+            matrices,
+            mass_diagonal,
+            mass_factor,
+            piecewise_linear: system_is_cacheable,
             backup: Committed {
                 t: t0,
                 step: 0,
@@ -382,6 +420,21 @@ impl<R: Residual> Stepper<R> {
             .restart_acceleration()
             .map_err(|dof| Error::InitialState { t: t0, dof })?;
         Ok(stepper)
+    }
+
+    /// Keeps (`true`, the default for piecewise-linear systems) or drops the factorized
+    /// effective matrix of each regime between steps. Without it every iteration factorizes
+    /// anew; for comparisons and measurements.
+    pub fn set_tangent_cache(&mut self, on: bool) {
+        let ne = self.now.regime.len();
+        let matrices = &self.matrices;
+        self.cache = (on && self.piecewise_linear)
+            .then(|| TangentCache::new(ne, CACHE_ENTRIES, || matrices.new_factor()));
+    }
+
+    /// Whether the linear algebra takes the sparse path ([`Residual::tangent_pattern`]).
+    pub fn is_sparse(&self) -> bool {
+        matches!(self.matrices, Matrices::Sparse(_))
     }
 
     /// Sets how events are treated.
@@ -422,7 +475,7 @@ impl<R: Residual> Stepper<R> {
         for ((ai, fi), pi) in self.now.a.iter_mut().zip(&self.trial.f).zip(&self.trial.p) {
             *ai = fi - pi;
         }
-        self.mass_lu.solve_in_place(&mut self.now.a);
+        self.matrices.solve(&mut self.mass_factor, &mut self.now.a);
         first_non_finite(&[&self.now.a]).map_or(Ok(()), Err)?;
         self.update_history();
         Ok(())
@@ -447,7 +500,7 @@ impl<R: Residual> Stepper<R> {
             return;
         }
         let tr = &mut self.trial;
-        mat_vec(&self.mass, &self.now.a, &mut tr.ma);
+        self.matrices.mass_product(&self.now.a, &mut tr.ma);
         for i in 0..self.history.len() {
             self.history[i] = alpha_m * tr.ma[i] + alpha_f * (tr.p[i] - tr.f[i]);
         }
@@ -912,6 +965,12 @@ impl<R: Residual> Stepper<R> {
     /// Solves the step to `t1` into the trial vectors, leaving the committed state untouched;
     /// `at_break`: `t1` is a load breakpoint, balanced with the force just before it; `reuse`:
     /// the step may take and leave a factorization in the tangent cache.
+    ///
+    /// On a frozen regime of a piecewise-linear system the residual is linear in the
+    /// acceleration and the tangent exact, so the first Newton increment solves the step to
+    /// round-off: the step is accepted after it, without a confirming iteration, unless the
+    /// effective matrix is stiff enough against the inertia (`ONE_ITERATION_RATIO`) for the
+    /// round-off to matter.
     fn try_step(&mut self, t1: f64, at_break: bool, reuse: bool) -> Result<usize, Error> {
         let Newmark {
             gamma,
@@ -925,6 +984,8 @@ impl<R: Residual> Stepper<R> {
         // Displacement and velocity change per unit acceleration change (eq. 7 times beta dt^2).
         let cu = beta * dt * dt;
         let cv = gamma * dt;
+        let frozen = self.events.locate || self.now.regime.is_empty();
+        let linear = frozen && self.piecewise_linear;
         let tr = &mut self.trial;
         // Predictor, eq. 3.
         for i in 0..self.now.u.len() {
@@ -937,6 +998,7 @@ impl<R: Residual> Stepper<R> {
         } else {
             self.system.external_force(t1, &mut tr.f);
         }
+        let (wm, wf) = (1.0 - alpha_m, 1.0 - alpha_f);
         let mut rel_residual = f64::INFINITY;
         let mut rel_increment = f64::INFINITY;
         let mut residual = f64::INFINITY;
@@ -951,9 +1013,20 @@ impl<R: Residual> Stepper<R> {
                 &mut tr.p,
             );
             self.stats.residual_evals += 1;
-            mat_vec(&self.mass, &tr.a, &mut tr.ma);
+            // The predictor's acceleration is zero, so is its inertia force.
+            if iter == 1 {
+                tr.ma.fill(0.0);
+            } else {
+                match &self.mass_diagonal {
+                    Some(d) => {
+                        for i in 0..tr.ma.len() {
+                            tr.ma[i] = d[i] * tr.a[i];
+                        }
+                    }
+                    None => self.matrices.mass_product(&tr.a, &mut tr.ma),
+                }
+            }
             // With the alpha weights: (1 - alpha_m) M a + (1 - alpha_f) (P - F) + history.
-            let (wm, wf) = (1.0 - alpha_m, 1.0 - alpha_f);
             for i in 0..tr.x.len() {
                 tr.x[i] = -(wm * tr.ma[i] + wf * (tr.p[i] - tr.f[i]) + self.history[i]);
             }
@@ -965,53 +1038,73 @@ impl<R: Residual> Stepper<R> {
                     dof,
                 });
             }
-            residual = norm_inf(&tr.x);
-            let force_scale = norm_inf(&tr.f).max(norm_inf(&tr.p)).max(norm_inf(&tr.ma));
-            rel_residual = residual / force_scale;
-            let residual_ok = residual <= tol * force_scale;
             // Effective matrix, eq. 6 (times beta dt^2, with the alpha weights), and increment,
             // eq. 5. On a frozen regime a piecewise-linear system's matrix depends on the regime
-            // and the step alone: factorized once, then reused.
+            // and the step alone: factorized once, then reused. Modified Newton keeps the
+            // first iteration's matrix for the rest of the step.
             let coeffs = [wm, wf * cu, wf * cv];
-            let frozen = self.events.locate || self.now.regime.is_empty();
             let cache = self.cache.as_mut().filter(|_| frozen && reuse);
-            let (lu, fresh, slot) = match cache {
+            let (factor, note, fresh, slot) = match cache {
                 Some(cache) => match cache.find(&self.now.regime, &coeffs) {
                     Some(i) => {
                         self.stats.cache_hits += 1;
-                        (cache.lu(i), false, Some((i, coeffs)))
+                        let (f, note) = cache.entry(i);
+                        (f, note, false, Some((i, coeffs)))
                     }
                     None => {
                         let i = cache.slot(&self.now.regime);
-                        (cache.lu(i), true, Some((i, coeffs)))
+                        let (f, note) = cache.entry(i);
+                        (f, note, true, Some((i, coeffs)))
                     }
                 },
-                None => (&mut self.lu, true, None),
+                None => (
+                    &mut self.lu,
+                    &mut self.lu_note,
+                    iter == 1 || !self.newton.modified,
+                    None,
+                ),
             };
             if fresh {
-                let mut s = lu.matrix_mut();
-                for j in 0..s.ncols() {
-                    for i in 0..s.nrows() {
-                        s[(i, j)] = wm * self.mass[(i, j)];
-                    }
-                }
-                if self.events.locate {
-                    self.system
-                        .add_tangent_in(&self.now.regime, &tr.u, &tr.v, wf * cu, wf * cv, s);
+                let system = &self.system;
+                let (u, v) = (&tr.u, &tr.v);
+                let regime: &[bool] = if self.events.locate {
+                    &self.now.regime
                 } else {
-                    self.system.add_tangent(&tr.u, &tr.v, wf * cu, wf * cv, s);
-                }
+                    &[]
+                };
+                *note = self
+                    .matrices
+                    .factor(
+                        factor,
+                        wm,
+                        |add| system.add_tangent_entries_in(regime, u, v, wf * cu, wf * cv, add),
+                        |s| {
+                            if regime.is_empty() {
+                                system.add_tangent(u, v, wf * cu, wf * cv, s);
+                            } else {
+                                system.add_tangent_in(regime, u, v, wf * cu, wf * cv, s);
+                            }
+                        },
+                    )
+                    .map_err(|z| Error::SingularTangent {
+                        t: t1,
+                        step,
+                        iter,
+                        pivot: z.index,
+                        value: z.value,
+                    })?;
                 self.stats.tangent_evals += 1;
                 self.stats.factorizations += 1;
-                lu.factor().map_err(|z| Error::SingularTangent {
-                    t: t1,
-                    step,
-                    iter,
-                    pivot: z.index,
-                    value: z.value,
-                })?;
             }
-            lu.solve_in_place(&mut tr.x);
+            let exact = linear && *note <= ONE_ITERATION_RATIO;
+            let mut residual_ok = true;
+            if !exact {
+                residual = norm_inf(&tr.x);
+                let force_scale = norm_inf(&tr.f).max(norm_inf(&tr.p)).max(norm_inf(&tr.ma));
+                rel_residual = residual / force_scale;
+                residual_ok = residual <= tol * force_scale;
+            }
+            self.matrices.solve(factor, &mut tr.x);
             if fresh && let (Some((i, coeffs)), Some(cache)) = (slot, self.cache.as_mut()) {
                 cache.commit(i, coeffs);
             }
@@ -1029,6 +1122,11 @@ impl<R: Residual> Stepper<R> {
                     iter,
                     dof,
                 });
+            }
+            if exact {
+                self.stats.iterations += iter as u64;
+                self.stats.max_iterations = self.stats.max_iterations.max(iter);
+                return Ok(iter);
             }
             let increment = cu * norm_inf(&tr.x);
             let disp_scale = tr.u.iter().zip(&self.now.u).fold(0.0f64, |m, (un1, un)| {

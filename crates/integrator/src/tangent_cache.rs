@@ -1,7 +1,7 @@
 //! Factorized effective matrices kept per regime, for systems whose tangents depend on the
 //! regime alone (piecewise-linear: linear springs, backlash meshes).
 
-use crate::lu::DenseLu;
+use crate::linear::Factor;
 
 /// Coefficients of an effective matrix `c0 M + c1 K_t + c2 C_t` that differ by less than this,
 /// relatively, share a factorization: grid steps differ in their last bits, and Newton with a
@@ -9,17 +9,20 @@ use crate::lu::DenseLu;
 const SAME: f64 = 1e-12;
 
 /// A bounded set of factorizations keyed by (regime, coefficients), all storage allocated at
-/// construction; once full, the oldest entry is replaced.
+/// construction; once full, the oldest entry is replaced. The entry found last is tried first.
 pub(crate) struct TangentCache {
     entries: Vec<Entry>,
     filled: usize,
     next: usize,
+    last: usize,
 }
 
 struct Entry {
     regime: Vec<bool>,
     coeffs: [f64; 3],
-    lu: DenseLu,
+    factor: Factor,
+    /// What the stepper noted of the matrix (its stiffness against the inertia).
+    note: f64,
 }
 
 fn same(a: &[f64; 3], b: &[f64; 3]) -> bool {
@@ -29,26 +32,32 @@ fn same(a: &[f64; 3], b: &[f64; 3]) -> bool {
 }
 
 impl TangentCache {
-    /// Room for `capacity` factorizations of `n x n` matrices over `events` event functions.
-    pub(crate) fn new(n: usize, events: usize, capacity: usize) -> Self {
+    /// Room for `capacity` factorizations, each made by `factor`, over `events` event functions.
+    pub(crate) fn new(events: usize, capacity: usize, factor: impl Fn() -> Factor) -> Self {
         Self {
             entries: (0..capacity.max(1))
                 .map(|_| Entry {
                     regime: vec![false; events],
                     coeffs: [f64::NAN; 3],
-                    lu: DenseLu::new(n),
+                    factor: factor(),
+                    note: f64::INFINITY,
                 })
                 .collect(),
             filled: 0,
             next: 0,
+            last: 0,
         }
     }
 
     /// The entry factorized for this regime and these coefficients, if any.
-    pub(crate) fn find(&self, regime: &[bool], coeffs: &[f64; 3]) -> Option<usize> {
-        self.entries[..self.filled]
-            .iter()
-            .position(|e| e.regime == regime && same(&e.coeffs, coeffs))
+    pub(crate) fn find(&mut self, regime: &[bool], coeffs: &[f64; 3]) -> Option<usize> {
+        let hit = |e: &Entry| same(&e.coeffs, coeffs) && e.regime == regime;
+        if self.last < self.filled && hit(&self.entries[self.last]) {
+            return Some(self.last);
+        }
+        let i = self.entries[..self.filled].iter().position(hit)?;
+        self.last = i;
+        Some(i)
     }
 
     /// An entry to fill for this regime and these coefficients: a free one, or the oldest.
@@ -72,21 +81,24 @@ impl TangentCache {
     /// Marks entry `i` as holding the factorization for `coeffs`.
     pub(crate) fn commit(&mut self, i: usize, coeffs: [f64; 3]) {
         self.entries[i].coeffs = coeffs;
+        self.last = i;
     }
 
-    /// The factorization of entry `i`.
-    pub(crate) fn lu(&mut self, i: usize) -> &mut DenseLu {
-        &mut self.entries[i].lu
+    /// The factorization of entry `i` and its note.
+    pub(crate) fn entry(&mut self, i: usize) -> (&mut Factor, &mut f64) {
+        let e = &mut self.entries[i];
+        (&mut e.factor, &mut e.note)
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::lu::DenseLu;
 
     #[test]
     fn finds_what_was_committed_and_replaces_the_oldest() {
-        let mut cache = TangentCache::new(1, 2, 2);
+        let mut cache = TangentCache::new(2, 2, || Factor::Dense(DenseLu::new(1)));
         let c = [1.0, 2.0, 3.0];
         assert_eq!(cache.find(&[true, false], &c), None);
         let i = cache.slot(&[true, false]);

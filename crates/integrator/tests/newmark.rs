@@ -104,12 +104,11 @@ fn average_acceleration_conserves_the_energy_of_an_undamped_system() {
 }
 
 #[test]
-fn a_linear_step_takes_two_iterations_and_the_counters_say_so() {
-    // The first Newton iteration solves a linear system exactly; the second confirms it (the
-    // residual test needs the residual after an increment). One residual per iteration plus the
-    // start-up one. The system is linear, so its effective matrix is assembled and factorized
-    // once (with M's factorization at start-up) and reused by every other iteration: the grid
-    // steps differ only in their last bits.
+fn a_linear_step_takes_one_iteration_and_the_counters_say_so() {
+    // The first Newton iteration solves a linear system exactly, so a piecewise-linear system
+    // takes one iteration a step, with one residual each plus the start-up one. Its effective
+    // matrix is assembled and factorized once (with M's factorization at start-up) and reused
+    // by every other step: the grid steps differ only in their last bits.
     let grid = TimeGrid::new(0.0, 1.0, 0.01).unwrap();
     let mut s = Stepper::new(
         sdof(1.0, 1.0, 20.0),
@@ -123,13 +122,17 @@ fn a_linear_step_takes_two_iterations_and_the_counters_say_so() {
     s.run(&grid, ()).unwrap();
     let st = s.stats();
     assert_eq!(st.steps, 100);
-    assert_eq!(st.iterations, 200);
-    assert_eq!(st.max_iterations, 2);
-    assert_eq!(st.residual_evals, 201);
+    assert_eq!(st.iterations, 100);
+    assert_eq!(st.max_iterations, 1);
+    assert_eq!(st.residual_evals, 101);
     assert_eq!(st.tangent_evals, 1);
     assert_eq!(st.factorizations, 2);
-    assert_eq!(st.cache_hits, 199);
+    assert_eq!(st.cache_hits, 99);
     assert_eq!(s.state().t, 1.0);
+    // The step is solved to round-off: the residual of eq. 4 at the end vanishes.
+    let (st, m, c, k) = (s.state(), 1.0, 1.0, 20.0);
+    let psi = m * st.a[0] + c * st.v[0] + k * st.u[0];
+    assert!(psi.abs() < 1e-13 * (k * st.u[0]).abs().max(1e-300), "{psi}");
 }
 
 /// Duffing oscillator `u'' + u + eps u^3 = 0`, for Newton's behaviour on a smooth nonlinearity.
@@ -455,4 +458,34 @@ fn generalized_alpha_damps_an_unresolved_mode_and_keeps_second_order() {
         let p = (w[0] / w[1]).log2();
         assert!((p - 2.0).abs() < 0.1, "errors {e:?}, order {p}");
     }
+}
+
+#[test]
+fn modified_newton_reaches_the_same_state_with_one_factorization_a_step() {
+    let tol = 1e-12;
+    let mut full = duffing(Newton {
+        tol,
+        ..Newton::default()
+    });
+    let mut modified = duffing(Newton {
+        tol,
+        modified: true,
+        ..Newton::default()
+    });
+    for _ in 0..200 {
+        full.step(0.05).unwrap();
+        modified.step(0.05).unwrap();
+    }
+    let (f, m) = (full.state(), modified.state());
+    // Both converge to the same root of eq. 4 at every step, to the tolerance.
+    assert!((f.u[0] - m.u[0]).abs() < 1e-9, "{} {}", f.u[0], m.u[0]);
+    let (sf, sm) = (full.stats(), modified.stats());
+    assert_eq!(
+        sm.factorizations,
+        1 + 200,
+        "one at the start (the mass) and one a step"
+    );
+    assert!(sf.factorizations > sm.factorizations);
+    // Linear convergence costs iterations.
+    assert!(sm.iterations > sf.iterations);
 }

@@ -80,6 +80,7 @@ proptest! {
         let mut s = stepper(&sys, Newmark::AVERAGE_ACCELERATION);
         let energy = |u: &[f64], v: &[f64]| 0.5 * quad(&sys.m, v) + 0.5 * quad(&sys.k, u);
         let e0 = energy(&sys.u0, &sys.v0);
+        prop_assume!(e0 > 1e-12, "a state at rest has no energy to conserve");
         for _ in 0..10_000 {
             s.step(dt).unwrap();
         }
@@ -109,6 +110,7 @@ proptest! {
         };
         let st = s.state();
         let q0 = q(st.u, st.v, st.a);
+        prop_assume!(q0 > 1e-12, "a state at rest has no energy to bound");
         let bound = q0 / (1.0 - omega_dt * omega_dt / 12.0);
         for _ in 0..10_000 {
             s.step(dt).unwrap();

@@ -1,0 +1,171 @@
+//! Models built in code, for benchmarks and scaling studies.
+
+use crate::{Dof, GROUND, Initial, Load, Mesh, Model, Output, Signal, Solver, Spring};
+
+/// A chain of `n` inertias (0.01 kg m^2 each) joined end to end by shafts (1e3 N m/rad,
+/// 0.05 N m s/rad), every tenth link a gear mesh instead (0.02 m base radii, 1e7 N/m,
+/// 10 N s/m, 0.1 mm of backlash), the last inertia held to ground by a shaft, driven at the
+/// first by a harmonic torque of 1 N m at 200 rad/s, from rest; steps of `dt` to `t_end` (s),
+/// no time history. Its highest natural frequency is about 1.3e3 rad/s.
+///
+/// # Panics
+/// If `n < 2`.
+#[must_use]
+pub fn chain(n: usize, dt: f64, t_end: f64) -> Model {
+    assert!(n >= 2, "a chain needs two inertias");
+    let name = |i: usize| format!("d{i}");
+    let mut springs = Vec::new();
+    let mut meshes = Vec::new();
+    for i in 1..n {
+        if i % 10 == 0 {
+            meshes.push(Mesh {
+                name: format!("m{i}"),
+                driver: name(i - 1),
+                driven: name(i),
+                driver_radius: 0.02,
+                driven_radius: 0.02,
+                stiffness: 1e7,
+                damping: 10.0,
+                backlash: 1e-4,
+                alpha: 0.0,
+            });
+        } else {
+            springs.push(Spring {
+                name: format!("s{i}"),
+                from: name(i - 1),
+                to: name(i),
+                stiffness: 1e3,
+                damping: 0.05,
+                cubic: 0.0,
+            });
+        }
+    }
+    springs.push(Spring {
+        name: "mount".into(),
+        from: name(n - 1),
+        to: GROUND.into(),
+        stiffness: 1e3,
+        damping: 0.05,
+        cubic: 0.0,
+    });
+    let json = serde_json::json!({
+        "t_end": t_end,
+        "dt": dt,
+        "max_steps": 1e12,
+    });
+    let solver: Solver = serde_json::from_value(json).expect("a valid solver section");
+    Model {
+        name: format!("chain_{n}"),
+        description: "a chain of inertias with a backlash mesh every tenth link".into(),
+        dofs: (0..n)
+            .map(|i| Dof {
+                name: name(i),
+                inertia: 0.01,
+            })
+            .collect(),
+        springs,
+        meshes,
+        loads: vec![Load {
+            dof: name(0),
+            signal: Signal::Harmonic {
+                amplitude: 1.0,
+                omega: 200.0,
+                phase: 0.0,
+                offset: 0.0,
+            },
+        }],
+        initial: Vec::<Initial>::new(),
+        solver,
+        output: Output {
+            every: 0,
+            ..Output::default()
+        },
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::Drivetrain;
+    use integrator::TimeGrid;
+
+    #[test]
+    fn the_chain_is_valid_and_takes_the_sparse_path_at_the_same_result() {
+        // 70 DOFs take the sparse path; the same model with its pattern hidden takes the dense
+        // one. Both integrate the same equations: the results agree to round-off, with the
+        // same contact events.
+        let model = chain(70, 1e-4, 0.05);
+        model.validate().unwrap();
+        let system = Drivetrain::new(&model).unwrap();
+        let grid = TimeGrid::new(0.0, 0.05, 1e-4).unwrap();
+        let mut sparse = system.stepper(&model).unwrap();
+        assert!(sparse.is_sparse());
+        sparse.run(&grid, ()).unwrap();
+        let dense_system = Dense(&system);
+        let (u0, v0) = model.initial_state();
+        let mut dense = integrator::Stepper::new(
+            &dense_system,
+            model.solver.newmark(),
+            model.solver.newton(),
+            0.0,
+            &u0,
+            &v0,
+        )
+        .unwrap();
+        assert!(!dense.is_sparse());
+        dense.set_events(model.solver.events()).unwrap();
+        dense.run(&grid, ()).unwrap();
+        let (a, b) = (sparse.state(), dense.state());
+        let scale = a.u.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+        assert!(scale > 0.0);
+        for (x, y) in a.u.iter().zip(b.u) {
+            assert!((x - y).abs() <= 1e-10 * scale, "{x} {y}");
+        }
+        assert!(sparse.stats().events > 0);
+        assert_eq!(sparse.stats().events, dense.stats().events);
+    }
+
+    /// The drivetrain without its pattern: the dense path.
+    struct Dense<'a>(&'a Drivetrain);
+
+    impl integrator::Residual for Dense<'_> {
+        fn dim(&self) -> usize {
+            self.0.dim()
+        }
+        fn mass(&self, m: faer::MatMut<'_, f64>) {
+            self.0.mass(m);
+        }
+        fn internal_force(&self, u: &[f64], v: &[f64], p: &mut [f64]) {
+            self.0.internal_force(u, v, p);
+        }
+        fn add_tangent(&self, u: &[f64], v: &[f64], cu: f64, cv: f64, s: faer::MatMut<'_, f64>) {
+            self.0.add_tangent(u, v, cu, cv, s);
+        }
+        fn external_force(&self, t: f64, f: &mut [f64]) {
+            self.0.external_force(t, f);
+        }
+        fn event_count(&self) -> usize {
+            self.0.event_count()
+        }
+        fn events(&self, u: &[f64], v: &[f64], g: &mut [f64]) {
+            self.0.events(u, v, g);
+        }
+        fn internal_force_in(&self, regime: &[bool], u: &[f64], v: &[f64], p: &mut [f64]) {
+            self.0.internal_force_in(regime, u, v, p);
+        }
+        fn add_tangent_in(
+            &self,
+            regime: &[bool],
+            u: &[f64],
+            v: &[f64],
+            cu: f64,
+            cv: f64,
+            s: faer::MatMut<'_, f64>,
+        ) {
+            self.0.add_tangent_in(regime, u, v, cu, cv, s);
+        }
+        fn piecewise_linear(&self) -> bool {
+            self.0.piecewise_linear()
+        }
+    }
+}
