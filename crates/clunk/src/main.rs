@@ -3,7 +3,6 @@
 //! Exit codes: 0 success, 1 the simulation (or writing its output) failed, 2 bad input or usage.
 
 mod analysis;
-mod csv;
 mod plot;
 mod progress;
 mod report;

@@ -6,12 +6,12 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use drivetrain::{
-    Drivetrain, EnergyBalance, EnergyLedger, LoadError, MeshMonitor, MeshSummary, Model, Scheme,
+    CsvWriter, Drivetrain, EnergyBalance, EnergyLedger, EnergyWriter, LoadError, MeshMonitor,
+    MeshSummary, Model, Scheme,
 };
 use integrator::{RunEnd, TimeGrid};
 use serde::Serialize;
 
-use crate::csv::{CsvWriter, EnergyWriter};
 use crate::progress::Progress;
 use crate::{Failure, SchemeArg, SimulateArgs};
 

@@ -58,7 +58,8 @@ pub struct Runaway {
 pub const RUNAWAY_FACTOR: f64 = 1e3;
 
 /// An observer that keeps the energy account of a run ([`Energy`]) over every step the
-/// integrator commits ([`Observer::substep`]).
+/// integrator commits ([`Observer::substep`]), evaluating the energies and the balance at the
+/// points it observes (grid points and located events).
 ///
 /// The work of the loads and of the dampers over a step from `u_n` to `u_{n+1}` is
 /// `(u_{n+1} - u_n)^T (f_n + f_{n+1}) / 2`, with the forces evaluated as the step saw them: on
@@ -87,11 +88,18 @@ pub struct EnergyLedger {
     /// the contact states the displacements give.
     locate: bool,
     regime: Vec<bool>,
+    /// The state at the end of the last integrator step, and when.
     u: Vec<f64>,
     v: Vec<f64>,
-    /// Scratch: forces at the start and at the end of a step.
-    start: Vec<f64>,
-    end: Vec<f64>,
+    t: f64,
+    /// The loads and the damping forces at the start and at the end of a step.
+    load0: Vec<f64>,
+    load1: Vec<f64>,
+    damp0: Vec<f64>,
+    damp1: Vec<f64>,
+    /// Whether the last step's end forces are the next one's start forces: no load breakpoint
+    /// and no contact event in between.
+    carry: bool,
     e0: f64,
     now: Energy,
     balance: EnergyBalance,
@@ -108,8 +116,12 @@ impl EnergyLedger {
             regime: Vec::new(),
             u: Vec::new(),
             v: Vec::new(),
-            start: Vec::new(),
-            end: Vec::new(),
+            t: 0.0,
+            load0: Vec::new(),
+            load1: Vec::new(),
+            damp0: Vec::new(),
+            damp1: Vec::new(),
+            carry: false,
             e0: 0.0,
             now: Energy::default(),
             balance: EnergyBalance::default(),
@@ -136,6 +148,7 @@ impl EnergyLedger {
         self.balance
     }
 
+    /// The energies at an observed point, the balance and the instability check.
     fn update(&mut self, system: &Drivetrain, t: f64, u: &[f64], v: &[f64]) {
         self.now.t = t;
         self.now.kinetic = system.kinetic_energy(v);
@@ -167,8 +180,6 @@ impl EnergyLedger {
         } else {
             0.0
         };
-        self.u.copy_from_slice(u);
-        self.v.copy_from_slice(v);
     }
 }
 
@@ -186,10 +197,21 @@ impl Observer<&Drivetrain> for EnergyLedger {
         let n = state.u.len();
         self.regime.clear();
         self.regime.extend_from_slice(state.regime);
-        for x in [&mut self.u, &mut self.v, &mut self.start, &mut self.end] {
+        for x in [
+            &mut self.u,
+            &mut self.v,
+            &mut self.load0,
+            &mut self.load1,
+            &mut self.damp0,
+            &mut self.damp1,
+        ] {
             x.clear();
             x.resize(n, 0.0);
         }
+        self.u.copy_from_slice(state.u);
+        self.v.copy_from_slice(state.v);
+        self.t = state.t;
+        self.carry = false;
         self.now = Energy::default();
         self.balance = EnergyBalance::default();
         self.supplied = 0.0;
@@ -201,33 +223,30 @@ impl Observer<&Drivetrain> for EnergyLedger {
 
     fn substep(&mut self, system: &&Drivetrain, step: &Substep<'_>) {
         let end = &step.end;
-        let Self {
-            locate,
-            regime,
-            u,
-            v,
-            start,
-            end: stop,
-            now,
-            ..
-        } = self;
-        // The loads.
-        system.external_force(step.t0, start);
-        if step.at_break {
-            system.external_force_before(end.t, stop);
+        let regime: &[bool] = if self.locate { &self.regime } else { &[] };
+        if self.carry && step.t0 == self.t {
+            std::mem::swap(&mut self.load0, &mut self.load1);
+            std::mem::swap(&mut self.damp0, &mut self.damp1);
         } else {
-            system.external_force(end.t, stop);
+            system.external_force(step.t0, &mut self.load0);
+            system.damping_force_in(regime, &self.u, &self.v, &mut self.damp0);
         }
-        now.external_work += work(u, end.u, start, stop);
-        // The dampers.
-        let regime: &[bool] = if *locate { regime } else { &[] };
-        system.damping_force_in(regime, u, v, start);
-        system.damping_force_in(regime, end.u, end.v, stop);
-        now.dissipated += work(u, end.u, start, stop);
-        self.update(system, end.t, end.u, end.v);
+        if step.at_break {
+            system.external_force_before(end.t, &mut self.load1);
+        } else {
+            system.external_force(end.t, &mut self.load1);
+        }
+        system.damping_force_in(regime, end.u, end.v, &mut self.damp1);
+        self.now.external_work += work(&self.u, end.u, &self.load0, &self.load1);
+        self.now.dissipated += work(&self.u, end.u, &self.damp0, &self.damp1);
+        self.u.copy_from_slice(end.u);
+        self.v.copy_from_slice(end.v);
+        self.t = end.t;
+        self.carry = !step.at_break;
     }
 
-    fn step(&mut self, _system: &&Drivetrain, _step: u64, _state: &State<'_>) -> ControlFlow<()> {
+    fn step(&mut self, system: &&Drivetrain, _step: u64, state: &State<'_>) -> ControlFlow<()> {
+        self.update(system, state.t, state.u, state.v);
         if self.runaway.is_some() {
             ControlFlow::Break(())
         } else {
@@ -237,11 +256,14 @@ impl Observer<&Drivetrain> for EnergyLedger {
 
     fn event(
         &mut self,
-        _system: &&Drivetrain,
+        system: &&Drivetrain,
         _event: &Event,
         state: &State<'_>,
     ) -> ControlFlow<()> {
         self.regime.copy_from_slice(state.regime);
+        // The damping switches with the contact state: the next step starts on new forces.
+        self.carry = false;
+        self.update(system, state.t, state.u, state.v);
         ControlFlow::Continue(())
     }
 }

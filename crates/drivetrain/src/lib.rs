@@ -34,6 +34,7 @@ mod error;
 pub mod examples;
 mod model;
 mod monitor;
+mod output;
 mod signal;
 mod validate;
 
@@ -45,4 +46,5 @@ pub use model::{
     Output, Scheme, Solver, Spring,
 };
 pub use monitor::{ContactChange, Episode, MeshMonitor, MeshSummary, StateTimes};
+pub use output::{CsvWriter, EnergyWriter};
 pub use signal::Signal;

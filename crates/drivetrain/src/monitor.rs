@@ -108,10 +108,13 @@ pub struct MeshMonitor {
     locate: bool,
     summaries: Vec<MeshSummary>,
     last: Vec<Contact>,
-    /// The state at the end of the last integrator step, and its mesh forces.
+    /// The state at the end of the last integrator step, when, and its mesh forces, which the
+    /// next step starts from unless a contact event came in between (`carry`).
     u: Vec<f64>,
     v: Vec<f64>,
     t: f64,
+    force: Vec<f64>,
+    carry: bool,
 }
 
 impl MeshMonitor {
@@ -126,6 +129,8 @@ impl MeshMonitor {
             u: Vec::new(),
             v: Vec::new(),
             t: 0.0,
+            force: Vec::new(),
+            carry: false,
         }
     }
 
@@ -194,6 +199,8 @@ impl MeshMonitor {
                 delta_dot: r.delta_dot,
             });
             self.last[m] = r.contact;
+            // The damping switches with the contact state: the next step starts on new forces.
+            self.carry = false;
         }
     }
 }
@@ -216,9 +223,14 @@ impl Episode {
 
 impl Observer<&Drivetrain> for MeshMonitor {
     fn initial(&mut self, system: &&Drivetrain, state: &State<'_>) -> ControlFlow<()> {
-        self.u = state.u.to_vec();
-        self.v = state.v.to_vec();
+        self.u.clear();
+        self.u.extend_from_slice(state.u);
+        self.v.clear();
+        self.v.extend_from_slice(state.v);
         self.t = state.t;
+        self.carry = false;
+        self.force.clear();
+        self.force.resize(system.mesh_names().len(), 0.0);
         self.summaries.clear();
         self.last.clear();
         for (m, name) in system.mesh_names().iter().enumerate() {
@@ -250,14 +262,24 @@ impl Observer<&Drivetrain> for MeshMonitor {
     fn substep(&mut self, system: &&Drivetrain, step: &Substep<'_>) {
         let end = &step.end;
         let dt = end.t - step.t0;
+        let carry = self.carry && step.t0 == self.t;
         for m in 0..self.summaries.len() {
             let state = self.last[m];
-            let f0 = self.read(system, m, end.regime, &self.u, &self.v).force;
+            self.summaries[m].time_in_state.add(state, dt);
+            if !state.is_engaged() {
+                continue;
+            }
+            let f0 = if carry {
+                self.force[m]
+            } else {
+                self.read(system, m, end.regime, &self.u, &self.v).force
+            };
             let f1 = self.read(system, m, end.regime, end.u, end.v).force;
-            let summary = &mut self.summaries[m];
-            summary.time_in_state.add(state, dt);
-            if state.is_engaged()
-                && let Some(e) = summary.episodes.last_mut().filter(|e| e.end.is_none())
+            self.force[m] = f1;
+            if let Some(e) = self.summaries[m]
+                .episodes
+                .last_mut()
+                .filter(|e| e.end.is_none())
             {
                 e.impulse += 0.5 * (f0 + f1) * dt;
                 e.peak_force = e.peak_force.max(f1.abs());
@@ -267,6 +289,7 @@ impl Observer<&Drivetrain> for MeshMonitor {
         self.u.copy_from_slice(end.u);
         self.v.copy_from_slice(end.v);
         self.t = end.t;
+        self.carry = true;
     }
 
     fn step(&mut self, system: &&Drivetrain, _step: u64, state: &State<'_>) -> ControlFlow<()> {

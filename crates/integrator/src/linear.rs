@@ -87,7 +87,8 @@ pub(crate) struct Sparse {
 /// The system's matrices: the mass matrix and the room to assemble and factorize effective
 /// matrices `c0 M + K_t-and-C_t terms`.
 pub(crate) enum Matrices {
-    Dense { mass: Mat<f64> },
+    /// `M`, column-major.
+    Dense { n: usize, mass: Vec<f64> },
     Sparse(Box<Sparse>),
 }
 
@@ -100,8 +101,12 @@ pub(crate) struct OutsidePattern {
 
 impl Matrices {
     /// Dense storage of the mass matrix `mass`.
-    pub(crate) fn dense(mass: Mat<f64>) -> Self {
-        Self::Dense { mass }
+    pub(crate) fn dense(mass: &Mat<f64>) -> Self {
+        let n = mass.nrows();
+        Self::Dense {
+            n,
+            mass: (0..n * n).map(|k| mass[(k % n, k / n)]).collect(),
+        }
     }
 
     /// Sparse storage: `mass` entries `(i, j, value)` and the tangent `pattern` (entries that
@@ -148,7 +153,7 @@ impl Matrices {
     /// Room for one factorization.
     pub(crate) fn new_factor(&self) -> Factor {
         match self {
-            Self::Dense { mass } => Factor::Dense(DenseLu::new(mass.nrows())),
+            Self::Dense { n, .. } => Factor::Dense(DenseLu::new(*n)),
             Self::Sparse(s) => Factor::Sparse(vec![0.0; s.symbolic.len_val()]),
         }
     }
@@ -157,11 +162,11 @@ impl Matrices {
     pub(crate) fn mass_product(&self, x: &[f64], y: &mut [f64]) {
         y.fill(0.0);
         match self {
-            Self::Dense { mass } => {
-                for (j, &xj) in x.iter().enumerate() {
+            Self::Dense { mass, .. } => {
+                for (&xj, column) in x.iter().zip(mass.chunks_exact(y.len())) {
                     if xj != 0.0 {
-                        for (i, yi) in y.iter_mut().enumerate() {
-                            *yi += mass[(i, j)] * xj;
+                        for (yi, &m) in y.iter_mut().zip(column) {
+                            *yi += m * xj;
                         }
                     }
                 }
@@ -196,17 +201,12 @@ impl Matrices {
         dense_terms: impl FnOnce(MatMut<'_, f64>),
     ) -> Result<f64, ZeroPivot> {
         match (self, factor) {
-            (Self::Dense { mass }, Factor::Dense(lu)) => {
-                let mut s = lu.matrix_mut();
-                for j in 0..s.ncols() {
-                    for i in 0..s.nrows() {
-                        s[(i, j)] = c0 * mass[(i, j)];
-                    }
-                }
+            (Self::Dense { n, mass }, Factor::Dense(lu)) => {
+                let n = *n;
+                lu.set_scaled(c0, mass);
                 dense_terms(lu.matrix_mut());
-                let s = lu.matrix_mut();
-                let ratio = (0..s.nrows())
-                    .map(|i| s[(i, i)].abs() / (c0 * mass[(i, i)]).abs())
+                let ratio = (0..n)
+                    .map(|i| lu.diagonal(i).abs() / (c0 * mass[i + i * n]).abs())
                     .fold(0.0, f64::max);
                 lu.factor()?;
                 Ok(ratio)
@@ -308,7 +308,7 @@ mod tests {
         for &(i, j, x) in &mass {
             dense_mass[(i, j)] = x;
         }
-        let mut dense = Matrices::dense(dense_mass);
+        let mut dense = Matrices::dense(&dense_mass);
         let mut sparse = Matrices::sparse(n, &mass, &links).unwrap();
         let (mut fd, mut fs) = (dense.new_factor(), sparse.new_factor());
         let rd = dense

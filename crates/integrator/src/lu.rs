@@ -22,6 +22,8 @@ pub(crate) struct DenseLu {
     /// permutation.
     perm: Vec<usize>,
     perm_inv: Vec<usize>,
+    /// Small: the reciprocals of `U`'s diagonal, so that the solve multiplies.
+    inv_diag: Vec<f64>,
     mem: MemBuffer,
 }
 
@@ -47,8 +49,21 @@ impl DenseLu {
             a: vec![0.0; n * n],
             perm: vec![0; n],
             perm_inv: vec![0; n],
+            inv_diag: vec![0.0; n],
             mem: MemBuffer::new(req),
         }
+    }
+
+    /// Sets the matrix to `c0 m`, `m` an `n x n` column-major matrix.
+    pub(crate) fn set_scaled(&mut self, c0: f64, m: &[f64]) {
+        for (a, &x) in self.a.iter_mut().zip(m) {
+            *a = c0 * x;
+        }
+    }
+
+    /// Entry `(i, i)` of the matrix (of its factors after [`Self::factor`]).
+    pub(crate) fn diagonal(&self, i: usize) -> f64 {
+        self.a[i + i * self.n]
     }
 
     /// The matrix to fill before [`Self::factor`]; after it, the factors.
@@ -83,6 +98,7 @@ impl DenseLu {
             if value.is_nan() || value.abs() <= floor {
                 return Err(ZeroPivot { index: i, value });
             }
+            self.inv_diag[i] = 1.0 / value;
         }
         Ok(())
     }
@@ -142,7 +158,7 @@ impl DenseLu {
                 }
             }
             for j in (0..n).rev() {
-                rhs[j] /= a[j + j * n];
+                rhs[j] *= self.inv_diag[j];
                 let xj = rhs[j];
                 if xj != 0.0 {
                     for i in 0..j {

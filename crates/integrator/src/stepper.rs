@@ -360,7 +360,7 @@ impl<R: Residual> Stepper<R> {
                 let diagonal = (0..n)
                     .all(|j| (0..n).all(|i| i == j || mass[(i, j)] == 0.0))
                     .then(|| (0..n).map(|i| mass[(i, i)]).collect());
-                (Matrices::dense(mass), diagonal)
+                (Matrices::dense(&mass), diagonal)
             }
         };
         let mut mass_factor = matrices.new_factor();
@@ -1013,9 +1013,14 @@ impl<R: Residual> Stepper<R> {
                 &mut tr.p,
             );
             self.stats.residual_evals += 1;
-            // The predictor's acceleration is zero, so is its inertia force.
+            // With the alpha weights: (1 - alpha_m) M a + (1 - alpha_f) (P - F) + history. The
+            // predictor's acceleration is zero, so is its inertia force. A non-finite residual
+            // carries through the solve into the state, where it is caught.
             if iter == 1 {
                 tr.ma.fill(0.0);
+                for i in 0..tr.x.len() {
+                    tr.x[i] = -(wf * (tr.p[i] - tr.f[i]) + self.history[i]);
+                }
             } else {
                 match &self.mass_diagonal {
                     Some(d) => {
@@ -1025,18 +1030,9 @@ impl<R: Residual> Stepper<R> {
                     }
                     None => self.matrices.mass_product(&tr.a, &mut tr.ma),
                 }
-            }
-            // With the alpha weights: (1 - alpha_m) M a + (1 - alpha_f) (P - F) + history.
-            for i in 0..tr.x.len() {
-                tr.x[i] = -(wm * tr.ma[i] + wf * (tr.p[i] - tr.f[i]) + self.history[i]);
-            }
-            if let Some(dof) = first_non_finite(&[&tr.x]) {
-                return Err(Error::NonFinite {
-                    t: t1,
-                    step,
-                    iter,
-                    dof,
-                });
+                for i in 0..tr.x.len() {
+                    tr.x[i] = -(wm * tr.ma[i] + wf * (tr.p[i] - tr.f[i]) + self.history[i]);
+                }
             }
             // Effective matrix, eq. 6 (times beta dt^2, with the alpha weights), and increment,
             // eq. 5. On a frozen regime a piecewise-linear system's matrix depends on the regime

@@ -1,10 +1,10 @@
 //! CSV files written row by row as the integrator reaches each point: the time history and the
-//! energy account.
+//! energy account, through any `Write` (a buffered file, standard output, a sink).
 
 use std::io::{self, Write};
 use std::ops::ControlFlow;
 
-use drivetrain::{Drivetrain, EnergyLedger};
+use crate::{Drivetrain, EnergyLedger};
 use integrator::{Event, Observer, State, Substep};
 
 /// Rows of floats in shortest round-trip form; a write error is kept for the caller and stops
@@ -94,6 +94,7 @@ pub struct CsvWriter<W: Write> {
 
 impl<W: Write> CsvWriter<W> {
     /// A writer of steps `0, every, 2 every, ...` and of the one that reaches `t_end`.
+    #[must_use]
     pub fn new(out: W, every: u64, t_end: f64) -> Self {
         Self {
             rows: Rows::new(out),
@@ -103,11 +104,15 @@ impl<W: Write> CsvWriter<W> {
     }
 
     /// Rows written so far and the time of the last one.
+    #[must_use]
     pub fn written(&self) -> (u64, Option<f64>) {
         (self.rows.rows, self.rows.last_t)
     }
 
     /// Flushes and returns the sink, or the first write error.
+    ///
+    /// # Errors
+    /// The first write error of the run, or the flush's.
     pub fn finish(self) -> io::Result<W> {
         self.rows.finish()
     }
@@ -183,7 +188,8 @@ pub struct EnergyWriter<W: Write> {
 }
 
 impl<W: Write> EnergyWriter<W> {
-    /// A ledger for a run that does (`locate`) or does not locate events, writing to `out`.
+    /// The ledger's account, written to `out` if given.
+    #[must_use]
     pub fn new(ledger: EnergyLedger, out: Option<W>, every: u64, t_end: f64) -> Self {
         Self {
             ledger,
@@ -194,11 +200,15 @@ impl<W: Write> EnergyWriter<W> {
     }
 
     /// The account.
+    #[must_use]
     pub fn ledger(&self) -> &EnergyLedger {
         &self.ledger
     }
 
     /// Flushes and returns the sink, or the first write error.
+    ///
+    /// # Errors
+    /// The first write error of the run, or the flush's.
     pub fn finish(self) -> io::Result<Option<W>> {
         self.rows.map(Rows::finish).transpose()
     }
