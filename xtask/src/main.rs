@@ -22,12 +22,19 @@ fn root() -> PathBuf {
         .unwrap_or_default()
 }
 
-const USAGE: &str = "usage: cargo xtask <task>\n\ntasks:\n  convergence  the convergence study: docs/convergence.md, docs/figures/, target/convergence.json\n  fixtures     check that every model in fixtures/ loads and validates";
+const USAGE: &str = "usage: cargo xtask <task>\n\ntasks:\n  convergence  the convergence study: docs/convergence.md, docs/figures/, target/convergence.json\n  fixtures     check that every model in fixtures/ loads and validates\n  scaling      the chain bench's cost per DOF-step against N (after cargo bench --bench chain): docs/perf/chain_scaling.svg";
 
 fn main() -> ExitCode {
     let task = std::env::args().nth(1);
     match task.as_deref() {
         Some("fixtures") => check_fixtures(),
+        Some("scaling") => match scaling() {
+            Ok(()) => ExitCode::SUCCESS,
+            Err(e) => {
+                eprintln!("scaling: {e}");
+                ExitCode::FAILURE
+            }
+        },
         Some("convergence") => match convergence() {
             Ok(()) => ExitCode::SUCCESS,
             Err(e) => {
@@ -152,5 +159,60 @@ fn convergence() -> Result<(), String> {
         figures.len(),
         json_path.display()
     );
+    Ok(())
+}
+
+/// The chain bench's sizes and steps a run (crates/drivetrain/benches/chain.rs).
+const CHAIN_SIZES: [usize; 5] = [10, 100, 1_000, 10_000, 100_000];
+const CHAIN_STEPS: f64 = 200.0;
+
+/// Reads criterion's medians for `chain/N` and plots the cost per DOF-step against N.
+fn scaling() -> Result<(), String> {
+    let root = root();
+    let mut points = Vec::new();
+    for n in CHAIN_SIZES {
+        let path = root
+            .join("target/criterion/chain")
+            .join(n.to_string())
+            .join("new/estimates.json");
+        let text = std::fs::read_to_string(&path).map_err(|e| {
+            format!(
+                "{}: {e} (run cargo bench -p drivetrain --bench chain first)",
+                path.display()
+            )
+        })?;
+        let v: serde_json::Value = serde_json::from_str(&text).map_err(|e| e.to_string())?;
+        let median_ns = v["median"]["point_estimate"]
+            .as_f64()
+            .ok_or_else(|| format!("{}: no median", path.display()))?;
+        let per = median_ns / (n as f64 * CHAIN_STEPS);
+        println!("chain/{n}: {:.3} ms a run, {per:.1} ns per DOF-step", median_ns / 1e6);
+        points.push(((n as f64).log10(), per));
+    }
+    let reference = points[2].1;
+    let x = |k: f64| vec![(1.0, k), (5.0, k)];
+    let curve = |label: &str, color: usize, dashed: bool, points: Vec<(f64, f64)>| plot::Curve {
+        label: label.to_owned(),
+        color: plot::PALETTE[color],
+        dashed,
+        points,
+    };
+    let panel = plot::Panel {
+        title: "chain of N inertias, a backlash mesh every tenth link: cost per DOF-step".into(),
+        x_desc: "log10 N (DOFs)".into(),
+        y_desc: "time per DOF-step (ns)".into(),
+        curves: vec![
+            curve("measured (criterion median)", 0, false, points),
+            curve("target: 100 ns", 1, true, x(100.0)),
+            curve("2 x the N = 1000 value", 2, true, x(2.0 * reference)),
+        ],
+        markers: true,
+        ..plot::Panel::default()
+    };
+    let dir = root.join("docs/perf");
+    std::fs::create_dir_all(&dir).map_err(|e| e.to_string())?;
+    let out = dir.join("chain_scaling.svg");
+    plot::write_svg(&out, 900, 420, &[panel])?;
+    println!("wrote {}", out.display());
     Ok(())
 }
