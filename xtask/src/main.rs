@@ -186,7 +186,10 @@ fn scaling() -> Result<(), String> {
             .as_f64()
             .ok_or_else(|| format!("{}: no median", path.display()))?;
         let per = median_ns / (n as f64 * CHAIN_STEPS);
-        println!("chain/{n}: {:.3} ms a run, {per:.1} ns per DOF-step", median_ns / 1e6);
+        println!(
+            "chain/{n}: {:.3} ms a run, {per:.1} ns per DOF-step",
+            median_ns / 1e6
+        );
         points.push(((n as f64).log10(), per));
     }
     let reference = points[2].1;

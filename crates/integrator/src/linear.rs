@@ -88,7 +88,10 @@ pub(crate) struct Sparse {
 /// matrices `c0 M + K_t-and-C_t terms`.
 pub(crate) enum Matrices {
     /// `M`, column-major.
-    Dense { n: usize, mass: Vec<f64> },
+    Dense {
+        n: usize,
+        mass: Vec<f64>,
+    },
     Sparse(Box<Sparse>),
 }
 
