@@ -111,26 +111,39 @@ fn write_json(path: &Path, value: &impl Serialize) -> Result<(), String> {
 /// The stiffest state's frequency and the scheme's stability limit, for warnings and for
 /// explaining a run that grows without bound.
 struct Stability {
-    /// Highest natural frequency with every mesh in contact (rad/s).
+    /// Highest natural frequency with every mesh in contact (rad/s), or a bound on it.
     omega_max: f64,
+    /// Whether `omega_max` is the eigenvalue (else Gershgorin's bound).
+    exact: bool,
     /// The scheme's limit on `omega dt`, if it has one.
     limit: Option<f64>,
 }
 
-fn instability_cause(stability: Option<&Stability>, dt: f64) -> String {
-    match stability {
-        Some(&Stability {
-            omega_max,
-            limit: Some(limit),
-        }) if omega_max * dt > limit => format!(
-            "the scheme is unstable at omega_max dt = {:.4} > {limit:.4} (omega_max = {omega_max:.4e} \
-             rad/s with every mesh in contact); use average acceleration, or dt below {:.3e} s",
-            omega_max * dt,
-            limit / omega_max
-        ),
-        _ => "a numerical instability of the step; try a smaller dt or average acceleration"
-            .to_owned(),
+impl Stability {
+    /// Why the scheme is unstable at step `dt`, if it is.
+    fn unstable_at(&self, dt: f64) -> Option<String> {
+        let limit = self.limit?;
+        let w = self.omega_max;
+        (w * dt > limit).then(|| {
+            format!(
+                "the scheme is unstable at omega_max dt = {:.4} > {limit:.4} (omega_max = {w:.4e} \
+                 rad/s with every mesh in contact{}); use average acceleration, or dt below \
+                 {:.3e} s",
+                w * dt,
+                if self.exact { "" } else { ", an upper bound" },
+                limit / w
+            )
+        })
     }
+}
+
+fn instability_cause(stability: Option<&Stability>, dt: f64) -> String {
+    stability
+        .and_then(|s| s.unstable_at(dt))
+        .unwrap_or_else(|| {
+            "a numerical instability of the step; try a smaller dt or average acceleration"
+                .to_owned()
+        })
 }
 
 /// Opens the file `out` (named by the option `flag` in messages) for a run's output: a regular
@@ -163,24 +176,18 @@ pub fn run(args: &SimulateArgs) -> Result<(), Failure> {
     let solver = &model.solver;
     let grid =
         TimeGrid::new(0.0, solver.t_end, solver.dt).map_err(|e| Failure::Input(e.to_string()))?;
-    let stability = system.max_frequency().map(|omega_max| Stability {
+    let stability = system.max_frequency().map(|(omega_max, exact)| Stability {
         omega_max,
+        exact,
         limit: solver.newmark().stability_limit(),
     });
-    if let Some(s) = &stability
-        && let Some(limit) = s.limit
-        && solver.adaptive.is_none()
-        && s.omega_max * solver.dt > limit
+    if solver.adaptive.is_none()
+        && let Some(why) = stability.as_ref().and_then(|s| s.unstable_at(solver.dt))
     {
         eprintln!(
-            "warning: {}: {} is unstable at this step: omega_max dt = {:.4} > {limit:.4} \
-             (omega_max = {:.4e} rad/s with every mesh in contact); the run will likely grow \
-             without bound. Use average acceleration, or dt below {:.3e} s.",
+            "warning: {}: {}: {why}; the run will likely grow without bound",
             model.name,
-            solver.scheme.name(),
-            s.omega_max * solver.dt,
-            s.omega_max,
-            limit / s.omega_max
+            solver.scheme.name()
         );
     }
     let mut stepper = system

@@ -318,7 +318,7 @@ fn linear_acceleration_beyond_its_limit_is_warned_of_and_stopped() {
     assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
     let err = stderr(&o);
     assert!(
-        err.contains("warning: ip_b0: linear_acceleration is unstable"),
+        err.contains("warning: ip_b0: linear_acceleration: the scheme is unstable"),
         "{err}"
     );
     assert!(

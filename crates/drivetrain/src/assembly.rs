@@ -6,6 +6,10 @@ use nonlin::{Backlash, Contact, CubicSpring};
 
 use crate::{Issue, Model, Signal};
 
+/// Up to this many DOFs [`Drivetrain::max_frequency`] solves the eigenproblem; above it, it
+/// bounds the frequency.
+pub const EXACT_FREQUENCY_DOFS: usize = 500;
+
 /// A spring-damper between two nodes (`None` is ground).
 #[derive(Clone, Debug)]
 struct SpringElement {
@@ -311,21 +315,35 @@ impl Drivetrain {
         }
     }
 
-    /// The highest natural frequency (rad/s) with every mesh in contact, the stiffest state
-    /// ([`integrator::max_frequency`] of `M` and the tangent stiffness at `u = 0`: a cubic
-    /// spring counts with its linear stiffness, so a hardening one raises the figure with
-    /// amplitude). `None` if the eigen-solver fails.
+    /// The highest natural frequency (rad/s) with every mesh in contact, the stiffest state, and
+    /// whether it is exact: for up to [`EXACT_FREQUENCY_DOFS`] DOFs the eigenvalue
+    /// ([`integrator::max_frequency`] of `M` and the tangent stiffness at `u = 0`), for more
+    /// Gershgorin's bound `omega_max^2 <= max_i sum_j |K_ij| / M_ii` (Golub & Van Loan,
+    /// Matrix Computations, 4th ed., thm. 7.2.1, on `M^-1 K` with `M` diagonal), which needs no
+    /// dense matrix and errs on the safe side. A cubic spring counts with its linear stiffness,
+    /// so a hardening one raises the figure with amplitude. `None` if the eigen-solver fails.
     #[must_use]
-    pub fn max_frequency(&self) -> Option<f64> {
+    pub fn max_frequency(&self) -> Option<(f64, bool)> {
         let n = self.dim();
-        let mut m = faer::Mat::zeros(n, n);
-        self.mass(m.as_mut());
         // The drive flank engaged on every mesh that switches: slope 1 everywhere.
         let regime: Vec<bool> = (0..self.event_count()).map(|e| e % 2 == 0).collect();
-        let mut k = faer::Mat::zeros(n, n);
         let zero = vec![0.0; n];
-        self.add_tangent_in(&regime, &zero, &zero, 1.0, 0.0, k.as_mut());
-        integrator::max_frequency(m.as_ref(), k.as_ref())
+        if n <= EXACT_FREQUENCY_DOFS {
+            let mut m = faer::Mat::zeros(n, n);
+            self.mass(m.as_mut());
+            let mut k = faer::Mat::zeros(n, n);
+            self.add_tangent_in(&regime, &zero, &zero, 1.0, 0.0, k.as_mut());
+            return integrator::max_frequency(m.as_ref(), k.as_ref()).map(|w| (w, true));
+        }
+        let mut rows = vec![0.0; n];
+        self.add_tangent_entries_in(&regime, &zero, &zero, 1.0, 0.0, &mut |i, _, x| {
+            rows[i] += x.abs();
+        });
+        let w2 = rows
+            .iter()
+            .zip(&self.inertia)
+            .fold(0.0f64, |m, (r, j)| m.max(r / j));
+        w2.is_finite().then(|| (w2.sqrt(), false))
     }
 
     /// The effective mass of mesh `m` along its line of action (kg):

@@ -38,7 +38,7 @@ mod output;
 mod signal;
 mod validate;
 
-pub use assembly::{Drivetrain, MeshReading};
+pub use assembly::{Drivetrain, EXACT_FREQUENCY_DOFS, MeshReading};
 pub use energy::{Energy, EnergyBalance, EnergyLedger, RUNAWAY_FACTOR, Runaway};
 pub use error::{Issue, LoadError};
 pub use model::{

@@ -107,3 +107,19 @@ fn tip_in_impact_velocity_matches_the_work_of_the_torque() {
         assert!((first.t - t).abs() <= 1e-9 * t);
     }
 }
+
+/// Above `EXACT_FREQUENCY_DOFS` the highest frequency is Gershgorin's bound: never below the
+/// eigenvalue, and for a uniform chain within a factor 2 of it.
+#[test]
+fn the_frequency_bound_of_large_models_is_safe() {
+    use drivetrain::EXACT_FREQUENCY_DOFS;
+    // A chain just above the threshold, its exact value from the same chain with the bound's
+    // size cut to the threshold (the spectrum of a long uniform chain hardly depends on N).
+    let big = drivetrain::examples::chain(EXACT_FREQUENCY_DOFS + 10, 1e-4, 0.01);
+    let small = drivetrain::examples::chain(EXACT_FREQUENCY_DOFS, 1e-4, 0.01);
+    let (bound, exact_b) = Drivetrain::new(&big).unwrap().max_frequency().unwrap();
+    let (w, exact_s) = Drivetrain::new(&small).unwrap().max_frequency().unwrap();
+    assert!(!exact_b && exact_s);
+    assert!(bound >= w, "bound {bound} below the eigenvalue {w}");
+    assert!(bound <= 2.0 * w, "bound {bound} against {w}");
+}
