@@ -56,21 +56,18 @@ struct Spec {
     initial: Vec<(f64, f64)>,
 }
 
-fn name(i: usize) -> String {
-    format!("d{i}")
-}
-
 impl Spec {
-    /// The model file; `order` lists the DOFs in file order, and the element lists are written
-    /// reversed when `reverse`.
-    fn model(&self, order: &[usize], reverse: bool) -> Model {
+    /// The model file; `order` lists the DOFs in file order, the element lists are written
+    /// reversed when `reverse`, and every name starts with `prefix`.
+    fn model(&self, order: &[usize], reverse: bool, prefix: &str) -> Model {
+        let name = |i: usize| format!("{prefix}d{i}");
         let node = |i: Option<usize>| i.map_or_else(|| "ground".to_owned(), name);
         let mut springs: Vec<Value> = self
             .springs
             .iter()
             .enumerate()
             .map(|(i, s)| {
-                json!({"name": format!("s{i}"), "from": name(s.from), "to": node(s.to),
+                json!({"name": format!("{prefix}s{i}"), "from": name(s.from), "to": node(s.to),
                     "stiffness": s.k, "damping": s.c, "cubic": s.cubic})
             })
             .collect();
@@ -79,7 +76,7 @@ impl Spec {
             .iter()
             .enumerate()
             .map(|(i, m)| {
-                json!({"name": format!("m{i}"), "driver": name(m.driver), "driven": name(m.driven),
+                json!({"name": format!("{prefix}m{i}"), "driver": name(m.driver), "driven": name(m.driven),
                     "driver_radius": m.r1, "driven_radius": m.r2, "stiffness": m.k,
                     "damping": m.c, "backlash": m.backlash, "alpha": m.alpha})
             })
@@ -127,7 +124,7 @@ impl Spec {
     }
 
     fn in_order(&self) -> Model {
-        self.model(&(0..self.inertia.len()).collect::<Vec<_>>(), false)
+        self.model(&(0..self.inertia.len()).collect::<Vec<_>>(), false, "")
     }
 
     fn negated(&self) -> Self {
@@ -330,11 +327,11 @@ proptest! {
         }
     }
 
-    /// The order of DOFs, springs, meshes and loads in the file is only the order of the
-    /// columns: the response of each named DOF and mesh is the same, to round-off (sums taken
-    /// in another order).
+    /// The names and the order of DOFs, springs, meshes and loads in the file are only labels
+    /// and the order of the columns: the response of each DOF and mesh is the same, to
+    /// round-off (sums taken in another order).
     #[test]
-    fn reordering_the_file_changes_nothing_but_the_order(
+    fn renaming_and_reordering_the_file_changes_nothing_but_the_columns(
         s in spec(true, true, true),
         seed in any::<u64>(),
     ) {
@@ -346,13 +343,13 @@ proptest! {
             x = x.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
             order.swap(i, (x >> 33) as usize % (i + 1));
         }
-        let (a, b) = (run(&s.in_order()), run(&s.model(&order, true)));
+        let (a, b) = (run(&s.in_order()), run(&s.model(&order, true, "gear-")));
         prop_assert_eq!(&a.history.t, &b.history.t);
-        let names = a.dofs.clone();
+        let names: Vec<String> = a.dofs.iter().map(|d| format!("gear-{d}")).collect();
         close(&a.history.u, &by_name(&b, &b.history.u, &names), 1.0, 1e-9)?;
         close(&a.history.v, &by_name(&b, &b.history.v, &names), 1.0, 1e-9)?;
         for (m, mesh) in a.mesh_names.iter().enumerate() {
-            let mb = b.mesh_names.iter().position(|x| x == mesh).unwrap();
+            let mb = b.mesh_names.iter().position(|x| *x == format!("gear-{mesh}")).unwrap();
             for (ra, rb) in a.meshes.iter().zip(&b.meshes) {
                 prop_assert_eq!(ra[m].1, rb[mb].1, "mesh {} contact", mesh);
                 prop_assert!((ra[m].0 - rb[mb].0).abs() <= 1e-9 * ra[m].0.abs().max(1e-6));
