@@ -62,6 +62,7 @@ fn load(root: &Path, name: &str) -> Result<Model, String> {
 }
 
 fn svg_area(path: &Path, size: (u32, u32)) -> DrawingArea<SVGBackend<'_>, plotters::coord::Shift> {
+    plot::register_font();
     let area = SVGBackend::new(path, size).into_drawing_area();
     let _ = area.fill(&WHITE);
     area

@@ -34,7 +34,7 @@ enum Command {
     Sweep(SweepArgs),
     /// Join the shards of a sweep, checking that no run is missing or duplicated.
     Merge(MergeArgs),
-    /// Draw a figure (SVG) from a time history, energy or sweep CSV.
+    /// Draw a figure (SVG or PNG) from a time history, energy or sweep CSV.
     Plot(PlotArgs),
 }
 
@@ -137,7 +137,7 @@ struct PlotArgs {
     /// A CSV written by clunk: a time history (simulate --out), an energy account
     /// (simulate --energy) or a sweep (sweep --out).
     result: PathBuf,
-    /// The figure (SVG).
+    /// The figure: `.svg` or `.png`.
     #[arg(long)]
     out: PathBuf,
     /// What to draw (default: sweep for a sweep file, else history).

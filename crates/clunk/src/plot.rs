@@ -291,17 +291,18 @@ pub fn run(args: &PlotArgs) -> Result<(), Failure> {
         }
     };
     let out = &args.out;
+    let height = 260 * panels.len().max(1) as u32;
     match out.extension().and_then(|e| e.to_str()) {
-        Some("svg") => {}
+        Some("svg") => plot::write_svg(out, 900, height, &panels),
+        Some("png") => plot::write_png(out, 900, height, &panels),
         _ => {
             return Err(Failure::Input(format!(
-                "--out {}: expected a file name ending in .svg",
+                "--out {}: expected a file name ending in .svg or .png",
                 out.display()
             )));
         }
     }
-    let height = 260 * panels.len().max(1) as u32;
-    plot::write_svg(out, 900, height, &panels).map_err(Failure::Run)?;
+    .map_err(Failure::Run)?;
     eprintln!(
         "{}: {} panels written to {}",
         path.display(),

@@ -229,26 +229,53 @@ fn csv_rows(path: &Path) -> Vec<Vec<String>> {
         .collect()
 }
 
-/// Checks that `svg` is a well-formed SVG document with drawn content.
-fn assert_svg(path: &Path) {
+/// Parses an SVG back: well-formed XML whose root is `<svg>` of the size asked for, with
+/// polylines drawn and the given texts among its labels.
+fn assert_svg(path: &Path, texts: &[&str]) {
     let text = std::fs::read_to_string(path).unwrap();
+    let doc =
+        roxmltree::Document::parse(&text).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    let root = doc.root_element();
+    assert_eq!(root.tag_name().name(), "svg");
+    assert_eq!(root.attribute("width"), Some("900"));
+    let lines = doc
+        .descendants()
+        .filter(|n| n.tag_name().name() == "polyline")
+        .count();
+    assert!(lines > 0, "no curve drawn in {}", path.display());
+    let labels: Vec<&str> = doc
+        .descendants()
+        .filter(|n| n.tag_name().name() == "text")
+        .filter_map(|n| n.text())
+        .collect();
+    for t in texts {
+        assert!(
+            labels.iter().any(|l| l.contains(t)),
+            "{t:?} not among {labels:?}"
+        );
+    }
+}
+
+/// Decodes a PNG back: 8-bit RGB of the size asked for, not blank.
+fn assert_png(path: &Path) {
+    let decoder = png::Decoder::new(std::io::BufReader::new(std::fs::File::open(path).unwrap()));
+    let mut reader = decoder.read_info().unwrap();
+    let mut pixels = vec![0; reader.output_buffer_size()];
+    let info = reader.next_frame(&mut pixels).unwrap();
+    assert_eq!((info.width, info.color_type), (900, png::ColorType::Rgb));
+    let pixels = &pixels[..info.buffer_size()];
+    let ink = pixels
+        .chunks_exact(3)
+        .filter(|p| p != &[255, 255, 255])
+        .count();
     assert!(
-        text.starts_with("<svg") || text.starts_with("<?xml"),
-        "{}",
-        &text[..80.min(text.len())]
+        ink > pixels.len() / 300,
+        "a blank picture: {ink} pixels drawn"
     );
-    assert!(text.trim_end().ends_with("</svg>"));
-    assert!(
-        text.contains("<polyline") || text.contains("<path"),
-        "no curve drawn"
-    );
-    // Every opened element is closed (a cheap well-formedness check).
-    let opened = text.matches("<svg").count();
-    assert_eq!(opened, text.matches("</svg>").count());
 }
 
 #[test]
-fn plots_are_written_as_svg() {
+fn plots_are_written_as_svg_and_png() {
     let dir = scratch("plot");
     let history = dir.join("h.csv");
     let o = clunk(&[
@@ -258,7 +285,11 @@ fn plots_are_written_as_svg() {
         history.to_str().unwrap(),
     ]);
     assert!(o.status.success(), "{}", stderr(&o));
-    for kind in ["history", "phase", "contact"] {
+    for (kind, label) in [
+        ("history", "mesh.delta (m)"),
+        ("phase", "gear_in.v (rad/s or m/s)"),
+        ("contact", "mesh.contact (-1 / 0 / +1)"),
+    ] {
         let fig = dir.join(format!("{kind}.svg"));
         let o = clunk(&[
             "plot",
@@ -269,8 +300,21 @@ fn plots_are_written_as_svg() {
             fig.to_str().unwrap(),
         ]);
         assert!(o.status.success(), "{kind}: {}", stderr(&o));
-        assert_svg(&fig);
+        assert_svg(
+            &fig,
+            &[label, "t (s)"][..if kind == "phase" { 1 } else { 2 }],
+        );
     }
+    let png = dir.join("history.png");
+    let o = clunk(&[
+        "plot",
+        history.to_str().unwrap(),
+        "--out",
+        png.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_png(&png);
+
     let s = sweep(&dir, "s.csv", &[]);
     assert!(s.contains("completed"));
     let fig = dir.join("sweep.svg");
@@ -283,13 +327,11 @@ fn plots_are_written_as_svg() {
         "0.225",
     ]);
     assert!(o.status.success(), "{}", stderr(&o));
-    assert_svg(&fig);
-    assert!(
-        std::fs::read_to_string(&fig)
-            .unwrap()
-            .contains("threshold 0.225")
+    assert_svg(
+        &fig,
+        &["threshold 0.225", "loads[0].signal.values[1] (N m or N)"],
     );
-    // Bad input: an unknown column, a missing file.
+    // Bad input: an unknown column, an unknown format.
     let o = clunk(&[
         "plot",
         history.to_str().unwrap(),
@@ -301,6 +343,13 @@ fn plots_are_written_as_svg() {
     assert_eq!(o.status.code(), Some(2));
     assert!(
         stderr(&o).contains("expected a column \"nope.u\""),
+        "{}",
+        stderr(&o)
+    );
+    let o = clunk(&["plot", history.to_str().unwrap(), "--out", "fig.jpg"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        stderr(&o).contains("expected a file name ending in .svg or .png"),
         "{}",
         stderr(&o)
     );

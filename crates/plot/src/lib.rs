@@ -137,11 +137,26 @@ pub struct Panel {
     pub markers: bool,
 }
 
+/// The font of every label: DejaVu Sans (Bitstream Vera license, `fonts/DejaVuSans.LICENSE`),
+/// built in so that text is measured and drawn the same on every machine.
+static FONT: &[u8] = include_bytes!("../fonts/DejaVuSans.ttf");
+
+/// Registers the built-in font as `sans-serif`; every drawing function calls it, and callers
+/// that draw text on their own areas should call it first.
+pub fn register_font() {
+    static ONCE: std::sync::Once = std::sync::Once::new();
+    ONCE.call_once(|| {
+        // The font is built in and valid; a failure would leave plotters' error on drawing.
+        let _ = plotters::style::register_font("sans-serif", FontStyle::Normal, FONT);
+    });
+}
+
 /// Writes `panels`, stacked top to bottom, as an SVG file of `width` by `height` pixels.
 ///
 /// # Errors
 /// A message naming the file when it cannot be written.
 pub fn write_svg(path: &Path, width: u32, height: u32, panels: &[Panel]) -> Result<(), String> {
+    register_font();
     let root = SVGBackend::new(path, (width, height)).into_drawing_area();
     let err = |e: DrawingAreaErrorKind<std::io::Error>| format!("{}: {e}", path.display());
     root.fill(&WHITE).map_err(err)?;
@@ -150,6 +165,34 @@ pub fn write_svg(path: &Path, width: u32, height: u32, panels: &[Panel]) -> Resu
         draw(area, p)?;
     }
     root.present().map_err(err)
+}
+
+/// Writes `panels`, stacked top to bottom, as a PNG file (8-bit RGB) of `width` by `height`
+/// pixels.
+///
+/// # Errors
+/// A message naming the file when it cannot be drawn or written.
+pub fn write_png(path: &Path, width: u32, height: u32, panels: &[Panel]) -> Result<(), String> {
+    register_font();
+    let mut pixels = vec![0u8; width as usize * height as usize * 3];
+    {
+        let root = BitMapBackend::with_buffer(&mut pixels, (width, height)).into_drawing_area();
+        let err = |e: DrawingAreaErrorKind<_>| format!("{}: {e}", path.display());
+        root.fill(&WHITE).map_err(err)?;
+        let areas = root.split_evenly((panels.len().max(1), 1));
+        for (area, p) in areas.iter().zip(panels) {
+            draw(area, p)?;
+        }
+        root.present().map_err(err)?;
+    }
+    let fail = |e: &dyn std::fmt::Display| format!("{}: {e}", path.display());
+    let file = std::fs::File::create(path).map_err(|e| fail(&e))?;
+    let mut encoder = png::Encoder::new(std::io::BufWriter::new(file), width, height);
+    encoder.set_color(png::ColorType::Rgb);
+    encoder.set_depth(png::BitDepth::Eight);
+    let mut writer = encoder.write_header().map_err(|e| fail(&e))?;
+    writer.write_image_data(&pixels).map_err(|e| fail(&e))?;
+    writer.finish().map_err(|e| fail(&e))
 }
 
 /// Draws one panel with a title, axis descriptions (with units) and a legend.
@@ -174,6 +217,7 @@ pub fn panel<DB: DrawingBackend>(
 
 /// Draws a [`Panel`] on an area.
 pub fn draw<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, p: &Panel) -> Result<(), String> {
+    register_font();
     let (title, x_desc, y_desc, curves) = (&p.title, &p.x_desc, &p.y_desc, &p.curves[..]);
     let err = |e: DrawingAreaErrorKind<DB::ErrorType>| format!("{title}: {e}");
     let (mut x0, mut x1) = bounds(curves, |p| p.0);
@@ -255,6 +299,7 @@ pub fn loglog<DB: DrawingBackend>(
     y_desc: &str,
     curves: &[Curve],
 ) -> Result<(), String> {
+    register_font();
     let err = |e: DrawingAreaErrorKind<DB::ErrorType>| format!("{title}: {e}");
     let positive = |c: &Curve| {
         c.points
