@@ -79,7 +79,7 @@ struct ThresholdArgs {
     #[arg(long)]
     param: analysis::ParamPath,
     /// The interval searched: the criterion must differ at its ends.
-    #[arg(long, num_args = 2, value_names = ["LO", "HI"], allow_hyphen_values = true)]
+    #[arg(long, required = true, num_args = 2, value_names = ["LO", "HI"], allow_hyphen_values = true)]
     range: Vec<f64>,
     /// What changes: METRIC OP VALUE with METRIC one of impacts, drive_impacts, back_impacts,
     /// separations, max_impact_velocity (m/s), max_force (N), impact_energy (J), e.g.
