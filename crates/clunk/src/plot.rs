@@ -194,7 +194,11 @@ pub fn run(args: &PlotArgs) -> Result<(), Failure> {
                 .iter()
                 .map(|c| {
                     Ok(Panel {
-                        title: format!("{c} (shaded: drive flank blue, back flank red)"),
+                        title: if bands.is_empty() {
+                            c.clone()
+                        } else {
+                            format!("{c} (shaded: drive flank blue, back flank red)")
+                        },
                         x_desc: "t (s)".into(),
                         y_desc: describe(c),
                         curves: vec![curve(c, 0, t, table.require(c, path)?)],
