@@ -86,7 +86,13 @@ pub(crate) struct Sparse {
 
 /// The system's matrices: the mass matrix and the room to assemble and factorize effective
 /// matrices `c0 M + K_t-and-C_t terms`.
-pub(crate) enum Matrices {
+pub(crate) struct Matrices {
+    /// The diagonal of `M` when it is diagonal (lumped inertias), for a cheaper `M x`.
+    mass_diagonal: Option<Vec<f64>>,
+    storage: Storage,
+}
+
+enum Storage {
     /// `M`, column-major.
     Dense {
         n: usize,
@@ -95,29 +101,22 @@ pub(crate) enum Matrices {
     Sparse(Box<Sparse>),
 }
 
-/// An entry that falls outside the declared pattern.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub(crate) struct OutsidePattern {
-    pub row: usize,
-    pub col: usize,
-}
-
 impl Matrices {
     /// Dense storage of the mass matrix `mass`.
     pub(crate) fn dense(mass: &Mat<f64>) -> Self {
         let n = mass.nrows();
-        Self::Dense {
-            n,
-            mass: (0..n * n).map(|k| mass[(k % n, k / n)]).collect(),
+        let diagonal = (0..n).all(|j| (0..n).all(|i| i == j || mass[(i, j)] == 0.0));
+        Self {
+            mass_diagonal: diagonal.then(|| (0..n).map(|i| mass[(i, i)]).collect()),
+            storage: Storage::Dense {
+                n,
+                mass: (0..n * n).map(|k| mass[(k % n, k / n)]).collect(),
+            },
         }
     }
 
     /// Sparse storage: `mass` entries `(i, j, value)` and the tangent `pattern` (entries that
-    /// may be nonzero in `K_t` and `C_t`).
-    ///
-    /// # Errors
-    /// The first mass entry outside the pattern (cannot happen: the pattern includes them), or
-    /// `None` when the symbolic factorization fails.
+    /// may be nonzero in `K_t` and `C_t`); `None` when the symbolic factorization fails.
     pub(crate) fn sparse(
         n: usize,
         mass: &[(usize, usize, f64)],
@@ -144,28 +143,49 @@ impl Matrices {
             symbolic.factorize_numeric_ldlt_scratch::<f64>(Par::Seq, Default::default()),
             symbolic.solve_in_place_scratch::<f64>(1, Par::Seq),
         ]);
-        Some(Self::Sparse(Box::new(Sparse {
-            mass: values.clone(),
-            values,
-            pattern,
-            symbolic,
-            mem: MemBuffer::new(req),
-        })))
+        let mass_diagonal = mass.iter().all(|&(i, j, _)| i == j).then(|| {
+            let mut d = vec![0.0; n];
+            for &(i, _, x) in mass {
+                d[i] += x;
+            }
+            d
+        });
+        Some(Self {
+            mass_diagonal,
+            storage: Storage::Sparse(Box::new(Sparse {
+                mass: values.clone(),
+                values,
+                pattern,
+                symbolic,
+                mem: MemBuffer::new(req),
+            })),
+        })
+    }
+
+    /// Whether the storage is sparse.
+    pub(crate) fn is_sparse(&self) -> bool {
+        matches!(self.storage, Storage::Sparse(_))
     }
 
     /// Room for one factorization.
     pub(crate) fn new_factor(&self) -> Factor {
-        match self {
-            Self::Dense { n, .. } => Factor::Dense(DenseLu::new(*n)),
-            Self::Sparse(s) => Factor::Sparse(vec![0.0; s.symbolic.len_val()]),
+        match &self.storage {
+            Storage::Dense { n, .. } => Factor::Dense(DenseLu::new(*n)),
+            Storage::Sparse(s) => Factor::Sparse(vec![0.0; s.symbolic.len_val()]),
         }
     }
 
     /// `y = M x`.
     pub(crate) fn mass_product(&self, x: &[f64], y: &mut [f64]) {
+        if let Some(d) = &self.mass_diagonal {
+            for ((yi, di), xi) in y.iter_mut().zip(d).zip(x) {
+                *yi = di * xi;
+            }
+            return;
+        }
         y.fill(0.0);
-        match self {
-            Self::Dense { mass, .. } => {
+        match &self.storage {
+            Storage::Dense { mass, .. } => {
                 for (&xj, column) in x.iter().zip(mass.chunks_exact(y.len())) {
                     if xj != 0.0 {
                         for (yi, &m) in y.iter_mut().zip(column) {
@@ -174,7 +194,7 @@ impl Matrices {
                     }
                 }
             }
-            Self::Sparse(s) => {
+            Storage::Sparse(s) => {
                 let p = &s.pattern;
                 for j in 0..p.n {
                     for k in p.col_ptr[j]..p.col_ptr[j + 1] {
@@ -203,8 +223,8 @@ impl Matrices {
         add_terms: impl FnOnce(&mut dyn FnMut(usize, usize, f64)),
         dense_terms: impl FnOnce(MatMut<'_, f64>),
     ) -> Result<f64, ZeroPivot> {
-        match (self, factor) {
-            (Self::Dense { n, mass }, Factor::Dense(lu)) => {
+        match (&mut self.storage, factor) {
+            (Storage::Dense { n, mass }, Factor::Dense(lu)) => {
                 let n = *n;
                 lu.set_scaled(c0, mass);
                 dense_terms(lu.matrix_mut());
@@ -214,7 +234,7 @@ impl Matrices {
                 lu.factor()?;
                 Ok(ratio)
             }
-            (Self::Sparse(sp), Factor::Sparse(l)) => {
+            (Storage::Sparse(sp), Factor::Sparse(l)) => {
                 let Sparse {
                     pattern,
                     symbolic,
@@ -232,12 +252,12 @@ impl Matrices {
                     }
                     match pattern.position(i, j) {
                         Some(k) => values[k] += x,
-                        None => outside = outside.or(Some(OutsidePattern { row: i, col: j })),
+                        None => outside = outside.or(Some(i)),
                     }
                 });
-                if let Some(o) = outside {
+                if let Some(row) = outside {
                     return Err(ZeroPivot {
-                        index: o.row,
+                        index: row,
                         value: f64::NAN,
                     });
                 }
@@ -271,9 +291,9 @@ impl Matrices {
 
     /// Overwrites `rhs` with the solution of `factor`'s matrix.
     pub(crate) fn solve(&mut self, factor: &mut Factor, rhs: &mut [f64]) {
-        match (self, factor) {
-            (Self::Dense { .. }, Factor::Dense(lu)) => lu.solve_in_place(rhs),
-            (Self::Sparse(sp), Factor::Sparse(l)) => {
+        match (&mut self.storage, factor) {
+            (Storage::Dense { .. }, Factor::Dense(lu)) => lu.solve_in_place(rhs),
+            (Storage::Sparse(sp), Factor::Sparse(l)) => {
                 let n = rhs.len();
                 LdltRef::new(&sp.symbolic, l).solve_in_place_with_conj(
                     Conj::No,

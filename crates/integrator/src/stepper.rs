@@ -191,8 +191,6 @@ pub struct Stepper<R> {
     /// `M` and the room to assemble effective matrices: dense, or sparse for large systems
     /// that declare their pattern.
     matrices: Matrices,
-    /// The diagonal of `M` when it is diagonal (lumped inertias), for a cheaper `M a`.
-    mass_diagonal: Option<Vec<f64>>,
     /// Factors of `M`, for accelerations consistent with the forces.
     mass_factor: Factor,
     /// Factors of the effective matrix, when the cache does not hold them, and how much its
@@ -337,30 +335,17 @@ impl<R: Residual> Stepper<R> {
         } else {
             None
         };
-        let (mut matrices, mass_diagonal) = match pattern {
-            Some(pattern) => {
-                let entries = system.mass_entries();
-                let diagonal = entries.iter().all(|&(i, j, _)| i == j).then(|| {
-                    let mut d = vec![0.0; n];
-                    for &(i, _, x) in &entries {
-                        d[i] += x;
-                    }
-                    d
-                });
-                let matrices =
-                    Matrices::sparse(n, &entries, &pattern).ok_or(Error::SingularMass {
-                        pivot: 0,
-                        value: f64::NAN,
-                    })?;
-                (matrices, diagonal)
-            }
+        let mut matrices = match pattern {
+            Some(pattern) => Matrices::sparse(n, &system.mass_entries(), &pattern).ok_or(
+                Error::SingularMass {
+                    pivot: 0,
+                    value: f64::NAN,
+                },
+            )?,
             None => {
                 let mut mass = Mat::zeros(n, n);
                 system.mass(mass.as_mut());
-                let diagonal = (0..n)
-                    .all(|j| (0..n).all(|i| i == j || mass[(i, j)] == 0.0))
-                    .then(|| (0..n).map(|i| mass[(i, i)]).collect());
-                (Matrices::dense(&mass), diagonal)
+                Matrices::dense(&mass)
             }
         };
         let mut mass_factor = matrices.new_factor();
@@ -386,7 +371,6 @@ impl<R: Residual> Stepper<R> {
             cache: system_is_cacheable
                 .then(|| TangentCache::new(ne, CACHE_ENTRIES, || matrices.new_factor())),
             matrices,
-            mass_diagonal,
             mass_factor,
             piecewise_linear: system_is_cacheable,
             backup: Committed {
@@ -434,7 +418,7 @@ impl<R: Residual> Stepper<R> {
 
     /// Whether the linear algebra takes the sparse path ([`Residual::tangent_pattern`]).
     pub fn is_sparse(&self) -> bool {
-        matches!(self.matrices, Matrices::Sparse(_))
+        self.matrices.is_sparse()
     }
 
     /// Sets how events are treated.
@@ -1022,14 +1006,7 @@ impl<R: Residual> Stepper<R> {
                     tr.x[i] = -(wf * (tr.p[i] - tr.f[i]) + self.history[i]);
                 }
             } else {
-                match &self.mass_diagonal {
-                    Some(d) => {
-                        for i in 0..tr.ma.len() {
-                            tr.ma[i] = d[i] * tr.a[i];
-                        }
-                    }
-                    None => self.matrices.mass_product(&tr.a, &mut tr.ma),
-                }
+                self.matrices.mass_product(&tr.a, &mut tr.ma);
                 for i in 0..tr.x.len() {
                     tr.x[i] = -(wm * tr.ma[i] + wf * (tr.p[i] - tr.f[i]) + self.history[i]);
                 }
@@ -1119,17 +1096,15 @@ impl<R: Residual> Stepper<R> {
                     dof,
                 });
             }
-            if exact {
-                self.stats.iterations += iter as u64;
-                self.stats.max_iterations = self.stats.max_iterations.max(iter);
-                return Ok(iter);
-            }
-            let increment = cu * norm_inf(&tr.x);
-            let disp_scale = tr.u.iter().zip(&self.now.u).fold(0.0f64, |m, (un1, un)| {
-                m.max(un1.abs()).max((un1 - un).abs())
-            });
-            rel_increment = increment / disp_scale;
-            if residual_ok && increment <= tol * disp_scale {
+            let converged = exact || {
+                let increment = cu * norm_inf(&tr.x);
+                let disp_scale = tr.u.iter().zip(&self.now.u).fold(0.0f64, |m, (un1, un)| {
+                    m.max(un1.abs()).max((un1 - un).abs())
+                });
+                rel_increment = increment / disp_scale;
+                residual_ok && increment <= tol * disp_scale
+            };
+            if converged {
                 self.stats.iterations += iter as u64;
                 self.stats.max_iterations = self.stats.max_iterations.max(iter);
                 return Ok(iter);
