@@ -677,15 +677,9 @@ pub fn effort(model: &Model) -> Result<Vec<Effort>, String> {
         let sys = Drivetrain::new(m).map_err(|i| format!("{i:?}"))?;
         let mut stepper = sys.stepper(m).map_err(|e| e.to_string())?;
         let mut history = History::new();
-        match m.solver.adaptive {
-            Some(a) => stepper.run_adaptive(m.solver.t_end, m.solver.dt, &a.into(), &mut history),
-            None => {
-                let grid =
-                    TimeGrid::new(0.0, m.solver.t_end, m.solver.dt).map_err(|e| e.to_string())?;
-                stepper.run(&grid, &mut history)
-            }
-        }
-        .map_err(|e| e.to_string())?;
+        m.solver
+            .run(&mut stepper, &mut history)
+            .map_err(|e| e.to_string())?;
         let sol = reference::solve(&system, 0.0, &u0, &v0, &history.t, &REFERENCE)
             .map_err(|e| format!("reference: {e}"))?;
         let mut worst = 0.0f64;

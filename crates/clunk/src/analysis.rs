@@ -5,7 +5,7 @@ use std::fmt;
 use std::path::Path;
 
 use drivetrain::{Drivetrain, EnergyLedger, MeshMonitor, MeshSummary, Model};
-use integrator::{RunEnd, TimeGrid};
+use integrator::RunEnd;
 use serde::Serialize;
 use serde_json::Value;
 
@@ -219,25 +219,12 @@ pub fn evaluate(model: &Model) -> Result<Vec<MeshSummary>, String> {
     let mut stepper = system.stepper(model).map_err(|e| e.to_string())?;
     let mut monitor = MeshMonitor::new(solver.locate_events);
     let mut ledger = EnergyLedger::new(solver.locate_events);
-    let end = match solver.adaptive {
-        Some(adaptive) => stepper.run_adaptive(
-            solver.t_end,
-            solver.dt,
-            &adaptive.into(),
-            (&mut monitor, &mut ledger),
-        ),
-        None => {
-            let grid = TimeGrid::new(0.0, solver.t_end, solver.dt).map_err(|e| e.to_string())?;
-            stepper.run(&grid, (&mut monitor, &mut ledger))
-        }
-    }
-    .map_err(|e| e.to_string())?;
+    let end = solver
+        .run(&mut stepper, (&mut monitor, &mut ledger))
+        .map_err(|e| e.to_string())?;
     match (end, ledger.runaway()) {
         (RunEnd::Finished, _) => Ok(monitor.into_summaries()),
-        (RunEnd::Stopped { .. }, Some(r)) => Err(format!(
-            "the state grows without bound at t = {} s ({:.3e} J stored against {:.3e} J supplied)",
-            r.t, r.stored, r.supplied
-        )),
+        (RunEnd::Stopped { .. }, Some(r)) => Err(r.to_string()),
         (RunEnd::Stopped { step }, None) => Err(format!("stopped at step {step}")),
     }
 }

@@ -176,11 +176,16 @@ pub fn run(args: &SimulateArgs) -> Result<(), Failure> {
     let solver = &model.solver;
     let grid =
         TimeGrid::new(0.0, solver.t_end, solver.dt).map_err(|e| Failure::Input(e.to_string()))?;
-    let stability = system.max_frequency().map(|(omega_max, exact)| Stability {
-        omega_max,
-        exact,
-        limit: solver.newmark().stability_limit(),
-    });
+    // The eigenproblem is worth solving only for a scheme with a step limit or for the summary.
+    let limit = solver.newmark().stability_limit();
+    let stability = (limit.is_some() || args.summary.is_some())
+        .then(|| system.max_frequency())
+        .flatten()
+        .map(|(omega_max, exact)| Stability {
+            omega_max,
+            exact,
+            limit,
+        });
     if solver.adaptive.is_none()
         && let Some(why) = stability.as_ref().and_then(|s| s.unstable_at(solver.dt))
     {
@@ -226,12 +231,7 @@ pub fn run(args: &SimulateArgs) -> Result<(), Failure> {
 
     let started = Instant::now();
     let observers = (&mut csv, (&mut energy, (&mut monitor, &mut progress)));
-    let result = match solver.adaptive {
-        Some(adaptive) => {
-            stepper.run_adaptive(solver.t_end, solver.dt, &adaptive.into(), observers)
-        }
-        None => stepper.run(&grid, observers),
-    };
+    let result = solver.run(&mut stepper, observers);
     let wall = started.elapsed().as_secs_f64();
     progress.finish();
 
@@ -273,12 +273,8 @@ pub fn run(args: &SimulateArgs) -> Result<(), Failure> {
         )),
         (Ok(RunEnd::Stopped { step }), Ok(())) => Some(match runaway {
             Some(r) => format!(
-                "{}: simulation failed: the state grows without bound at t = {} s (step {step}): it stores {:.3e} J \
-                 against {:.3e} J supplied by the initial state and the loads; likely cause: {}{}",
+                "{}: simulation failed at step {step}: {r}; likely cause: {}{}",
                 model.name,
-                r.t,
-                r.stored,
-                r.supplied,
                 instability_cause(stability.as_ref(), solver.dt),
                 where_kept(&partial)
             ),

@@ -51,6 +51,17 @@ pub struct Runaway {
     pub supplied: f64,
 }
 
+impl std::fmt::Display for Runaway {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "the state grows without bound at t = {} s: it stores {:.3e} J against {:.3e} J \
+             supplied by the initial state and the loads",
+            self.t, self.stored, self.supplied
+        )
+    }
+}
+
 /// How many times the energy supplied the stored energy may reach before the run is declared
 /// unstable. A stable scheme stores at most what was supplied, within its own error
 /// (linear acceleration's bounded oscillation of `1 / (1 - Omega^2 / 12)` included, short of

@@ -4,7 +4,7 @@
 
 use std::path::Path;
 
-use integrator::{Newmark, Newton};
+use integrator::{Newmark, Newton, Observer, Residual, RunEnd, Stepper, TimeGrid};
 use serde::{Deserialize, Serialize};
 
 use crate::{LoadError, Signal};
@@ -291,6 +291,22 @@ impl Solver {
         integrator::Events {
             locate: self.locate_events,
             ..integrator::Events::default()
+        }
+    }
+
+    /// Runs `stepper` from its current state (t = 0) to `t_end` with this section's steps:
+    /// the grid `t_k = k dt`, or adaptive steps starting from `dt`.
+    ///
+    /// # Errors
+    /// As [`Stepper::run`] and [`Stepper::run_adaptive`].
+    pub fn run<R: Residual, O: Observer<R>>(
+        &self,
+        stepper: &mut Stepper<R>,
+        observer: O,
+    ) -> Result<RunEnd, integrator::Error> {
+        match self.adaptive {
+            Some(adaptive) => stepper.run_adaptive(self.t_end, self.dt, &adaptive.into(), observer),
+            None => stepper.run(&TimeGrid::new(0.0, self.t_end, self.dt)?, observer),
         }
     }
 
