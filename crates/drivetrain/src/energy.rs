@@ -6,6 +6,7 @@ use integrator::{Event, Observer, Residual, State, Substep};
 use serde::Serialize;
 
 use crate::Drivetrain;
+use crate::last_step::LastStep;
 
 /// The energy account at one instant (J), from the start of the run.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
@@ -99,18 +100,14 @@ pub struct EnergyLedger {
     /// the contact states the displacements give.
     locate: bool,
     regime: Vec<bool>,
-    /// The state at the end of the last integrator step, and when.
-    u: Vec<f64>,
-    v: Vec<f64>,
-    t: f64,
+    /// The end of the last integrator step; its forces carry over unless a load breakpoint or
+    /// a contact event came in between.
+    last: LastStep,
     /// The loads and the damping forces at the start and at the end of a step.
     load0: Vec<f64>,
     load1: Vec<f64>,
     damp0: Vec<f64>,
     damp1: Vec<f64>,
-    /// Whether the last step's end forces are the next one's start forces: no load breakpoint
-    /// and no contact event in between.
-    carry: bool,
     e0: f64,
     now: Energy,
     balance: EnergyBalance,
@@ -125,14 +122,11 @@ impl EnergyLedger {
         Self {
             locate,
             regime: Vec::new(),
-            u: Vec::new(),
-            v: Vec::new(),
-            t: 0.0,
+            last: LastStep::default(),
             load0: Vec::new(),
             load1: Vec::new(),
             damp0: Vec::new(),
             damp1: Vec::new(),
-            carry: false,
             e0: 0.0,
             now: Energy::default(),
             balance: EnergyBalance::default(),
@@ -209,8 +203,6 @@ impl Observer<&Drivetrain> for EnergyLedger {
         self.regime.clear();
         self.regime.extend_from_slice(state.regime);
         for x in [
-            &mut self.u,
-            &mut self.v,
             &mut self.load0,
             &mut self.load1,
             &mut self.damp0,
@@ -219,10 +211,7 @@ impl Observer<&Drivetrain> for EnergyLedger {
             x.clear();
             x.resize(n, 0.0);
         }
-        self.u.copy_from_slice(state.u);
-        self.v.copy_from_slice(state.v);
-        self.t = state.t;
-        self.carry = false;
+        self.last.reset(state);
         self.now = Energy::default();
         self.balance = EnergyBalance::default();
         self.supplied = 0.0;
@@ -235,12 +224,13 @@ impl Observer<&Drivetrain> for EnergyLedger {
     fn substep(&mut self, system: &&Drivetrain, step: &Substep<'_>) {
         let end = &step.end;
         let regime: &[bool] = if self.locate { &self.regime } else { &[] };
-        if self.carry && step.t0 == self.t {
+        let last = &mut self.last;
+        if last.continues(step) {
             std::mem::swap(&mut self.load0, &mut self.load1);
             std::mem::swap(&mut self.damp0, &mut self.damp1);
         } else {
             system.external_force(step.t0, &mut self.load0);
-            system.damping_force_in(regime, &self.u, &self.v, &mut self.damp0);
+            system.damping_force_in(regime, &last.u, &last.v, &mut self.damp0);
         }
         if step.at_break {
             system.external_force_before(end.t, &mut self.load1);
@@ -248,12 +238,9 @@ impl Observer<&Drivetrain> for EnergyLedger {
             system.external_force(end.t, &mut self.load1);
         }
         system.damping_force_in(regime, end.u, end.v, &mut self.damp1);
-        self.now.external_work += work(&self.u, end.u, &self.load0, &self.load1);
-        self.now.dissipated += work(&self.u, end.u, &self.damp0, &self.damp1);
-        self.u.copy_from_slice(end.u);
-        self.v.copy_from_slice(end.v);
-        self.t = end.t;
-        self.carry = !step.at_break;
+        self.now.external_work += work(&last.u, end.u, &self.load0, &self.load1);
+        self.now.dissipated += work(&last.u, end.u, &self.damp0, &self.damp1);
+        last.advance(step, !step.at_break);
     }
 
     fn step(&mut self, system: &&Drivetrain, _step: u64, state: &State<'_>) -> ControlFlow<()> {
@@ -273,7 +260,7 @@ impl Observer<&Drivetrain> for EnergyLedger {
     ) -> ControlFlow<()> {
         self.regime.copy_from_slice(state.regime);
         // The damping switches with the contact state: the next step starts on new forces.
-        self.carry = false;
+        self.last.drop_carry();
         self.update(system, state.t, state.u, state.v);
         ControlFlow::Continue(())
     }

@@ -32,6 +32,7 @@ mod assembly;
 mod energy;
 mod error;
 pub mod examples;
+mod last_step;
 mod model;
 mod monitor;
 mod output;

@@ -6,6 +6,7 @@ use integrator::{Event, Observer, State, Substep};
 use nonlin::Contact;
 use serde::Serialize;
 
+use crate::last_step::LastStep;
 use crate::{Drivetrain, MeshReading};
 
 /// A change of a mesh's contact state: at the located crossing when the integrator locates
@@ -108,13 +109,10 @@ pub struct MeshMonitor {
     locate: bool,
     summaries: Vec<MeshSummary>,
     last: Vec<Contact>,
-    /// The state at the end of the last integrator step, when, and its mesh forces, which the
-    /// next step starts from unless a contact event came in between (`carry`).
-    u: Vec<f64>,
-    v: Vec<f64>,
-    t: f64,
+    /// The end of the last integrator step and its mesh forces, which the next step starts
+    /// from unless a contact event came in between.
+    step_end: LastStep,
     force: Vec<f64>,
-    carry: bool,
 }
 
 impl MeshMonitor {
@@ -126,11 +124,8 @@ impl MeshMonitor {
             locate,
             summaries: Vec::new(),
             last: Vec::new(),
-            u: Vec::new(),
-            v: Vec::new(),
-            t: 0.0,
+            step_end: LastStep::default(),
             force: Vec::new(),
-            carry: false,
         }
     }
 
@@ -200,7 +195,7 @@ impl MeshMonitor {
             });
             self.last[m] = r.contact;
             // The damping switches with the contact state: the next step starts on new forces.
-            self.carry = false;
+            self.step_end.drop_carry();
         }
     }
 }
@@ -223,12 +218,7 @@ impl Episode {
 
 impl Observer<&Drivetrain> for MeshMonitor {
     fn initial(&mut self, system: &&Drivetrain, state: &State<'_>) -> ControlFlow<()> {
-        self.u.clear();
-        self.u.extend_from_slice(state.u);
-        self.v.clear();
-        self.v.extend_from_slice(state.v);
-        self.t = state.t;
-        self.carry = false;
+        self.step_end.reset(state);
         self.force.clear();
         self.force.resize(system.mesh_names().len(), 0.0);
         self.summaries.clear();
@@ -262,7 +252,7 @@ impl Observer<&Drivetrain> for MeshMonitor {
     fn substep(&mut self, system: &&Drivetrain, step: &Substep<'_>) {
         let end = &step.end;
         let dt = end.t - step.t0;
-        let carry = self.carry && step.t0 == self.t;
+        let carry = self.step_end.continues(step);
         for m in 0..self.summaries.len() {
             let state = self.last[m];
             self.summaries[m].time_in_state.add(state, dt);
@@ -272,7 +262,8 @@ impl Observer<&Drivetrain> for MeshMonitor {
             let f0 = if carry {
                 self.force[m]
             } else {
-                self.read(system, m, end.regime, &self.u, &self.v).force
+                let last = &self.step_end;
+                self.read(system, m, end.regime, &last.u, &last.v).force
             };
             let f1 = self.read(system, m, end.regime, end.u, end.v).force;
             self.force[m] = f1;
@@ -286,10 +277,8 @@ impl Observer<&Drivetrain> for MeshMonitor {
                 e.duration = end.t - e.start;
             }
         }
-        self.u.copy_from_slice(end.u);
-        self.v.copy_from_slice(end.v);
-        self.t = end.t;
-        self.carry = true;
+        // Mesh forces do not depend on the loads: they carry over load breakpoints.
+        self.step_end.advance(step, true);
     }
 
     fn step(&mut self, system: &&Drivetrain, _step: u64, state: &State<'_>) -> ControlFlow<()> {
