@@ -298,9 +298,25 @@ impl Drivetrain {
     /// # Panics
     /// If the slices are shorter than [`Residual::dim`].
     pub fn damping_force_in(&self, regime: &[bool], u: &[f64], v: &[f64], p: &mut [f64]) {
+        self.distribute(
+            p,
+            |s| s.damping * (at(v, s.from) - at(v, s.to)),
+            |k, m| m.damping_in(self.contact(k, regime, u)) * m.delta_dot(v),
+        );
+    }
+
+    /// Writes into `p` the generalized forces of a force per spring (along `x = u_from - u_to`)
+    /// and per mesh (along its line of action): `+f` on `from` and `-f` on `to`,
+    /// `driver_radius F` on the driver and `-driven_radius F` on the driven gear.
+    fn distribute(
+        &self,
+        p: &mut [f64],
+        spring: impl Fn(&SpringElement) -> f64,
+        mesh: impl Fn(usize, &MeshElement) -> f64,
+    ) {
         p.fill(0.0);
         for s in &self.springs {
-            let f = s.damping * (at(v, s.from) - at(v, s.to));
+            let f = spring(s);
             if let Some(i) = s.from {
                 p[i] += f;
             }
@@ -309,7 +325,7 @@ impl Drivetrain {
             }
         }
         for (k, m) in self.meshes.iter().enumerate() {
-            let f = m.damping_in(self.contact(k, regime, u)) * m.delta_dot(v);
+            let f = mesh(k, m);
             p[m.driver] += m.driver_radius * f;
             p[m.driven] -= m.driven_radius * f;
         }
@@ -392,23 +408,15 @@ impl Residual for Drivetrain {
     }
 
     fn internal_force_in(&self, regime: &[bool], u: &[f64], v: &[f64], p: &mut [f64]) {
-        p.fill(0.0);
-        for s in &self.springs {
-            let x = at(u, s.from) - at(u, s.to);
-            let xd = at(v, s.from) - at(v, s.to);
-            let f = s.law.force(x) + s.damping * xd;
-            if let Some(i) = s.from {
-                p[i] += f;
-            }
-            if let Some(j) = s.to {
-                p[j] -= f;
-            }
-        }
-        for (k, m) in self.meshes.iter().enumerate() {
-            let f = m.read_in(self.contact(k, regime, u), u, v).force;
-            p[m.driver] += m.driver_radius * f;
-            p[m.driven] -= m.driven_radius * f;
-        }
+        self.distribute(
+            p,
+            |s| {
+                let x = at(u, s.from) - at(u, s.to);
+                let xd = at(v, s.from) - at(v, s.to);
+                s.law.force(x) + s.damping * xd
+            },
+            |k, m| m.read_in(self.contact(k, regime, u), u, v).force,
+        );
     }
 
     fn add_tangent_in(
