@@ -4,7 +4,7 @@
 
 use std::path::Path;
 
-use drivetrain::{Drivetrain, Model, Scheme};
+use drivetrain::{Model, Scheme, Simulation};
 use integrator::History;
 use plotters::prelude::*;
 
@@ -221,7 +221,10 @@ pub fn write_all(
     let mut ip = Vec::new();
     for name in ["ip_b0", "ip_b1mm"] {
         let model = load(root, name)?;
-        let system = Drivetrain::new(&model).map_err(|i| format!("{i:?}"))?;
+        let system = Simulation::new(model.clone())
+            .map_err(|e| e.to_string())?
+            .system()
+            .clone();
         let (nm, _, _) = study::newmark(&model, Scheme::LinearAcceleration, true, IP_DT)?;
         let rf = study::reference(&model, IP_REF_DT)?.history;
         ip.push((name, system, nm, rf));
@@ -235,7 +238,7 @@ pub fn write_all(
             (0..h.len())
                 .map(|k| {
                     let s = h.state(k);
-                    f(system.mesh(0, s.u, s.v))
+                    f(system.mesh_by_delta(0, s.u, s.v))
                 })
                 .collect()
         };

@@ -2,7 +2,7 @@
 
 use std::path::Path;
 
-use drivetrain::{Drivetrain, MeshMonitor, Model, Scheme};
+use drivetrain::{Drivetrain, MeshSummary, Model, Outputs, Scheme, Simulation};
 use integrator::{History, Residual, Stats, TimeGrid};
 use metrics::{ContactEvents, max_abs};
 use reference::closed_form::Oscillator;
@@ -244,19 +244,17 @@ pub fn newmark(
     scheme: Scheme,
     locate: bool,
     dt: f64,
-) -> Result<(History, MeshMonitor, Stats), String> {
+) -> Result<(History, Vec<MeshSummary>, Stats), String> {
     let mut model = model.clone();
     model.solver.dt = dt;
     model.solver.scheme = scheme;
     model.solver.locate_events = locate;
-    let system = Drivetrain::new(&model).map_err(|i| format!("{i:?}"))?;
-    let grid = TimeGrid::new(0.0, model.solver.t_end, dt).map_err(|e| e.to_string())?;
-    let mut stepper = system.stepper(&model).map_err(|e| e.to_string())?;
-    let (mut history, mut monitor) = (History::new(), MeshMonitor::new(locate));
-    stepper
-        .run(&grid, (&mut history, &mut monitor))
+    let mut sim = Simulation::new(model).map_err(|e| e.to_string())?;
+    let mut history = History::new();
+    sim.run(Outputs::default(), &mut history)
+        .result
         .map_err(|e| e.to_string())?;
-    Ok((history, monitor, stepper.stats()))
+    Ok((history, sim.report().to_vec(), sim.stats()))
 }
 
 /// The grid of a model at step `dt`, as Newmark steps it.
@@ -267,10 +265,21 @@ pub fn grid_times(model: &Model, dt: f64) -> Result<Vec<f64>, String> {
 
 /// The reference on the grid of step `dt`.
 pub fn reference(model: &Model, dt: f64) -> Result<Solution, String> {
-    let system = Drivetrain::new(model).map_err(|i| format!("{i:?}"))?;
-    let (u0, v0) = model.initial_state();
+    let system = assemble(model)?;
+    let (u0, v0) = model.initial_state(&model.dof_map());
     reference::solve(&system, 0.0, &u0, &v0, &grid_times(model, dt)?, &REFERENCE)
         .map_err(|e| format!("reference: {e}"))
+}
+
+/// The model assembled, or its validation issues as a message.
+fn assemble(model: &Model) -> Result<Drivetrain, String> {
+    Drivetrain::new(model).map_err(|issues| {
+        drivetrain::LoadError::Invalid {
+            source_name: model.name.clone(),
+            issues,
+        }
+        .to_string()
+    })
 }
 
 /// A column of a history: DOF `i`'s displacements.
@@ -281,10 +290,7 @@ fn column(h: &History, i: usize) -> Vec<f64> {
 /// Mesh `m`'s delta along a history.
 fn deltas(system: &Drivetrain, h: &History, m: usize) -> Vec<f64> {
     (0..h.len())
-        .map(|k| {
-            let s = h.state(k);
-            system.mesh(m, s.u, s.v).delta
-        })
+        .map(|k| system.delta(m, h.state(k).u))
         .collect()
 }
 
@@ -296,7 +302,7 @@ fn reference_events(system: &Drivetrain, sol: &Solution, m: usize) -> (Option<f6
         let states: Vec<i8> = (0..sol.history.len())
             .map(|k| {
                 let s = sol.history.state(k);
-                system.mesh(m, s.u, s.v).contact.as_i8()
+                system.mesh_by_delta(m, s.u, s.v).contact.as_i8()
             })
             .collect();
         let ev = ContactEvents::from_series(&sol.history.t, &states);
@@ -322,7 +328,7 @@ struct Comparison {
 fn compare(
     system: &Drivetrain,
     nm: &History,
-    monitor: &MeshMonitor,
+    report: &[MeshSummary],
     sol: &Solution,
 ) -> Result<Comparison, String> {
     let r = &sol.history;
@@ -345,13 +351,13 @@ fn compare(
             &deltas(system, r, m),
             &deltas(system, nm, m),
         )?);
-        let summary = &monitor.summaries()[m];
+        let summary = &report[m];
         let (first_ref, impacts_ref) = reference_events(system, sol, m);
         let entries = || {
             summary
                 .contact_changes
                 .iter()
-                .filter(|c| c.to != 0)
+                .filter(|c| c.to.is_engaged())
                 .map(|c| (c.t, c.delta_dot))
         };
         events.push(MeshEvents {
@@ -427,7 +433,7 @@ fn closed_form(model: &Model) -> Option<impl Fn(f64) -> f64> {
 /// Runs one case: the reference at each step, both schemes at each step, their comparison.
 /// `tick` is called after each Newmark run.
 pub fn run_case(plan: &CasePlan, mut tick: impl FnMut()) -> Result<CaseResult, String> {
-    let system = Drivetrain::new(&plan.model).map_err(|i| format!("{i:?}"))?;
+    let system = assemble(&plan.model)?;
     let variants = variants(&plan.model);
     let mut runs: Vec<Vec<RunResult>> = vec![Vec::new(); variants.len()];
     let mut reference_checks = Vec::new();
@@ -456,7 +462,7 @@ pub fn run_case(plan: &CasePlan, mut tick: impl FnMut()) -> Result<CaseResult, S
                 atol: 100.0 * REFERENCE.atol,
                 ..REFERENCE
             };
-            let (u0, v0) = plan.model.initial_state();
+            let (u0, v0) = plan.model.initial_state(&plan.model.dof_map());
             let other = reference::solve(&system, 0.0, &u0, &v0, &sol.history.t, &loose)
                 .map_err(|e| format!("reference: {e}"))?;
             let scale = sol.history.u.iter().fold(0.0f64, |m, x| m.max(x.abs()));
@@ -670,15 +676,14 @@ pub const DELTA_TARGET: f64 = 5e-7;
 /// Runs a model with average acceleration plain, located and adaptive over a range of steps
 /// and tolerances, each compared with the reference on its own time points.
 pub fn effort(model: &Model) -> Result<Vec<Effort>, String> {
-    let system = Drivetrain::new(model).map_err(|i| format!("{i:?}"))?;
-    let (u0, v0) = model.initial_state();
+    let system = assemble(model)?;
+    let (u0, v0) = model.initial_state(&model.dof_map());
     let mut out = Vec::new();
     let mut measure = |method: &'static str, parameter: f64, m: &Model| -> Result<(), String> {
-        let sys = Drivetrain::new(m).map_err(|i| format!("{i:?}"))?;
-        let mut stepper = sys.stepper(m).map_err(|e| e.to_string())?;
+        let mut sim = Simulation::new(m.clone()).map_err(|e| e.to_string())?;
         let mut history = History::new();
-        m.solver
-            .run(&mut stepper, &mut history)
+        sim.run(Outputs::default(), &mut history)
+            .result
             .map_err(|e| e.to_string())?;
         let sol = reference::solve(&system, 0.0, &u0, &v0, &history.t, &REFERENCE)
             .map_err(|e| format!("reference: {e}"))?;
@@ -692,7 +697,7 @@ pub fn effort(model: &Model) -> Result<Vec<Effort>, String> {
                 .map_err(|e| e.to_string())?,
             );
         }
-        let stats = stepper.stats();
+        let stats = sim.stats();
         out.push(Effort {
             method,
             parameter,

@@ -4,8 +4,8 @@
 use std::fmt;
 use std::path::Path;
 
-use drivetrain::{Drivetrain, EnergyLedger, MeshMonitor, MeshSummary, Model};
-use integrator::RunEnd;
+use drivetrain::{MeshSummary, Model, Outputs, Simulation};
+use nonlin::Contact;
 use serde::Serialize;
 use serde_json::Value;
 
@@ -185,11 +185,12 @@ impl Base {
         Ok(json)
     }
 
-    /// The model with the numbers at `params` set to `values`, validated.
+    /// The model with the numbers at `params` set to `values`, validated and assembled,
+    /// ready to run.
     ///
     /// # Errors
     /// A message naming the path, or the validation issues of the variant.
-    pub fn variant(&self, params: &[ParamPath], values: &[f64]) -> Result<Model, String> {
+    pub fn variant(&self, params: &[ParamPath], values: &[f64]) -> Result<Simulation, String> {
         let json = self.with(params, values)?;
         let settings: Vec<String> = params
             .iter()
@@ -198,35 +199,20 @@ impl Base {
             .collect();
         let source = format!("{} with {}", self.source, settings.join(", "));
         let model = Model::from_json(&json.to_string(), &source).map_err(|e| e.to_string())?;
-        model.validate().map_err(|issues| {
-            drivetrain::LoadError::Invalid {
-                source_name: source,
-                issues,
-            }
-            .to_string()
-        })?;
-        Ok(model)
+        Simulation::with_source(model, &source).map_err(|e| e.to_string())
     }
 }
 
-/// Runs a model with no time history and returns its impact report, one summary per mesh.
+/// Runs a simulation with no time history and returns its impact report, one summary per
+/// mesh.
 ///
 /// # Errors
 /// The run's failure, or its instability ([`drivetrain::Runaway`]), as a message with the time.
-pub fn evaluate(model: &Model) -> Result<Vec<MeshSummary>, String> {
-    let system = Drivetrain::new(model).map_err(|_| "invalid model".to_owned())?;
-    let solver = &model.solver;
-    let mut stepper = system.stepper(model).map_err(|e| e.to_string())?;
-    let mut monitor = MeshMonitor::new(solver.locate_events);
-    let mut ledger = EnergyLedger::new(solver.locate_events);
-    let end = solver
-        .run(&mut stepper, (&mut monitor, &mut ledger))
+pub fn evaluate(mut sim: Simulation) -> Result<Vec<MeshSummary>, String> {
+    sim.run(Outputs::default(), ())
+        .result
         .map_err(|e| e.to_string())?;
-    match (end, ledger.runaway()) {
-        (RunEnd::Finished, _) => Ok(monitor.into_summaries()),
-        (RunEnd::Stopped { .. }, Some(r)) => Err(r.to_string()),
-        (RunEnd::Stopped { step }, None) => Err(format!("stopped at step {step}")),
-    }
+    Ok(sim.report().to_vec())
 }
 
 /// The impact-report quantities a criterion can test, over one mesh or all of them.
@@ -291,8 +277,8 @@ impl Metric {
         let max = |f: fn(&MeshSummary) -> f64| meshes.iter().map(|m| f(m)).fold(0.0, f64::max);
         match self {
             Metric::Impacts => sum(|m| m.impacts as f64),
-            Metric::DriveImpacts => sum(|m| flank_impacts(m, 1)),
-            Metric::BackImpacts => sum(|m| flank_impacts(m, -1)),
+            Metric::DriveImpacts => sum(|m| flank_impacts(m, Contact::Positive)),
+            Metric::BackImpacts => sum(|m| flank_impacts(m, Contact::Negative)),
             Metric::Separations => sum(|m| m.separations as f64),
             Metric::MaxImpactVelocity => max(|m| m.max_impact_velocity),
             Metric::MaxForce => max(|m| m.max_abs_force),
@@ -302,7 +288,7 @@ impl Metric {
 }
 
 /// Impacts onto one flank (+1 drive, -1 back).
-fn flank_impacts(m: &MeshSummary, flank: i8) -> f64 {
+fn flank_impacts(m: &MeshSummary, flank: Contact) -> f64 {
     m.episodes
         .iter()
         .filter(|e| e.impact && e.flank == flank)

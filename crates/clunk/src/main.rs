@@ -2,18 +2,15 @@
 //!
 //! Exit codes: 0 success, 1 the simulation (or writing its output) failed, 2 bad input or usage.
 
-mod analysis;
 mod plot;
 mod progress;
-mod report;
 mod simulate;
-mod sweep;
-mod threshold;
 
 use std::path::PathBuf;
 use std::process::ExitCode;
 
 use clap::{Parser, Subcommand, ValueEnum};
+use clunk::{Failure, analysis, sweep, threshold};
 
 /// Simulate geared drivetrains with backlash: clunk and rattle.
 #[derive(Parser, Debug)]
@@ -170,33 +167,103 @@ enum SchemeArg {
     LinearAcceleration,
 }
 
-/// How a command failed, and so the exit code.
-#[derive(Debug)]
-enum Failure {
-    /// Bad input: exit 2.
-    Input(String),
-    /// The run failed: exit 1.
-    Run(String),
-}
-
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Simulate(args) => simulate::run(&args),
-        Command::Threshold(args) => threshold::run(&args),
-        Command::Sweep(args) => sweep::run(&args),
-        Command::Merge(args) => sweep::merge(&args),
+        Command::Threshold(args) => run_threshold(&args),
+        Command::Sweep(args) => run_sweep(&args),
+        Command::Merge(args) => run_merge(&args),
         Command::Plot(args) => plot::run(&args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
-        Err(Failure::Input(msg)) => {
-            eprintln!("error: {msg}");
-            ExitCode::from(2)
-        }
-        Err(Failure::Run(msg)) => {
-            eprintln!("error: {msg}");
-            ExitCode::from(1)
+        Err(failure) => {
+            eprintln!("error: {failure}");
+            ExitCode::from(failure.exit_code())
         }
     }
+}
+
+/// `clunk threshold`: the search, printed as a sentence or as JSON.
+fn run_threshold(args: &ThresholdArgs) -> Result<(), Failure> {
+    let base = analysis::Base::read(&args.model)?;
+    let search = threshold::Search {
+        param: args.param.clone(),
+        range: (args.range[0], args.range[1]),
+        criterion: args.criterion,
+        mesh: args.mesh.clone(),
+        tol: args.tol,
+    };
+    let found = threshold::search(&base, &search)?;
+    if args.json {
+        println!(
+            "{}",
+            serde_json::to_string_pretty(&found).map_err(|e| Failure::Run(e.to_string()))?
+        );
+    } else {
+        let side = |holds: bool| if holds { "holds" } else { "does not hold" };
+        let [a, b] = found.bracket;
+        println!(
+            "{}: {} {} above and {} below {} = {} (bracket [{a}, {b}], {} runs)",
+            found.model,
+            found.criterion,
+            side(found.holds_above),
+            side(!found.holds_above),
+            found.param,
+            found.threshold,
+            found.runs
+        );
+    }
+    Ok(())
+}
+
+/// `clunk sweep`: the grid (or a shard) run with a progress bar, written as CSV.
+fn run_sweep(args: &SweepArgs) -> Result<(), Failure> {
+    let base = analysis::Base::read(&args.model)?;
+    let spec = sweep::Sweep {
+        axes: args.params.clone(),
+        jobs: args.jobs,
+        shard: args.shard,
+        mesh: args.mesh.clone(),
+    };
+    let shard = args.shard.unwrap_or(sweep::Shard { index: 0, count: 1 });
+    let grid: usize = args.params.iter().map(|a| a.values.len()).product();
+    let mine = grid.saturating_sub(shard.index).div_ceil(shard.count);
+    let progress = indicatif::ProgressBar::new(mine as u64).with_style(
+        indicatif::ProgressStyle::with_template(
+            "{bar:40} {pos}/{len} runs, {elapsed} elapsed, ETA {eta}",
+        )
+        .expect("a valid template"),
+    );
+    let started = std::time::Instant::now();
+    let table = sweep::run(&base, &spec, &|| progress.inc(1))?;
+    progress.finish_and_clear();
+    let wall = started.elapsed().as_secs_f64();
+    sweep::write_csv(&args.out, &table.header, &table.rows)?;
+    eprintln!(
+        "{}: {} of {} runs (shard {}/{}) in {wall:.2} s on {} threads, {} failed; wrote {}",
+        base.source,
+        table.rows.len(),
+        table.runs,
+        shard.index,
+        shard.count,
+        table.jobs,
+        table.failed,
+        args.out.display()
+    );
+    Ok(())
+}
+
+/// `clunk merge`: the shards joined and written.
+fn run_merge(args: &MergeArgs) -> Result<(), Failure> {
+    let (header, rows) = sweep::merge(&args.shards)?;
+    sweep::write_csv(&args.out, &header, &rows)?;
+    eprintln!(
+        "merged {} shards, {} runs, into {}",
+        args.shards.len(),
+        rows.len(),
+        args.out.display()
+    );
+    Ok(())
 }

@@ -5,7 +5,9 @@ use std::path::Path;
 
 use plot::{Band, Curve, PALETTE, Panel, thin};
 
-use crate::analysis::Metric;
+use clunk::analysis::Metric;
+use drivetrain::columns;
+
 use crate::{Failure, PlotArgs, PlotKind};
 
 /// A CSV file's columns by name, as numbers (`NaN` where a cell is empty or text).
@@ -67,22 +69,13 @@ impl Table {
 
 /// The axis description of a column, with its unit.
 fn describe(column: &str) -> String {
-    let unit = match column.rsplit('.').next() {
-        Some("u") => "rad or m",
-        Some("v") => "rad/s or m/s",
-        Some("a") => "rad/s^2 or m/s^2",
-        Some("delta") => "m",
-        Some("force") => "N",
-        Some("contact") => "-1 / 0 / +1",
-        _ => match column {
-            "kinetic" | "elastic" | "dissipated" | "external_work" | "residual" => "J",
-            "first_contact_time" | "t" => "s",
-            _ => Metric::ALL
-                .iter()
-                .find(|m| m.name() == column)
-                .map_or("-", |m| m.unit()),
-        },
-    };
+    let unit = columns::unit(column).unwrap_or_else(|| match column {
+        "first_contact_time" => "s",
+        _ => Metric::ALL
+            .iter()
+            .find(|m| m.name() == column)
+            .map_or("-", |m| m.unit()),
+    });
     format!("{column} ({unit})")
 }
 

@@ -5,7 +5,7 @@ use std::ops::ControlFlow;
 use std::time::{Duration, Instant};
 
 use indicatif::{ProgressBar, ProgressStyle};
-use integrator::{Observer, State};
+use integrator::{Observer, Run, State};
 
 /// Shows a bar of simulated time once a run has lasted a second, when standard error is a
 /// terminal.
@@ -20,9 +20,10 @@ pub struct Progress {
 const STRIDE: u64 = 4096;
 
 impl Progress {
-    pub fn new(t_end: f64) -> Self {
+    /// A bar that learns the run's end time when the run starts.
+    pub fn new() -> Self {
         Self {
-            t_end,
+            t_end: f64::INFINITY,
             start: Instant::now(),
             bar: None,
             enabled: std::io::stderr().is_terminal(),
@@ -40,6 +41,12 @@ impl Progress {
 const PERMILLE: u64 = 1000;
 
 impl<R: ?Sized> Observer<R> for Progress {
+    fn initial(&mut self, _system: &R, run: &Run, _state: &State<'_>) -> ControlFlow<()> {
+        self.t_end = run.t_end;
+        self.start = Instant::now();
+        ControlFlow::Continue(())
+    }
+
     fn step(&mut self, _system: &R, step: u64, state: &State<'_>) -> ControlFlow<()> {
         if !self.enabled || !step.is_multiple_of(STRIDE) {
             return ControlFlow::Continue(());

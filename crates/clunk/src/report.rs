@@ -52,7 +52,11 @@ pub fn table(meshes: &[MeshSummary]) -> String {
                 s,
                 "  {:>3} {:>5} {:>12.6} {:>12} {:>11.6} {:>13} {:>13} {:>12.4e} {:>12.4e}",
                 i + 1,
-                if e.flank > 0 { "+1" } else { "-1" },
+                if e.flank == nonlin::Contact::Positive {
+                    "+1"
+                } else {
+                    "-1"
+                },
                 e.start,
                 opt(e.end, |t| format!("{t:.6}")),
                 e.duration,

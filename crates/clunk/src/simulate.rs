@@ -6,10 +6,8 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use drivetrain::{
-    CsvWriter, Drivetrain, EnergyBalance, EnergyLedger, EnergyWriter, LoadError, MeshMonitor,
-    MeshSummary, Model, Scheme,
+    EnergyBalance, LoadError, MeshSummary, Model, Outputs, RunError, Scheme, Simulation,
 };
-use integrator::{RunEnd, TimeGrid};
 use serde::Serialize;
 
 use crate::progress::Progress;
@@ -61,7 +59,8 @@ struct NewtonSummary {
     max_per_step: usize,
 }
 
-fn load(args: &SimulateArgs) -> Result<Model, Failure> {
+/// The model file with the command line's overrides, validated and assembled once.
+fn load(args: &SimulateArgs) -> Result<Simulation, Failure> {
     let source = args.model.display().to_string();
     let bad = |e: LoadError| Failure::Input(e.to_string());
     let mut model = Model::read(&args.model).map_err(bad)?;
@@ -80,13 +79,7 @@ fn load(args: &SimulateArgs) -> Result<Model, Failure> {
             SchemeArg::LinearAcceleration => Scheme::LinearAcceleration,
         };
     }
-    model.validate().map_err(|issues| {
-        bad(LoadError::Invalid {
-            source_name: source,
-            issues,
-        })
-    })?;
-    Ok(model)
+    Ok(Simulation::with_source(model, &source)?)
 }
 
 /// `FILE` -> `FILE.partial`: where a time history is written until the run completes.
@@ -106,44 +99,6 @@ fn write_json(path: &Path, value: &impl Serialize) -> Result<(), String> {
         std::fs::rename(&tmp, path)
     };
     write().map_err(|e| format!("cannot write {}: {e}", path.display()))
-}
-
-/// The stiffest state's frequency and the scheme's stability limit, for warnings and for
-/// explaining a run that grows without bound.
-struct Stability {
-    /// Highest natural frequency with every mesh in contact (rad/s), or a bound on it.
-    omega_max: f64,
-    /// Whether `omega_max` is the eigenvalue (else Gershgorin's bound).
-    exact: bool,
-    /// The scheme's limit on `omega dt`, if it has one.
-    limit: Option<f64>,
-}
-
-impl Stability {
-    /// Why the scheme is unstable at step `dt`, if it is.
-    fn unstable_at(&self, dt: f64) -> Option<String> {
-        let limit = self.limit?;
-        let w = self.omega_max;
-        (w * dt > limit).then(|| {
-            format!(
-                "the scheme is unstable at omega_max dt = {:.4} > {limit:.4} (omega_max = {w:.4e} \
-                 rad/s with every mesh in contact{}); use average acceleration, or dt below \
-                 {:.3e} s",
-                w * dt,
-                if self.exact { "" } else { ", an upper bound" },
-                limit / w
-            )
-        })
-    }
-}
-
-fn instability_cause(stability: Option<&Stability>, dt: f64) -> String {
-    stability
-        .and_then(|s| s.unstable_at(dt))
-        .unwrap_or_else(|| {
-            "a numerical instability of the step; try a smaller dt or average acceleration"
-                .to_owned()
-        })
 }
 
 /// Opens the file `out` (named by the option `flag` in messages) for a run's output: a regular
@@ -170,49 +125,31 @@ fn open_output(out: &Path, flag: &str) -> Result<(Box<dyn Write>, Option<PathBuf
 }
 
 pub fn run(args: &SimulateArgs) -> Result<(), Failure> {
-    let model = load(args)?;
-    let system = Drivetrain::new(&model)
-        .map_err(|_| Failure::Input(format!("{}: invalid model", args.model.display())))?;
+    let mut sim = load(args)?;
+    let model = sim.model().clone();
     let solver = &model.solver;
-    let grid =
-        TimeGrid::new(0.0, solver.t_end, solver.dt).map_err(|e| Failure::Input(e.to_string()))?;
-    // The eigenproblem is worth solving only for a scheme with a step limit or for the summary.
-    let limit = solver.newmark().stability_limit();
-    let stability = (limit.is_some() || args.summary.is_some())
-        .then(|| system.max_frequency())
-        .flatten()
-        .map(|(omega_max, exact)| Stability {
-            omega_max,
-            exact,
-            limit,
-        });
-    if solver.adaptive.is_none()
-        && let Some(why) = stability.as_ref().and_then(|s| s.unstable_at(solver.dt))
-    {
+    if let Some(why) = sim.instability_warning() {
         eprintln!(
             "warning: {}: {}: {why}; the run will likely grow without bound",
             model.name,
             solver.scheme.name()
         );
     }
-    let mut stepper = system
-        .stepper(&model)
-        .map_err(|e| Failure::Run(format!("{}: cannot start: {e}", model.name)))?;
-
     let (sink, partial) = if model.output.every == 0 {
-        (Box::new(std::io::sink()) as Box<dyn Write>, None)
+        (None, None)
     } else {
         match &args.out {
-            Some(out) => open_output(out, "--out")?,
-            None => (Box::new(std::io::stdout().lock()) as Box<dyn Write>, None),
+            Some(out) => {
+                let (w, p) = open_output(out, "--out")?;
+                (Some(w), p)
+            }
+            None => (
+                Some(Box::new(std::io::stdout().lock()) as Box<dyn Write>),
+                None,
+            ),
         }
     };
-    let mut csv = CsvWriter::new(
-        BufWriter::with_capacity(1 << 16, sink),
-        model.output.every,
-        solver.t_end,
-    );
-    // The ledger also watches for numerical instability, so it always runs.
+    let mut history = sink.map(|w| BufWriter::with_capacity(1 << 16, w));
     let (energy_sink, energy_partial) = match &args.energy {
         Some(path) => {
             let (sink, partial) = open_output(path, "--energy")?;
@@ -220,36 +157,28 @@ pub fn run(args: &SimulateArgs) -> Result<(), Failure> {
         }
         None => (None, None),
     };
-    let mut energy = EnergyWriter::new(
-        EnergyLedger::new(solver.locate_events),
-        energy_sink,
-        model.output.every,
-        solver.t_end,
-    );
-    let mut monitor = MeshMonitor::new(solver.locate_events);
-    let mut progress = Progress::new(solver.t_end);
+    let mut energy = energy_sink;
+    let mut progress = Progress::new();
 
     let started = Instant::now();
-    let observers = (&mut csv, (&mut energy, (&mut monitor, &mut progress)));
-    let result = solver.run(&mut stepper, observers);
+    let outputs = Outputs {
+        history: history.as_mut().map(|w| w as &mut dyn Write),
+        energy: energy.as_mut().map(|w| w as &mut dyn Write),
+    };
+    let outcome = sim.run(outputs, &mut progress);
     let wall = started.elapsed().as_secs_f64();
     progress.finish();
+    drop((history, energy));
 
-    let (rows, last_row_t) = csv.written();
-    let balance = energy.ledger().balance();
-    let runaway = energy.ledger().runaway();
-    let written = csv
-        .finish()
-        .and_then(|mut w| w.flush())
-        .map_err(|e| format!("cannot write the time history ({e})"))
-        .and_then(|()| {
-            energy
-                .finish()
-                .map(drop)
-                .map_err(|e| format!("cannot write the energy account ({e})"))
-        });
-    let state = stepper.state();
-    let stats = stepper.stats();
+    let (rows, last_row_t) = (outcome.rows, outcome.last_row_t);
+    // The highest frequency is worth an eigenproblem only for the summary.
+    let omega_max = args
+        .summary
+        .is_some()
+        .then(|| sim.stability().map(|s| s.omega_max))
+        .flatten();
+    let state = sim.state();
+    let stats = sim.stats();
     let where_kept = |partial: &Option<PathBuf>| match (partial, last_row_t) {
         (Some(p), Some(t)) => format!(
             "; the time history up to t = {t} s ({rows} rows) is kept in {}",
@@ -259,29 +188,16 @@ pub fn run(args: &SimulateArgs) -> Result<(), Failure> {
         (None, Some(t)) => format!("; the time history up to t = {t} s ({rows} rows) was written"),
         (None, None) => String::new(),
     };
-    let failure = match (&result, &written) {
-        (Err(e), _) => Some(format!(
-            "{}: simulation failed: {e}{}",
-            model.name,
-            where_kept(&partial)
-        )),
-        (Ok(_), Err(e)) => Some(format!(
+    let failure = outcome.result.as_ref().err().map(|e| match e {
+        RunError::Write { .. } => format!(
             "{}: {e} at t = {} s{}",
             model.name,
             state.t,
             where_kept(&partial)
-        )),
-        (Ok(RunEnd::Stopped { step }), Ok(())) => Some(match runaway {
-            Some(r) => format!(
-                "{}: simulation failed at step {step}: {r}; likely cause: {}{}",
-                model.name,
-                instability_cause(stability.as_ref(), solver.dt),
-                where_kept(&partial)
-            ),
-            None => format!("{}: run stopped at step {step}", model.name),
-        }),
-        (Ok(RunEnd::Finished), Ok(())) => None,
-    };
+        ),
+        RunError::Stopped { .. } => format!("{}: {e}", model.name),
+        _ => format!("{}: {e}{}", model.name, where_kept(&partial)),
+    });
     let newmark = solver.newmark();
     let summary = Summary {
         status: if failure.is_some() {
@@ -297,11 +213,7 @@ pub fn run(args: &SimulateArgs) -> Result<(), Failure> {
         dt: solver.dt,
         t_end: solver.t_end,
         t_reached: state.t,
-        steps: if solver.adaptive.is_some() {
-            stats.steps
-        } else {
-            grid.steps()
-        },
+        steps: sim.grid().map_or(stats.steps, |g| g.steps()),
         integrator_steps: stats.steps,
         adaptive: solver.adaptive.is_some(),
         rejected_steps: stats.rejected,
@@ -312,9 +224,9 @@ pub fn run(args: &SimulateArgs) -> Result<(), Failure> {
         retries: stats.retries,
         wall_time_s: wall,
         rows_written: rows,
-        meshes: monitor.summaries(),
-        energy: balance,
-        omega_max: stability.as_ref().map(|s| s.omega_max),
+        meshes: sim.report(),
+        energy: sim.energy().balance(),
+        omega_max,
     };
     if let Some(path) = &args.summary {
         write_json(path, &summary).map_err(Failure::Run)?;
@@ -337,19 +249,18 @@ pub fn run(args: &SimulateArgs) -> Result<(), Failure> {
     let mut line = format!(
         "{}: {} to t = {} s in {wall:.3} s, {} Newton iterations (at most {} in a step)",
         model.name,
-        if solver.adaptive.is_some() {
-            format!(
+        match sim.grid() {
+            None => format!(
                 "{} adaptive steps ({} rejected)",
                 stats.steps, stats.rejected
-            )
-        } else {
-            format!("{} steps of {} s", grid.steps(), solver.dt)
+            ),
+            Some(grid) => format!("{} steps of {} s", grid.steps(), solver.dt),
         },
         state.t,
         stats.iterations,
         stats.max_iterations
     );
-    for m in monitor.summaries() {
+    for m in sim.report() {
         let first = m
             .first_contact_time
             .map_or_else(|| "never".to_owned(), |t| format!("at {t} s"));
@@ -360,7 +271,7 @@ pub fn run(args: &SimulateArgs) -> Result<(), Failure> {
     }
     eprintln!("{line}");
     if args.report {
-        print!("{}", crate::report::table(monitor.summaries()));
+        print!("{}", clunk::report::table(sim.report()));
     }
     Ok(())
 }

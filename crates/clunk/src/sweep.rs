@@ -1,15 +1,14 @@
-//! `clunk sweep`: the impact-report totals over a grid of parameter values, run in parallel,
-//! optionally one deterministic shard of the grid; `clunk merge` joins the shards.
+//! The impact-report totals over a grid of parameter values, run in parallel, optionally one
+//! deterministic shard of the grid (`clunk sweep`); the shards joined (`clunk merge`).
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::str::FromStr;
 
-use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
 
+use crate::Failure;
 use crate::analysis::{Base, Metric, ParamPath, Totals, evaluate, select};
-use crate::{Failure, MergeArgs, SweepArgs};
 
 /// `PATH=LO:HI:N`: `N` values from `LO` to `HI`, evenly spaced (`N = 1`: `LO` alone).
 #[derive(Clone, Debug, PartialEq)]
@@ -61,8 +60,10 @@ impl FromStr for Axis {
 /// `I/N`: the runs whose index is `I` modulo `N`, `0 <= I < N`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Shard {
-    index: usize,
-    count: usize,
+    /// `I`.
+    pub index: usize,
+    /// `N`.
+    pub count: usize,
 }
 
 impl FromStr for Shard {
@@ -103,7 +104,7 @@ fn row(base: &Base, axes: &[Axis], runs: usize, k: usize, mesh: Option<&str>) ->
     fields.extend(values.iter().map(|&x| number(x)));
     let outcome = base
         .variant(&params, &values)
-        .and_then(|model| evaluate(&model))
+        .and_then(evaluate)
         .and_then(|meshes| select(&meshes, mesh).map(|m| Totals::of(&m)));
     match outcome {
         Ok(t) => {
@@ -121,7 +122,10 @@ fn row(base: &Base, axes: &[Axis], runs: usize, k: usize, mesh: Option<&str>) ->
     fields
 }
 
-fn header(axes: &[Axis]) -> Vec<String> {
+/// The sweep file's columns: `run,runs`, the parameters, `status`, the metrics,
+/// `first_contact_time`, `error`.
+#[must_use]
+pub fn header(axes: &[Axis]) -> Vec<String> {
     let mut h = vec!["run".to_owned(), "runs".to_owned()];
     h.extend(axes.iter().map(|a| a.path.to_string()));
     h.push("status".into());
@@ -132,7 +136,10 @@ fn header(axes: &[Axis]) -> Vec<String> {
 }
 
 /// Writes `header` and `rows` to `out` through `out.partial`, renamed when complete.
-fn write_csv(out: &Path, header: &[String], rows: &[Vec<String>]) -> Result<(), Failure> {
+///
+/// # Errors
+/// [`Failure::Input`] for a directory, [`Failure::Run`] when writing fails.
+pub fn write_csv(out: &Path, header: &[String], rows: &[Vec<String>]) -> Result<(), Failure> {
     if out.is_dir() {
         return Err(Failure::Input(format!(
             "--out {}: expected the path of a CSV file, found a directory",
@@ -161,64 +168,93 @@ fn write_csv(out: &Path, header: &[String], rows: &[Vec<String>]) -> Result<(), 
     })
 }
 
-pub fn run(args: &SweepArgs) -> Result<(), Failure> {
-    let base = Base::read(&args.model)?;
-    let axes = &args.params;
+/// A sweep: every point of the grid of `axes` (the first varying slowest), or one shard of it,
+/// on `jobs` threads (default: the cores available), reporting `mesh` (default: all).
+#[derive(Clone, Debug)]
+pub struct Sweep {
+    /// The numbers varied, with their values.
+    pub axes: Vec<Axis>,
+    /// Threads.
+    pub jobs: Option<usize>,
+    /// The shard run (default: all of the grid).
+    pub shard: Option<Shard>,
+    /// The mesh reported.
+    pub mesh: Option<String>,
+}
+
+/// The rows of a sweep, with what it cost.
+#[derive(Clone, Debug)]
+pub struct Table {
+    /// The columns ([`header`]).
+    pub header: Vec<String>,
+    /// One row per run of the shard, in run order; a failed run is a row with its error.
+    pub rows: Vec<Vec<String>>,
+    /// Runs in the whole grid.
+    pub runs: usize,
+    /// Runs that failed.
+    pub failed: usize,
+    /// Threads used.
+    pub jobs: usize,
+}
+
+/// Runs `sweep` over variants of `base`, calling `on_run` after each run (a progress bar).
+///
+/// # Errors
+/// [`Failure::Input`] for a grid too large or a path that leads to no number;
+/// [`Failure::Run`] when the threads cannot start. A failed run is a row, not an error.
+pub fn run(base: &Base, sweep: &Sweep, on_run: &(dyn Fn() + Sync)) -> Result<Table, Failure> {
+    let axes = &sweep.axes;
     let runs = axes
         .iter()
         .try_fold(1usize, |n, a| n.checked_mul(a.values.len()))
         .filter(|&n| n <= 100_000_000)
         .ok_or_else(|| Failure::Input("--param: expected a grid of at most 1e8 runs".into()))?;
-    let shard = args.shard.unwrap_or(Shard { index: 0, count: 1 });
+    let shard = sweep.shard.unwrap_or(Shard { index: 0, count: 1 });
     let mine: Vec<usize> = (shard.index..runs).step_by(shard.count).collect();
     // Every path must lead to a number of the model before any run is spent.
     let first: Vec<f64> = axes.iter().map(|a| a.values[0]).collect();
     let params: Vec<ParamPath> = axes.iter().map(|a| a.path.clone()).collect();
     base.with(&params, &first).map_err(Failure::Input)?;
-    let jobs = args
+    let jobs = sweep
         .jobs
-        .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+        .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()))
+        .max(1);
     let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(jobs.max(1))
+        .num_threads(jobs)
         .build()
         .map_err(|e| Failure::Run(format!("cannot start {jobs} threads: {e}")))?;
-    let progress = ProgressBar::new(mine.len() as u64).with_style(
-        ProgressStyle::with_template("{bar:40} {pos}/{len} runs, {elapsed} elapsed, ETA {eta}")
-            .expect("a valid template"),
-    );
-    let started = std::time::Instant::now();
     let rows: Vec<Vec<String>> = pool.install(|| {
         mine.par_iter()
             .map(|&k| {
-                let r = row(&base, axes, runs, k, args.mesh.as_deref());
-                progress.inc(1);
+                let r = row(base, axes, runs, k, sweep.mesh.as_deref());
+                on_run();
                 r
             })
             .collect()
     });
-    progress.finish_and_clear();
-    let wall = started.elapsed().as_secs_f64();
-    write_csv(&args.out, &header(axes), &rows)?;
     let failed = rows
         .iter()
         .filter(|r| r[2 + axes.len()] == "failed")
         .count();
-    eprintln!(
-        "{}: {} of {runs} runs (shard {}/{}) in {wall:.2} s on {jobs} threads, {failed} failed; wrote {}",
-        base.source,
-        rows.len(),
-        shard.index,
-        shard.count,
-        args.out.display()
-    );
-    Ok(())
+    Ok(Table {
+        header: header(axes),
+        rows,
+        runs,
+        failed,
+        jobs,
+    })
 }
 
-pub fn merge(args: &MergeArgs) -> Result<(), Failure> {
+/// Joins the shards of a sweep into one table in run order, checking that no run is
+/// missing or duplicated and that all shards have the same columns.
+///
+/// # Errors
+/// [`Failure::Input`] naming the shard and what was found.
+pub fn merge(shards: &[PathBuf]) -> Result<(Vec<String>, Vec<Vec<String>>), Failure> {
     let mut header: Option<(csv::StringRecord, &Path)> = None;
     let mut runs: Option<usize> = None;
     let mut rows: BTreeMap<usize, (csv::StringRecord, &Path)> = BTreeMap::new();
-    for path in &args.shards {
+    for path in shards {
         let bad = |why: String| Failure::Input(format!("{}: {why}", path.display()));
         let mut r =
             csv::Reader::from_path(path).map_err(|e| bad(format!("cannot read it: {e}")))?;
@@ -283,14 +319,7 @@ pub fn merge(args: &MergeArgs) -> Result<(), Failure> {
         .into_values()
         .map(|(r, _)| r.iter().map(str::to_owned).collect())
         .collect();
-    write_csv(&args.out, &header, &rows)?;
-    eprintln!(
-        "merged {} shards, {} runs, into {}",
-        args.shards.len(),
-        rows.len(),
-        args.out.display()
-    );
-    Ok(())
+    Ok((header, rows))
 }
 
 #[cfg(test)]

@@ -1,42 +1,69 @@
-//! `clunk threshold`: the parameter value at which a criterion on the impact report starts or
-//! stops holding, by bisection.
+//! The parameter value at which a criterion on the impact report starts or stops holding, by
+//! bisection (`clunk threshold`).
 
 use serde::Serialize;
 
-use crate::analysis::{Base, Totals, evaluate, select};
-use crate::{Failure, ThresholdArgs};
+use crate::Failure;
+use crate::analysis::{Base, Criterion, ParamPath, Totals, evaluate, select};
 
 /// One run of the search.
 #[derive(Clone, Copy, Debug, Serialize)]
-struct Probe {
+pub struct Probe {
     /// The parameter's value.
-    value: f64,
+    pub value: f64,
     /// The criterion's metric there.
-    metric: f64,
+    pub metric: f64,
     /// Whether the criterion holds.
-    holds: bool,
+    pub holds: bool,
 }
 
-/// The result, as `--json` prints it.
-#[derive(Serialize)]
-struct Found<'a> {
-    model: &'a str,
-    param: String,
-    criterion: String,
-    mesh: Option<&'a str>,
+/// The result of a search, as `--json` prints it.
+#[derive(Clone, Debug, Serialize)]
+pub struct Found {
+    /// The model file.
+    pub model: String,
+    /// The number varied.
+    pub param: String,
+    /// The criterion.
+    pub criterion: String,
+    /// The mesh looked at (all when `None`).
+    pub mesh: Option<String>,
     /// The midpoint of the final bracket.
-    threshold: f64,
+    pub threshold: f64,
     /// The bracket: the criterion differs at its ends.
-    bracket: [f64; 2],
+    pub bracket: [f64; 2],
     /// Whether the criterion holds at the bracket's upper end.
-    holds_above: bool,
-    runs: usize,
-    probes: Vec<Probe>,
+    pub holds_above: bool,
+    /// Runs made.
+    pub runs: usize,
+    /// Every run, in the order made.
+    pub probes: Vec<Probe>,
 }
 
-pub fn run(args: &ThresholdArgs) -> Result<(), Failure> {
-    let base = Base::read(&args.model)?;
-    let (lo, hi) = (args.range[0], args.range[1]);
+/// A threshold search: where in `range` the `criterion` on the impact report (of `mesh`, or
+/// of all meshes) changes as `param` varies, to within `tol` (default: 1e-3 of the range).
+#[derive(Clone, Debug)]
+pub struct Search {
+    /// The number varied.
+    pub param: ParamPath,
+    /// The interval searched, `(lo, hi)`: the criterion must differ at its ends.
+    pub range: (f64, f64),
+    /// What changes.
+    pub criterion: Criterion,
+    /// The mesh looked at.
+    pub mesh: Option<String>,
+    /// Width of the final bracket (the parameter's unit).
+    pub tol: Option<f64>,
+}
+
+/// Bisects `search` over variants of `base`.
+///
+/// # Errors
+/// [`Failure::Input`] for a bad range, tolerance, path or mesh; [`Failure::Run`] when a run
+/// fails or the criterion is the same at both ends.
+pub fn search(base: &Base, search: &Search) -> Result<Found, Failure> {
+    let args = search;
+    let (lo, hi) = search.range;
     if !(lo.is_finite() && hi.is_finite() && lo < hi) {
         return Err(Failure::Input(format!(
             "--range {lo} {hi}: expected two finite numbers LO < HI"
@@ -52,8 +79,8 @@ pub fn run(args: &ThresholdArgs) -> Result<(), Failure> {
     let criterion = args.criterion;
     let mut probes = Vec::new();
     let mut probe = |x: f64| -> Result<bool, Failure> {
-        let model = base.variant(&params, &[x]).map_err(Failure::Input)?;
-        let meshes = evaluate(&model).map_err(|e| {
+        let sim = base.variant(&params, &[x]).map_err(Failure::Input)?;
+        let meshes = evaluate(sim).map_err(|e| {
             Failure::Run(format!(
                 "{}: the run at {} = {x} failed ({e}), so the criterion cannot be decided there",
                 base.source, args.param
@@ -90,33 +117,15 @@ pub fn run(args: &ThresholdArgs) -> Result<(), Failure> {
             a = mid;
         }
     }
-    let found = Found {
-        model: &base.source,
+    Ok(Found {
+        model: base.source.clone(),
         param: args.param.to_string(),
         criterion: criterion.to_string(),
-        mesh: args.mesh.as_deref(),
+        mesh: args.mesh.clone(),
         threshold: 0.5 * (a + b),
         bracket: [a, b],
         holds_above: at_hi,
         runs: probes.len(),
         probes,
-    };
-    if args.json {
-        println!(
-            "{}",
-            serde_json::to_string_pretty(&found).map_err(|e| Failure::Run(e.to_string()))?
-        );
-    } else {
-        let side = |holds: bool| if holds { "holds" } else { "does not hold" };
-        println!(
-            "{}: {criterion} {} above and {} below {} = {} (bracket [{a}, {b}], {} runs)",
-            found.model,
-            side(at_hi),
-            side(!at_hi),
-            found.param,
-            found.threshold,
-            found.runs
-        );
-    }
-    Ok(())
+    })
 }

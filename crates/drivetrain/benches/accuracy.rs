@@ -7,8 +7,7 @@ use std::hint::black_box;
 use std::path::PathBuf;
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use drivetrain::{AdaptiveOptions, Drivetrain, Model};
-use integrator::TimeGrid;
+use drivetrain::{AdaptiveOptions, Model, Simulation};
 
 fn ip_b1mm() -> Model {
     let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../fixtures/ip_b1mm.json");
@@ -16,17 +15,9 @@ fn ip_b1mm() -> Model {
 }
 
 fn run(model: &Model) -> f64 {
-    let system = Drivetrain::new(model).expect("valid");
-    let mut stepper = system.stepper(model).expect("start");
-    match model.solver.adaptive {
-        Some(a) => stepper.run_adaptive(model.solver.t_end, model.solver.dt, &a.into(), ()),
-        None => {
-            let grid = TimeGrid::new(0.0, model.solver.t_end, model.solver.dt).expect("grid");
-            stepper.run(&grid, ())
-        }
-    }
-    .expect("run");
-    stepper.state().u[0]
+    let mut sim = Simulation::new(model.clone()).expect("valid");
+    sim.integrate(()).expect("run");
+    sim.state().u[0]
 }
 
 fn time_to_accuracy(c: &mut Criterion) {

@@ -1,13 +1,18 @@
 //! Scaling: a chain of N inertias joined by shafts, a backlash mesh every tenth link
-//! ([`drivetrain::examples::chain`]), 200 fixed steps of 1e-4 s, output off. Throughput is in
-//! DOF-steps: criterion's "elements/s" is N times the steps per second. From N = 64 the
-//! stepper takes the sparse path. Set-up (assembly, ordering, symbolic factorization) is
-//! outside the measurement.
+//! ([`drivetrain::examples::chain`]).
+//!
+//! - `chain/N`: 200 fixed steps of 1e-4 s, output off. Throughput is in DOF-steps: criterion's
+//!   "elements/s" is N times the steps per second. From N = 64 the stepper takes the sparse
+//!   path. Set-up (validation, assembly, ordering, symbolic factorization) is outside the
+//!   measurement.
+//! - `setup/N`: the set-up itself, from a parsed model to the first step taken: validation,
+//!   name resolution, assembly, the stepper (ordering, symbolic factorization, the initial
+//!   acceleration) and one step. Throughput is in DOFs: per-DOF cost flat in N means linear
+//!   set-up.
 
 use criterion::{BatchSize, BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
-use drivetrain::Drivetrain;
+use drivetrain::Simulation;
 use drivetrain::examples::chain;
-use integrator::TimeGrid;
 
 fn scaling(c: &mut Criterion) {
     let mut group = c.benchmark_group("chain");
@@ -17,15 +22,13 @@ fn scaling(c: &mut Criterion) {
         // where the meshes start to rattle.
         let dt = 1e-4;
         let model = chain(n, dt, 200.0 * dt);
-        let system = Drivetrain::new(&model).expect("a valid chain");
-        let grid = TimeGrid::new(0.0, model.solver.t_end, dt).expect("grid");
-        group.throughput(Throughput::Elements((n as u64) * grid.steps()));
+        group.throughput(Throughput::Elements((n as u64) * 200));
         group.bench_with_input(BenchmarkId::from_parameter(n), &n, |b, _| {
             b.iter_batched(
-                || system.stepper(&model).expect("start"),
-                |mut stepper| {
-                    stepper.run(&grid, ()).expect("run");
-                    stepper.state().u[0]
+                || Simulation::new(model.clone()).expect("a valid chain"),
+                |mut sim| {
+                    sim.integrate(()).expect("run");
+                    sim.state().u[0]
                 },
                 BatchSize::PerIteration,
             );
@@ -34,5 +37,27 @@ fn scaling(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, scaling);
+fn setup(c: &mut Criterion) {
+    let mut group = c.benchmark_group("setup");
+    group.sample_size(10);
+    for n in [1_000usize, 10_000, 100_000] {
+        let dt = 1e-4;
+        let model = chain(n, dt, 200.0 * dt);
+        group.throughput(Throughput::Elements(n as u64));
+        group.bench_with_input(BenchmarkId::from_parameter(n), &n, |b, _| {
+            b.iter_batched(
+                || model.clone(),
+                |model| {
+                    let mut sim = Simulation::new(model).expect("a valid chain");
+                    sim.advance_to(dt).expect("one step");
+                    sim.state().u[0]
+                },
+                BatchSize::PerIteration,
+            );
+        });
+    }
+    group.finish();
+}
+
+criterion_group!(benches, scaling, setup);
 criterion_main!(benches);

@@ -5,8 +5,7 @@
 use std::io::{self, Write};
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
-use drivetrain::{CsvWriter, Drivetrain, Model};
-use integrator::TimeGrid;
+use drivetrain::{CsvWriter, Model, Simulation};
 
 /// Counts what is written and throws it away.
 #[derive(Debug)]
@@ -22,14 +21,10 @@ impl Write for Counting {
     }
 }
 
-fn run(model: &Model, system: &Drivetrain, grid: &TimeGrid) -> u64 {
-    let mut stepper = system.stepper(model).expect("start");
-    let mut csv = CsvWriter::new(
-        io::BufWriter::with_capacity(1 << 16, Counting(0)),
-        1,
-        model.solver.t_end,
-    );
-    stepper.run(grid, &mut csv).expect("run");
+fn run(model: &Model) -> u64 {
+    let mut sim = Simulation::new(model.clone()).expect("valid");
+    let mut csv = CsvWriter::new(io::BufWriter::with_capacity(1 << 16, Counting(0)), 1);
+    sim.integrate(&mut csv).expect("run");
     csv.finish()
         .expect("written")
         .into_inner()
@@ -41,13 +36,11 @@ fn output(c: &mut Criterion) {
     let path =
         std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../fixtures/ip_b1mm.json");
     let model = Model::from_path(&path).expect("fixture");
-    let system = Drivetrain::new(&model).expect("valid");
-    let grid = TimeGrid::new(0.0, model.solver.t_end, model.solver.dt).expect("grid");
-    let bytes = run(&model, &system, &grid);
+    let bytes = run(&model);
     let mut group = c.benchmark_group("output");
     group.sample_size(10);
     group.throughput(Throughput::Bytes(bytes));
-    group.bench_function("csv", |b| b.iter(|| run(&model, &system, &grid)));
+    group.bench_function("csv", |b| b.iter(|| run(&model)));
     group.finish();
 }
 

@@ -1,13 +1,11 @@
 //! Cost per step of the fixed-step integration, output off: the impact pair at three steps,
 //! the softening cubic spring (full Newton). Throughput is in steps: criterion's
-//! "elements/s" is steps per second.
+//! "elements/s" is steps per second. Set-up (validation, assembly) is outside the measurement.
 
-use std::hint::black_box;
 use std::path::PathBuf;
 
-use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
-use drivetrain::{Drivetrain, Model};
-use integrator::TimeGrid;
+use criterion::{BatchSize, BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
+use drivetrain::{Model, Simulation};
 
 fn fixture(name: &str) -> Model {
     let path =
@@ -15,10 +13,29 @@ fn fixture(name: &str) -> Model {
     Model::from_path(&path).expect("fixture")
 }
 
-fn run(model: &Model, system: &Drivetrain, grid: &TimeGrid) -> f64 {
-    let mut stepper = system.stepper(model).expect("start");
-    stepper.run(grid, ()).expect("run");
-    stepper.state().u[0]
+/// The integration alone ([`Simulation::integrate`]), from a simulation set up outside the
+/// measurement.
+fn bench(
+    group: &mut criterion::BenchmarkGroup<'_, criterion::measurement::WallTime>,
+    id: BenchmarkId,
+    model: &Model,
+) {
+    let steps = Simulation::new(model.clone())
+        .expect("valid")
+        .grid()
+        .expect("a grid")
+        .steps();
+    group.throughput(Throughput::Elements(steps));
+    group.bench_function(id, |b| {
+        b.iter_batched(
+            || Simulation::new(model.clone()).expect("valid"),
+            |mut sim| {
+                sim.integrate(()).expect("run");
+                sim.state().u[0]
+            },
+            BatchSize::PerIteration,
+        );
+    });
 }
 
 fn steps(c: &mut Criterion) {
@@ -27,24 +44,17 @@ fn steps(c: &mut Criterion) {
     for dt in [1e-3, 1e-4, 1e-5] {
         let mut model = fixture("ip_b1mm");
         model.solver.dt = dt;
-        let system = Drivetrain::new(&model).expect("valid");
-        let grid = TimeGrid::new(0.0, model.solver.t_end, dt).expect("grid");
-        group.throughput(Throughput::Elements(grid.steps()));
-        group.bench_with_input(BenchmarkId::from_parameter(dt), &dt, |b, _| {
-            b.iter(|| run(black_box(&model), &system, &grid));
-        });
+        bench(&mut group, BenchmarkId::from_parameter(dt), &model);
     }
     group.finish();
 
     let mut group = c.benchmark_group("step/sdof_force1_neg");
     group.sample_size(10);
-    let model = fixture("sdof_force1_neg");
-    let system = Drivetrain::new(&model).expect("valid");
-    let grid = TimeGrid::new(0.0, model.solver.t_end, model.solver.dt).expect("grid");
-    group.throughput(Throughput::Elements(grid.steps()));
-    group.bench_function("dt1e-3", |b| {
-        b.iter(|| run(black_box(&model), &system, &grid))
-    });
+    bench(
+        &mut group,
+        BenchmarkId::from_parameter("dt1e-3"),
+        &fixture("sdof_force1_neg"),
+    );
     group.finish();
 }
 

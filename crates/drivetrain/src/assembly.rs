@@ -1,129 +1,71 @@
-//! A validated model assembled into the system `M u'' + P(u', u) = F(t)` the integrator solves.
+//! A validated model assembled into the system `M u'' + P(u', u, t) = F(t)` the integrator
+//! solves: diagonal inertias, the element family, the loads.
 
-use faer::MatMut;
-use integrator::{Residual, Stepper};
+use std::collections::HashMap;
+
+use integrator::{At, Residual, Side, State, dense, dense_tangent};
 use nonlin::{Backlash, Contact, CubicSpring};
 
-use crate::{Issue, Model, Signal};
+use crate::elements::{
+    Element, Elements, Kind, MeshElement, MeshReading, SpringElement, each_kind,
+};
+use crate::{GROUND, Issue, Model, Signal};
 
 /// Up to this many DOFs [`Drivetrain::max_frequency`] solves the eigenproblem; above it, it
 /// bounds the frequency.
 pub const EXACT_FREQUENCY_DOFS: usize = 500;
 
-/// A spring-damper between two nodes (`None` is ground).
-#[derive(Clone, Debug)]
-struct SpringElement {
-    from: Option<usize>,
-    to: Option<usize>,
-    law: CubicSpring,
-    damping: f64,
-}
-
-/// A gear mesh between two DOFs.
-#[derive(Clone, Debug)]
-struct MeshElement {
-    driver: usize,
-    driven: usize,
-    driver_radius: f64,
-    driven_radius: f64,
-    stiffness: f64,
-    damping: f64,
-    law: Backlash,
-}
-
-/// The state of one mesh at one instant.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct MeshReading {
-    /// Relative displacement along the line of action (m), seed eq. 8.
-    pub delta: f64,
-    /// Its rate (m/s).
-    pub delta_dot: f64,
-    /// Contact state of eq. 9's classifier.
-    pub contact: Contact,
-    /// Mesh force along the line of action (N), positive when the drive flank pushes.
-    pub force: f64,
-}
-
-impl MeshElement {
-    /// Whether eq. 9 has kinks: a clearance with less stiffness inside it than outside.
-    fn switches(&self) -> bool {
-        self.law.half_clearance() > 0.0 && self.law.alpha() < 1.0
-    }
-
-    fn delta(&self, u: &[f64]) -> f64 {
-        self.driver_radius * u[self.driver] - self.driven_radius * u[self.driven]
-    }
-
-    fn delta_dot(&self, v: &[f64]) -> f64 {
-        self.driver_radius * v[self.driver] - self.driven_radius * v[self.driven]
-    }
-
-    /// The damping coefficient on a contact state (N s/m): full in contact, with the ratio
-    /// alpha inside the clearance.
-    fn damping_in(&self, contact: Contact) -> f64 {
-        if contact.is_engaged() {
-            self.damping
-        } else {
-            self.damping * self.law.alpha()
-        }
-    }
-
-    /// The reading on the given contact state (eq. 9's branch), whatever delta says.
-    fn read_in(&self, contact: Contact, u: &[f64], v: &[f64]) -> MeshReading {
-        let delta = self.delta(u);
-        let delta_dot = self.delta_dot(v);
-        let force = self.stiffness * self.law.force_in(contact, delta)
-            + self.damping_in(contact) * delta_dot;
-        MeshReading {
-            delta,
-            delta_dot,
-            contact,
-            force,
-        }
-    }
-}
-
-/// A drivetrain ready to integrate: diagonal inertias, spring-dampers (linear or cubic) and
-/// backlash meshes, and the loads.
+/// A drivetrain ready to integrate: diagonal inertias, the elements (spring-dampers, backlash
+/// meshes) and the loads.
 ///
-/// With `x = u_from - u_to`, a spring adds `k x + cubic x^3 + c x'` to `P_from` and subtracts it
-/// from `P_to`. A mesh with force `F = k f(delta) + c g delta'` (eqs. 8-9) adds
-/// `driver_radius F` to `P_driver` and `-driven_radius F` to `P_driven`, so that
-/// `P = F grad(delta)`: the driver feels `-driver_radius F` as a load, the driven
-/// `+driven_radius F`.
+/// Each element acts along its coordinate `x` (`elements::Coordinate`) with a force `F`, and
+/// adds `F grad(x)` to `P`: with `x = u_from - u_to` a spring adds `F` to `P_from` and
+/// subtracts it from `P_to`; a mesh adds `r_driver F` to `P_driver` and `-r_driven F` to
+/// `P_driven`, so that the driver feels `-r_driver F` as a load, the driven `+r_driven F`.
 #[derive(Clone, Debug)]
 pub struct Drivetrain {
     dof_names: Vec<String>,
+    dof_index: HashMap<String, usize>,
     inertia: Vec<f64>,
-    springs: Vec<SpringElement>,
+    elements: Elements,
     mesh_names: Vec<String>,
-    meshes: Vec<MeshElement>,
-    /// For each mesh with a clearance, the index of its first event function.
-    event_base: Vec<Option<usize>>,
+    event_count: usize,
+    history_len: usize,
     loads: Vec<(usize, Signal)>,
+    /// Loads set from outside between steps (a co-simulation's inputs), per DOF; `None` until
+    /// one is set.
+    inputs: Option<Vec<f64>>,
+    /// Whether the system declares its sparsity pattern (large systems then take the sparse
+    /// path).
+    declares_pattern: bool,
 }
 
 impl Drivetrain {
-    /// Assembles a model.
+    /// Validates and assembles a model, resolving every name once through a map.
     ///
     /// # Errors
-    /// The model's validation issues ([`Model::validate`]).
+    /// The model's validation issues ([`Model::validate`]), every one with its field path.
     pub fn new(model: &Model) -> Result<Self, Vec<Issue>> {
-        model.validate()?;
-        let node = |name: &str| model.dof_index(name);
+        let dof_index = model.dof_map();
+        model.validate_with(&dof_index)?;
+        let node = |name: &str| dof_index.get(name).copied();
         // Validation has resolved every DOF reference; ground maps to None.
         let dof = |name: &str| node(name).unwrap_or(usize::MAX);
-        let springs = model
+        let springs: Vec<SpringElement> = model
             .springs
             .iter()
-            .map(|s| SpringElement {
-                from: node(&s.from),
-                to: node(&s.to),
-                law: CubicSpring {
-                    k: s.stiffness,
-                    alpha: s.cubic,
-                },
-                damping: s.damping,
+            .map(|s| {
+                let end = |n: &str| if n == GROUND { None } else { node(n) };
+                SpringElement::new(
+                    s.name.clone(),
+                    end(&s.from),
+                    end(&s.to),
+                    CubicSpring {
+                        k: s.stiffness,
+                        alpha: s.cubic,
+                    },
+                    s.damping,
+                )
             })
             .collect();
         let mut meshes = Vec::with_capacity(model.meshes.len());
@@ -135,58 +77,36 @@ impl Drivetrain {
                     found: e.to_string(),
                 }]
             })?;
-            meshes.push(MeshElement {
-                driver: dof(&m.driver),
-                driven: dof(&m.driven),
-                driver_radius: m.driver_radius,
-                driven_radius: m.driven_radius,
-                stiffness: m.stiffness,
-                damping: m.damping,
+            meshes.push(MeshElement::new(
+                m.name.clone(),
+                (dof(&m.driver), m.driver_radius),
+                (dof(&m.driven), m.driven_radius),
+                m.stiffness,
+                m.damping,
                 law,
-            });
+            ));
         }
-        let mut next = 0;
-        let event_base = meshes
-            .iter()
-            .map(|m| {
-                m.switches().then(|| {
-                    next += 2;
-                    next - 2
-                })
-            })
-            .collect();
+        let (mut events, mut history) = (0, 0);
+        let elements = Elements {
+            springs: Kind::new(springs, &mut events, &mut history),
+            meshes: Kind::new(meshes, &mut events, &mut history),
+        };
         Ok(Self {
-            event_base,
             dof_names: model.dofs.iter().map(|d| d.name.clone()).collect(),
             inertia: model.dofs.iter().map(|d| d.inertia).collect(),
-            springs,
             mesh_names: model.meshes.iter().map(|m| m.name.clone()).collect(),
-            meshes,
+            elements,
+            event_count: events,
+            history_len: history,
             loads: model
                 .loads
                 .iter()
                 .map(|l| (dof(&l.dof), l.signal.clone()))
                 .collect(),
+            inputs: None,
+            declares_pattern: true,
+            dof_index,
         })
-    }
-
-    /// A stepper at the model's initial state with its solver options (scheme, Newton, event
-    /// location), starting at t = 0.
-    ///
-    /// # Errors
-    /// As [`Stepper::new`].
-    pub fn stepper(&self, model: &Model) -> Result<Stepper<&Self>, integrator::Error> {
-        let (u0, v0) = model.initial_state();
-        let mut stepper = Stepper::new(
-            self,
-            model.solver.newmark(),
-            model.solver.newton(),
-            0.0,
-            &u0,
-            &v0,
-        )?;
-        stepper.set_events(model.solver.events())?;
-        Ok(stepper)
     }
 
     /// DOF names, in model order.
@@ -195,71 +115,87 @@ impl Drivetrain {
         &self.dof_names
     }
 
+    /// The index of a DOF by name.
+    #[must_use]
+    pub fn dof_index(&self, name: &str) -> Option<usize> {
+        self.dof_index.get(name).copied()
+    }
+
     /// Mesh names, in model order.
     #[must_use]
     pub fn mesh_names(&self) -> &[String] {
         &self.mesh_names
     }
 
-    /// The state of mesh `m` at displacements `u` and velocities `v`, its contact state from
-    /// the sign of `|delta| - b`.
+    /// The elements, kind by kind.
+    #[must_use]
+    pub fn elements(&self) -> &Elements {
+        &self.elements
+    }
+
+    /// Whether the system declares its sparsity pattern (the default), so that large systems
+    /// take the sparse path; off, every size takes the dense one (for comparisons).
+    pub fn declare_pattern(&mut self, on: bool) {
+        self.declares_pattern = on;
+    }
+
+    /// Sets an external load on `dof` (N m or N), added to the model's loads from the next
+    /// step on and held until set again (a co-simulation input).
     ///
     /// # Panics
-    /// If `m` is not a mesh index or the vectors are too short.
-    #[must_use]
-    pub fn mesh(&self, m: usize, u: &[f64], v: &[f64]) -> MeshReading {
-        let e = &self.meshes[m];
-        e.read_in(e.law.contact(e.delta(u)), u, v)
+    /// If `dof` is not a DOF index.
+    pub fn set_input(&mut self, dof: usize, value: f64) {
+        let n = self.inertia.len();
+        self.inputs.get_or_insert_with(|| vec![0.0; n])[dof] = value;
     }
 
-    /// The state of mesh `m` on the integrator's regime (`State::regime`): at a located event
-    /// the contact state is the one switched to, whatever round-off says of `|delta| - b`.
-    /// Without a regime (an empty slice) it is [`Self::mesh`].
+    /// The state of mesh `m` at `state`, on its regime: at a located event the contact state
+    /// is the one switched to, whatever round-off says of `|delta| - b`.
     ///
     /// # Panics
-    /// As [`Self::mesh`].
+    /// If `m` is not a mesh index or the state is not of this system.
     #[must_use]
-    pub fn mesh_in(&self, m: usize, regime: &[bool], u: &[f64], v: &[f64]) -> MeshReading {
-        self.meshes[m].read_in(self.contact(m, regime, u), u, v)
+    pub fn mesh(&self, m: usize, state: &State<'_>) -> MeshReading {
+        let set = &self.elements.meshes;
+        let local = set.local(m, state.t, state.regime, state.history);
+        set.items[m].read(local.regime, state.u, state.v)
     }
 
-    /// Mesh `m`'s contact state on a regime, or from its delta.
-    fn contact(&self, m: usize, regime: &[bool], u: &[f64]) -> Contact {
-        match self.event_base[m] {
-            Some(e) if e + 1 < regime.len() => {
-                if regime[e] {
-                    Contact::Positive
-                } else if regime[e + 1] {
-                    Contact::Negative
-                } else {
-                    Contact::Free
-                }
-            }
-            _ => {
-                let mesh = &self.meshes[m];
-                mesh.law.contact(mesh.delta(u))
-            }
-        }
+    /// The state of mesh `m` at `u`, `v` with its contact state from the sign of
+    /// `|delta| - b`: for states that carry no regime (an independent solver's).
+    ///
+    /// # Panics
+    /// If `m` is not a mesh index.
+    #[must_use]
+    pub fn mesh_by_delta(&self, m: usize, u: &[f64], v: &[f64]) -> MeshReading {
+        self.elements.meshes.items[m].read(&[], u, v)
     }
 
-    /// The mesh and flank of event function `event` ([`Residual::events`]): events come in
-    /// pairs, drive flank (`Contact::Positive`) then back flank, for each mesh with a clearance.
+    /// The deflection `delta` of mesh `m` along its line of action at `u` (m), seed eq. 8.
+    ///
+    /// # Panics
+    /// If `m` is not a mesh index.
+    #[must_use]
+    pub fn delta(&self, m: usize, u: &[f64]) -> f64 {
+        self.elements.meshes.items[m].coordinate().of(u)
+    }
+
+    /// The mesh and flank of event function `event` ([`Residual::events`]), if a mesh owns it:
+    /// the drive flank (`Contact::Positive`), then the back flank.
     #[must_use]
     pub fn event_owner(&self, event: usize) -> Option<(usize, Contact)> {
-        let (m, _) = self
-            .meshes
+        let set = &self.elements.meshes;
+        let m = set
+            .event_base
             .iter()
-            .enumerate()
-            .filter(|(_, m)| m.switches())
-            .nth(event / 2)?;
-        Some((
-            m,
-            if event.is_multiple_of(2) {
-                Contact::Positive
-            } else {
-                Contact::Negative
-            },
-        ))
+            .zip(&set.items)
+            .position(|(&b, e)| (b..b + e.event_count()).contains(&event))?;
+        let flank = if event == set.event_base[m] {
+            Contact::Positive
+        } else {
+            Contact::Negative
+        };
+        Some((m, flank))
     }
 
     /// Kinetic energy `v^T M v / 2` (J).
@@ -273,86 +209,102 @@ impl Drivetrain {
             .sum::<f64>()
     }
 
-    /// Elastic energy (J): each spring's `k x^2 / 2 + cubic x^4 / 4` and each mesh's
-    /// `stiffness` times the piecewise-quadratic potential of eq. 9
-    /// ([`nonlin::Backlash::potential`]), a function of the displacements alone.
+    /// Elastic energy (J): the sum of every element's stored energy (a spring's
+    /// `k x^2 / 2 + cubic x^4 / 4`, a mesh's `k` times the potential of eq. 9), kind by kind.
     #[must_use]
-    pub fn elastic_energy(&self, u: &[f64]) -> f64 {
-        let springs: f64 = self
-            .springs
-            .iter()
-            .map(|s| s.law.potential(at(u, s.from) - at(u, s.to)))
-            .sum();
-        let meshes: f64 = self
-            .meshes
-            .iter()
-            .map(|m| m.stiffness * m.law.potential(m.delta(u)))
-            .sum();
-        springs + meshes
+    pub fn elastic_energy(&self, state: &State<'_>) -> f64 {
+        let mut total = 0.0;
+        each_kind!(self.elements, |set| {
+            total += (0..set.items.len())
+                .map(|k| {
+                    let e = &set.items[k];
+                    let local = set.local(k, state.t, state.regime, state.history);
+                    e.potential(&local, e.coordinate().of(state.u))
+                })
+                .sum::<f64>();
+        });
+        total
     }
 
-    /// The dampers' share of the internal force `P` on a regime (empty: the contact states
-    /// from the displacements), written into `p`: `c x'` per spring and `c g delta'` per mesh,
-    /// distributed as in [`Residual::internal_force`].
+    /// The dampers' share of the internal force `P` at `state` on its regime, written into
+    /// `p`, distributed as [`Residual::internal_force`].
     ///
     /// # Panics
     /// If the slices are shorter than [`Residual::dim`].
-    pub fn damping_force_in(&self, regime: &[bool], u: &[f64], v: &[f64], p: &mut [f64]) {
-        self.distribute(
-            p,
-            |s| s.damping * (at(v, s.from) - at(v, s.to)),
-            |k, m| m.damping_in(self.contact(k, regime, u)) * m.delta_dot(v),
-        );
-    }
-
-    /// Writes into `p` the generalized forces of a force per spring (along `x = u_from - u_to`)
-    /// and per mesh (along its line of action): `+f` on `from` and `-f` on `to`,
-    /// `driver_radius F` on the driver and `-driven_radius F` on the driven gear.
-    fn distribute(
-        &self,
-        p: &mut [f64],
-        spring: impl Fn(&SpringElement) -> f64,
-        mesh: impl Fn(usize, &MeshElement) -> f64,
-    ) {
+    pub fn damping_force(&self, state: &State<'_>, p: &mut [f64]) {
         p.fill(0.0);
-        for s in &self.springs {
-            let f = spring(s);
-            if let Some(i) = s.from {
-                p[i] += f;
+        each_kind!(self.elements, |set| {
+            for (k, e) in set.items.iter().enumerate() {
+                let c = e.coordinate();
+                let local = set.local(k, state.t, state.regime, state.history);
+                c.distribute(e.damping_force(&local, c.of(state.u), c.of(state.v)), p);
             }
-            if let Some(j) = s.to {
-                p[j] -= f;
-            }
-        }
-        for (k, m) in self.meshes.iter().enumerate() {
-            let f = mesh(k, m);
-            p[m.driver] += m.driver_radius * f;
-            p[m.driven] -= m.driven_radius * f;
-        }
+        });
     }
 
-    /// The highest natural frequency (rad/s) with every mesh in contact, the stiffest state, and
-    /// whether it is exact: for up to [`EXACT_FREQUENCY_DOFS`] DOFs the eigenvalue
-    /// ([`integrator::max_frequency`] of `M` and the tangent stiffness at `u = 0`), for more
-    /// Gershgorin's bound `omega_max^2 <= max_i sum_j |K_ij| / M_ii` (Golub & Van Loan,
-    /// Matrix Computations, 4th ed., thm. 7.2.1, on `M^-1 K` with `M` diagonal), which needs no
-    /// dense matrix and errs on the safe side. A cubic spring counts with its linear stiffness,
-    /// so a hardening one raises the figure with amplitude. `None` if the eigen-solver fails.
+    /// Writes the values of every element's time-history quantities at `state`, element by
+    /// element in model order.
+    pub fn element_values(&self, state: &State<'_>, out: &mut dyn FnMut(f64)) {
+        each_kind!(self.elements, |set| {
+            for (k, e) in set.items.iter().enumerate() {
+                if e.quantities().is_empty() {
+                    continue;
+                }
+                let c = e.coordinate();
+                let local = set.local(k, state.t, state.regime, state.history);
+                e.values(&local, c.of(state.u), c.of(state.v), out);
+            }
+        });
+    }
+
+    /// The headers of every element's time-history columns, `<element>.<quantity>`, with the
+    /// quantity, in the order of [`Drivetrain::element_values`].
+    #[must_use]
+    pub fn element_columns(&self) -> Vec<(String, crate::columns::Quantity)> {
+        let mut columns = Vec::new();
+        each_kind!(self.elements, |set| {
+            for e in &set.items {
+                for q in e.quantities() {
+                    columns.push((crate::columns::header(e.name(), q), *q));
+                }
+            }
+        });
+        columns
+    }
+
+    /// The highest natural frequency (rad/s) with every element on its stiffest branch (every
+    /// mesh in contact), and whether it is exact: for up to [`EXACT_FREQUENCY_DOFS`] DOFs the
+    /// eigenvalue ([`integrator::max_frequency`] of `M` and the tangent stiffness at `u = 0`),
+    /// for more Gershgorin's bound `omega_max^2 <= max_i sum_j |K_ij| / M_ii` (Golub & Van
+    /// Loan, Matrix Computations, 4th ed., thm. 7.2.1, on `M^-1 K` with `M` diagonal), which
+    /// needs no dense matrix and errs on the safe side. A cubic spring counts with its linear
+    /// stiffness, so a hardening one raises the figure with amplitude. `None` if the
+    /// eigen-solver fails.
     #[must_use]
     pub fn max_frequency(&self) -> Option<(f64, bool)> {
         let n = self.dim();
-        // The drive flank engaged on every mesh that switches: slope 1 everywhere.
-        let regime: Vec<bool> = (0..self.event_count()).map(|e| e % 2 == 0).collect();
+        // Every element on its stiffest branch (the drive flank of every mesh that switches).
+        let mut regime = vec![false; self.event_count];
+        each_kind!(self.elements, |set| {
+            for (k, e) in set.items.iter().enumerate() {
+                let b = set.event_base[k];
+                e.stiffest(&mut regime[b..b + e.event_count()]);
+            }
+        });
         let zero = vec![0.0; n];
+        let history = vec![0.0; self.history_len];
+        let at = At {
+            t: 0.0,
+            regime: &regime,
+            history: &history,
+        };
         if n <= EXACT_FREQUENCY_DOFS {
-            let mut m = faer::Mat::zeros(n, n);
-            self.mass(m.as_mut());
-            let mut k = faer::Mat::zeros(n, n);
-            self.add_tangent_in(&regime, &zero, &zero, 1.0, 0.0, k.as_mut());
+            let m = dense(n, self.mass_entries());
+            let k = dense_tangent(self, &at, &zero, &zero, 1.0, 0.0);
             return integrator::max_frequency(m.as_ref(), k.as_ref()).map(|w| (w, true));
         }
         let mut rows = vec![0.0; n];
-        self.add_tangent_entries_in(&regime, &zero, &zero, 1.0, 0.0, &mut |i, _, x| {
+        self.add_tangent(&at, &zero, &zero, 1.0, 0.0, &mut |i, _, x| {
             rows[i] += x.abs();
         });
         let w2 = rows
@@ -370,73 +322,50 @@ impl Drivetrain {
     /// If `m` is not a mesh index.
     #[must_use]
     pub fn effective_mass(&self, m: usize) -> f64 {
-        let e = &self.meshes[m];
-        let flex = e.driver_radius.powi(2) / self.inertia[e.driver]
-            + e.driven_radius.powi(2) / self.inertia[e.driven];
+        let [(i, ri), (j, rj)] = self.elements.meshes.items[m].gears();
+        let flex = ri.powi(2) / self.inertia[i] + rj.powi(2) / self.inertia[j];
         1.0 / flex
     }
 
     /// The half-clearance `b` of mesh `m` (m).
     #[must_use]
     pub fn half_clearance(&self, m: usize) -> f64 {
-        self.meshes[m].law.half_clearance()
+        self.elements.meshes.items[m].half_clearance()
+    }
+
+    fn loads_into(&self, t: f64, side: Side, f: &mut [f64]) {
+        f.fill(0.0);
+        for (i, s) in &self.loads {
+            f[*i] += match side {
+                Side::After => s.eval(t),
+                Side::Before => s.eval_before(t),
+            };
+        }
+        if let Some(inputs) = &self.inputs {
+            for (fi, x) in f.iter_mut().zip(inputs) {
+                *fi += x;
+            }
+        }
     }
 }
 
-fn at(u: &[f64], i: Option<usize>) -> f64 {
-    i.map_or(0.0, |i| u[i])
+/// Applies `$body` to every element `$e` of every kind with its coordinate `$c` and its local
+/// context `$local` at `$at`.
+macro_rules! each_element {
+    ($self:expr, $at:expr, |$e:ident, $c:ident, $local:ident| $body:expr) => {
+        each_kind!($self.elements, |set| {
+            for (k, $e) in set.items.iter().enumerate() {
+                let $c = $e.coordinate();
+                let $local = set.local(k, $at.t, $at.regime, $at.history);
+                $body
+            }
+        })
+    };
 }
 
 impl Residual for Drivetrain {
     fn dim(&self) -> usize {
         self.inertia.len()
-    }
-
-    fn mass(&self, mut m: MatMut<'_, f64>) {
-        m.fill(0.0);
-        for (i, &j) in self.inertia.iter().enumerate() {
-            m[(i, i)] = j;
-        }
-    }
-
-    fn internal_force(&self, u: &[f64], v: &[f64], p: &mut [f64]) {
-        self.internal_force_in(&[], u, v, p);
-    }
-
-    fn add_tangent(&self, u: &[f64], v: &[f64], cu: f64, cv: f64, s: MatMut<'_, f64>) {
-        self.add_tangent_in(&[], u, v, cu, cv, s);
-    }
-
-    fn internal_force_in(&self, regime: &[bool], u: &[f64], v: &[f64], p: &mut [f64]) {
-        self.distribute(
-            p,
-            |s| {
-                let x = at(u, s.from) - at(u, s.to);
-                let xd = at(v, s.from) - at(v, s.to);
-                s.law.force(x) + s.damping * xd
-            },
-            |k, m| m.read_in(self.contact(k, regime, u), u, v).force,
-        );
-    }
-
-    fn add_tangent_in(
-        &self,
-        regime: &[bool],
-        u: &[f64],
-        v: &[f64],
-        cu: f64,
-        cv: f64,
-        mut s: MatMut<'_, f64>,
-    ) {
-        self.add_tangent_entries_in(regime, u, v, cu, cv, &mut |i, j, x| s[(i, j)] += x);
-    }
-
-    /// Each spring couples its two nodes and each mesh its two gears: a chain's pattern is
-    /// tridiagonal.
-    fn tangent_pattern(&self) -> Option<Vec<(usize, usize)>> {
-        let springs = self.springs.iter().filter_map(|e| e.from.zip(e.to));
-        let meshes = self.meshes.iter().map(|m| (m.driver, m.driven));
-        Some(springs.chain(meshes).collect())
     }
 
     fn mass_entries(&self) -> Vec<(usize, usize, f64)> {
@@ -447,58 +376,29 @@ impl Residual for Drivetrain {
             .collect()
     }
 
-    fn add_tangent_entries_in(
+    fn internal_force(&self, at: &At<'_>, u: &[f64], v: &[f64], p: &mut [f64]) {
+        p.fill(0.0);
+        each_element!(self, at, |e, c, local| {
+            c.distribute(e.force(&local, c.of(u), c.of(v)), p);
+        });
+    }
+
+    fn add_tangent(
         &self,
-        regime: &[bool],
+        at: &At<'_>,
         u: &[f64],
-        _v: &[f64],
+        v: &[f64],
         cu: f64,
         cv: f64,
         add: &mut dyn FnMut(usize, usize, f64),
     ) {
-        // `k` on the diagonal of both nodes and `-k` between them, along `x = u_from - u_to`.
-        let mut couple = |a: Option<usize>, b: Option<usize>, ra: f64, rb: f64, k: f64| {
-            if let Some(i) = a {
-                add(i, i, k * ra * ra);
-            }
-            if let Some(j) = b {
-                add(j, j, k * rb * rb);
-            }
-            if let (Some(i), Some(j)) = (a, b) {
-                add(i, j, -k * ra * rb);
-                add(j, i, -k * ra * rb);
-            }
-        };
-        for e in &self.springs {
-            let x = at(u, e.from) - at(u, e.to);
-            couple(e.from, e.to, 1.0, 1.0, cu * e.law.slope(x) + cv * e.damping);
-        }
-        for (idx, m) in self.meshes.iter().enumerate() {
-            let contact = self.contact(idx, regime, u);
-            // d delta / du = (driver_radius, -driven_radius): the block k r r^T.
-            let k = cu * m.stiffness * m.law.slope_in(contact) + cv * m.damping_in(contact);
-            couple(
-                Some(m.driver),
-                Some(m.driven),
-                m.driver_radius,
-                m.driven_radius,
-                k,
-            );
-        }
+        each_element!(self, at, |e, c, local| {
+            c.couple(e.tangent(&local, c.of(u), c.of(v), cu, cv), add);
+        });
     }
 
-    fn external_force(&self, t: f64, f: &mut [f64]) {
-        f.fill(0.0);
-        for (i, s) in &self.loads {
-            f[*i] += s.eval(t);
-        }
-    }
-
-    fn external_force_before(&self, t: f64, f: &mut [f64]) {
-        f.fill(0.0);
-        for (i, s) in &self.loads {
-            f[*i] += s.eval_before(t);
-        }
+    fn external_force(&self, t: f64, side: Side, f: &mut [f64]) {
+        self.loads_into(t, side, f);
     }
 
     fn next_breakpoint(&self, t: f64) -> Option<f64> {
@@ -508,29 +408,76 @@ impl Residual for Drivetrain {
             .reduce(f64::min)
     }
 
+    fn event_count(&self) -> usize {
+        self.event_count
+    }
+
+    fn events(&self, t: f64, u: &[f64], v: &[f64], g: &mut [f64]) {
+        each_kind!(self.elements, |set| {
+            for (k, e) in set.items.iter().enumerate() {
+                let n = e.event_count();
+                if n > 0 {
+                    let c = e.coordinate();
+                    let b = set.event_base[k];
+                    e.events(t, c.of(u), c.of(v), &mut g[b..b + n]);
+                }
+            }
+        });
+    }
+
+    fn history_len(&self) -> usize {
+        self.history_len
+    }
+
+    fn initial_history(&self, u: &[f64], v: &[f64], h: &mut [f64]) {
+        each_kind!(self.elements, |set| {
+            for (k, e) in set.items.iter().enumerate() {
+                let n = e.history_len();
+                if n > 0 {
+                    let c = e.coordinate();
+                    let b = set.history_base[k];
+                    e.initial_history(c.of(u), c.of(v), &mut h[b..b + n]);
+                }
+            }
+        });
+    }
+
+    fn commit_history(&self, at: &At<'_>, u: &[f64], v: &[f64], h: &mut [f64]) {
+        each_kind!(self.elements, |set| {
+            for (k, e) in set.items.iter().enumerate() {
+                let n = e.history_len();
+                if n > 0 {
+                    let c = e.coordinate();
+                    let local = set.local(k, at.t, at.regime, at.history);
+                    let b = set.history_base[k];
+                    e.commit_history(&local, c.of(u), c.of(v), &mut h[b..b + n]);
+                }
+            }
+        });
+    }
+
     /// Linear springs and dampers and backlash meshes are linear within each contact state;
     /// a cubic spring is not.
-    fn piecewise_linear(&self) -> bool {
-        self.springs.iter().all(|s| s.law.alpha == 0.0)
+    fn linear_in_regime(&self) -> bool {
+        let mut linear = true;
+        each_kind!(self.elements, |set| {
+            linear &= set.items.iter().all(Element::linear_in_regime);
+        });
+        linear
     }
 
-    /// Two per mesh with a clearance: `delta - b` (drive flank engaged where > 0) and
-    /// `-delta - b` (back flank engaged where > 0), the branches of eq. 9's classifier.
-    fn event_count(&self) -> usize {
-        2 * self.meshes.iter().filter(|m| m.switches()).count()
-    }
-
-    fn events(&self, u: &[f64], _v: &[f64], g: &mut [f64]) {
-        for (m, g) in self
-            .meshes
-            .iter()
-            .filter(|m| m.switches())
-            .zip(g.chunks_exact_mut(2))
-        {
-            let delta = m.delta(u);
-            let b = m.law.half_clearance();
-            g[0] = delta - b;
-            g[1] = -delta - b;
+    /// Each element couples its two nodes: a chain's pattern is tridiagonal.
+    fn tangent_pattern(&self) -> Option<Vec<(usize, usize)>> {
+        if !self.declares_pattern {
+            return None;
         }
+        let mut pattern = Vec::new();
+        each_kind!(self.elements, |set| {
+            pattern.extend(set.items.iter().filter_map(|e| {
+                let [a, b] = e.coordinate().dofs;
+                a.zip(b)
+            }));
+        });
+        Some(pattern)
     }
 }

@@ -2,7 +2,7 @@
 
 use std::ops::ControlFlow;
 
-use integrator::{Event, Observer, Residual, State, Substep};
+use integrator::{Event, Observer, Residual, Run, Side, State, Substep};
 use serde::Serialize;
 
 use crate::Drivetrain;
@@ -96,10 +96,6 @@ pub const RUNAWAY_FACTOR: f64 = 1e3;
 /// reports a [`Runaway`].
 #[derive(Clone, Debug)]
 pub struct EnergyLedger {
-    /// Whether the integrator locates events: forces are then evaluated on its regime, else on
-    /// the contact states the displacements give.
-    locate: bool,
-    regime: Vec<bool>,
     /// The end of the last integrator step; its forces carry over unless a load breakpoint or
     /// a contact event came in between.
     last: LastStep,
@@ -115,13 +111,17 @@ pub struct EnergyLedger {
     runaway: Option<Runaway>,
 }
 
+impl Default for EnergyLedger {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
 impl EnergyLedger {
-    /// A ledger for a run whose integrator does (`locate`) or does not locate events.
+    /// A ledger with nothing seen yet; it learns what the run does from the run.
     #[must_use]
-    pub fn new(locate: bool) -> Self {
+    pub fn new() -> Self {
         Self {
-            locate,
-            regime: Vec::new(),
             last: LastStep::default(),
             load0: Vec::new(),
             load1: Vec::new(),
@@ -154,10 +154,11 @@ impl EnergyLedger {
     }
 
     /// The energies at an observed point, the balance and the instability check.
-    fn update(&mut self, system: &Drivetrain, t: f64, u: &[f64], v: &[f64]) {
+    fn update(&mut self, system: &Drivetrain, state: &State<'_>) {
+        let t = state.t;
         self.now.t = t;
-        self.now.kinetic = system.kinetic_energy(v);
-        self.now.elastic = system.elastic_energy(u);
+        self.now.kinetic = system.kinetic_energy(state.v);
+        self.now.elastic = system.elastic_energy(state);
         self.now.residual = self.now.kinetic + self.now.elastic + self.now.dissipated
             - self.now.external_work
             - self.e0;
@@ -197,11 +198,9 @@ fn work(u0: &[f64], u1: &[f64], f0: &[f64], f1: &[f64]) -> f64 {
     0.5 * w
 }
 
-impl Observer<&Drivetrain> for EnergyLedger {
-    fn initial(&mut self, system: &&Drivetrain, state: &State<'_>) -> ControlFlow<()> {
+impl Observer<Drivetrain> for EnergyLedger {
+    fn initial(&mut self, system: &Drivetrain, _run: &Run, state: &State<'_>) -> ControlFlow<()> {
         let n = state.u.len();
-        self.regime.clear();
-        self.regime.extend_from_slice(state.regime);
         for x in [
             &mut self.load0,
             &mut self.load1,
@@ -216,35 +215,35 @@ impl Observer<&Drivetrain> for EnergyLedger {
         self.balance = EnergyBalance::default();
         self.supplied = 0.0;
         self.runaway = None;
-        self.e0 = system.kinetic_energy(state.v) + system.elastic_energy(state.u);
-        self.update(system, state.t, state.u, state.v);
+        self.e0 = system.kinetic_energy(state.v) + system.elastic_energy(state);
+        self.update(system, state);
         ControlFlow::Continue(())
     }
 
-    fn substep(&mut self, system: &&Drivetrain, step: &Substep<'_>) {
-        let end = &step.end;
-        let regime: &[bool] = if self.locate { &self.regime } else { &[] };
-        let last = &mut self.last;
-        if last.continues(step) {
+    /// The forces at the step's start and end on the regimes they followed there.
+    fn substep(&mut self, system: &Drivetrain, step: &Substep<'_>) {
+        let (start, end) = (&step.start, &step.end);
+        if self.last.continues(step) {
             std::mem::swap(&mut self.load0, &mut self.load1);
             std::mem::swap(&mut self.damp0, &mut self.damp1);
         } else {
-            system.external_force(step.t0, &mut self.load0);
-            system.damping_force_in(regime, &last.u, &last.v, &mut self.damp0);
+            system.external_force(start.t, Side::After, &mut self.load0);
+            system.damping_force(start, &mut self.damp0);
         }
-        if step.at_break {
-            system.external_force_before(end.t, &mut self.load1);
+        let side = if step.at_break {
+            Side::Before
         } else {
-            system.external_force(end.t, &mut self.load1);
-        }
-        system.damping_force_in(regime, end.u, end.v, &mut self.damp1);
-        self.now.external_work += work(&last.u, end.u, &self.load0, &self.load1);
-        self.now.dissipated += work(&last.u, end.u, &self.damp0, &self.damp1);
-        last.advance(step, !step.at_break);
+            Side::After
+        };
+        system.external_force(end.t, side, &mut self.load1);
+        system.damping_force(end, &mut self.damp1);
+        self.now.external_work += work(start.u, end.u, &self.load0, &self.load1);
+        self.now.dissipated += work(start.u, end.u, &self.damp0, &self.damp1);
+        self.last.advance(step, !step.at_break);
     }
 
-    fn step(&mut self, system: &&Drivetrain, _step: u64, state: &State<'_>) -> ControlFlow<()> {
-        self.update(system, state.t, state.u, state.v);
+    fn step(&mut self, system: &Drivetrain, _step: u64, state: &State<'_>) -> ControlFlow<()> {
+        self.update(system, state);
         if self.runaway.is_some() {
             ControlFlow::Break(())
         } else {
@@ -252,16 +251,10 @@ impl Observer<&Drivetrain> for EnergyLedger {
         }
     }
 
-    fn event(
-        &mut self,
-        system: &&Drivetrain,
-        _event: &Event,
-        state: &State<'_>,
-    ) -> ControlFlow<()> {
-        self.regime.copy_from_slice(state.regime);
+    fn event(&mut self, system: &Drivetrain, _event: &Event, state: &State<'_>) -> ControlFlow<()> {
         // The damping switches with the contact state: the next step starts on new forces.
         self.last.drop_carry();
-        self.update(system, state.t, state.u, state.v);
+        self.update(system, state);
         ControlFlow::Continue(())
     }
 }

@@ -59,3 +59,66 @@ pub enum LoadError {
         issues: Vec<Issue>,
     },
 }
+
+/// Why a simulation could not be set up: the model (read, parsed, validated) or the
+/// integrator's start.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum Error {
+    /// The model file could not be read, parsed or validated.
+    #[error(transparent)]
+    Load(#[from] LoadError),
+    /// The integrator could not start from the model's initial state.
+    #[error("{model}: cannot start: {source}")]
+    Start {
+        /// The model's name.
+        model: String,
+        /// Why.
+        #[source]
+        source: integrator::Error,
+    },
+}
+
+/// Why a run stopped before its end.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum RunError {
+    /// A step failed (Newton, a non-finite state, a singular tangent), halving included.
+    #[error("simulation failed: {0}")]
+    Integrator(#[from] integrator::Error),
+    /// The stored energy outgrew what was supplied: a numerical instability.
+    #[error("simulation failed at step {step}: {runaway}; likely cause: {cause}")]
+    Unstable {
+        /// The grid point where it was detected.
+        step: u64,
+        /// The energies then.
+        runaway: crate::Runaway,
+        /// The likely cause ([`crate::stability::instability_cause`]).
+        cause: String,
+    },
+    /// An observer of the caller's asked to stop.
+    #[error("run stopped at step {step}")]
+    Stopped {
+        /// The grid point reached.
+        step: u64,
+    },
+    /// A time history or energy account could not be written.
+    #[error("cannot write the {what} ({source})")]
+    Write {
+        /// `time history` or `energy account`.
+        what: &'static str,
+        /// The write error.
+        #[source]
+        source: std::io::Error,
+    },
+    /// The time asked for is not ahead of the state, or past the model's end.
+    #[error("cannot advance to t = {t} s from t = {now} s (the run ends at {t_end} s)")]
+    Time {
+        /// The time asked for (s).
+        t: f64,
+        /// The state's time (s).
+        now: f64,
+        /// The model's end time (s).
+        t_end: f64,
+    },
+}

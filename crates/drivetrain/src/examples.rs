@@ -86,86 +86,36 @@ pub fn chain(n: usize, dt: f64, t_end: f64) -> Model {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::Drivetrain;
-    use integrator::TimeGrid;
+    use crate::{Drivetrain, Outputs, Simulation};
+    use integrator::{History, Stepper};
 
     #[test]
     fn the_chain_is_valid_and_takes_the_sparse_path_at_the_same_result() {
         // 70 DOFs take the sparse path; the same model with its pattern hidden takes the dense
-        // one. Both integrate the same equations: the results agree to round-off, with the
-        // same contact events.
+        // one. Both integrate the same equations: the histories agree to round-off at every
+        // point, with the same contact events.
         let model = chain(70, 1e-4, 0.05);
-        model.validate().unwrap();
-        let system = Drivetrain::new(&model).unwrap();
-        let grid = TimeGrid::new(0.0, 0.05, 1e-4).unwrap();
-        let mut sparse = system.stepper(&model).unwrap();
-        assert!(sparse.is_sparse());
-        sparse.run(&grid, ()).unwrap();
-        let dense_system = Dense(&system);
-        let (u0, v0) = model.initial_state();
-        let mut dense = integrator::Stepper::new(
-            &dense_system,
-            model.solver.newmark(),
-            model.solver.newton(),
-            0.0,
-            &u0,
-            &v0,
-        )
-        .unwrap();
+        let mut sparse = Simulation::new(model.clone()).unwrap();
+        assert!(sparse.stepper().is_sparse());
+        let mut a = History::new();
+        sparse.run(Outputs::default(), &mut a).result.unwrap();
+        let mut system = Drivetrain::new(&model).unwrap();
+        system.declare_pattern(false);
+        let (u0, v0) = model.initial_state(&model.dof_map());
+        let solver = &model.solver;
+        let mut dense =
+            Stepper::new(system, solver.newmark(), solver.newton(), 0.0, &u0, &v0).unwrap();
         assert!(!dense.is_sparse());
-        dense.set_events(model.solver.events()).unwrap();
-        dense.run(&grid, ()).unwrap();
-        let (a, b) = (sparse.state(), dense.state());
+        dense.set_events(solver.events()).unwrap();
+        let mut b = History::new();
+        dense.run(&sparse.grid().unwrap(), &mut b).unwrap();
+        assert_eq!(a.t, b.t, "the same event times and grid points");
         let scale = a.u.iter().fold(0.0f64, |m, x| m.max(x.abs()));
         assert!(scale > 0.0);
-        for (x, y) in a.u.iter().zip(b.u) {
+        for (x, y) in a.u.iter().zip(&b.u) {
             assert!((x - y).abs() <= 1e-10 * scale, "{x} {y}");
         }
         assert!(sparse.stats().events > 0);
         assert_eq!(sparse.stats().events, dense.stats().events);
-    }
-
-    /// The drivetrain without its pattern: the dense path.
-    struct Dense<'a>(&'a Drivetrain);
-
-    impl integrator::Residual for Dense<'_> {
-        fn dim(&self) -> usize {
-            self.0.dim()
-        }
-        fn mass(&self, m: faer::MatMut<'_, f64>) {
-            self.0.mass(m);
-        }
-        fn internal_force(&self, u: &[f64], v: &[f64], p: &mut [f64]) {
-            self.0.internal_force(u, v, p);
-        }
-        fn add_tangent(&self, u: &[f64], v: &[f64], cu: f64, cv: f64, s: faer::MatMut<'_, f64>) {
-            self.0.add_tangent(u, v, cu, cv, s);
-        }
-        fn external_force(&self, t: f64, f: &mut [f64]) {
-            self.0.external_force(t, f);
-        }
-        fn event_count(&self) -> usize {
-            self.0.event_count()
-        }
-        fn events(&self, u: &[f64], v: &[f64], g: &mut [f64]) {
-            self.0.events(u, v, g);
-        }
-        fn internal_force_in(&self, regime: &[bool], u: &[f64], v: &[f64], p: &mut [f64]) {
-            self.0.internal_force_in(regime, u, v, p);
-        }
-        fn add_tangent_in(
-            &self,
-            regime: &[bool],
-            u: &[f64],
-            v: &[f64],
-            cu: f64,
-            cv: f64,
-            s: faer::MatMut<'_, f64>,
-        ) {
-            self.0.add_tangent_in(regime, u, v, cu, cv, s);
-        }
-        fn piecewise_linear(&self) -> bool {
-            self.0.piecewise_linear()
-        }
     }
 }

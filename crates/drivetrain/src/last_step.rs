@@ -3,23 +3,17 @@
 
 use integrator::{State, Substep};
 
-/// The state at the end of the last integrator step, when, and whether the forces evaluated
-/// there still hold at the start of the next (`carry`).
-#[derive(Clone, Debug, Default)]
+/// When the last integrator step ended, and whether the forces evaluated there still hold at
+/// the start of the next (`carry`).
+#[derive(Clone, Copy, Debug, Default)]
 pub(crate) struct LastStep {
-    pub(crate) u: Vec<f64>,
-    pub(crate) v: Vec<f64>,
-    pub(crate) t: f64,
+    t: f64,
     carry: bool,
 }
 
 impl LastStep {
-    /// Starts at `state`, reusing the buffers; nothing is carried.
+    /// Starts at `state`; nothing is carried.
     pub(crate) fn reset(&mut self, state: &State<'_>) {
-        self.u.clear();
-        self.u.extend_from_slice(state.u);
-        self.v.clear();
-        self.v.extend_from_slice(state.v);
         self.t = state.t;
         self.carry = false;
     }
@@ -27,13 +21,11 @@ impl LastStep {
     /// Whether `step` starts where the last one ended with nothing changed in between, so
     /// that the forces at the last end are those at its start.
     pub(crate) fn continues(&self, step: &Substep<'_>) -> bool {
-        self.carry && step.t0 == self.t
+        self.carry && step.start.t == self.t
     }
 
     /// Moves to the end of `step`; `carry`: the forces evaluated there hold for the next start.
     pub(crate) fn advance(&mut self, step: &Substep<'_>, carry: bool) {
-        self.u.copy_from_slice(step.end.u);
-        self.v.copy_from_slice(step.end.v);
         self.t = step.end.t;
         self.carry = carry;
     }

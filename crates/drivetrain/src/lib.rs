@@ -1,34 +1,38 @@
-//! Lumped torsional drivetrains: the model file, its validation, and its assembly into the
-//! system `M u'' + P(u', u) = F(t)` that [`integrator`] solves.
+//! Lumped torsional drivetrains: the model file, its validation, its assembly into the system
+//! `M u'' + P(u', u, t) = F(t)` that [`integrator`] solves, and the [`Simulation`] that runs it.
 //!
-//! A model is a set of DOFs (inertias), spring-dampers between them or to ground (shafts,
-//! linear or cubic), gear meshes with backlash (seed eqs. 8-9) and loads (constant, harmonic,
+//! A model is a set of DOFs (inertias) joined by elements (spring-dampers, linear or cubic,
+//! and gear meshes with backlash, seed eqs. 8-9) and loaded by signals (constant, harmonic,
 //! steps, tables), read from JSON with every quantity in SI units. [`Model`] is the file,
-//! [`Drivetrain`] the assembled system, [`MeshMonitor`] an observer of contact events, [`EnergyLedger`] one of the energy balance. This crate
-//! is for describing and assembling drivetrains; it neither integrates (that is [`integrator`])
-//! nor compares results (that is the metrics crate).
+//! [`Drivetrain`] the assembled system, [`elements`] the element family, [`Simulation`] the one
+//! path from a model to a finished run, which every front end (the program, the study, the
+//! tests) goes through; [`MeshMonitor`] (the impact report) and [`EnergyLedger`] (the energy
+//! balance) are the observers it attaches. This crate is for describing, assembling and running
+//! drivetrains; the integration scheme is [`integrator`]'s, the comparison of results the
+//! metrics crate's.
 //!
 //! ```
-//! use drivetrain::{Drivetrain, Model};
-//! use integrator::TimeGrid;
+//! use drivetrain::{Model, Outputs, Simulation};
 //!
 //! let model = Model::from_json(r#"{
-//!     "name": "one_shaft",
-//!     "dofs": [{"name": "rotor", "inertia": 0.5}],
-//!     "springs": [{"name": "shaft", "from": "rotor", "to": "ground", "stiffness": 10.0}],
-//!     "loads": [{"dof": "rotor", "signal": {"kind": "constant", "value": 1.0}}],
-//!     "solver": {"t_end": 1.0, "dt": 1e-3}
+//!     "name": "pair",
+//!     "dofs": [{"name": "gear_in", "inertia": 1e-3}, {"name": "gear_out", "inertia": 2e-3}],
+//!     "meshes": [{"name": "mesh", "driver": "gear_in", "driven": "gear_out",
+//!                 "driver_radius": 0.02, "driven_radius": 0.04,
+//!                 "stiffness": 1e7, "backlash": 1e-4}],
+//!     "loads": [{"dof": "gear_in", "signal": {"kind": "constant", "value": 0.1}}],
+//!     "solver": {"t_end": 0.05, "dt": 1e-5}
 //! }"#, "example")?;
-//! let system = Drivetrain::new(&model).expect("valid model");
-//! let mut stepper = system.stepper(&model)?;
-//! stepper.run(&TimeGrid::new(0.0, model.solver.t_end, model.solver.dt)?, ())?;
-//! // Undamped step response: u = (T/k) (1 - cos(w t)), w = sqrt(k/J).
-//! let w = (10.0f64 / 0.5).sqrt();
-//! assert!((stepper.state().u[0] - 0.1 * (1.0 - w.cos())).abs() < 1e-6);
+//! let mut sim = Simulation::new(model)?;
+//! sim.run(Outputs::default(), ()).result?;
+//! // From rest, the driver crosses half the clearance before the first impact.
+//! assert_eq!(sim.report()[0].impacts >= 1, true);
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 
 mod assembly;
+pub mod columns;
+pub mod elements;
 mod energy;
 mod error;
 pub mod examples;
@@ -37,11 +41,14 @@ mod model;
 mod monitor;
 mod output;
 mod signal;
+mod simulation;
+pub mod stability;
 mod validate;
 
-pub use assembly::{Drivetrain, EXACT_FREQUENCY_DOFS, MeshReading};
+pub use assembly::{Drivetrain, EXACT_FREQUENCY_DOFS};
+pub use elements::MeshReading;
 pub use energy::{Energy, EnergyBalance, EnergyLedger, RUNAWAY_FACTOR, Runaway};
-pub use error::{Issue, LoadError};
+pub use error::{Error, Issue, LoadError, RunError};
 pub use model::{
     AdaptiveOptions, Dof, GROUND, Initial, Load, MAX_MODEL_BYTES, Mesh, Model, NewtonUpdate,
     Output, Scheme, Solver, Spring,
@@ -49,3 +56,5 @@ pub use model::{
 pub use monitor::{ContactChange, Episode, MeshMonitor, MeshSummary, StateTimes};
 pub use output::{CsvWriter, EnergyWriter};
 pub use signal::Signal;
+pub use simulation::{Outcome, Outputs, Simulation};
+pub use stability::Stability;

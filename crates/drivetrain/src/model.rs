@@ -4,7 +4,9 @@
 
 use std::path::Path;
 
-use integrator::{Newmark, Newton, Observer, Residual, RunEnd, Stepper, TimeGrid};
+use std::collections::HashMap;
+
+use integrator::{Newmark, Newton};
 use serde::{Deserialize, Serialize};
 
 use crate::{LoadError, Signal};
@@ -294,22 +296,6 @@ impl Solver {
         }
     }
 
-    /// Runs `stepper` from its current state (t = 0) to `t_end` with this section's steps:
-    /// the grid `t_k = k dt`, or adaptive steps starting from `dt`.
-    ///
-    /// # Errors
-    /// As [`Stepper::run`] and [`Stepper::run_adaptive`].
-    pub fn run<R: Residual, O: Observer<R>>(
-        &self,
-        stepper: &mut Stepper<R>,
-        observer: O,
-    ) -> Result<RunEnd, integrator::Error> {
-        match self.adaptive {
-            Some(adaptive) => stepper.run_adaptive(self.t_end, self.dt, &adaptive.into(), observer),
-            None => stepper.run(&TimeGrid::new(0.0, self.t_end, self.dt)?, observer),
-        }
-    }
-
     /// The Newton options.
     #[must_use]
     pub fn newton(&self) -> Newton {
@@ -443,19 +429,25 @@ impl Model {
         Ok(model)
     }
 
-    /// The index of a DOF by name.
+    /// Every DOF's index by name, built once (the first of a repeated name wins; validation
+    /// refuses repeats).
     #[must_use]
-    pub fn dof_index(&self, name: &str) -> Option<usize> {
-        self.dofs.iter().position(|d| d.name == name)
+    pub fn dof_map(&self) -> HashMap<String, usize> {
+        let mut map = HashMap::with_capacity(self.dofs.len());
+        for (i, d) in self.dofs.iter().enumerate() {
+            map.entry(d.name.clone()).or_insert(i);
+        }
+        map
     }
 
-    /// The initial displacements and velocities, in DOF order.
+    /// The initial displacements and velocities, in DOF order, with the names resolved
+    /// through `dof_map` ([`Model::dof_map`]).
     #[must_use]
-    pub fn initial_state(&self) -> (Vec<f64>, Vec<f64>) {
+    pub fn initial_state(&self, dof_map: &HashMap<String, usize>) -> (Vec<f64>, Vec<f64>) {
         let n = self.dofs.len();
         let (mut u, mut v) = (vec![0.0; n], vec![0.0; n]);
         for init in &self.initial {
-            if let Some(i) = self.dof_index(&init.dof) {
+            if let Some(&i) = dof_map.get(&init.dof) {
                 u[i] = init.u;
                 v[i] = init.v;
             }

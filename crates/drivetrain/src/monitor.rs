@@ -2,12 +2,13 @@
 
 use std::ops::ControlFlow;
 
-use integrator::{Event, Observer, State, Substep};
+use integrator::{Event, Observer, Run, State, Substep};
 use nonlin::Contact;
 use serde::Serialize;
 
+use crate::Drivetrain;
+use crate::elements::MeshReading;
 use crate::last_step::LastStep;
-use crate::{Drivetrain, MeshReading};
 
 /// A change of a mesh's contact state: at the located crossing when the integrator locates
 /// events, else at the first grid point in the new state.
@@ -15,10 +16,10 @@ use crate::{Drivetrain, MeshReading};
 pub struct ContactChange {
     /// Time of the change (s).
     pub t: f64,
-    /// State before (-1, 0, +1).
-    pub from: i8,
+    /// State before (written -1, 0, +1).
+    pub from: Contact,
     /// State after.
-    pub to: i8,
+    pub to: Contact,
     /// Mesh relative velocity there (m/s).
     pub delta_dot: f64,
 }
@@ -26,8 +27,8 @@ pub struct ContactChange {
 /// One stay of a mesh on one flank, from entering it to leaving it.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
 pub struct Episode {
-    /// The flank: +1 drive, -1 back.
-    pub flank: i8,
+    /// The flank: drive (`Positive`, written +1) or back (`Negative`, -1).
+    pub flank: Contact,
     /// Whether it began with an impact (false for contact at the start of the run).
     pub impact: bool,
     /// Entry time (s).
@@ -104,9 +105,6 @@ pub struct MeshSummary {
 /// each state over every integrator step ([`Observer::substep`]).
 #[derive(Clone, Debug)]
 pub struct MeshMonitor {
-    /// Whether the integrator locates events: forces then follow its regime, else the contact
-    /// states the displacements give.
-    locate: bool,
     summaries: Vec<MeshSummary>,
     last: Vec<Contact>,
     /// The end of the last integrator step and its mesh forces, which the next step starts
@@ -115,13 +113,17 @@ pub struct MeshMonitor {
     force: Vec<f64>,
 }
 
+impl Default for MeshMonitor {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
 impl MeshMonitor {
-    /// A monitor with nothing seen yet, for a run that does (`locate`) or does not locate
-    /// events.
+    /// A monitor with nothing seen yet; it learns what the run does from the run.
     #[must_use]
-    pub fn new(locate: bool) -> Self {
+    pub fn new() -> Self {
         Self {
-            locate,
             summaries: Vec::new(),
             last: Vec::new(),
             step_end: LastStep::default(),
@@ -141,24 +143,9 @@ impl MeshMonitor {
         self.summaries
     }
 
-    fn read(
-        &self,
-        system: &Drivetrain,
-        m: usize,
-        regime: &[bool],
-        u: &[f64],
-        v: &[f64],
-    ) -> MeshReading {
-        if self.locate {
-            system.mesh_in(m, regime, u, v)
-        } else {
-            system.mesh(m, u, v)
-        }
-    }
-
     fn see(&mut self, system: &Drivetrain, state: &State<'_>) {
         for m in 0..self.summaries.len() {
-            let r = self.read(system, m, state.regime, state.u, state.v);
+            let r = system.mesh(m, state);
             let summary = &mut self.summaries[m];
             summary.max_abs_force = summary.max_abs_force.max(r.force.abs());
             if r.contact.is_engaged() && summary.first_contact_time.is_none() {
@@ -189,8 +176,8 @@ impl MeshMonitor {
             }
             summary.contact_changes.push(ContactChange {
                 t: state.t,
-                from: before.as_i8(),
-                to: r.contact.as_i8(),
+                from: before,
+                to: r.contact,
                 delta_dot: r.delta_dot,
             });
             self.last[m] = r.contact;
@@ -203,7 +190,7 @@ impl MeshMonitor {
 impl Episode {
     fn open(r: &MeshReading, t: f64, impact: bool) -> Self {
         Self {
-            flank: r.contact.as_i8(),
+            flank: r.contact,
             impact,
             start: t,
             end: None,
@@ -216,15 +203,15 @@ impl Episode {
     }
 }
 
-impl Observer<&Drivetrain> for MeshMonitor {
-    fn initial(&mut self, system: &&Drivetrain, state: &State<'_>) -> ControlFlow<()> {
+impl Observer<Drivetrain> for MeshMonitor {
+    fn initial(&mut self, system: &Drivetrain, _run: &Run, state: &State<'_>) -> ControlFlow<()> {
         self.step_end.reset(state);
         self.force.clear();
         self.force.resize(system.mesh_names().len(), 0.0);
         self.summaries.clear();
         self.last.clear();
         for (m, name) in system.mesh_names().iter().enumerate() {
-            let r = self.read(system, m, state.regime, state.u, state.v);
+            let r = system.mesh(m, state);
             let engaged = r.contact.is_engaged();
             self.summaries.push(MeshSummary {
                 name: name.clone(),
@@ -249,9 +236,10 @@ impl Observer<&Drivetrain> for MeshMonitor {
         ControlFlow::Continue(())
     }
 
-    fn substep(&mut self, system: &&Drivetrain, step: &Substep<'_>) {
+    /// The forces at the step's start and end on the regimes they followed there.
+    fn substep(&mut self, system: &Drivetrain, step: &Substep<'_>) {
         let end = &step.end;
-        let dt = end.t - step.t0;
+        let dt = end.t - step.start.t;
         let carry = self.step_end.continues(step);
         for m in 0..self.summaries.len() {
             let state = self.last[m];
@@ -262,10 +250,9 @@ impl Observer<&Drivetrain> for MeshMonitor {
             let f0 = if carry {
                 self.force[m]
             } else {
-                let last = &self.step_end;
-                self.read(system, m, end.regime, &last.u, &last.v).force
+                system.mesh(m, &step.start).force
             };
-            let f1 = self.read(system, m, end.regime, end.u, end.v).force;
+            let f1 = system.mesh(m, end).force;
             self.force[m] = f1;
             if let Some(e) = self.summaries[m]
                 .episodes
@@ -281,17 +268,12 @@ impl Observer<&Drivetrain> for MeshMonitor {
         self.step_end.advance(step, true);
     }
 
-    fn step(&mut self, system: &&Drivetrain, _step: u64, state: &State<'_>) -> ControlFlow<()> {
+    fn step(&mut self, system: &Drivetrain, _step: u64, state: &State<'_>) -> ControlFlow<()> {
         self.see(system, state);
         ControlFlow::Continue(())
     }
 
-    fn event(
-        &mut self,
-        system: &&Drivetrain,
-        _event: &Event,
-        state: &State<'_>,
-    ) -> ControlFlow<()> {
+    fn event(&mut self, system: &Drivetrain, _event: &Event, state: &State<'_>) -> ControlFlow<()> {
         self.see(system, state);
         ControlFlow::Continue(())
     }

@@ -4,8 +4,9 @@
 use std::io::{self, Write};
 use std::ops::ControlFlow;
 
+use crate::columns::{self, Quantity};
 use crate::{Drivetrain, EnergyLedger};
-use integrator::{Event, Observer, State, Substep};
+use integrator::{Event, Observer, Run, State, Substep};
 
 /// Rows of floats in shortest round-trip form; a write error is kept for the caller and stops
 /// the run.
@@ -57,6 +58,21 @@ impl<W: Write> Rows<W> {
             .extend_from_slice(self.num.format_finite(x).as_bytes());
     }
 
+    /// An integer-valued quantity (a contact state), without a decimal point.
+    fn push_integer(&mut self, x: f64) {
+        match x {
+            -1.0 => self.line.extend_from_slice(b",-1"),
+            0.0 => self.line.extend_from_slice(b",0"),
+            1.0 => self.line.extend_from_slice(b",1"),
+            _ => {
+                self.line.push(b',');
+                // Integers of this kind are small: the shortest form of the value rounded.
+                let text = format!("{}", x.round() as i64);
+                self.line.extend_from_slice(text.as_bytes());
+            }
+        }
+    }
+
     fn end_line(&mut self) -> ControlFlow<()> {
         self.line.push(b'\n');
         match self.out.write_all(&self.line) {
@@ -83,23 +99,27 @@ fn wanted(every: u64, t_end: f64, step: u64, t: f64) -> bool {
     every > 0 && (step.is_multiple_of(every) || t >= t_end)
 }
 
-/// Writes `t`, then `<dof>.u,<dof>.v,<dof>.a` per DOF and `<mesh>.delta,<mesh>.contact,<mesh>.force`
-/// per mesh, every `every`-th step and the last (the one that reaches `t_end`), and a row at every
-/// located event (its `t` between steps). Nothing at all when `every = 0`.
+/// Writes `t`, then `<dof>.u,<dof>.v,<dof>.a` per DOF ([`columns::DOF`]) and every element's
+/// quantities (`<mesh>.delta,<mesh>.contact,<mesh>.force` per mesh, [`columns::MESH`]), at the
+/// start, every `every`-th step and the last (the one that reaches the run's end), and a row
+/// at every located event (its `t` between steps). Nothing at all when `every = 0`.
 pub struct CsvWriter<W: Write> {
     rows: Rows<W>,
     every: u64,
     t_end: f64,
+    /// Whether each element column holds integers.
+    integer: Vec<bool>,
 }
 
 impl<W: Write> CsvWriter<W> {
-    /// A writer of steps `0, every, 2 every, ...` and of the one that reaches `t_end`.
+    /// A writer of steps `0, every, 2 every, ...` and of the one that reaches the run's end.
     #[must_use]
-    pub fn new(out: W, every: u64, t_end: f64) -> Self {
+    pub fn new(out: W, every: u64) -> Self {
         Self {
             rows: Rows::new(out),
             every,
-            t_end,
+            t_end: f64::INFINITY,
+            integer: Vec::new(),
         }
     }
 
@@ -125,51 +145,51 @@ impl<W: Write> CsvWriter<W> {
             r.push(state.v[i]);
             r.push(state.a[i]);
         }
-        for m in 0..system.mesh_names().len() {
-            let reading = system.mesh_in(m, state.regime, state.u, state.v);
-            r.push(reading.delta);
-            r.line.extend_from_slice(match reading.contact.as_i8() {
-                -1 => b",-1",
-                0 => b",0",
-                _ => b",1",
-            });
-            r.push(reading.force);
-        }
+        let mut column = 0;
+        let integer = &self.integer;
+        system.element_values(state, &mut |x| {
+            if integer[column] {
+                r.push_integer(x);
+            } else {
+                r.push(x);
+            }
+            column += 1;
+        });
         r.end_line()
     }
 }
 
-impl<W: Write> Observer<&Drivetrain> for CsvWriter<W> {
-    fn initial(&mut self, system: &&Drivetrain, state: &State<'_>) -> ControlFlow<()> {
+impl<W: Write> Observer<Drivetrain> for CsvWriter<W> {
+    fn initial(&mut self, system: &Drivetrain, run: &Run, state: &State<'_>) -> ControlFlow<()> {
+        self.t_end = run.t_end;
         if self.every == 0 {
             return ControlFlow::Continue(());
         }
         let dofs = system
             .dof_names()
             .iter()
-            .flat_map(|d| ["u", "v", "a"].map(|q| format!("{d}.{q}")));
-        let meshes = system
-            .mesh_names()
+            .flat_map(|d| columns::DOF.iter().map(move |q| columns::header(d, q)));
+        let elements = system.element_columns();
+        self.integer = elements
             .iter()
-            .flat_map(|m| ["delta", "contact", "force"].map(|q| format!("{m}.{q}")));
-        self.rows
-            .header(std::iter::once("t".to_owned()).chain(dofs).chain(meshes))?;
+            .map(|(_, q): &(String, Quantity)| q.integer)
+            .collect();
+        self.rows.header(
+            std::iter::once(columns::TIME.name.to_owned())
+                .chain(dofs)
+                .chain(elements.into_iter().map(|(name, _)| name)),
+        )?;
         self.row(system, state)
     }
 
-    fn step(&mut self, system: &&Drivetrain, step: u64, state: &State<'_>) -> ControlFlow<()> {
+    fn step(&mut self, system: &Drivetrain, step: u64, state: &State<'_>) -> ControlFlow<()> {
         if !wanted(self.every, self.t_end, step, state.t) {
             return ControlFlow::Continue(());
         }
         self.row(system, state)
     }
 
-    fn event(
-        &mut self,
-        system: &&Drivetrain,
-        _event: &Event,
-        state: &State<'_>,
-    ) -> ControlFlow<()> {
+    fn event(&mut self, system: &Drivetrain, _event: &Event, state: &State<'_>) -> ControlFlow<()> {
         if self.every == 0 {
             return ControlFlow::Continue(());
         }
@@ -178,7 +198,7 @@ impl<W: Write> Observer<&Drivetrain> for CsvWriter<W> {
 }
 
 /// Keeps the energy account of the run ([`EnergyLedger`]) and, given a sink, writes it:
-/// `t,kinetic,elastic,dissipated,external_work,residual` (J) at the start, every `every`-th
+/// `t,kinetic,elastic,dissipated,external_work,residual` (J, [`columns::ENERGY`]) at the start, every `every`-th
 /// step, the last, and every located event (with `every = 0`, the first and last rows only).
 pub struct EnergyWriter<W: Write> {
     ledger: EnergyLedger,
@@ -190,12 +210,12 @@ pub struct EnergyWriter<W: Write> {
 impl<W: Write> EnergyWriter<W> {
     /// The ledger's account, written to `out` if given.
     #[must_use]
-    pub fn new(ledger: EnergyLedger, out: Option<W>, every: u64, t_end: f64) -> Self {
+    pub fn new(ledger: EnergyLedger, out: Option<W>, every: u64) -> Self {
         Self {
             ledger,
             rows: out.map(Rows::new),
             every,
-            t_end,
+            t_end: f64::INFINITY,
         }
     }
 
@@ -205,12 +225,11 @@ impl<W: Write> EnergyWriter<W> {
         &self.ledger
     }
 
-    /// Flushes and returns the sink, or the first write error.
-    ///
-    /// # Errors
-    /// The first write error of the run, or the flush's.
-    pub fn finish(self) -> io::Result<Option<W>> {
-        self.rows.map(Rows::finish).transpose()
+    /// Flushes the sink; returns the ledger and the first write error of the run, or the
+    /// flush's.
+    pub fn finish(self) -> (EnergyLedger, io::Result<()>) {
+        let flushed = self.rows.map_or(Ok(()), |r| r.finish().map(drop));
+        (self.ledger, flushed)
     }
 
     fn row(&mut self) -> ControlFlow<()> {
@@ -232,27 +251,25 @@ impl<W: Write> EnergyWriter<W> {
     }
 }
 
-impl<W: Write> Observer<&Drivetrain> for EnergyWriter<W> {
-    fn initial(&mut self, system: &&Drivetrain, state: &State<'_>) -> ControlFlow<()> {
-        self.ledger.initial(system, state)?;
+impl<W: Write> Observer<Drivetrain> for EnergyWriter<W> {
+    fn initial(&mut self, system: &Drivetrain, run: &Run, state: &State<'_>) -> ControlFlow<()> {
+        self.t_end = run.t_end;
+        self.ledger.initial(system, run, state)?;
         if let Some(r) = self.rows.as_mut() {
-            r.header([
-                "t",
-                "kinetic",
-                "elastic",
-                "dissipated",
-                "external_work",
-                "residual",
-            ])?;
+            r.header(
+                std::iter::once(&columns::TIME)
+                    .chain(&columns::ENERGY)
+                    .map(|q| q.name),
+            )?;
         }
         self.row()
     }
 
-    fn substep(&mut self, system: &&Drivetrain, step: &Substep<'_>) {
+    fn substep(&mut self, system: &Drivetrain, step: &Substep<'_>) {
         self.ledger.substep(system, step);
     }
 
-    fn step(&mut self, system: &&Drivetrain, step: u64, state: &State<'_>) -> ControlFlow<()> {
+    fn step(&mut self, system: &Drivetrain, step: u64, state: &State<'_>) -> ControlFlow<()> {
         self.ledger.step(system, step, state)?;
         if wanted(self.every, self.t_end, step, state.t) || state.t >= self.t_end {
             return self.row();
@@ -260,7 +277,7 @@ impl<W: Write> Observer<&Drivetrain> for EnergyWriter<W> {
         ControlFlow::Continue(())
     }
 
-    fn event(&mut self, system: &&Drivetrain, event: &Event, state: &State<'_>) -> ControlFlow<()> {
+    fn event(&mut self, system: &Drivetrain, event: &Event, state: &State<'_>) -> ControlFlow<()> {
         self.ledger.event(system, event, state)?;
         self.row()
     }

@@ -7,6 +7,12 @@ use nonlin::Backlash;
 use crate::model::GROUND;
 use crate::{Issue, Model, Scheme, Signal};
 
+/// A model's DOFs with their names resolved once.
+struct Dofs<'a> {
+    model: &'a Model,
+    index: &'a HashMap<String, usize>,
+}
+
 /// Collects issues while walking a model.
 struct Checker {
     issues: Vec<Issue>,
@@ -73,12 +79,13 @@ impl Checker {
     }
 
     /// A reference to a DOF (or, where allowed, ground).
-    fn dof_ref(&mut self, path: String, name: &str, model: &Model, ground_ok: bool) {
+    fn dof_ref(&mut self, path: String, name: &str, dofs: &Dofs<'_>, ground_ok: bool) {
+        let model = dofs.model;
         if name == GROUND {
             if !ground_ok {
                 self.push(path, "the name of a DOF (not ground)", "\"ground\"");
             }
-        } else if model.dof_index(name).is_none() {
+        } else if !dofs.index.contains_key(name) {
             let names: Vec<&str> = model.dofs.iter().map(|d| d.name.as_str()).collect();
             let expected = if ground_ok {
                 format!("one of the DOFs {names:?} or \"ground\"")
@@ -134,6 +141,19 @@ impl Model {
     /// # Errors
     /// Every [`Issue`] found, in document order.
     pub fn validate(&self) -> Result<(), Vec<Issue>> {
+        self.validate_with(&self.dof_map())
+    }
+
+    /// [`Model::validate`] with the DOF names already resolved ([`Model::dof_map`]), in time
+    /// linear in the size of the model.
+    ///
+    /// # Errors
+    /// As [`Model::validate`].
+    pub fn validate_with(&self, dof_map: &HashMap<String, usize>) -> Result<(), Vec<Issue>> {
+        let dofs = Dofs {
+            model: self,
+            index: dof_map,
+        };
         let mut c = Checker { issues: Vec::new() };
         if self.name.trim().is_empty() {
             c.push("name", "a non-empty model name", "\"\"");
@@ -149,8 +169,8 @@ impl Model {
         for (i, s) in self.springs.iter().enumerate() {
             let p = format!("springs[{i}]");
             c.name(format!("{p}.name"), &s.name, &mut names);
-            c.dof_ref(format!("{p}.from"), &s.from, self, true);
-            c.dof_ref(format!("{p}.to"), &s.to, self, true);
+            c.dof_ref(format!("{p}.from"), &s.from, &dofs, true);
+            c.dof_ref(format!("{p}.to"), &s.to, &dofs, true);
             if s.from == s.to {
                 c.push(
                     format!("{p}.to"),
@@ -165,8 +185,8 @@ impl Model {
         for (i, m) in self.meshes.iter().enumerate() {
             let p = format!("meshes[{i}]");
             c.name(format!("{p}.name"), &m.name, &mut names);
-            c.dof_ref(format!("{p}.driver"), &m.driver, self, false);
-            c.dof_ref(format!("{p}.driven"), &m.driven, self, false);
+            c.dof_ref(format!("{p}.driver"), &m.driver, &dofs, false);
+            c.dof_ref(format!("{p}.driven"), &m.driven, &dofs, false);
             if m.driver == m.driven {
                 c.push(
                     format!("{p}.driven"),
@@ -185,7 +205,7 @@ impl Model {
         }
         for (i, l) in self.loads.iter().enumerate() {
             let p = format!("loads[{i}]");
-            c.dof_ref(format!("{p}.dof"), &l.dof, self, false);
+            c.dof_ref(format!("{p}.dof"), &l.dof, &dofs, false);
             let p = format!("{p}.signal");
             match &l.signal {
                 Signal::Constant { value } => c.finite(format!("{p}.value"), *value),
@@ -208,7 +228,7 @@ impl Model {
         let mut initial_seen: HashMap<&str, usize> = HashMap::new();
         for (i, init) in self.initial.iter().enumerate() {
             let p = format!("initial[{i}]");
-            c.dof_ref(format!("{p}.dof"), &init.dof, self, false);
+            c.dof_ref(format!("{p}.dof"), &init.dof, &dofs, false);
             if let Some(first) = initial_seen.insert(&init.dof, i) {
                 c.push(
                     format!("{p}.dof"),

@@ -6,7 +6,7 @@
 use std::alloc::System;
 use std::path::PathBuf;
 
-use drivetrain::{Drivetrain, EnergyLedger, Model};
+use drivetrain::{EnergyLedger, Model, Simulation};
 use integrator::TimeGrid;
 use stats_alloc::{INSTRUMENTED_SYSTEM, Region, StatsAlloc};
 
@@ -30,10 +30,10 @@ fn the_step_loop_allocates_nothing() {
         ("sdof_force3_neg", fixture("sdof_force3_neg")),
         ("chain", drivetrain::examples::chain(200, 1e-4, 0.02)),
     ] {
-        let system = Drivetrain::new(&model).unwrap();
         let grid = TimeGrid::new(0.0, model.solver.t_end, model.solver.dt).unwrap();
-        let mut stepper = system.stepper(&model).unwrap();
-        let mut ledger = EnergyLedger::new(true);
+        let mut sim = Simulation::new(model.clone()).unwrap();
+        let stepper = sim.stepper_mut();
+        let mut ledger = EnergyLedger::new();
         // Set-up: the first steps size what is sized lazily.
         let warm = TimeGrid::new(0.0, model.solver.dt, model.solver.dt).unwrap();
         stepper.run(&warm, &mut ledger).unwrap();

@@ -2,8 +2,7 @@
 
 use std::path::PathBuf;
 
-use drivetrain::{Drivetrain, EnergyBalance, EnergyLedger, Model};
-use integrator::TimeGrid;
+use drivetrain::{EnergyBalance, Model, Outputs, Simulation};
 
 fn fixture(name: &str) -> Model {
     let path = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
@@ -15,13 +14,10 @@ fn fixture(name: &str) -> Model {
 fn balance(name: &str, locate: bool) -> EnergyBalance {
     let mut model = fixture(name);
     model.solver.locate_events = locate;
-    let system = Drivetrain::new(&model).unwrap();
-    let grid = TimeGrid::new(0.0, model.solver.t_end, model.solver.dt).unwrap();
-    let mut stepper = system.stepper(&model).unwrap();
-    let mut ledger = EnergyLedger::new(locate);
-    stepper.run(&grid, &mut ledger).unwrap();
-    assert!(ledger.runaway().is_none());
-    ledger.balance()
+    let mut sim = Simulation::new(model).unwrap();
+    sim.run(Outputs::default(), ()).result.unwrap();
+    assert!(sim.energy().runaway().is_none());
+    sim.energy().balance()
 }
 
 /// Linear springs and dampers, backlash meshes between located events and load steps landed on

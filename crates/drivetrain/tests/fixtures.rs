@@ -2,8 +2,9 @@
 
 use std::path::PathBuf;
 
-use drivetrain::{Drivetrain, MeshMonitor, Model, Signal};
-use integrator::{Error, History, TimeGrid};
+use drivetrain::{Drivetrain, MeshSummary, Model, Outputs, RunError, Signal, Simulation};
+use integrator::{Error, History, Stepper};
+use nonlin::Contact;
 use reference::closed_form::Oscillator;
 
 fn fixture(name: &str) -> Model {
@@ -14,13 +15,14 @@ fn fixture(name: &str) -> Model {
 }
 
 /// Runs a model on its own grid, recording every grid point and the meshes' events.
-fn simulate(model: &Model) -> Result<(History, MeshMonitor), Error> {
-    let system = Drivetrain::new(model).expect("valid model");
-    let grid = TimeGrid::new(0.0, model.solver.t_end, model.solver.dt)?;
-    let mut stepper = system.stepper(model)?;
-    let (mut history, mut monitor) = (History::new(), MeshMonitor::new(model.solver.locate_events));
-    stepper.run(&grid, (&mut history, &mut monitor))?;
-    Ok((history, monitor))
+fn simulate(model: &Model) -> Result<(History, Vec<MeshSummary>), Error> {
+    let mut sim = Simulation::new(model.clone()).expect("valid model");
+    let mut history = History::new();
+    match sim.run(Outputs::default(), &mut history).result {
+        Ok(()) => Ok((history, sim.report().to_vec())),
+        Err(RunError::Integrator(e)) => Err(e),
+        Err(e) => panic!("{e}"),
+    }
 }
 
 /// The closed-form response of the linear SDOF fixtures (m = 1 kg, c = 1 N s/m, k = 20 N/m).
@@ -131,14 +133,14 @@ fn impact_pair_first_contact_matches_free_flight() {
     let expected = (2.0 * i1 * b / (r1 * torque)).sqrt();
     assert!((expected - 1.0 / 3.0).abs() < 1e-12);
     let (_, monitor) = simulate(&model).unwrap();
-    let mesh = &monitor.summaries()[0];
+    let mesh = &monitor[0];
     let t = mesh.first_contact_time.expect("the gears meet");
     assert!(
         t >= expected && t - expected <= model.solver.dt,
         "first contact {t}, expected {expected}"
     );
-    assert_eq!(mesh.contact_changes[0].from, 0);
-    assert_eq!(mesh.contact_changes[0].to, 1);
+    assert_eq!(mesh.contact_changes[0].from, Contact::Free);
+    assert_eq!(mesh.contact_changes[0].to, Contact::Positive);
     assert!(mesh.impacts >= 1);
 }
 
@@ -169,11 +171,14 @@ fn a_mirrored_torque_gives_a_mirrored_response() {
                 "{name}: {x} vs {y}"
             );
         }
-        let (a, b) = (&mon.summaries()[0], &monm.summaries()[0]);
+        let (a, b) = (&mon[0], &monm[0]);
         assert_eq!(a.impacts, b.impacts);
         assert_eq!(a.contact_changes.len(), b.contact_changes.len());
         for (c, d) in a.contact_changes.iter().zip(&b.contact_changes) {
-            assert_eq!((c.t, c.from, c.to), (d.t, -d.from, -d.to));
+            assert_eq!(
+                (c.t, c.from, c.to),
+                (d.t, d.from.mirrored(), d.to.mirrored())
+            );
         }
     }
 }
@@ -182,12 +187,19 @@ fn a_mirrored_torque_gives_a_mirrored_response() {
 fn tip_out_reverses_the_contact() {
     // After the torque reverses at 2.5 s the gears cross the lash and engage the back flank.
     let (_, mon) = simulate(&fixture("ip_tip")).unwrap();
-    let changes = &mon.summaries()[0].contact_changes;
+    let changes = &mon[0].contact_changes;
     assert!(
-        changes.iter().any(|c| c.t > 2.5 && c.to == -1),
+        changes
+            .iter()
+            .any(|c| c.t > 2.5 && c.to == Contact::Negative),
         "{changes:?}"
     );
-    assert!(changes.iter().filter(|c| c.t < 2.5).all(|c| c.to != -1));
+    assert!(
+        changes
+            .iter()
+            .filter(|c| c.t < 2.5)
+            .all(|c| c.to != Contact::Negative)
+    );
 }
 
 #[test]
@@ -226,10 +238,7 @@ fn generalized_alpha_with_rho_one_reproduces_average_acceleration_through_impact
     for (x, y) in h1.u.iter().zip(&h2.u) {
         assert!((x - y).abs() <= 1e-10 * scale, "{x} vs {y}");
     }
-    let (c1, c2) = (
-        &m1.summaries()[0].contact_changes,
-        &m2.summaries()[0].contact_changes,
-    );
+    let (c1, c2) = (&m1[0].contact_changes, &m2[0].contact_changes);
     assert_eq!(c1.len(), c2.len());
     for (a, b) in c1.iter().zip(c2) {
         assert!((a.t - b.t).abs() < 1e-12, "{} vs {}", a.t, b.t);
@@ -247,7 +256,7 @@ fn located_first_contact_matches_free_flight_at_every_step() {
         model.solver.t_end = 0.4;
         model.solver.dt = dt;
         let (_, monitor) = simulate(&model).unwrap();
-        let t = monitor.summaries()[0].first_contact_time.unwrap();
+        let t = monitor[0].first_contact_time.unwrap();
         assert!(
             (t - 1.0 / 3.0).abs() <= 1e-9,
             "dt = {dt}: first contact {t}"
@@ -266,28 +275,21 @@ fn adaptive_located_steps_reach_the_accuracy_target_ten_times_cheaper() {
         dt_min: 1e-9,
         dt_max: 1e-2,
     });
-    let system = Drivetrain::new(&model).unwrap();
-    let mut stepper = system.stepper(&model).unwrap();
+    let mut sim = Simulation::new(model).unwrap();
     let mut history = History::new();
-    let adaptive = model.solver.adaptive.unwrap().into();
-    stepper
-        .run_adaptive(model.solver.t_end, model.solver.dt, &adaptive, &mut history)
-        .unwrap();
-    assert!(
-        stepper.stats().steps <= 25_000,
-        "{} steps",
-        stepper.stats().steps
-    );
+    sim.run(Outputs::default(), &mut history).result.unwrap();
+    assert!(sim.stats().steps <= 25_000, "{} steps", sim.stats().steps);
+    let system = sim.system();
     assert_eq!(*history.t.last().unwrap(), 5.0);
     let opts = reference::Options {
         h_max: 1e-4,
         ..reference::Options::default()
     };
-    let sol = reference::solve(&system, 0.0, &[0.0, 0.0], &[0.0, 0.0], &history.t, &opts).unwrap();
+    let sol = reference::solve(system, 0.0, &[0.0, 0.0], &[0.0, 0.0], &history.t, &opts).unwrap();
     let worst = (0..history.len())
         .map(|k| {
             let (a, b) = (history.state(k), sol.history.state(k));
-            (system.mesh(0, a.u, a.v).delta - system.mesh(0, b.u, b.v).delta).abs()
+            (system.delta(0, a.u) - system.delta(0, b.u)).abs()
         })
         .fold(0.0, f64::max);
     assert!(worst <= 5e-7, "max delta error {worst:e}");
@@ -311,7 +313,16 @@ fn adaptive_steps_refuse_linear_acceleration() {
         "{issues:?}"
     );
     let system = Drivetrain::new(&fixture("ip_b1mm")).unwrap();
-    let mut stepper = system.stepper(&model).unwrap();
+    let solver = &model.solver;
+    let mut stepper = Stepper::new(
+        system,
+        solver.newmark(),
+        solver.newton(),
+        0.0,
+        &[0.0; 2],
+        &[0.0; 2],
+    )
+    .unwrap();
     let adaptive = model.solver.adaptive.unwrap().into();
     assert!(matches!(
         stepper.run_adaptive(5.0, 1e-4, &adaptive, ()),
@@ -324,14 +335,14 @@ fn events_are_observed_at_their_located_times() {
     // Every contact change the monitor reports comes from an event of the integrator, between
     // grid points, with the state there already on the new regime.
     struct Times(Vec<(f64, bool)>);
-    impl integrator::Observer<&Drivetrain> for Times {
+    impl integrator::Observer<Drivetrain> for Times {
         fn event(
             &mut self,
-            system: &&Drivetrain,
+            system: &Drivetrain,
             event: &integrator::Event,
             state: &integrator::State<'_>,
         ) -> std::ops::ControlFlow<()> {
-            let r = system.mesh_in(0, state.regime, state.u, state.v);
+            let r = system.mesh(0, state);
             let (_, flank) = system.event_owner(event.index).unwrap();
             assert_eq!(r.contact == flank, event.rising);
             // On the flank to round-off: |delta| - b within 1e-12 of b.
@@ -344,17 +355,16 @@ fn events_are_observed_at_their_located_times() {
         }
     }
     let model = fixture("ip_tip");
-    let system = Drivetrain::new(&model).unwrap();
-    let mut stepper = system.stepper(&model).unwrap();
-    let grid = TimeGrid::new(0.0, 5.0, 1e-4).unwrap();
-    let (mut times, mut monitor) = (Times(Vec::new()), MeshMonitor::new(true));
-    stepper.run(&grid, (&mut times, &mut monitor)).unwrap();
-    let changes = &monitor.summaries()[0].contact_changes;
+    assert_eq!((model.solver.t_end, model.solver.dt), (5.0, 1e-4));
+    let mut sim = Simulation::new(model).unwrap();
+    let mut times = Times(Vec::new());
+    sim.run(Outputs::default(), &mut times).result.unwrap();
+    let changes = &sim.report()[0].contact_changes;
     assert_eq!(changes.len(), times.0.len());
     for (c, (t, _)) in changes.iter().zip(&times.0) {
         assert_eq!(c.t, *t);
     }
-    assert_eq!(stepper.stats().events, times.0.len() as u64);
+    assert_eq!(sim.stats().events, times.0.len() as u64);
 }
 
 #[test]
@@ -364,15 +374,13 @@ fn the_tangent_cache_changes_nothing_but_the_work() {
     // 1e-12 relative (the cache shares a factorization between steps equal to 1e-12).
     use integrator::Residual;
     let model = fixture("ip_tip");
-    let system = Drivetrain::new(&model).unwrap();
-    assert!(system.piecewise_linear());
-    let grid = TimeGrid::new(0.0, model.solver.t_end, model.solver.dt).unwrap();
-    let mut cached = system.stepper(&model).unwrap();
-    let mut plain = system.stepper(&model).unwrap();
-    plain.set_tangent_cache(false);
+    let mut cached = Simulation::new(model.clone()).unwrap();
+    assert!(cached.system().linear_in_regime());
+    let mut plain = Simulation::new(model).unwrap();
+    plain.stepper_mut().set_tangent_cache(false);
     let (mut h1, mut h2) = (History::new(), History::new());
-    cached.run(&grid, &mut h1).unwrap();
-    plain.run(&grid, &mut h2).unwrap();
+    cached.run(Outputs::default(), &mut h1).result.unwrap();
+    plain.run(Outputs::default(), &mut h2).result.unwrap();
     let scale = h1.u.iter().chain(&h1.v).fold(0.0f64, |m, x| m.max(x.abs()));
     for (x, y) in h1.u.iter().zip(&h2.u).chain(h1.v.iter().zip(&h2.v)) {
         assert!((x - y).abs() <= 1e-12 * scale, "{x} vs {y}");

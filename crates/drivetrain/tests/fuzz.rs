@@ -5,7 +5,7 @@
 //! `PROPTEST_CASES=100000 cargo test --release -p drivetrain --test fuzz` runs it for longer
 //! (docs/reliability.md reports such a run).
 
-use drivetrain::{Drivetrain, Model};
+use drivetrain::{Drivetrain, Model, Simulation};
 use proptest::prelude::*;
 use serde_json::{Map, Number, Value};
 
@@ -217,7 +217,8 @@ fn exercise(text: &str) -> Result<(), TestCaseError> {
         model.output_estimate(),
         system.max_frequency(),
     );
-    if let Ok(mut stepper) = system.stepper(&model) {
+    if let Ok(mut sim) = Simulation::new(model.clone()) {
+        let stepper = sim.stepper_mut();
         for _ in 0..50 {
             if stepper.step(model.solver.dt).is_err() {
                 break;

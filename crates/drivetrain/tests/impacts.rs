@@ -4,8 +4,8 @@
 use std::ops::ControlFlow;
 use std::path::PathBuf;
 
-use drivetrain::{Drivetrain, MeshMonitor, MeshSummary, Model};
-use integrator::{Event, Observer, State, TimeGrid};
+use drivetrain::{Drivetrain, MeshSummary, Model, Outputs, Simulation};
+use integrator::{Event, Observer, State};
 use reference::closed_form::tip_in_impact_velocity;
 
 fn fixture(name: &str) -> Model {
@@ -19,24 +19,22 @@ fn fixture(name: &str) -> Model {
 #[derive(Default)]
 struct DriverSpeed(Vec<(f64, f64)>);
 
-impl Observer<&Drivetrain> for DriverSpeed {
-    fn step(&mut self, _: &&Drivetrain, _: u64, state: &State<'_>) -> ControlFlow<()> {
+impl Observer<Drivetrain> for DriverSpeed {
+    fn step(&mut self, _: &Drivetrain, _: u64, state: &State<'_>) -> ControlFlow<()> {
         self.0.push((state.t, state.v[0]));
         ControlFlow::Continue(())
     }
-    fn event(&mut self, _: &&Drivetrain, _: &Event, state: &State<'_>) -> ControlFlow<()> {
+    fn event(&mut self, _: &Drivetrain, _: &Event, state: &State<'_>) -> ControlFlow<()> {
         self.0.push((state.t, state.v[0]));
         ControlFlow::Continue(())
     }
 }
 
 fn report(model: &Model) -> (MeshSummary, DriverSpeed) {
-    let system = Drivetrain::new(model).unwrap();
-    let grid = TimeGrid::new(0.0, model.solver.t_end, model.solver.dt).unwrap();
-    let mut stepper = system.stepper(model).unwrap();
-    let (mut monitor, mut speed) = (MeshMonitor::new(true), DriverSpeed::default());
-    stepper.run(&grid, (&mut monitor, &mut speed)).unwrap();
-    (monitor.into_summaries().remove(0), speed)
+    let mut sim = Simulation::new(model.clone()).unwrap();
+    let mut speed = DriverSpeed::default();
+    sim.run(Outputs::default(), &mut speed).result.unwrap();
+    (sim.report()[0].clone(), speed)
 }
 
 /// ip_b1mm's impacts, one by one, against the DOP853 reference's located flank crossings:
@@ -46,7 +44,7 @@ fn report(model: &Model) -> (MeshSummary, DriverSpeed) {
 fn impact_pair_impacts_match_the_reference() {
     let mut model = fixture("ip_b1mm");
     let system = Drivetrain::new(&model).unwrap();
-    let (u0, v0) = model.initial_state();
+    let (u0, v0) = model.initial_state(&model.dof_map());
     let sol = reference::solve(
         &system,
         0.0,

@@ -1,8 +1,8 @@
 //! The drivetrain integration against analytic oracles: the free period of a backlash
 //! oscillator and the tip-in impact velocity.
 
-use drivetrain::{Drivetrain, MeshMonitor, Model};
-use integrator::TimeGrid;
+use drivetrain::{Drivetrain, MeshSummary, Model, Outputs, Simulation};
+use nonlin::Contact;
 use reference::closed_form::{backlash_free_period, tip_in_impact_velocity};
 use serde_json::json;
 
@@ -10,13 +10,10 @@ fn model(value: serde_json::Value) -> Model {
     Model::from_json(&value.to_string(), "test").unwrap_or_else(|e| panic!("{e}"))
 }
 
-fn run(model: &Model) -> MeshMonitor {
-    let system = Drivetrain::new(model).expect("valid model");
-    let grid = TimeGrid::new(0.0, model.solver.t_end, model.solver.dt).unwrap();
-    let mut stepper = system.stepper(model).unwrap();
-    let mut monitor = MeshMonitor::new(true);
-    stepper.run(&grid, &mut monitor).unwrap();
-    monitor
+fn run(model: &Model) -> Vec<MeshSummary> {
+    let mut sim = Simulation::new(model.clone()).expect("valid model");
+    sim.run(Outputs::default(), ()).result.unwrap();
+    sim.report().to_vec()
 }
 
 /// Two equal free inertias `J` on one mesh of stiffness `k` and unit radii, released at rest
@@ -45,10 +42,10 @@ fn backlash_oscillator_period_converges_to_the_closed_form() {
                 "output": {"every": 0}
             }));
             let monitor = run(&m);
-            let entries: Vec<f64> = monitor.summaries()[0]
+            let entries: Vec<f64> = monitor[0]
                 .contact_changes
                 .iter()
-                .filter(|c| c.to == 1)
+                .filter(|c| c.to == Contact::Positive)
                 .map(|c| c.t)
                 .collect();
             assert!(entries.len() >= 4, "{entries:?}");
@@ -94,8 +91,8 @@ fn tip_in_impact_velocity_matches_the_work_of_the_torque() {
             "output": {"every": 0}
         }));
         let monitor = run(&m);
-        let first = monitor.summaries()[0].contact_changes[0];
-        assert_eq!((first.from, first.to), (0, 1));
+        let first = monitor[0].contact_changes[0];
+        assert_eq!((first.from, first.to), (Contact::Free, Contact::Positive));
         let expected = r * tip_in_impact_velocity(torque, b / r, inertia);
         assert!(
             (first.delta_dot - expected).abs() <= 1e-9 * expected,

@@ -4,8 +4,8 @@
 
 use std::ops::ControlFlow;
 
-use drivetrain::{Drivetrain, EnergyLedger, Model};
-use integrator::{Event, History, Observer, State, Substep, TimeGrid};
+use drivetrain::{Drivetrain, EnergyLedger, Model, Outputs, Simulation};
+use integrator::{Event, History, Observer, Run as RunInfo, Side, State, Substep};
 use proptest::prelude::*;
 use serde_json::{Value, json};
 
@@ -244,22 +244,16 @@ struct Run {
 }
 
 fn run(model: &Model) -> Run {
-    let system = Drivetrain::new(model).expect("valid model");
-    let grid = TimeGrid::new(0.0, model.solver.t_end, model.solver.dt).unwrap();
-    let mut stepper = system.stepper(model).unwrap();
+    let mut sim = Simulation::new(model.clone()).expect("valid model");
     let mut history = History::new();
-    stepper.run(&grid, &mut history).unwrap();
-    let (n, e) = (
-        system.dof_names().len(),
-        history.regime.len() / history.t.len(),
-    );
+    sim.run(Outputs::default(), &mut history).result.unwrap();
+    let system = sim.system();
     let meshes = (0..history.t.len())
         .map(|k| {
-            let (u, v) = (&history.u[k * n..][..n], &history.v[k * n..][..n]);
-            let regime = &history.regime[k * e..][..e];
+            let state = history.state(k);
             (0..system.mesh_names().len())
                 .map(|m| {
-                    let r = system.mesh_in(m, regime, u, v);
+                    let r = system.mesh(m, &state);
                     (r.delta, r.contact.as_i8(), r.force)
                 })
                 .collect()
@@ -379,17 +373,15 @@ proptest! {
     #[test]
     fn damped_unloaded_energy_never_increases(s in spec(true, false, false)) {
         let model = s.in_order();
-        let system = Drivetrain::new(&model).unwrap();
-        let grid = TimeGrid::new(0.0, model.solver.t_end, model.solver.dt).unwrap();
-        let mut stepper = system.stepper(&model).unwrap();
+        let mut sim = Simulation::new(model).unwrap();
         let mut history = History::new();
-        stepper.run(&grid, &mut history).unwrap();
-        let n = system.dof_names().len();
-        let energy: Vec<f64> = history
-            .u
-            .chunks_exact(n)
-            .zip(history.v.chunks_exact(n))
-            .map(|(u, v)| system.kinetic_energy(v) + system.elastic_energy(u))
+        sim.run(Outputs::default(), &mut history).result.unwrap();
+        let system = sim.system();
+        let energy: Vec<f64> = (0..history.len())
+            .map(|k| {
+                let state = history.state(k);
+                system.kinetic_energy(state.v) + system.elastic_energy(&state)
+            })
             .collect();
         let e0 = energy[0];
         for (k, w) in energy.windows(2).enumerate() {
@@ -404,21 +396,20 @@ proptest! {
     #[test]
     fn the_ledger_residual_is_the_cubic_quadrature_error(s in spec(true, true, true)) {
         let model = s.in_order();
-        let system = Drivetrain::new(&model).unwrap();
-        let grid = TimeGrid::new(0.0, model.solver.t_end, model.solver.dt).unwrap();
-        let mut stepper = system.stepper(&model).unwrap();
+        let tol = model.solver.tol;
+        let mut sim = Simulation::new(model).unwrap();
         let mut check = Check {
-            ledger: EnergyLedger::new(true),
+            ledger: EnergyLedger::new(),
             springs: s.springs.clone(),
             inertia: s.inertia.clone(),
-            tol: model.solver.tol,
+            tol,
             u: Vec::new(),
             predicted: 0.0,
             allowance: 0.0,
             energy_scale: 0.0,
             worst: 0.0,
         };
-        stepper.run(&grid, &mut check).unwrap();
+        sim.run(Outputs::default(), &mut check).result.unwrap();
         prop_assert!(check.worst <= 1.0, "residual off its prediction by {} of the allowance", check.worst);
     }
 }
@@ -437,17 +428,22 @@ struct Check {
     worst: f64,
 }
 
-impl Observer<&Drivetrain> for Check {
-    fn initial(&mut self, system: &&Drivetrain, state: &State<'_>) -> ControlFlow<()> {
+impl Observer<Drivetrain> for Check {
+    fn initial(
+        &mut self,
+        system: &Drivetrain,
+        run: &RunInfo,
+        state: &State<'_>,
+    ) -> ControlFlow<()> {
         self.u = state.u.to_vec();
-        self.ledger.initial(system, state)
+        self.ledger.initial(system, run, state)
     }
 
-    fn event(&mut self, system: &&Drivetrain, event: &Event, state: &State<'_>) -> ControlFlow<()> {
+    fn event(&mut self, system: &Drivetrain, event: &Event, state: &State<'_>) -> ControlFlow<()> {
         self.ledger.event(system, event, state)
     }
 
-    fn substep(&mut self, system: &&Drivetrain, step: &Substep<'_>) {
+    fn substep(&mut self, system: &Drivetrain, step: &Substep<'_>) {
         self.ledger.substep(system, step);
         let end = &step.end;
         let x = |u: &[f64], s: &Spring| u[s.from] - s.to.map_or(0.0, |j| u[j]);
@@ -457,7 +453,7 @@ impl Observer<&Drivetrain> for Check {
         }
         let du: f64 = end.u.iter().zip(&self.u).map(|(a, b)| (a - b).abs()).sum();
         let mut f = vec![0.0; end.u.len()];
-        integrator::Residual::external_force(*system, end.t, &mut f);
+        integrator::Residual::external_force(system, end.t, Side::After, &mut f);
         let ma = end
             .a
             .iter()
@@ -466,11 +462,11 @@ impl Observer<&Drivetrain> for Check {
         let fmax = f.iter().fold(0.0f64, |m, x| m.max(x.abs()));
         self.allowance += 2.0 * self.tol * du * (fmax + ma);
         self.u.copy_from_slice(end.u);
-        let energy = system.kinetic_energy(end.v) + system.elastic_energy(end.u).abs();
+        let energy = system.kinetic_energy(end.v) + system.elastic_energy(end).abs();
         self.energy_scale = self.energy_scale.max(energy);
     }
 
-    fn step(&mut self, system: &&Drivetrain, k: u64, state: &State<'_>) -> ControlFlow<()> {
+    fn step(&mut self, system: &Drivetrain, k: u64, state: &State<'_>) -> ControlFlow<()> {
         let _ = self.ledger.step(system, k, state);
         // Round-off: a few ulps of the energy scale per step, accumulated.
         let roundoff = 1e-12 * self.energy_scale.max(f64::MIN_POSITIVE);

@@ -26,6 +26,12 @@ pub enum Error {
         /// The iteration limit given.
         max_iter: usize,
     },
+    /// Event options that cannot bracket a crossing.
+    #[error("event location tol = {tol}: expected 0 < tol < 1 (a fraction of the step)")]
+    Events {
+        /// The tolerance given.
+        tol: f64,
+    },
     /// Adaptive stepping options that cannot work with the scheme.
     #[error(
         "adaptive stepping tol = {tol}, dt_min = {dt_min}, dt_max = {dt_max} with beta = {beta}: expected 0 < tol < 1, 0 < dt_min <= dt_max, and beta other than 1/6 (its error estimate vanishes)"

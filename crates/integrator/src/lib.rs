@@ -35,8 +35,8 @@ mod tangent_cache;
 
 pub use error::Error;
 pub use newmark::{Newmark, Newton};
-pub use observer::{Event, History, Observer, RunEnd, Substep};
-pub use residual::{LinearSystem, Residual};
+pub use observer::{Event, History, Observer, Run, RunEnd, Substep};
+pub use residual::{At, LinearSystem, Residual, Side, classify, dense, dense_tangent};
 pub use spectrum::max_frequency;
 pub use stats::Stats;
 pub use stepper::{Adaptive, Events, State, Stepper, TimeGrid};

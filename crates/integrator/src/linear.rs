@@ -221,13 +221,13 @@ impl Matrices {
         factor: &mut Factor,
         c0: f64,
         add_terms: impl FnOnce(&mut dyn FnMut(usize, usize, f64)),
-        dense_terms: impl FnOnce(MatMut<'_, f64>),
     ) -> Result<f64, ZeroPivot> {
         match (&mut self.storage, factor) {
             (Storage::Dense { n, mass }, Factor::Dense(lu)) => {
                 let n = *n;
                 lu.set_scaled(c0, mass);
-                dense_terms(lu.matrix_mut());
+                let mut s = lu.matrix_mut();
+                add_terms(&mut |i, j, x| s[(i, j)] += x);
                 let ratio = (0..n)
                     .map(|i| lu.diagonal(i).abs() / (c0 * mass[i + i * n]).abs())
                     .fold(0.0, f64::max);
@@ -334,17 +334,8 @@ mod tests {
         let mut dense = Matrices::dense(&dense_mass);
         let mut sparse = Matrices::sparse(n, &mass, &links).unwrap();
         let (mut fd, mut fs) = (dense.new_factor(), sparse.new_factor());
-        let rd = dense
-            .factor(
-                &mut fd,
-                0.5,
-                |_| {},
-                |mut s| stiff(&mut |i, j, x| s[(i, j)] += x),
-            )
-            .unwrap();
-        let rs = sparse
-            .factor(&mut fs, 0.5, |add| stiff(add), |_| {})
-            .unwrap();
+        let rd = dense.factor(&mut fd, 0.5, |add| stiff(add)).unwrap();
+        let rs = sparse.factor(&mut fs, 0.5, |add| stiff(add)).unwrap();
         assert!((rd - rs).abs() < 1e-12 * rd);
         let b: Vec<f64> = (0..n).map(|i| (i as f64).sin()).collect();
         let (mut xd, mut xs) = (b.clone(), b.clone());
@@ -359,10 +350,6 @@ mod tests {
         assert_eq!(yd, ys);
         // An entry outside the pattern is refused.
         let mut f = sparse.new_factor();
-        assert!(
-            sparse
-                .factor(&mut f, 1.0, |add| add(5, 0, 1.0), |_| {})
-                .is_err()
-        );
+        assert!(sparse.factor(&mut f, 1.0, |add| add(5, 0, 1.0)).is_err());
     }
 }

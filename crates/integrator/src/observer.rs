@@ -16,15 +16,32 @@ pub enum RunEnd {
     },
 }
 
+/// What a run does, told to observers before its first step, so that none has to be told by
+/// hand.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Run {
+    /// The start time (s).
+    pub t0: f64,
+    /// The end time (s): the last point observed is there.
+    pub t_end: f64,
+    /// Whether events are located ([`crate::Events::locate`]).
+    pub located: bool,
+    /// Whether steps are adaptive (else a fixed grid).
+    pub adaptive: bool,
+}
+
 /// One committed integrator step, as [`Observer::substep`] sees it.
 #[derive(Clone, Copy, Debug)]
 pub struct Substep<'a> {
-    /// Where the step began (s).
-    pub t0: f64,
+    /// The state the step started from, with the regime the forces followed there (the
+    /// step's frozen regime when events are located).
+    pub start: State<'a>,
     /// Whether the step ends on a load breakpoint, balanced there with the force just before
-    /// it ([`crate::Residual::external_force_before`]).
+    /// it ([`crate::Side::Before`]).
     pub at_break: bool,
-    /// The state the step reached.
+    /// The state the step reached, with the regime the forces follow there (when events are
+    /// located, the step's frozen regime: a switch at its end comes after, as an
+    /// [`Observer::event`]).
     pub end: State<'a>,
 }
 
@@ -40,9 +57,10 @@ pub struct Event {
 /// Receives the initial state and every accepted step of a run; returning
 /// `ControlFlow::Break(())` stops the run after that step. Both methods default to doing nothing.
 pub trait Observer<R: ?Sized> {
-    /// Called once with the initial state (step 0), after the initial acceleration is known.
-    fn initial(&mut self, system: &R, state: &State<'_>) -> ControlFlow<()> {
-        let _ = (system, state);
+    /// Called once with what the run does and its initial state (step 0), after the initial
+    /// acceleration is known.
+    fn initial(&mut self, system: &R, run: &Run, state: &State<'_>) -> ControlFlow<()> {
+        let _ = (system, run, state);
         ControlFlow::Continue(())
     }
 
@@ -55,9 +73,8 @@ pub trait Observer<R: ?Sized> {
     /// Called after every step the integrator commits, before [`Observer::step`] or
     /// [`Observer::event`] report the point it reached: grid steps, and also the landings on
     /// load breakpoints and events and the halves of a retried step, which no other method
-    /// sees. `step.end.regime` is the regime the step integrated (on a located event, the one
-    /// before the switch). For accounting that must follow the integrator exactly, such as an
-    /// energy balance.
+    /// sees. For accounting that must follow the integrator exactly, such as an energy
+    /// balance.
     fn substep(&mut self, system: &R, step: &Substep<'_>) {
         let _ = (system, step);
     }
@@ -75,8 +92,8 @@ pub trait Observer<R: ?Sized> {
 impl<R: ?Sized> Observer<R> for () {}
 
 impl<R: ?Sized, O: Observer<R> + ?Sized> Observer<R> for &mut O {
-    fn initial(&mut self, system: &R, state: &State<'_>) -> ControlFlow<()> {
-        (**self).initial(system, state)
+    fn initial(&mut self, system: &R, run: &Run, state: &State<'_>) -> ControlFlow<()> {
+        (**self).initial(system, run, state)
     }
     fn step(&mut self, system: &R, step: u64, state: &State<'_>) -> ControlFlow<()> {
         (**self).step(system, step, state)
@@ -91,9 +108,9 @@ impl<R: ?Sized, O: Observer<R> + ?Sized> Observer<R> for &mut O {
 
 /// An observer that may be absent: `None` watches nothing.
 impl<R: ?Sized, O: Observer<R>> Observer<R> for Option<O> {
-    fn initial(&mut self, system: &R, state: &State<'_>) -> ControlFlow<()> {
+    fn initial(&mut self, system: &R, run: &Run, state: &State<'_>) -> ControlFlow<()> {
         self.as_mut()
-            .map_or(ControlFlow::Continue(()), |o| o.initial(system, state))
+            .map_or(ControlFlow::Continue(()), |o| o.initial(system, run, state))
     }
     fn step(&mut self, system: &R, step: u64, state: &State<'_>) -> ControlFlow<()> {
         self.as_mut()
@@ -112,9 +129,9 @@ impl<R: ?Sized, O: Observer<R>> Observer<R> for Option<O> {
 
 /// Two observers watching the same run; the run stops when either asks.
 impl<R: ?Sized, A: Observer<R>, B: Observer<R>> Observer<R> for (A, B) {
-    fn initial(&mut self, system: &R, state: &State<'_>) -> ControlFlow<()> {
-        let a = self.0.initial(system, state);
-        let b = self.1.initial(system, state);
+    fn initial(&mut self, system: &R, run: &Run, state: &State<'_>) -> ControlFlow<()> {
+        let a = self.0.initial(system, run, state);
+        let b = self.1.initial(system, run, state);
         if a.is_break() || b.is_break() {
             ControlFlow::Break(())
         } else {
@@ -159,6 +176,8 @@ pub struct History {
     pub a: Vec<f64>,
     /// Active branches, one flag per event function per point.
     pub regime: Vec<bool>,
+    /// History variables, the system's count per point.
+    pub history: Vec<f64>,
 }
 
 impl History {
@@ -195,12 +214,14 @@ impl History {
         let n = self.dim();
         let r = k * n..(k + 1) * n;
         let ne = self.regime.len().checked_div(self.t.len()).unwrap_or(0);
+        let nh = self.history.len().checked_div(self.t.len()).unwrap_or(0);
         State {
             t: self.t[k],
             u: &self.u[r.clone()],
             v: &self.v[r.clone()],
             a: &self.a[r],
             regime: &self.regime[k * ne..(k + 1) * ne],
+            history: &self.history[k * nh..(k + 1) * nh],
         }
     }
 
@@ -216,11 +237,12 @@ impl History {
         self.v.extend_from_slice(state.v);
         self.a.extend_from_slice(state.a);
         self.regime.extend_from_slice(state.regime);
+        self.history.extend_from_slice(state.history);
     }
 }
 
 impl<R: ?Sized> Observer<R> for History {
-    fn initial(&mut self, _system: &R, state: &State<'_>) -> ControlFlow<()> {
+    fn initial(&mut self, _system: &R, _run: &Run, state: &State<'_>) -> ControlFlow<()> {
         self.push(state);
         ControlFlow::Continue(())
     }

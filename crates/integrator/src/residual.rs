@@ -1,35 +1,71 @@
 //! The interface between a mechanical system and the integrator.
 
-use faer::{Mat, MatMut};
+use faer::Mat;
 
-/// A second-order system `M u'' + P(u', u) = F(t)` (seed eq. 1), as the integrator sees it.
+/// Which side of an instant a load is evaluated on: at a jump of `F(t)` a step that ends there
+/// balances the value just before it, the next step starts from the value just after it.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Side {
+    /// The left limit `F(t^-)`.
+    Before,
+    /// The value at `t`, the right limit at a jump.
+    After,
+}
+
+/// What a force evaluation depends on besides the displacements and velocities: the time, the
+/// active branch of each event function (the regime) and the committed history variables.
+///
+/// The stepper always passes a regime: the one a located step is frozen on, or, when events
+/// are not located, the signs of the event functions at the state being evaluated.
+#[derive(Clone, Copy, Debug)]
+pub struct At<'a> {
+    /// Time (s).
+    pub t: f64,
+    /// `regime[i]`: branch `i` is active ([`Residual::events`]), one flag per event function.
+    pub regime: &'a [bool],
+    /// History variables as of the last accepted step ([`Residual::commit_history`]).
+    pub history: &'a [f64],
+}
+
+/// A second-order system `M u'' + P(u', u, t) = F(t)` (seed eq. 1), as the integrator sees it.
 ///
 /// Every method writes into a buffer the caller owns and must not allocate: the stepper calls
-/// them inside its step loop. Vectors have length [`Residual::dim`], matrices are `dim x dim`;
-/// a wrong length is a programmer error and may panic.
+/// them inside its step loop. Vectors have length [`Residual::dim`]; a wrong length is a
+/// programmer error and may panic.
+///
+/// Systems with memory (a friction slider's anchor, a clutch's hysteresis) keep it in history
+/// variables that the stepper stores with the committed state: a trial step evaluates the
+/// forces from the last accepted history ([`At::history`]), an accepted step commits new values
+/// ([`Residual::commit_history`]), and a rejected or halved step simply drops its trial, so the
+/// history rolls back with the state (the material contract of OpenSees' `UniaxialMaterial`:
+/// `setTrialStrain`, `commitState`, `revertToLastCommit`).
 pub trait Residual {
     /// The number of degrees of freedom `n`.
     fn dim(&self) -> usize;
 
-    /// Writes the (constant) mass matrix `M` into `m`, every entry.
-    fn mass(&self, m: MatMut<'_, f64>);
+    /// The nonzero entries `(i, j, M_ij)` of the constant mass matrix, both triangles (repeats
+    /// add up). Called once, at construction.
+    fn mass_entries(&self) -> Vec<(usize, usize, f64)>;
 
-    /// Writes the internal force `P(v, u)` into `p`.
-    fn internal_force(&self, u: &[f64], v: &[f64], p: &mut [f64]);
+    /// Writes the internal force `P(v, u, t)` on the regime and history of `at` into `p`.
+    fn internal_force(&self, at: &At<'_>, u: &[f64], v: &[f64], p: &mut [f64]);
 
-    /// Adds `cu K_t + cv C_t` into `s`, where `K_t = dP/du` and `C_t = dP/dv` at `(u, v)`.
-    ///
-    /// With `cu = 1`, `cv = a3` added onto `a4 M` this is the effective matrix of eq. 6.
-    fn add_tangent(&self, u: &[f64], v: &[f64], cu: f64, cv: f64, s: MatMut<'_, f64>);
+    /// Adds `cu K_t + cv C_t`, where `K_t = dP/du` and `C_t = dP/dv` at `(u, v)` on the regime
+    /// of `at`, entry by entry: `add(i, j, value)` for every entry of both triangles (repeats
+    /// add up). With `cu = 1`, `cv = a3` added onto `a4 M` this is the effective matrix of
+    /// eq. 6.
+    fn add_tangent(
+        &self,
+        at: &At<'_>,
+        u: &[f64],
+        v: &[f64],
+        cu: f64,
+        cv: f64,
+        add: &mut dyn FnMut(usize, usize, f64),
+    );
 
-    /// Writes the external force `F(t)` into `f`; at a jump, the value just after it.
-    fn external_force(&self, t: f64, f: &mut [f64]);
-
-    /// Writes the left limit `F(t^-)` into `f`: the force a step ending at a jump of the load
-    /// balances. Defaults to [`Residual::external_force`], right for continuous loads.
-    fn external_force_before(&self, t: f64, f: &mut [f64]) {
-        self.external_force(t, f);
-    }
+    /// Writes the external force `F(t)` into `f`, on `side` of a jump.
+    fn external_force(&self, t: f64, side: Side, f: &mut [f64]);
 
     /// The first time strictly after `t` at which `F` jumps or has a kink, if any. The stepper
     /// lands a step on each such time and restarts from the force just after it, so that no
@@ -46,100 +82,46 @@ pub trait Residual {
         0
     }
 
-    /// Writes the event functions `g_i(u, v)`, `i < event_count()`, into `g`; branch `i` is
+    /// Writes the event functions `g_i(u, v, t)`, `i < event_count()`, into `g`; branch `i` is
     /// active where `g_i > 0`. Defaults to writing nothing.
-    fn events(&self, u: &[f64], v: &[f64], g: &mut [f64]) {
-        let _ = (u, v, g);
+    fn events(&self, t: f64, u: &[f64], v: &[f64], g: &mut [f64]) {
+        let _ = (t, u, v, g);
     }
 
-    /// The internal force on given branches: `regime[i]` says whether branch `i` is active,
-    /// whatever the sign of `g_i(u, v)`. The stepper calls it when it locates events, so that
-    /// within a step the force law is the smooth law of one regime. Defaults to
-    /// [`Residual::internal_force`], right for systems without events.
-    fn internal_force_in(&self, regime: &[bool], u: &[f64], v: &[f64], p: &mut [f64]) {
-        let _ = regime;
-        self.internal_force(u, v, p);
+    /// The number of history variables. Defaults to none.
+    fn history_len(&self) -> usize {
+        0
     }
 
-    /// Whether `P` is linear in `(u, v)` within every regime, so that the tangents depend on the
-    /// regime alone (linear springs and dampers, backlash laws). The stepper then keeps the
-    /// factorized effective matrix of each regime it meets and reuses it while the step and the
-    /// regime stay the same. Defaults to false (the tangent is assembled at every iterate).
-    fn piecewise_linear(&self) -> bool {
+    /// Writes the history variables of the initial state into `h`. Defaults to nothing.
+    fn initial_history(&self, u: &[f64], v: &[f64], h: &mut [f64]) {
+        let _ = (u, v, h);
+    }
+
+    /// Updates the history variables `h` (the last accepted values on entry, as in
+    /// `at.history`) for an accepted step that reached `(u, v)` at `at.t` on `at.regime`.
+    /// Defaults to nothing.
+    fn commit_history(&self, at: &At<'_>, u: &[f64], v: &[f64], h: &mut [f64]) {
+        let _ = (at, u, v, h);
+    }
+
+    /// Whether `P` is linear in `(u, v)` within every regime and its tangents depend on the
+    /// regime alone, not on the state, the time or the history (linear springs and dampers,
+    /// backlash laws). The stepper then keeps the factorized effective matrix of each regime it
+    /// meets and reuses it while the step and the regime stay the same. Defaults to false (the
+    /// tangent is assembled at every iterate).
+    fn linear_in_regime(&self) -> bool {
         false
-    }
-
-    /// The tangents on given branches, as [`Residual::add_tangent`]. Defaults to it.
-    fn add_tangent_in(
-        &self,
-        regime: &[bool],
-        u: &[f64],
-        v: &[f64],
-        cu: f64,
-        cv: f64,
-        s: MatMut<'_, f64>,
-    ) {
-        let _ = regime;
-        self.add_tangent(u, v, cu, cv, s);
     }
 
     /// For large systems: the entries `(i, j)` where `K_t` or `C_t` may be nonzero in any
     /// regime (either triangle, or both). A system that returns a pattern and has at least 64
     /// DOFs is solved by the sparse path: a fill-reducing ordering and symbolic Cholesky
     /// factorization once, numeric `L D L^T` refactorizations into storage allocated at
-    /// construction, with [`Residual::mass_entries`] and [`Residual::add_tangent_entries_in`]
-    /// in place of the dense methods. The effective matrices must then be symmetric.
-    /// Defaults to none: the dense path.
+    /// construction. The effective matrices must then be symmetric. Defaults to none: the
+    /// dense path.
     fn tangent_pattern(&self) -> Option<Vec<(usize, usize)>> {
         None
-    }
-
-    /// The nonzero entries `(i, j, M_ij)` of the mass matrix, both triangles. Called once, at
-    /// construction. Defaults to the nonzeros of [`Residual::mass`], which needs a dense
-    /// `n x n` matrix: systems with a pattern should provide their own.
-    fn mass_entries(&self) -> Vec<(usize, usize, f64)> {
-        let n = self.dim();
-        let mut m = Mat::zeros(n, n);
-        self.mass(m.as_mut());
-        let mut entries = Vec::new();
-        for j in 0..n {
-            for i in 0..n {
-                if m[(i, j)] != 0.0 {
-                    entries.push((i, j, m[(i, j)]));
-                }
-            }
-        }
-        entries
-    }
-
-    /// Adds `cu K_t + cv C_t` entry by entry, `add(i, j, value)` for every entry of both
-    /// triangles (repeats add up), on given branches (an empty `regime`: the state's own, as
-    /// [`Residual::add_tangent`]). The sparse path calls it when it factorizes. Defaults to
-    /// going through a dense `n x n` matrix, which allocates: systems with a pattern should
-    /// provide their own.
-    fn add_tangent_entries_in(
-        &self,
-        regime: &[bool],
-        u: &[f64],
-        v: &[f64],
-        cu: f64,
-        cv: f64,
-        add: &mut dyn FnMut(usize, usize, f64),
-    ) {
-        let n = self.dim();
-        let mut s = Mat::zeros(n, n);
-        if regime.is_empty() {
-            self.add_tangent(u, v, cu, cv, s.as_mut());
-        } else {
-            self.add_tangent_in(regime, u, v, cu, cv, s.as_mut());
-        }
-        for j in 0..n {
-            for i in 0..n {
-                if s[(i, j)] != 0.0 {
-                    add(i, j, s[(i, j)]);
-                }
-            }
-        }
     }
 }
 
@@ -147,20 +129,25 @@ impl<T: Residual + ?Sized> Residual for &T {
     fn dim(&self) -> usize {
         (**self).dim()
     }
-    fn mass(&self, m: MatMut<'_, f64>) {
-        (**self).mass(m);
+    fn mass_entries(&self) -> Vec<(usize, usize, f64)> {
+        (**self).mass_entries()
     }
-    fn internal_force(&self, u: &[f64], v: &[f64], p: &mut [f64]) {
-        (**self).internal_force(u, v, p);
+    fn internal_force(&self, at: &At<'_>, u: &[f64], v: &[f64], p: &mut [f64]) {
+        (**self).internal_force(at, u, v, p);
     }
-    fn add_tangent(&self, u: &[f64], v: &[f64], cu: f64, cv: f64, s: MatMut<'_, f64>) {
-        (**self).add_tangent(u, v, cu, cv, s);
+    fn add_tangent(
+        &self,
+        at: &At<'_>,
+        u: &[f64],
+        v: &[f64],
+        cu: f64,
+        cv: f64,
+        add: &mut dyn FnMut(usize, usize, f64),
+    ) {
+        (**self).add_tangent(at, u, v, cu, cv, add);
     }
-    fn external_force(&self, t: f64, f: &mut [f64]) {
-        (**self).external_force(t, f);
-    }
-    fn external_force_before(&self, t: f64, f: &mut [f64]) {
-        (**self).external_force_before(t, f);
+    fn external_force(&self, t: f64, side: Side, f: &mut [f64]) {
+        (**self).external_force(t, side, f);
     }
     fn next_breakpoint(&self, t: f64) -> Option<f64> {
         (**self).next_breakpoint(t)
@@ -168,43 +155,57 @@ impl<T: Residual + ?Sized> Residual for &T {
     fn event_count(&self) -> usize {
         (**self).event_count()
     }
-    fn events(&self, u: &[f64], v: &[f64], g: &mut [f64]) {
-        (**self).events(u, v, g);
+    fn events(&self, t: f64, u: &[f64], v: &[f64], g: &mut [f64]) {
+        (**self).events(t, u, v, g);
     }
-    fn internal_force_in(&self, regime: &[bool], u: &[f64], v: &[f64], p: &mut [f64]) {
-        (**self).internal_force_in(regime, u, v, p);
+    fn history_len(&self) -> usize {
+        (**self).history_len()
     }
-    fn add_tangent_in(
-        &self,
-        regime: &[bool],
-        u: &[f64],
-        v: &[f64],
-        cu: f64,
-        cv: f64,
-        s: MatMut<'_, f64>,
-    ) {
-        (**self).add_tangent_in(regime, u, v, cu, cv, s);
+    fn initial_history(&self, u: &[f64], v: &[f64], h: &mut [f64]) {
+        (**self).initial_history(u, v, h);
     }
-    fn piecewise_linear(&self) -> bool {
-        (**self).piecewise_linear()
+    fn commit_history(&self, at: &At<'_>, u: &[f64], v: &[f64], h: &mut [f64]) {
+        (**self).commit_history(at, u, v, h);
+    }
+    fn linear_in_regime(&self) -> bool {
+        (**self).linear_in_regime()
     }
     fn tangent_pattern(&self) -> Option<Vec<(usize, usize)>> {
         (**self).tangent_pattern()
     }
-    fn mass_entries(&self) -> Vec<(usize, usize, f64)> {
-        (**self).mass_entries()
+}
+
+/// Writes into `regime` the branches that the event functions `g` select: `g_i > 0` active.
+pub fn classify(g: &[f64], regime: &mut [bool]) {
+    for (r, gi) in regime.iter_mut().zip(g) {
+        *r = *gi > 0.0;
     }
-    fn add_tangent_entries_in(
-        &self,
-        regime: &[bool],
-        u: &[f64],
-        v: &[f64],
-        cu: f64,
-        cv: f64,
-        add: &mut dyn FnMut(usize, usize, f64),
-    ) {
-        (**self).add_tangent_entries_in(regime, u, v, cu, cv, add);
+}
+
+/// The dense matrix of a system's entries, for small systems, tests and eigenproblems.
+#[must_use]
+pub fn dense(n: usize, entries: impl IntoIterator<Item = (usize, usize, f64)>) -> Mat<f64> {
+    let mut m = Mat::zeros(n, n);
+    for (i, j, x) in entries {
+        m[(i, j)] += x;
     }
+    m
+}
+
+/// The tangent `cu K_t + cv C_t` of `system` at `(u, v)` on `at`, as a dense matrix.
+#[must_use]
+pub fn dense_tangent<R: Residual + ?Sized>(
+    system: &R,
+    at: &At<'_>,
+    u: &[f64],
+    v: &[f64],
+    cu: f64,
+    cv: f64,
+) -> Mat<f64> {
+    let n = system.dim();
+    let mut m = Mat::zeros(n, n);
+    system.add_tangent(at, u, v, cu, cv, &mut |i, j, x| m[(i, j)] += x);
+    m
 }
 
 /// A linear system `M u'' + C u' + K u = F(t)` with dense matrices and a load function
@@ -239,11 +240,20 @@ impl<F: Fn(f64, &mut [f64])> Residual for LinearSystem<F> {
         self.m.nrows()
     }
 
-    fn mass(&self, mut m: MatMut<'_, f64>) {
-        m.copy_from(&self.m);
+    fn mass_entries(&self) -> Vec<(usize, usize, f64)> {
+        let n = self.dim();
+        let mut entries = Vec::new();
+        for j in 0..n {
+            for i in 0..n {
+                if self.m[(i, j)] != 0.0 {
+                    entries.push((i, j, self.m[(i, j)]));
+                }
+            }
+        }
+        entries
     }
 
-    fn internal_force(&self, u: &[f64], v: &[f64], p: &mut [f64]) {
+    fn internal_force(&self, _at: &At<'_>, u: &[f64], v: &[f64], p: &mut [f64]) {
         let n = self.dim();
         for (i, pi) in p.iter_mut().enumerate().take(n) {
             let mut s = 0.0;
@@ -254,20 +264,28 @@ impl<F: Fn(f64, &mut [f64])> Residual for LinearSystem<F> {
         }
     }
 
-    fn add_tangent(&self, _u: &[f64], _v: &[f64], cu: f64, cv: f64, mut s: MatMut<'_, f64>) {
+    fn add_tangent(
+        &self,
+        _at: &At<'_>,
+        _u: &[f64],
+        _v: &[f64],
+        cu: f64,
+        cv: f64,
+        add: &mut dyn FnMut(usize, usize, f64),
+    ) {
         let n = self.dim();
         for j in 0..n {
             for i in 0..n {
-                s[(i, j)] += cu * self.k[(i, j)] + cv * self.c[(i, j)];
+                add(i, j, cu * self.k[(i, j)] + cv * self.c[(i, j)]);
             }
         }
     }
 
-    fn external_force(&self, t: f64, f: &mut [f64]) {
+    fn external_force(&self, t: f64, _side: Side, f: &mut [f64]) {
         (self.force)(t, f);
     }
 
-    fn piecewise_linear(&self) -> bool {
+    fn linear_in_regime(&self) -> bool {
         true
     }
 }

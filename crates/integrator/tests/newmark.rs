@@ -1,7 +1,7 @@
 //! The stepper against closed forms and invariants of linear and nonlinear oscillators.
 
-use faer::{Mat, MatMut, mat};
-use integrator::{Error, LinearSystem, Newmark, Newton, Residual, Stepper, TimeGrid};
+use faer::{Mat, mat};
+use integrator::{At, Error, LinearSystem, Newmark, Newton, Residual, Side, Stepper, TimeGrid};
 
 /// Free damped oscillator `m u'' + c u' + k u = 0`, `u(0) = u0`, `v(0) = 0`, underdamped:
 /// `u = u0 e^{-zeta w t} (cos wd t + zeta / sqrt(1 - zeta^2) sin wd t)` (Chopra, eq. 2.2.4).
@@ -144,18 +144,122 @@ impl Residual for Duffing {
     fn dim(&self) -> usize {
         1
     }
-    fn mass(&self, mut m: MatMut<'_, f64>) {
-        m[(0, 0)] = 1.0;
+    fn mass_entries(&self) -> Vec<(usize, usize, f64)> {
+        vec![(0, 0, 1.0)]
     }
-    fn internal_force(&self, u: &[f64], _v: &[f64], p: &mut [f64]) {
+    fn internal_force(&self, _at: &At<'_>, u: &[f64], _v: &[f64], p: &mut [f64]) {
         p[0] = u[0] + self.eps * u[0].powi(3);
     }
-    fn add_tangent(&self, u: &[f64], _v: &[f64], cu: f64, _cv: f64, mut s: MatMut<'_, f64>) {
-        s[(0, 0)] += cu * (1.0 + 3.0 * self.eps * u[0] * u[0]);
+    fn add_tangent(
+        &self,
+        _at: &At<'_>,
+        u: &[f64],
+        _v: &[f64],
+        cu: f64,
+        _cv: f64,
+        add: &mut dyn FnMut(usize, usize, f64),
+    ) {
+        add(0, 0, cu * (1.0 + 3.0 * self.eps * u[0] * u[0]));
     }
-    fn external_force(&self, _t: f64, f: &mut [f64]) {
+    fn external_force(&self, _t: f64, _side: Side, f: &mut [f64]) {
         f[0] = 0.0;
     }
+}
+
+/// A unit oscillator `u'' + u = 0` with two history variables: the displacement of the last
+/// accepted step and the number of accepted steps. Its force is not finite at a trial that
+/// moves more than `reach` from the last accepted displacement, so that long steps fail and
+/// are halved: the history must follow the accepted steps only.
+struct Tethered {
+    reach: f64,
+}
+
+impl Residual for Tethered {
+    fn dim(&self) -> usize {
+        1
+    }
+    fn mass_entries(&self) -> Vec<(usize, usize, f64)> {
+        vec![(0, 0, 1.0)]
+    }
+    fn internal_force(&self, at: &At<'_>, u: &[f64], _v: &[f64], p: &mut [f64]) {
+        p[0] = if (u[0] - at.history[0]).abs() > self.reach {
+            f64::NAN
+        } else {
+            u[0]
+        };
+    }
+    fn add_tangent(
+        &self,
+        _at: &At<'_>,
+        _u: &[f64],
+        _v: &[f64],
+        cu: f64,
+        _cv: f64,
+        add: &mut dyn FnMut(usize, usize, f64),
+    ) {
+        add(0, 0, cu);
+    }
+    fn external_force(&self, _t: f64, _side: Side, f: &mut [f64]) {
+        f[0] = 0.0;
+    }
+    fn history_len(&self) -> usize {
+        2
+    }
+    fn initial_history(&self, u: &[f64], _v: &[f64], h: &mut [f64]) {
+        h[0] = u[0];
+        h[1] = 0.0;
+    }
+    fn commit_history(&self, at: &At<'_>, u: &[f64], _v: &[f64], h: &mut [f64]) {
+        assert_eq!(
+            h, at.history,
+            "commit starts from the last accepted history"
+        );
+        h[0] = u[0];
+        h[1] += 1.0;
+    }
+}
+
+#[test]
+fn history_variables_follow_the_accepted_steps_through_halving_and_failure() {
+    let newton = Newton::default();
+    let mut s = Stepper::new(
+        Tethered { reach: 0.1 },
+        Newmark::default(),
+        newton,
+        0.0,
+        &[1.0],
+        &[0.0],
+    )
+    .unwrap();
+    // Steps of 0.5 move the unit oscillator by up to about 0.5: each is halved until the
+    // parts move less than 0.1.
+    for _ in 0..8 {
+        s.step(0.5).unwrap();
+    }
+    let st = s.stats();
+    assert!(st.retries > 0, "no step was halved: {st:?}");
+    let state = s.state();
+    assert_eq!(state.history[0], state.u[0]);
+    assert_eq!(state.history[1], st.steps as f64);
+    // A step that halving cannot cure leaves state and history where they were.
+    let mut tight = Stepper::new(
+        Tethered { reach: 1e-9 },
+        Newmark::default(),
+        Newton {
+            max_halvings: 2,
+            ..newton
+        },
+        0.0,
+        &[1.0],
+        &[0.0],
+    )
+    .unwrap();
+    assert!(tight.step(0.5).is_err());
+    let state = tight.state();
+    assert_eq!(
+        (state.t, state.u[0], state.history),
+        (0.0, 1.0, &[1.0, 0.0][..])
+    );
 }
 
 /// The Duffing oscillator with eps = 0.5 released from u = 1 at rest.

@@ -43,6 +43,13 @@ impl Contact {
     }
 }
 
+/// Written as the seed's integer contact condition (-1, 0, +1).
+impl serde::Serialize for Contact {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        s.serialize_i8(self.as_i8())
+    }
+}
+
 /// An invalid backlash parameter.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[non_exhaustive]

@@ -2,7 +2,7 @@
 
 use faer::Mat;
 use faer::linalg::solvers::DenseSolveCore;
-use integrator::{History, Residual};
+use integrator::{At, History, Residual, Side, classify, dense};
 
 use crate::dop853::{A, B, C, E3, E5, STAGES};
 
@@ -106,6 +106,11 @@ struct FirstOrder<'a, R: ?Sized> {
     m_inv: Mat<f64>,
     p: Vec<f64>,
     f: Vec<f64>,
+    /// The event functions and their signs at the state last evaluated: the force law there.
+    g: Vec<f64>,
+    regime: Vec<bool>,
+    /// The initial history variables (the reference integrates systems without memory).
+    history: Vec<f64>,
     evaluations: u64,
 }
 
@@ -116,15 +121,28 @@ impl<R: Residual + ?Sized> FirstOrder<'_, R> {
     fn eval(&mut self, t_start: f64, t: f64, y: &[f64], dy: &mut [f64]) {
         let n = self.n;
         let (u, v) = y.split_at(n);
-        self.system.internal_force(u, v, &mut self.p);
+        self.internal(t, u, v);
         if t <= t_start {
-            self.system.external_force(t_start, &mut self.f);
+            self.system
+                .external_force(t_start, Side::After, &mut self.f);
         } else {
-            self.system.external_force_before(t, &mut self.f);
+            self.system.external_force(t, Side::Before, &mut self.f);
         }
         dy[..n].copy_from_slice(v);
         self.accel(&mut dy[n..]);
         self.evaluations += 1;
+    }
+
+    /// `P(v, u, t)` on the branches the signs of the event functions at `(u, v)` select.
+    fn internal(&mut self, t: f64, u: &[f64], v: &[f64]) {
+        self.system.events(t, u, v, &mut self.g);
+        classify(&self.g, &mut self.regime);
+        let at = At {
+            t,
+            regime: &self.regime,
+            history: &self.history,
+        };
+        self.system.internal_force(&at, u, v, &mut self.p);
     }
 
     /// `a = M^-1 (f - p)` from the forces last evaluated.
@@ -238,8 +256,7 @@ pub fn solve<R: Residual + ?Sized>(
             return Err(ReferenceError::Times { t0, index, t: w[1] });
         }
     }
-    let mut m = Mat::zeros(n, n);
-    system.mass(m.as_mut());
+    let m = dense(n, system.mass_entries());
     let m_inv = m.partial_piv_lu().inverse();
     if (0..n).any(|i| (0..n).any(|j| !m_inv[(i, j)].is_finite())) {
         return Err(ReferenceError::Mass);
@@ -250,6 +267,13 @@ pub fn solve<R: Residual + ?Sized>(
         m_inv,
         p: vec![0.0; n],
         f: vec![0.0; n],
+        g: vec![0.0; system.event_count()],
+        regime: vec![false; system.event_count()],
+        history: {
+            let mut h = vec![0.0; system.history_len()];
+            system.initial_history(u0, v0, &mut h);
+            h
+        },
         evaluations: 0,
     };
     let mut step = Step {
@@ -271,8 +295,8 @@ pub fn solve<R: Residual + ?Sized>(
 
     let mut record = |rhs: &mut FirstOrder<'_, R>, t: f64, y: &[f64], history: &mut History| {
         let (u, v) = y.split_at(n);
-        rhs.system.internal_force(u, v, &mut rhs.p);
-        rhs.system.external_force(t, &mut rhs.f);
+        rhs.internal(t, u, v);
+        rhs.system.external_force(t, Side::After, &mut rhs.f);
         rhs.accel(&mut a);
         history.t.push(t);
         history.u.extend_from_slice(u);
@@ -322,10 +346,10 @@ pub fn solve<R: Residual + ?Sized>(
             let mut h_taken = h_try;
             if ne > 0 {
                 let (u, v) = y.split_at(n);
-                system.events(u, v, &mut g);
+                system.events(t, u, v, &mut g);
                 active(&g, &mut flags);
                 let (u, v) = step.y_new.split_at(n);
-                system.events(u, v, &mut g);
+                system.events(t, u, v, &mut g);
                 active(&g, &mut flags_new);
                 if flags != flags_new {
                     // Bisect on the step size for the first change of any branch.
@@ -338,7 +362,7 @@ pub fn solve<R: Residual + ?Sized>(
                         }
                         step.take(&mut rhs, t, &y, mid, opts);
                         let (u, v) = step.y_new.split_at(n);
-                        system.events(u, v, &mut g);
+                        system.events(t, u, v, &mut g);
                         active(&g, &mut flags_new);
                         if flags_new == flags {
                             lo = mid;
@@ -350,7 +374,7 @@ pub fn solve<R: Residual + ?Sized>(
                     h_taken = hi;
                     step.y_new.copy_from_slice(&y_hi);
                     let (u, v) = step.y_new.split_at(n);
-                    system.events(u, v, &mut g);
+                    system.events(t, u, v, &mut g);
                     active(&g, &mut flags_new);
                     for (event, (&before, &after)) in flags.iter().zip(&flags_new).enumerate() {
                         if before != after {

@@ -1,0 +1,16 @@
+//! The analyses behind the `clunk` program, as a library that every front end shares (the
+//! command line, the Python package, the FMU): numbers of a model addressed by path, runs
+//! reduced to their impact report, criteria over it, threshold searches, parameter sweeps, and
+//! the impact report as a table.
+//!
+//! Every run goes through [`drivetrain::Simulation`]; this crate adds the studies made of many
+//! runs, never numerics of its own. The program's I/O (arguments, files, plots, progress bars)
+//! is in the binary, not here.
+
+pub mod analysis;
+mod failure;
+pub mod report;
+pub mod sweep;
+pub mod threshold;
+
+pub use failure::Failure;

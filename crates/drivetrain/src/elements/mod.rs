@@ -1,0 +1,238 @@
+//! The element family: every force law between the DOFs of a drivetrain.
+//!
+//! An element acts along one coordinate `x = g_0 u_i + g_1 u_j` of two nodes (either may be
+//! ground): a shaft's twist `u_from - u_to`, a mesh's deflection along the line of action
+//! `r_driver u_driver - r_driven u_driven` (seed eq. 8). It gives a force `F(x, x', t)` along
+//! that coordinate, which the assembly distributes as `P += F grad(x)` with the tangent block
+//! `(cu dF/dx + cv dF/dx') grad(x) grad(x)^T`. One element kind is one file implementing
+//! [`Element`]; the kinds are listed once, in [`Elements`], and every loop over elements goes
+//! through [`Elements::for_each`] or [`Elements::for_each_mut`] (the `each_kind!` macro).
+
+mod mesh;
+mod spring;
+
+pub use mesh::{MeshElement, MeshReading};
+pub use spring::SpringElement;
+
+use crate::columns::Quantity;
+
+/// The coordinate an element acts along: `x = gains[0] u[dofs[0]] + gains[1] u[dofs[1]]`,
+/// with `None` for ground (which does not move).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Coordinate {
+    /// The two nodes, `None` for ground.
+    pub dofs: [Option<usize>; 2],
+    /// `dx/du` at each node.
+    pub gains: [f64; 2],
+}
+
+impl Coordinate {
+    /// `x` of the displacements `u` (or `x'` of the velocities).
+    #[inline]
+    #[must_use]
+    pub fn of(&self, u: &[f64]) -> f64 {
+        let [a, b] = self.dofs;
+        let [ga, gb] = self.gains;
+        match (a, b) {
+            (Some(i), Some(j)) => ga * u[i] + gb * u[j],
+            (Some(i), None) => ga * u[i],
+            (None, Some(j)) => gb * u[j],
+            (None, None) => 0.0,
+        }
+    }
+
+    /// Adds the generalized force of a force `f` along the coordinate: `f grad(x)`.
+    #[inline]
+    pub fn distribute(&self, f: f64, p: &mut [f64]) {
+        for (dof, g) in self.dofs.iter().zip(self.gains) {
+            if let Some(i) = *dof {
+                p[i] += g * f;
+            }
+        }
+    }
+
+    /// Adds the block `k grad(x) grad(x)^T`, diagonal first.
+    #[inline]
+    pub fn couple(&self, k: f64, add: &mut dyn FnMut(usize, usize, f64)) {
+        let [a, b] = self.dofs;
+        let [ga, gb] = self.gains;
+        if let Some(i) = a {
+            add(i, i, k * ga * ga);
+        }
+        if let Some(j) = b {
+            add(j, j, k * gb * gb);
+        }
+        if let (Some(i), Some(j)) = (a, b) {
+            add(i, j, k * ga * gb);
+            add(j, i, k * ga * gb);
+        }
+    }
+}
+
+/// What an element's law is evaluated at besides `x` and `x'`: the time and the element's own
+/// share of the regime and of the history variables.
+#[derive(Clone, Copy, Debug)]
+pub struct Local<'a> {
+    /// Time (s).
+    pub t: f64,
+    /// The branches of the element's own event functions ([`Element::event_count`] flags).
+    pub regime: &'a [bool],
+    /// The element's own committed history variables ([`Element::history_len`] values).
+    pub history: &'a [f64],
+}
+
+/// One force law along a [`Coordinate`]: what every element kind implements.
+///
+/// Its regime (the branches of its event functions) and its history variables are its own
+/// slices of the system's, handed in through [`Local`]; it keeps no mutable state, so that a
+/// rejected step needs no undo (see `integrator::Residual` on history).
+pub trait Element {
+    /// The element's name in the model file.
+    fn name(&self) -> &str;
+
+    /// The coordinate it acts along.
+    fn coordinate(&self) -> &Coordinate;
+
+    /// The force `F(x, x', t)` along the coordinate (N m or N).
+    fn force(&self, at: &Local<'_>, x: f64, xd: f64) -> f64;
+
+    /// `cu dF/dx + cv dF/dx'`, the coefficient of its tangent block.
+    fn tangent(&self, at: &Local<'_>, x: f64, xd: f64, cu: f64, cv: f64) -> f64;
+
+    /// The dissipative part of [`Element::force`] (the dampers'), for the energy account.
+    fn damping_force(&self, at: &Local<'_>, x: f64, xd: f64) -> f64;
+
+    /// The energy stored in the element (J) at `x`.
+    fn potential(&self, at: &Local<'_>, x: f64) -> f64;
+
+    /// Whether the law is linear in `(x, x')` within each regime with a tangent that depends
+    /// on the regime alone (no dependence on `x`, `t` or the history).
+    fn linear_in_regime(&self) -> bool;
+
+    /// The number of event functions (kinks of the law). Defaults to none.
+    fn event_count(&self) -> usize {
+        0
+    }
+
+    /// Writes the event functions at `x`, `x'` into `g` (branch active where `g > 0`).
+    fn events(&self, t: f64, x: f64, xd: f64, g: &mut [f64]) {
+        let _ = (t, x, xd, g);
+    }
+
+    /// Sets the element's regime (its [`Element::event_count`] flags) to its stiffest branch,
+    /// for the bound on the highest natural frequency. Defaults to leaving every flag off.
+    fn stiffest(&self, regime: &mut [bool]) {
+        let _ = regime;
+    }
+
+    /// The number of history variables. Defaults to none.
+    fn history_len(&self) -> usize {
+        0
+    }
+
+    /// The history variables at the initial `x`, `x'`.
+    fn initial_history(&self, x: f64, xd: f64, h: &mut [f64]) {
+        let _ = (x, xd, h);
+    }
+
+    /// Updates the history variables for an accepted step that reached `x`, `x'`.
+    fn commit_history(&self, at: &Local<'_>, x: f64, xd: f64, h: &mut [f64]) {
+        let _ = (at, x, xd, h);
+    }
+
+    /// The quantities the element adds to the time history, after its name
+    /// (`<name>.<quantity>`). Defaults to none.
+    fn quantities(&self) -> &'static [Quantity] {
+        &[]
+    }
+
+    /// Writes the values of [`Element::quantities`], in order.
+    fn values(&self, at: &Local<'_>, x: f64, xd: f64, out: &mut dyn FnMut(f64)) {
+        let _ = (at, x, xd, out);
+    }
+}
+
+/// The elements of a drivetrain, kind by kind (structure of arrays), each with where its
+/// events and history variables start in the system's.
+#[derive(Clone, Debug, Default)]
+pub struct Elements {
+    /// Shafts and other spring-dampers ([`SpringElement`]).
+    pub springs: Kind<SpringElement>,
+    /// Gear meshes with backlash ([`MeshElement`]).
+    pub meshes: Kind<MeshElement>,
+}
+
+/// Calls `$body` with `$set` bound to each kind of `$elements` in turn, in the order of the
+/// model file's sections: the one list of kinds.
+macro_rules! each_kind {
+    ($elements:expr, |$set:ident| $body:expr) => {{
+        {
+            let $set = &$elements.springs;
+            $body
+        }
+        {
+            let $set = &$elements.meshes;
+            $body
+        }
+    }};
+}
+pub(crate) use each_kind;
+
+/// The elements of one kind, with the offsets of their events and history variables.
+#[derive(Clone, Debug)]
+pub struct Kind<E> {
+    /// The elements, in model order.
+    pub items: Vec<E>,
+    /// Where each element's event functions start in the system's.
+    pub event_base: Vec<usize>,
+    /// Where each element's history variables start in the system's.
+    pub history_base: Vec<usize>,
+}
+
+impl<E> Default for Kind<E> {
+    fn default() -> Self {
+        Self {
+            items: Vec::new(),
+            event_base: Vec::new(),
+            history_base: Vec::new(),
+        }
+    }
+}
+
+impl<E: Element> Kind<E> {
+    /// The elements with their offsets counted on from `events` and `history`, which are
+    /// advanced past them.
+    pub(crate) fn new(items: Vec<E>, events: &mut usize, history: &mut usize) -> Self {
+        let mut event_base = Vec::with_capacity(items.len());
+        let mut history_base = Vec::with_capacity(items.len());
+        for e in &items {
+            event_base.push(*events);
+            history_base.push(*history);
+            *events += e.event_count();
+            *history += e.history_len();
+        }
+        Self {
+            items,
+            event_base,
+            history_base,
+        }
+    }
+
+    /// Element `k`'s share of the system's regime and history.
+    #[inline]
+    pub(crate) fn local<'a>(
+        &self,
+        k: usize,
+        t: f64,
+        regime: &'a [bool],
+        history: &'a [f64],
+    ) -> Local<'a> {
+        let e = &self.items[k];
+        let (r, h) = (self.event_base[k], self.history_base[k]);
+        Local {
+            t,
+            regime: &regime[r..r + e.event_count()],
+            history: &history[h..h + e.history_len()],
+        }
+    }
+}

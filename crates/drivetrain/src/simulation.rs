@@ -1,0 +1,349 @@
+//! The one owner of the path from a model to a finished run: validate once, assemble, build the
+//! stepper, attach the standard observers from the run's own settings, run (whole, or step by
+//! step), hand back the state, the statistics, the impact report and the energy account.
+
+use std::io::Write;
+use std::path::Path;
+
+use integrator::{Observer, RunEnd, State, Stats, Stepper, TimeGrid};
+
+use crate::stability::{Stability, instability_cause};
+use crate::{
+    CsvWriter, Drivetrain, EnergyLedger, EnergyWriter, Error, LoadError, MeshMonitor, MeshSummary,
+    Model, RunError,
+};
+
+/// Where a whole run writes, besides what it keeps in memory: a time history CSV and an
+/// energy account CSV, each to any `Write` the front end chose (a file, standard output).
+#[derive(Default)]
+pub struct Outputs<'a> {
+    /// The time history ([`CsvWriter`], every `output.every`-th step): `None` writes none.
+    pub history: Option<&'a mut dyn Write>,
+    /// The energy account ([`EnergyWriter`]): `None` writes none.
+    pub energy: Option<&'a mut dyn Write>,
+}
+
+/// How a whole run ended and what it wrote.
+#[derive(Debug)]
+pub struct Outcome {
+    /// `Ok` when the run reached its end and everything was written.
+    pub result: Result<(), RunError>,
+    /// Time-history rows written.
+    pub rows: u64,
+    /// The time of the last row written (s).
+    pub last_row_t: Option<f64>,
+}
+
+/// A model being simulated: its assembled drivetrain in a stepper, with the energy ledger and
+/// the impact monitor attached.
+///
+/// ```
+/// use drivetrain::{Model, Outputs, Simulation};
+///
+/// let model = Model::from_json(r#"{
+///     "name": "one_shaft",
+///     "dofs": [{"name": "rotor", "inertia": 0.5}],
+///     "springs": [{"name": "shaft", "from": "rotor", "to": "ground", "stiffness": 10.0}],
+///     "loads": [{"dof": "rotor", "signal": {"kind": "constant", "value": 1.0}}],
+///     "solver": {"t_end": 1.0, "dt": 1e-3}
+/// }"#, "example")?;
+/// let mut sim = Simulation::new(model)?;
+/// sim.run(Outputs::default(), ()).result?;
+/// // Undamped step response: u = (T/k) (1 - cos(w t)), w = sqrt(k/J).
+/// let w = (10.0f64 / 0.5).sqrt();
+/// assert!((sim.state().u[0] - 0.1 * (1.0 - w.cos())).abs() < 1e-6);
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
+pub struct Simulation {
+    model: Model,
+    stepper: Stepper<Drivetrain>,
+    ledger: EnergyLedger,
+    monitor: MeshMonitor,
+    grid: Option<TimeGrid>,
+    stability: Option<Option<Stability>>,
+    /// Grid points reached when stepping piece by piece; `None` before the observers started.
+    reached: Option<u64>,
+}
+
+impl Simulation {
+    /// Validates and assembles `model`, and sets its stepper at the initial state (t = 0) with
+    /// the solver section's scheme, Newton options and event location.
+    ///
+    /// # Errors
+    /// [`Error::Load`] with every validation issue (the model's name as the source),
+    /// [`Error::Start`] when the integrator cannot start.
+    pub fn new(model: Model) -> Result<Self, Error> {
+        let source = model.name.clone();
+        Self::with_source(model, &source)
+    }
+
+    /// As [`Simulation::new`], naming the model `source` (a file path) in errors.
+    ///
+    /// # Errors
+    /// As [`Simulation::new`].
+    pub fn with_source(model: Model, source: &str) -> Result<Self, Error> {
+        let system = Drivetrain::new(&model).map_err(|issues| LoadError::Invalid {
+            source_name: source.to_owned(),
+            issues,
+        })?;
+        let start = |source| Error::Start {
+            model: model.name.clone(),
+            source,
+        };
+        let solver = &model.solver;
+        let (u0, v0) = model.initial_state(&model.dof_map());
+        let mut stepper = Stepper::new(system, solver.newmark(), solver.newton(), 0.0, &u0, &v0)
+            .map_err(start)?;
+        stepper.set_events(solver.events()).map_err(start)?;
+        let grid = match solver.adaptive {
+            Some(_) => None,
+            None => Some(TimeGrid::new(0.0, solver.t_end, solver.dt).map_err(start)?),
+        };
+        Ok(Self {
+            model,
+            stepper,
+            ledger: EnergyLedger::new(),
+            monitor: MeshMonitor::new(),
+            grid,
+            stability: None,
+            reached: None,
+        })
+    }
+
+    /// Reads, parses, validates and assembles a model file.
+    ///
+    /// # Errors
+    /// As [`Model::read`] and [`Simulation::new`].
+    pub fn from_path(path: &Path) -> Result<Self, Error> {
+        let model = Model::read(path)?;
+        Self::with_source(model, &path.display().to_string())
+    }
+
+    /// The model simulated.
+    #[must_use]
+    pub fn model(&self) -> &Model {
+        &self.model
+    }
+
+    /// The assembled drivetrain.
+    #[must_use]
+    pub fn system(&self) -> &Drivetrain {
+        self.stepper.system()
+    }
+
+    /// The stepper, for its counters and options.
+    #[must_use]
+    pub fn stepper(&self) -> &Stepper<Drivetrain> {
+        &self.stepper
+    }
+
+    /// The stepper, to change its options (the tangent cache, say) before the run.
+    pub fn stepper_mut(&mut self) -> &mut Stepper<Drivetrain> {
+        &mut self.stepper
+    }
+
+    /// The current state.
+    #[must_use]
+    pub fn state(&self) -> State<'_> {
+        self.stepper.state()
+    }
+
+    /// The work counters so far.
+    #[must_use]
+    pub fn stats(&self) -> Stats {
+        self.stepper.stats()
+    }
+
+    /// The fixed time grid, or `None` for adaptive steps.
+    #[must_use]
+    pub fn grid(&self) -> Option<TimeGrid> {
+        self.grid
+    }
+
+    /// The impact report so far, one summary per mesh in model order.
+    #[must_use]
+    pub fn report(&self) -> &[MeshSummary] {
+        self.monitor.summaries()
+    }
+
+    /// The energy account so far.
+    #[must_use]
+    pub fn energy(&self) -> &EnergyLedger {
+        &self.ledger
+    }
+
+    /// The highest natural frequency and the scheme's stability limit, computed on first use
+    /// (an eigenproblem up to [`crate::EXACT_FREQUENCY_DOFS`] DOFs); `None` if the eigen-solver
+    /// fails.
+    pub fn stability(&mut self) -> Option<Stability> {
+        let scheme = self.stepper.scheme();
+        let system = self.stepper.system();
+        *self
+            .stability
+            .get_or_insert_with(|| system.max_frequency().map(|w| Stability::new(w, scheme)))
+    }
+
+    /// Why a fixed-step run of this model is likely to be unstable, before it starts: the
+    /// scheme's limit on `omega_max dt` exceeded. `None` for adaptive runs, stable schemes and
+    /// steps within the limit.
+    pub fn instability_warning(&mut self) -> Option<String> {
+        self.stepper.scheme().stability_limit()?;
+        let dt = self.grid?.dt();
+        self.stability()?.unstable_at(dt)
+    }
+
+    /// Runs from the start to the model's end time with the standard observers, writing to
+    /// `outputs` and calling `extra` (a progress bar, a recorder) as well.
+    ///
+    /// # Panics
+    /// If the simulation was already advanced piece by piece ([`Simulation::advance_to`]).
+    pub fn run<O: Observer<Drivetrain>>(&mut self, outputs: Outputs<'_>, extra: O) -> Outcome {
+        let every = self.model.output.every;
+        let mut csv = outputs.history.map(|w| CsvWriter::new(w, every));
+        let mut energy = EnergyWriter::new(std::mem::take(&mut self.ledger), outputs.energy, every);
+        let mut monitor = std::mem::take(&mut self.monitor);
+        let end = self.integrate((&mut energy, (&mut monitor, (&mut csv, extra))));
+        self.monitor = monitor;
+        let (rows, last_row_t) = csv.as_ref().map_or((0, None), CsvWriter::written);
+        let written = csv
+            .map_or(Ok(()), |w| w.finish().map(drop))
+            .map_err(|source| RunError::Write {
+                what: "time history",
+                source,
+            })
+            .and({
+                let (ledger, flushed) = energy.finish();
+                self.ledger = ledger;
+                flushed.map_err(|source| RunError::Write {
+                    what: "energy account",
+                    source,
+                })
+            });
+        let result = match end {
+            Err(e) => Err(RunError::Integrator(e)),
+            Ok(end) => written.and_then(|()| self.ending(end)),
+        };
+        Outcome {
+            result,
+            rows,
+            last_row_t,
+        }
+    }
+
+    /// Integrates from the start to the model's end time on its grid or adaptive steps with
+    /// `observer` alone, without the standard observers: the integration by itself, for
+    /// measurements and for studies that record their own history.
+    ///
+    /// # Errors
+    /// The first step failure.
+    ///
+    /// # Panics
+    /// If the simulation was already advanced.
+    pub fn integrate<O: Observer<Drivetrain>>(
+        &mut self,
+        observer: O,
+    ) -> Result<RunEnd, integrator::Error> {
+        assert!(
+            self.reached.is_none(),
+            "a run starts from the initial state"
+        );
+        let solver = &self.model.solver;
+        let end = match (self.grid, solver.adaptive) {
+            (Some(grid), _) => self.stepper.run(&grid, observer),
+            (None, Some(adaptive)) => {
+                self.stepper
+                    .run_adaptive(solver.t_end, solver.dt, &adaptive.into(), observer)
+            }
+            (None, None) => unreachable!("a run is on a grid or adaptive"),
+        };
+        self.reached = Some(self.stepper.stats().steps);
+        end
+    }
+
+    /// Why a run that returned `end` did not finish, if it did not.
+    fn ending(&mut self, end: RunEnd) -> Result<(), RunError> {
+        match end {
+            RunEnd::Finished => Ok(()),
+            RunEnd::Stopped { step } => match self.ledger.runaway() {
+                Some(runaway) => {
+                    let dt = self.model.solver.dt;
+                    let stability = self.stability();
+                    Err(RunError::Unstable {
+                        step,
+                        runaway,
+                        cause: instability_cause(stability.as_ref(), dt),
+                    })
+                }
+                None => Err(RunError::Stopped { step }),
+            },
+        }
+    }
+
+    /// Advances to time `t` (s), within the model's end time, with the model's own steps
+    /// inside (grid steps of `dt`, landing on located events and load breakpoints; a point
+    /// between two grid points is reached by a shorter step, and the grid resumes from it).
+    /// The energy ledger and the impact monitor see every step. For front ends that drive the
+    /// run themselves (a co-simulation's communication steps, a controller in a loop).
+    ///
+    /// # Errors
+    /// [`RunError::Time`] for a `t` not ahead of the state or past the end;
+    /// [`RunError::Integrator`] for a failed step, [`RunError::Unstable`] for a run that
+    /// grows without bound; adaptive models cannot yet be advanced piece by piece
+    /// ([`RunError::Time`]).
+    pub fn advance_to(&mut self, t: f64) -> Result<(), RunError> {
+        let now = self.stepper.state().t;
+        let t_end = self.model.solver.t_end;
+        let Some(grid) = self.grid else {
+            return Err(RunError::Time { t, now, t_end });
+        };
+        if !(t > now && t <= t_end * (1.0 + 1e-12)) {
+            return Err(RunError::Time { t, now, t_end });
+        }
+        let mut k = match self.reached {
+            Some(k) => k,
+            None => {
+                let run = self.stepper.run_info(t_end, false);
+                let mut observers = (&mut self.ledger, &mut self.monitor);
+                let _ = observers.initial(self.stepper.system(), &run, &self.stepper.state());
+                0
+            }
+        };
+        let snap = 1e-9 * grid.dt();
+        loop {
+            let next = grid.time(k + 1);
+            let (target, on_grid) = if next <= t + snap {
+                (next, true)
+            } else {
+                (t, false)
+            };
+            let mut observers = (&mut self.ledger, &mut self.monitor);
+            self.stepper.advance_to(target, &mut observers)?;
+            if on_grid {
+                k += 1;
+            }
+            let state = self.stepper.state();
+            let stop = observers.step(self.stepper.system(), k, &state);
+            self.reached = Some(k);
+            if stop.is_break() {
+                return self.ending(RunEnd::Stopped { step: k });
+            }
+            if !on_grid || next >= t - snap {
+                return Ok(());
+            }
+        }
+    }
+
+    /// Sets an external load on the DOF `dof` (N m or N), added to the model's loads and held
+    /// from now on until set again; the acceleration restarts from it.
+    ///
+    /// # Errors
+    /// [`RunError::Integrator`] when the acceleration is not finite.
+    ///
+    /// # Panics
+    /// If `dof` is not a DOF index.
+    pub fn set_input(&mut self, dof: usize, value: f64) -> Result<(), RunError> {
+        self.stepper.system_mut().set_input(dof, value);
+        self.stepper.restart()?;
+        Ok(())
+    }
+}

@@ -1,0 +1,350 @@
+//! The drivers that chain step attempts into a run: a single step, the fixed grid, adaptive
+//! steps, halving of failed steps, and the commit that both share.
+
+use super::newton::Cache;
+use super::{Adaptive, State, Stepper, TimeGrid, norm_inf};
+use crate::residual::{At, Side, classify};
+use crate::{Error, Observer, Residual, Run, RunEnd, Substep};
+
+/// Regime switches allowed at one instant before the stepper stops locating there and lets
+/// the state's signs decide (a grazing contact that would otherwise chatter).
+const MAX_SWITCHES_AT_ONCE: u32 = 4;
+
+/// What became of a converged trial step.
+enum Accepted {
+    /// It left its regime: a shorter step was committed to the crossing, costing these extra
+    /// Newton iterations; the step to the original end is still to be taken.
+    Landed(usize),
+    /// It was committed whole.
+    Committed,
+}
+
+impl<R: Residual> Stepper<R> {
+    /// Advances the state by `dt`, returning the Newton iterations spent (on every part of the
+    /// step: halves, landings on breakpoints and events).
+    ///
+    /// A breakpoint of the load within `1e-9 dt` of the step's end replaces that end.
+    ///
+    /// # Errors
+    /// [`Error::TimeStep`] for a `dt` that is not positive and finite; otherwise the step's
+    /// failure ([`Error::NotConverged`], [`Error::NonFinite`], [`Error::SingularTangent`]) once
+    /// halving could not cure it, in which case the state is left where the failing part began.
+    pub fn step(&mut self, dt: f64) -> Result<usize, Error> {
+        if !(dt.is_finite() && dt > 0.0) {
+            return Err(Error::TimeStep { dt });
+        }
+        self.step_to(self.now.t + dt, &mut ())
+    }
+
+    /// Advances the state to `t1` (after the current time), calling `observer` at every
+    /// located event and committed substep on the way, but not [`Observer::step`]; returns the
+    /// Newton iterations spent. For drivers that choose their own points (a co-simulation's
+    /// communication steps).
+    ///
+    /// # Errors
+    /// As [`Stepper::step`].
+    pub fn advance_to<O: Observer<R>>(
+        &mut self,
+        t1: f64,
+        observer: &mut O,
+    ) -> Result<usize, Error> {
+        if !(t1.is_finite() && t1 > self.now.t) {
+            return Err(Error::TimeStep {
+                dt: t1 - self.now.t,
+            });
+        }
+        self.stop = false;
+        self.step_to(t1, observer)
+    }
+
+    /// What observers are told of a run that starts now and ends at `t_end`.
+    pub fn run_info(&self, t_end: f64, adaptive: bool) -> Run {
+        Run {
+            t0: self.now.t,
+            t_end,
+            located: self.events.locate,
+            adaptive,
+        }
+    }
+
+    /// Steps from the current time over `grid` (whose `t0` should be the current time), calling
+    /// `observer` on the current state, at every located event and at every grid point
+    /// `k = 1..=steps`.
+    ///
+    /// # Errors
+    /// The first step failure; the steps before it stay committed and observed.
+    pub fn run<O: Observer<R>>(
+        &mut self,
+        grid: &TimeGrid,
+        mut observer: O,
+    ) -> Result<RunEnd, Error> {
+        let run = self.run_info(grid.time(grid.steps()), false);
+        if observer
+            .initial(&self.system, &run, &self.state())
+            .is_break()
+        {
+            return Ok(RunEnd::Stopped { step: 0 });
+        }
+        self.stop = false;
+        for k in 1..=grid.steps() {
+            self.step_to(grid.time(k), &mut observer)?;
+            if self.observe_step(&mut observer, k) {
+                return Ok(RunEnd::Stopped { step: k });
+            }
+        }
+        Ok(RunEnd::Finished)
+    }
+
+    /// Steps from the current time to `t_end` with steps chosen by the local error estimate of
+    /// Zienkiewicz & Xie (Earthquake Eng. Struct. Dyn. 20, 1991),
+    /// `e = (beta - 1/6) dt^2 (a_{n+1} - a_n)`: a step is accepted when
+    /// `|e|_inf <= tol max(|u_n|_inf, |u_{n+1}|_inf)`, and the next is
+    /// `dt (tol / err)^(1/3)` times 0.9, at most 5 times and at least a fifth of the last,
+    /// within `[dt_min, dt_max]`. Load breakpoints and (with [`super::Events::locate`]) events
+    /// are landed on as on a grid. `observer.step` sees every accepted step, numbered from 1;
+    /// `dt0` is the first step tried.
+    ///
+    /// # Errors
+    /// [`Error::Adaptive`] for invalid options; a step failure that persists at `dt_min`.
+    pub fn run_adaptive<O: Observer<R>>(
+        &mut self,
+        t_end: f64,
+        dt0: f64,
+        adaptive: &Adaptive,
+        mut observer: O,
+    ) -> Result<RunEnd, Error> {
+        let adaptive = adaptive.validate(self.scheme)?;
+        if !(t_end.is_finite() && t_end > self.now.t && dt0.is_finite() && dt0 > 0.0) {
+            return Err(Error::TimeStep { dt: dt0 });
+        }
+        let run = self.run_info(t_end, true);
+        if observer
+            .initial(&self.system, &run, &self.state())
+            .is_break()
+        {
+            return Ok(RunEnd::Stopped { step: 0 });
+        }
+        self.stop = false;
+        let weight = (self.scheme.beta - 1.0 / 6.0).abs();
+        let mut h = dt0.clamp(adaptive.dt_min, adaptive.dt_max);
+        let mut k = 0u64;
+        let mut switches_here = 0;
+        let snap = 1e-12 * (t_end - self.now.t);
+        while self.now.t < t_end - snap {
+            let mut t1 = (self.now.t + h).min(t_end);
+            if t_end - t1 < adaptive.dt_min.min(snap.max(f64::MIN_POSITIVE)) {
+                t1 = t_end;
+            }
+            let mut side = Side::After;
+            if let Some(b) = self.system.next_breakpoint(self.now.t)
+                && b <= t1 + 1e-9 * (t1 - self.now.t)
+            {
+                t1 = b;
+                side = Side::Before;
+            }
+            let h_try = t1 - self.now.t;
+            match self.try_step(t1, side, Cache::Use) {
+                Err(e) if e.is_step_failure() && h_try > adaptive.dt_min => {
+                    self.stats.retries += 1;
+                    h = (0.5 * h_try).max(adaptive.dt_min);
+                    continue;
+                }
+                Err(e) => return Err(e),
+                Ok(_) => {}
+            }
+            // Local error estimate against the displacement scale.
+            let scale = norm_inf(&self.now.u)
+                .max(norm_inf(&self.trial.u))
+                .max(f64::MIN_POSITIVE);
+            let estimate = self
+                .trial
+                .a
+                .iter()
+                .zip(&self.now.a)
+                .fold(0.0f64, |m, (a1, a0)| m.max((a1 - a0).abs()))
+                * weight
+                * h_try
+                * h_try;
+            let err = estimate / (adaptive.tol * scale);
+            let factor = if err == 0.0 {
+                5.0
+            } else {
+                (0.9 * err.powf(-1.0 / 3.0)).clamp(0.2, 5.0)
+            };
+            if err > 1.0 && h_try > adaptive.dt_min {
+                self.stats.rejected += 1;
+                h = (h_try * factor.min(0.9)).max(adaptive.dt_min);
+                continue;
+            }
+            // A step that leaves its regime ends at the crossing instead, which the observer
+            // sees as an event; the next step starts from there.
+            if let Accepted::Landed(_) = self.accept(t1, side, &mut switches_here, &mut observer)? {
+                if self.stop {
+                    return Ok(RunEnd::Stopped { step: k });
+                }
+                continue;
+            }
+            if side == Side::Before {
+                self.restart()?;
+            }
+            k += 1;
+            if self.observe_step(&mut observer, k) {
+                return Ok(RunEnd::Stopped { step: k });
+            }
+            h = (h_try * factor).clamp(adaptive.dt_min, adaptive.dt_max);
+        }
+        Ok(RunEnd::Finished)
+    }
+
+    /// Shows the committed state to the observer as step `k`; whether the run should stop.
+    fn observe_step<O: Observer<R>>(&mut self, observer: &mut O, k: u64) -> bool {
+        observer.step(&self.system, k, &self.now.view()).is_break() || self.stop
+    }
+
+    /// Advances to `t1`, landing on every load breakpoint on the way; returns the Newton
+    /// iterations spent.
+    fn step_to<O: Observer<R>>(&mut self, t1: f64, observer: &mut O) -> Result<usize, Error> {
+        let snap = 1e-9 * (t1 - self.now.t);
+        let mut iterations = 0;
+        loop {
+            let (target, side) = match self.system.next_breakpoint(self.now.t) {
+                Some(b) if b <= t1 + snap => (b, Side::Before),
+                _ => (t1, Side::After),
+            };
+            iterations += self.advance(target, side, 0, observer)?;
+            if side == Side::Before {
+                self.restart()?;
+            }
+            if target >= t1 - snap {
+                return Ok(iterations);
+            }
+        }
+    }
+
+    /// Steps to `t1` (balanced on `side` of it), landing on each located event on the way; a
+    /// failed step is retried as two halves down to `max_halvings` levels (`level` counts
+    /// them), and if that fails the state is restored to where the failing part began.
+    fn advance<O: Observer<R>>(
+        &mut self,
+        t1: f64,
+        side: Side,
+        level: u32,
+        observer: &mut O,
+    ) -> Result<usize, Error> {
+        let mut iterations = 0;
+        let mut switches_here = 0;
+        loop {
+            match self.try_step(t1, side, Cache::Use) {
+                Ok(it) => {
+                    iterations += it;
+                    match self.accept(t1, side, &mut switches_here, observer)? {
+                        Accepted::Landed(extra) => iterations += extra,
+                        Accepted::Committed => return Ok(iterations),
+                    }
+                }
+                Err(e) if e.is_step_failure() && level < self.newton.max_halvings => {
+                    if level == 0 {
+                        self.backup.copy_from(&self.now);
+                    }
+                    self.stats.retries += 1;
+                    let mid = 0.5 * (self.now.t + t1);
+                    let halves = self
+                        .advance(mid, Side::After, level + 1, observer)
+                        .and_then(|first| Ok(first + self.advance(t1, side, level + 1, observer)?));
+                    match halves {
+                        Ok(it) => return Ok(iterations + it),
+                        Err(e) => {
+                            if level == 0 {
+                                self.now.copy_from(&self.backup);
+                            }
+                            return Err(e);
+                        }
+                    }
+                }
+                Err(e) => return Err(e),
+            }
+        }
+    }
+
+    /// With a converged trial step to `t1`: lands on the first event inside it, or commits it
+    /// whole. `switches` counts the switches at the current instant: past
+    /// `MAX_SWITCHES_AT_ONCE` a chattering graze is not located again, the step is committed
+    /// and the state's own signs decide the regime.
+    fn accept<O: Observer<R>>(
+        &mut self,
+        t1: f64,
+        side: Side,
+        switches: &mut u32,
+        observer: &mut O,
+    ) -> Result<Accepted, Error> {
+        let locate = self.events.locate && !self.now.regime.is_empty();
+        if locate && *switches < MAX_SWITCHES_AT_ONCE {
+            let t_before = self.now.t;
+            if let Some(extra) = self.land_on_event(t1, observer)? {
+                *switches = if self.now.t == t_before {
+                    *switches + 1
+                } else {
+                    0
+                };
+                return Ok(Accepted::Landed(extra));
+            }
+        }
+        self.commit(t1, side, observer);
+        if locate && *switches >= MAX_SWITCHES_AT_ONCE {
+            self.system
+                .events(self.now.t, &self.now.u, &self.now.v, &mut self.g_end);
+            classify(&self.g_end, &mut self.now.regime);
+        }
+        *switches = 0;
+        Ok(Accepted::Committed)
+    }
+
+    /// Makes the trial step to `t1` (balanced on `side` of it) the committed state, commits
+    /// the history variables and shows the step to the observer ([`Observer::substep`]).
+    /// Without event location the new regime is the signs of the event functions at the end.
+    pub(super) fn commit<O: Observer<R>>(&mut self, t1: f64, side: Side, observer: &mut O) {
+        let tr = &mut self.trial;
+        std::mem::swap(&mut self.now.u, &mut tr.u);
+        std::mem::swap(&mut self.now.v, &mut tr.v);
+        std::mem::swap(&mut self.now.a, &mut tr.a);
+        let t0 = std::mem::replace(&mut self.now.t, t1);
+        self.now.step += 1;
+        self.stats.steps += 1;
+        self.regime_before.copy_from_slice(&self.now.regime);
+        if !self.events.locate && !self.now.regime.is_empty() {
+            self.system
+                .events(t1, &self.now.u, &self.now.v, &mut self.g_end);
+            classify(&self.g_end, &mut self.now.regime);
+        }
+        if !self.now.history.is_empty() {
+            tr.history.copy_from_slice(&self.now.history);
+            let at = At {
+                t: t1,
+                regime: &self.now.regime,
+                history: &self.now.history,
+            };
+            self.system
+                .commit_history(&at, &self.now.u, &self.now.v, &mut tr.history);
+            std::mem::swap(&mut self.now.history, &mut tr.history);
+        }
+        // The trial buffers now hold the state the step started from (the history there is
+        // the one before this commit).
+        let start = State {
+            t: t0,
+            u: &tr.u,
+            v: &tr.v,
+            a: &tr.a,
+            regime: &self.regime_before,
+            history: &tr.history,
+        };
+        observer.substep(
+            &self.system,
+            &Substep {
+                start,
+                at_break: side == Side::Before,
+                end: self.now.view(),
+            },
+        );
+        self.refresh_alpha_history();
+    }
+}

@@ -1,0 +1,430 @@
+//! The nonlinear Newmark stepper (seed eqs. 3-7): its state and buffers here, the Newton solve
+//! of one step in `newton.rs`, event location in `events.rs`, the drivers that chain steps
+//! (fixed grid, adaptive, halving) in `drive.rs`, and the run options in `options.rs`.
+
+mod drive;
+mod events;
+mod newton;
+mod options;
+
+pub use options::{Adaptive, Events, TimeGrid};
+
+use crate::linear::{Factor, Matrices, SPARSE_FROM};
+use crate::residual::{At, Side, classify, dense};
+use crate::tangent_cache::TangentCache;
+use crate::{Error, Newmark, Newton, Residual, Stats};
+
+/// A view of the integrated state at time `t`: displacements `u`, velocities `v = u'` and
+/// accelerations `a = u''`, in the system's units, with the discrete part of the state.
+#[derive(Clone, Copy, Debug)]
+pub struct State<'a> {
+    /// Time.
+    pub t: f64,
+    /// Displacements.
+    pub u: &'a [f64],
+    /// Velocities.
+    pub v: &'a [f64],
+    /// Accelerations.
+    pub a: &'a [f64],
+    /// The active branch of each event function ([`Residual::events`]) that the forces at this
+    /// state follow.
+    pub regime: &'a [bool],
+    /// The committed history variables ([`Residual::commit_history`]).
+    pub history: &'a [f64],
+}
+
+impl<'a> State<'a> {
+    /// What a force evaluation at this state depends on besides `u` and `v`.
+    #[must_use]
+    pub fn at(&self) -> At<'a> {
+        At {
+            t: self.t,
+            regime: self.regime,
+            history: self.history,
+        }
+    }
+}
+
+/// Factorizations a piecewise-linear system keeps: a mesh's three contact states at the usual
+/// step, and room for the halved and event-landing steps.
+const CACHE_ENTRIES: usize = 8;
+
+/// Integrates a [`Residual`] system by the nonlinear Newmark method with Newton-Raphson
+/// iterations, owning every buffer it uses: after [`Stepper::new`] no step allocates.
+///
+/// Each step (seed eqs. 3-7; Geradin & Rixen, Mechanical Vibrations, 3rd ed., sec. 7.3.2):
+/// 1. predictor (eq. 3): `a* = 0`, `v* = v_n + (1 - gamma) dt a_n`,
+///    `u* = u_n + dt v_n + (1/2 - beta) dt^2 a_n`;
+/// 2. residual (eq. 4): `psi = M a + P(v, u, t) - F(t_{n+1})`;
+/// 3. increment (eq. 5): `S du = -psi` with `S = a4 M + a3 C_t + K_t` (eq. 6);
+/// 4. corrector (eq. 7): `u += du`, `v += a3 du`, `a += a4 du`; back to 2 until converged
+///    (see [`Newton`]).
+///
+/// The increment is solved in acceleration form, `(beta dt^2 S) da = -psi` with
+/// `du = beta dt^2 da`: the same iterates as eqs. 5-7, but the matrix `M + gamma dt C_t +
+/// beta dt^2 K_t` stays of order `M` as `dt -> 0` instead of growing like `dt^-2`, so the
+/// acceleration is not recovered from a difference of nearly equal displacements.
+///
+/// **Kinks.** A load breakpoint ([`Residual::next_breakpoint`]) is landed on: the step ends
+/// there with the load just before it and the acceleration restarts from the load just after
+/// it. With [`Events::locate`], the force law is that of the current regime throughout a step;
+/// when the step's end disagrees with the regime, the crossing `g_i = 0` is found by regula
+/// falsi (Illinois) on the step length, each trial a Newton solve of the frozen regime, the step
+/// is taken to it, the regime switched, the acceleration restarted, and observers told
+/// ([`crate::Observer::event`]). Every step then integrates a smooth law, which keeps the
+/// scheme's order through impacts. Without location, every force evaluation follows the signs
+/// of the event functions at the state evaluated.
+///
+/// **Failures.** A step is tried on separate trial vectors and committed only when it
+/// converges. A step that fails (Newton does not converge, the state is not finite, the tangent
+/// is singular) is retried as two half steps, recursively, up to [`Newton::max_halvings`]
+/// levels; if that fails too, the state (history variables included) is restored to where the
+/// step began.
+pub struct Stepper<R> {
+    system: R,
+    scheme: Newmark,
+    newton: Newton,
+    events: Events,
+    /// `M` and the room to assemble effective matrices: dense, or sparse for large systems
+    /// that declare their pattern.
+    matrices: Matrices,
+    /// Factors of `M`, for accelerations consistent with the forces.
+    mass_factor: Factor,
+    /// Factors of the effective matrix, when the cache does not hold them, and how much its
+    /// diagonal outweighs the inertia's.
+    lu: Factor,
+    lu_note: f64,
+    /// Factorizations per regime, for piecewise-linear systems on a frozen regime.
+    cache: Option<TangentCache>,
+    /// Whether the system's tangents depend on the regime alone
+    /// ([`Residual::linear_in_regime`]).
+    linear_in_regime: bool,
+    /// The committed state.
+    now: Committed,
+    trial: Trial,
+    /// The state before a step that needed halving, restored if the halving fails too.
+    backup: Committed,
+    /// The regime of the committed state before the last commit (the one the step started on).
+    regime_before: Vec<bool>,
+    /// Event functions at the start and at the end of a step.
+    g_start: Vec<f64>,
+    g_end: Vec<f64>,
+    /// The events switched at the last landing.
+    switched: Vec<usize>,
+    /// The committed step's share of the alpha-weighted residual,
+    /// `alpha_m M a_n + alpha_f (P_n - F_n)` (zero for plain Newmark).
+    alpha_history: Vec<f64>,
+    /// An observer asked to stop at an event.
+    stop: bool,
+    stats: Stats,
+}
+
+/// A committed state: time, step count, displacements, velocities, accelerations, the active
+/// branch of each event function and the history variables.
+struct Committed {
+    t: f64,
+    step: u64,
+    u: Vec<f64>,
+    v: Vec<f64>,
+    a: Vec<f64>,
+    regime: Vec<bool>,
+    history: Vec<f64>,
+}
+
+impl Committed {
+    /// Copies `other` into this state's buffers (of the same lengths), allocating nothing.
+    fn copy_from(&mut self, other: &Self) {
+        self.t = other.t;
+        self.step = other.step;
+        self.u.copy_from_slice(&other.u);
+        self.v.copy_from_slice(&other.v);
+        self.a.copy_from_slice(&other.a);
+        self.regime.copy_from_slice(&other.regime);
+        self.history.copy_from_slice(&other.history);
+    }
+
+    fn view(&self) -> State<'_> {
+        State {
+            t: self.t,
+            u: &self.u,
+            v: &self.v,
+            a: &self.a,
+            regime: &self.regime,
+            history: &self.history,
+        }
+    }
+}
+
+/// Scratch of one step attempt.
+struct Trial {
+    u: Vec<f64>,
+    v: Vec<f64>,
+    a: Vec<f64>,
+    /// Internal force `P`.
+    p: Vec<f64>,
+    /// External force `F(t_{n+1})`.
+    f: Vec<f64>,
+    /// `M a`.
+    ma: Vec<f64>,
+    /// Residual, then the acceleration increment solved from it.
+    x: Vec<f64>,
+    /// History variables committed at the trial's end.
+    history: Vec<f64>,
+    /// Without event location: the event functions and their signs at the iterate.
+    g: Vec<f64>,
+    regime: Vec<bool>,
+}
+
+impl Trial {
+    fn new(n: usize, events: usize, history: usize) -> Self {
+        Self {
+            u: vec![0.0; n],
+            v: vec![0.0; n],
+            a: vec![0.0; n],
+            p: vec![0.0; n],
+            f: vec![0.0; n],
+            ma: vec![0.0; n],
+            x: vec![0.0; n],
+            history: vec![0.0; history],
+            g: vec![0.0; events],
+            regime: vec![false; events],
+        }
+    }
+}
+
+fn norm_inf(x: &[f64]) -> f64 {
+    x.iter().fold(0.0, |m, xi| m.max(xi.abs()))
+}
+
+fn first_non_finite(xs: &[&[f64]]) -> Option<usize> {
+    xs.iter()
+        .find_map(|x| x.iter().position(|xi| !xi.is_finite()))
+}
+
+impl<R: Residual> Stepper<R> {
+    /// A stepper at time `t0` with displacements `u0` and velocities `v0`; the initial
+    /// acceleration solves `M a0 = F(t0) - P(v0, u0, t0)`, the initial regime is the signs of
+    /// the event functions there and the history is [`Residual::initial_history`]. Events are
+    /// located (see [`Stepper::set_events`]).
+    ///
+    /// # Errors
+    /// [`Error::Scheme`] or [`Error::Newton`] for invalid options, [`Error::InitialState`] for a
+    /// non-finite start, [`Error::SingularMass`] when `M` cannot be factorized.
+    ///
+    /// # Panics
+    /// If `u0` or `v0` is not of length `system.dim()`.
+    #[track_caller]
+    pub fn new(
+        system: R,
+        scheme: Newmark,
+        newton: Newton,
+        t0: f64,
+        u0: &[f64],
+        v0: &[f64],
+    ) -> Result<Self, Error> {
+        let scheme = scheme.validate()?;
+        let newton = newton.validate()?;
+        let n = system.dim();
+        assert_eq!(u0.len(), n, "u0 has {} entries for {n} DOFs", u0.len());
+        assert_eq!(v0.len(), n, "v0 has {} entries for {n} DOFs", v0.len());
+        if let Some(dof) = first_non_finite(&[u0, v0]).or((!t0.is_finite()).then_some(0)) {
+            return Err(Error::InitialState { t: t0, dof });
+        }
+        let pattern = if n >= SPARSE_FROM {
+            system.tangent_pattern()
+        } else {
+            None
+        };
+        let mass = system.mass_entries();
+        let mut matrices = match pattern {
+            Some(pattern) => Matrices::sparse(n, &mass, &pattern).ok_or(Error::SingularMass {
+                pivot: 0,
+                value: f64::NAN,
+            })?,
+            None => Matrices::dense(&dense(n, mass)),
+        };
+        let mut mass_factor = matrices.new_factor();
+        matrices
+            .factor(&mut mass_factor, 1.0, |_| {})
+            .map_err(|z| Error::SingularMass {
+                pivot: z.index,
+                value: z.value,
+            })?;
+        let ne = system.event_count();
+        let nh = system.history_len();
+        let linear_in_regime = system.linear_in_regime();
+        let mut g_start = vec![0.0; ne];
+        let mut regime = vec![false; ne];
+        system.events(t0, u0, v0, &mut g_start);
+        classify(&g_start, &mut regime);
+        let mut history = vec![0.0; nh];
+        system.initial_history(u0, v0, &mut history);
+        let committed = |u: Vec<f64>, v: Vec<f64>| Committed {
+            t: t0,
+            step: 0,
+            u,
+            v,
+            a: vec![0.0; n],
+            regime: regime.clone(),
+            history: history.clone(),
+        };
+        let mut stepper = Self {
+            system,
+            scheme,
+            newton,
+            events: Events::default(),
+            lu: matrices.new_factor(),
+            lu_note: f64::INFINITY,
+            cache: linear_in_regime
+                .then(|| TangentCache::new(ne, CACHE_ENTRIES, || matrices.new_factor())),
+            matrices,
+            mass_factor,
+            linear_in_regime,
+            backup: committed(vec![0.0; n], vec![0.0; n]),
+            now: committed(u0.to_vec(), v0.to_vec()),
+            trial: Trial::new(n, ne, nh),
+            regime_before: regime.clone(),
+            g_start,
+            g_end: vec![0.0; ne],
+            switched: Vec::with_capacity(ne),
+            alpha_history: vec![0.0; n],
+            stop: false,
+            stats: Stats {
+                factorizations: 1,
+                ..Stats::default()
+            },
+        };
+        stepper
+            .restart_acceleration()
+            .map_err(|dof| Error::InitialState { t: t0, dof })?;
+        Ok(stepper)
+    }
+
+    /// Keeps (`true`, the default for systems linear in each regime) or drops the factorized
+    /// effective matrix of each regime between steps. Without it every iteration factorizes
+    /// anew; for comparisons and measurements.
+    pub fn set_tangent_cache(&mut self, on: bool) {
+        let ne = self.now.regime.len();
+        let matrices = &self.matrices;
+        self.cache = (on && self.linear_in_regime)
+            .then(|| TangentCache::new(ne, CACHE_ENTRIES, || matrices.new_factor()));
+    }
+
+    /// Whether the linear algebra takes the sparse path ([`Residual::tangent_pattern`]).
+    pub fn is_sparse(&self) -> bool {
+        self.matrices.is_sparse()
+    }
+
+    /// Sets how events are treated.
+    ///
+    /// # Errors
+    /// [`Error::Events`] unless `0 < tol < 1`.
+    pub fn set_events(&mut self, events: Events) -> Result<(), Error> {
+        if !(events.tol > 0.0 && events.tol < 1.0) {
+            return Err(Error::Events { tol: events.tol });
+        }
+        self.events = events;
+        Ok(())
+    }
+
+    /// How events are treated.
+    pub fn events(&self) -> Events {
+        self.events
+    }
+
+    /// Evaluates `P` and `F` at the committed state into the trial's force buffers.
+    fn committed_forces(&mut self) {
+        let tr = &mut self.trial;
+        self.system
+            .internal_force(&self.now.view().at(), &self.now.u, &self.now.v, &mut tr.p);
+        self.stats.residual_evals += 1;
+        self.system
+            .external_force(self.now.t, Side::After, &mut tr.f);
+    }
+
+    /// Sets the acceleration consistent with the forces at the current state and regime,
+    /// solving `M a = F(t) - P(v, u, t)` (the initial condition of seed eq. 1); on a non-finite
+    /// result, the offending DOF.
+    fn restart_acceleration(&mut self) -> Result<(), usize> {
+        self.committed_forces();
+        for ((ai, fi), pi) in self.now.a.iter_mut().zip(&self.trial.f).zip(&self.trial.p) {
+            *ai = fi - pi;
+        }
+        self.matrices.solve(&mut self.mass_factor, &mut self.now.a);
+        first_non_finite(&[&self.now.a]).map_or(Ok(()), Err)?;
+        self.update_alpha_history();
+        Ok(())
+    }
+
+    /// Restarts from the current state after the loads changed at the current time (an input
+    /// set between two communication points, say): the acceleration is made consistent with
+    /// the new loads, as after a load breakpoint.
+    ///
+    /// # Errors
+    /// [`Error::NonFinite`] when the new acceleration is not finite.
+    pub fn restart(&mut self) -> Result<(), Error> {
+        self.restart_acceleration().map_err(|dof| Error::NonFinite {
+            t: self.now.t,
+            step: self.now.step,
+            iter: 0,
+            dof,
+        })
+    }
+
+    /// Recomputes the alpha-weighted residual's history at a newly committed state (nothing to
+    /// do for plain Newmark).
+    fn refresh_alpha_history(&mut self) {
+        if self.scheme.alpha_m != 0.0 || self.scheme.alpha_f != 0.0 {
+            self.committed_forces();
+            self.update_alpha_history();
+        }
+    }
+
+    /// `alpha_m M a_n + alpha_f (P_n - F_n)` from the forces just evaluated at the committed
+    /// state.
+    fn update_alpha_history(&mut self) {
+        let Newmark {
+            alpha_m, alpha_f, ..
+        } = self.scheme;
+        if alpha_m == 0.0 && alpha_f == 0.0 {
+            return;
+        }
+        let tr = &mut self.trial;
+        self.matrices.mass_product(&self.now.a, &mut tr.ma);
+        for i in 0..self.alpha_history.len() {
+            self.alpha_history[i] = alpha_m * tr.ma[i] + alpha_f * (tr.p[i] - tr.f[i]);
+        }
+    }
+
+    /// The system being integrated.
+    pub fn system(&self) -> &R {
+        &self.system
+    }
+
+    /// The system being integrated, to change its loads between steps; call
+    /// [`Stepper::restart`] afterwards. Changing anything that the mass matrix, the pattern,
+    /// the event count or the history length depend on is a programmer error.
+    pub fn system_mut(&mut self) -> &mut R {
+        &mut self.system
+    }
+
+    /// The committed state.
+    pub fn state(&self) -> State<'_> {
+        self.now.view()
+    }
+
+    /// The number of steps taken.
+    pub fn step_index(&self) -> u64 {
+        self.now.step
+    }
+
+    /// The scheme in use.
+    pub fn scheme(&self) -> Newmark {
+        self.scheme
+    }
+
+    /// The work counters so far.
+    pub fn stats(&self) -> Stats {
+        self.stats
+    }
+}
