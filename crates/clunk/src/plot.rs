@@ -57,11 +57,11 @@ impl Table {
         })
     }
 
-    /// Names ending in `suffix` (`.u`, `.delta`, ...), in file order.
-    fn ending(&self, suffix: &str) -> Vec<&str> {
+    /// The columns of a quantity (`<owner>.u`, `<owner>.delta`, ...), in file order.
+    fn ending(&self, quantity: &columns::Quantity) -> Vec<&str> {
         self.names
             .iter()
-            .filter(|n| n.ends_with(suffix))
+            .filter(|n| columns::owner(n, quantity).is_some())
             .map(String::as_str)
             .collect()
     }
@@ -173,13 +173,13 @@ pub fn run(args: &PlotArgs) -> Result<(), Failure> {
             let t = table.require("t", path)?;
             // The first mesh's contact state shades every panel.
             let bands = table
-                .ending(".contact")
+                .ending(&columns::CONTACT)
                 .first()
                 .map(|c| contact_bands(t, table.get(c).unwrap_or_default()))
                 .unwrap_or_default();
-            let mut defaults = table.ending(".u");
-            defaults.extend(table.ending(".delta"));
-            defaults.extend(table.ending(".force"));
+            let mut defaults = table.ending(&columns::DISPLACEMENT);
+            defaults.extend(table.ending(&columns::DELTA));
+            defaults.extend(table.ending(&columns::FORCE));
             if defaults.is_empty() {
                 defaults = table.names.iter().skip(1).map(String::as_str).collect();
             }
@@ -203,9 +203,9 @@ pub fn run(args: &PlotArgs) -> Result<(), Failure> {
         }
         PlotKind::Phase => {
             let dofs: Vec<String> = table
-                .ending(".u")
+                .ending(&columns::DISPLACEMENT)
                 .iter()
-                .map(|c| c.trim_end_matches(".u").to_owned())
+                .filter_map(|c| columns::owner(c, &columns::DISPLACEMENT).map(str::to_owned))
                 .collect();
             let dofs = if args.columns.is_empty() {
                 dofs
@@ -233,7 +233,7 @@ pub fn run(args: &PlotArgs) -> Result<(), Failure> {
         }
         PlotKind::Contact => {
             let t = table.require("t", path)?;
-            chosen(table.ending(".contact"))
+            chosen(table.ending(&columns::CONTACT))
                 .iter()
                 .enumerate()
                 .map(|(i, c)| {

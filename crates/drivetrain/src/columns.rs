@@ -51,6 +51,15 @@ pub const MESH: [Quantity; 3] = [
     Quantity::real("force", "N"),
 ];
 
+/// A DOF's displacement column (`<dof>.u`).
+pub const DISPLACEMENT: Quantity = DOF[0];
+/// A mesh's deflection column (`<mesh>.delta`).
+pub const DELTA: Quantity = MESH[0];
+/// A mesh's contact-state column (`<mesh>.contact`).
+pub const CONTACT: Quantity = MESH[1];
+/// A mesh's force column (`<mesh>.force`).
+pub const FORCE: Quantity = MESH[2];
+
 /// The energy account's columns after `t` (J).
 pub const ENERGY: [Quantity; 5] = [
     Quantity::real("kinetic", "J"),

@@ -178,7 +178,8 @@ macro_rules! each_kind {
 }
 pub(crate) use each_kind;
 
-/// The elements of one kind, with the offsets of their events and history variables.
+/// The elements of one kind, with the ranges of their events and history variables in the
+/// system's.
 #[derive(Clone, Debug)]
 pub struct Kind<E> {
     /// The elements, in model order.
@@ -187,6 +188,8 @@ pub struct Kind<E> {
     pub event_base: Vec<usize>,
     /// Where each element's history variables start in the system's.
     pub history_base: Vec<usize>,
+    /// Each element's event functions and history variables, as ranges of the system's.
+    ranges: Vec<[std::ops::Range<usize>; 2]>,
 }
 
 impl<E> Default for Kind<E> {
@@ -195,6 +198,7 @@ impl<E> Default for Kind<E> {
             items: Vec::new(),
             event_base: Vec::new(),
             history_base: Vec::new(),
+            ranges: Vec::new(),
         }
     }
 }
@@ -205,16 +209,20 @@ impl<E: Element> Kind<E> {
     pub(crate) fn new(items: Vec<E>, events: &mut usize, history: &mut usize) -> Self {
         let mut event_base = Vec::with_capacity(items.len());
         let mut history_base = Vec::with_capacity(items.len());
+        let mut ranges = Vec::with_capacity(items.len());
         for e in &items {
-            event_base.push(*events);
-            history_base.push(*history);
+            let (r, h) = (*events, *history);
             *events += e.event_count();
             *history += e.history_len();
+            event_base.push(r);
+            history_base.push(h);
+            ranges.push([r..*events, h..*history]);
         }
         Self {
             items,
             event_base,
             history_base,
+            ranges,
         }
     }
 
@@ -227,12 +235,11 @@ impl<E: Element> Kind<E> {
         regime: &'a [bool],
         history: &'a [f64],
     ) -> Local<'a> {
-        let e = &self.items[k];
-        let (r, h) = (self.event_base[k], self.history_base[k]);
+        let [r, h] = &self.ranges[k];
         Local {
             t,
-            regime: &regime[r..r + e.event_count()],
-            history: &history[h..h + e.history_len()],
+            regime: &regime[r.clone()],
+            history: &history[h.clone()],
         }
     }
 }

@@ -1,0 +1,107 @@
+//! A Newmark run against the reference on the same grid: the errors of every displacement and
+//! mesh deflection, and the contact events.
+
+use drivetrain::{Drivetrain, MeshSummary, columns};
+use integrator::{History, Residual};
+use metrics::ContactEvents;
+use reference::Solution;
+
+use super::{MeshEvents, SeriesErrors};
+
+pub(super) fn column(h: &History, i: usize) -> Vec<f64> {
+    h.displacement(i).collect()
+}
+
+/// Mesh `m`'s delta along a history.
+pub(super) fn deltas(system: &Drivetrain, h: &History, m: usize) -> Vec<f64> {
+    (0..h.len())
+        .map(|k| system.delta(m, h.state(k).u))
+        .collect()
+}
+
+/// The reference's contact events of mesh `m`: first entry into contact and number of entries.
+pub(super) fn reference_events(
+    system: &Drivetrain,
+    sol: &Solution,
+    m: usize,
+) -> (Option<f64>, u64) {
+    if system.event_count() == 0
+        || !(0..system.event_count()).any(|e| system.event_owner(e).is_some_and(|(o, _)| o == m))
+    {
+        let states: Vec<i8> = (0..sol.history.len())
+            .map(|k| {
+                let s = sol.history.state(k);
+                system.mesh_by_delta(m, s.u, s.v).contact.as_i8()
+            })
+            .collect();
+        let ev = ContactEvents::from_series(&sol.history.t, &states);
+        return (ev.first_contact, ev.impacts as u64);
+    }
+    let entries: Vec<f64> = sol
+        .crossings
+        .iter()
+        .filter(|c| c.rising && system.event_owner(c.event).is_some_and(|(o, _)| o == m))
+        .map(|c| c.t)
+        .collect();
+    (entries.first().copied(), entries.len() as u64)
+}
+
+/// A Newmark run's errors against the reference.
+pub(super) struct Comparison {
+    pub(super) u: Vec<SeriesErrors>,
+    pub(super) delta: Vec<SeriesErrors>,
+    pub(super) events: Vec<MeshEvents>,
+}
+
+/// Compares a Newmark run with the reference on the same grid.
+pub(super) fn compare(
+    system: &Drivetrain,
+    nm: &History,
+    report: &[MeshSummary],
+    sol: &Solution,
+) -> Result<Comparison, String> {
+    let r = &sol.history;
+    if r.len() != nm.len() || r.t.iter().zip(&nm.t).any(|(a, b)| a != b) {
+        return Err("reference and Newmark grids differ".into());
+    }
+    let mut u = Vec::new();
+    for (i, name) in system.dof_names().iter().enumerate() {
+        u.push(SeriesErrors::new(
+            columns::header(name, &columns::DISPLACEMENT),
+            &column(r, i),
+            &column(nm, i),
+        )?);
+    }
+    let mut delta = Vec::new();
+    let mut events = Vec::new();
+    for (m, name) in system.mesh_names().iter().enumerate() {
+        delta.push(SeriesErrors::new(
+            columns::header(name, &columns::DELTA),
+            &deltas(system, r, m),
+            &deltas(system, nm, m),
+        )?);
+        let summary = &report[m];
+        let (first_ref, impacts_ref) = reference_events(system, sol, m);
+        let entries = || {
+            summary
+                .contact_changes
+                .iter()
+                .filter(|c| c.to.is_engaged())
+                .map(|c| (c.t, c.delta_dot))
+        };
+        events.push(MeshEvents {
+            name: name.clone(),
+            first_contact: summary.first_contact_time,
+            first_contact_reference: first_ref,
+            first_contact_error: summary
+                .first_contact_time
+                .zip(first_ref)
+                .map(|(a, b)| a - b),
+            impacts: summary.impacts,
+            impacts_reference: impacts_ref,
+            first_impact: entries().next(),
+            slowest_impact: entries().min_by(|a, b| a.1.abs().total_cmp(&b.1.abs())),
+        });
+    }
+    Ok(Comparison { u, delta, events })
+}
