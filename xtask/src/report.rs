@@ -134,8 +134,13 @@ pub fn markdown(results: &[CaseResult], effort: &[Effort], figures: &[(String, S
     let _ = writeln!(
         w,
         "Each fixture runs with every variant at every step of the study; each run is compared, on \
-         its own grid points, with an independent reference: the explicit Runge-Kutta method of \
-         Dormand and Prince of order 8 (DOP853, crate `reference`) on the first-order form, local \
+         its own grid points, with an independent reference: the model's equations of motion \
+         written out anew from the file's numbers in crate `reference` (`reference::Equations`: its \
+         own shaft and mesh laws, eq. 9 with the gated damping, contact events and load signals, \
+         sharing the parsed file and nothing of the drivetrain assembly; a property test checks \
+         the two right-hand sides against each other on random states), integrated by the \
+         explicit Runge-Kutta method of Dormand and Prince of order 8 (DOP853) on the first-order \
+         form, local \
          tolerance 1e-12 relative and 1e-14 absolute, steps of at most 0.1 ms, landing exactly on \
          every grid point, on every load breakpoint and on every contact transition (`|delta| = b`, \
          located by bisection on the step to a few ulps). The metrics, for u of each DOF and for the \
@@ -168,7 +173,10 @@ pub fn markdown(results: &[CaseResult], effort: &[Effort], figures: &[(String, S
         "\nThe reference matches the closed forms of the linear SDOF cases to round-off (far below the \
          1e-9 asked of it) and locates the impact pair's first contact at the exact free-flight time \
          sqrt(2 I1 b / (R1 T)) = 1/3 s. The tolerance check bounds its error on the nonlinear and \
-         impacting cases, where there is no closed form: every Newmark error below is far larger.\n"
+         impacting cases, where there is no closed form: the rerun at 100 times the tolerance, \
+         1.7 times the step cap and on every second grid point takes other steps, and their \
+         difference bounds the error of the looser of the two; every Newmark error below is far \
+         larger.\n"
     );
 
     // Table 1: SDOF at the fixture step.

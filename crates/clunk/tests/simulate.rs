@@ -84,9 +84,11 @@ fn the_impact_pair_writes_a_complete_history_and_summary() {
         .filter(|w| w[1] != 0 && w[0] != w[1])
         .count();
     assert_eq!(mesh["impacts"], impacts as u64);
-    // The first contact is the located crossing at sqrt(2 I1 b / (R1 T)) = 1/3 s.
+    // The first contact is the located crossing at sqrt(2 I1 b / (R1 T)) = 1/3 s, to the event
+    // bracket (1e-10 of the 1e-4 s step) and an ulp of round-off per step of free flight.
     let first = mesh["first_contact_time"].as_f64().unwrap();
-    assert!((first - 1.0 / 3.0).abs() <= 1e-9, "first contact {first}");
+    let bound = 1e-10 * 1e-4 + (1.0 / 3.0 / 1e-4) * f64::EPSILON / 3.0;
+    assert!((first - 1.0 / 3.0).abs() <= bound, "first contact {first}");
     let max_force = rows.iter().map(|r| r[9].abs()).fold(0.0, f64::max);
     assert_eq!(mesh["max_abs_force"].as_f64().unwrap(), max_force);
     assert!(s["newton_iterations"]["total"].as_u64().unwrap() >= 50_000);

@@ -248,18 +248,23 @@ fn generalized_alpha_with_rho_one_reproduces_average_acceleration_through_impact
 #[test]
 fn located_first_contact_matches_free_flight_at_every_step() {
     // With location on, the first contact is the crossing of delta = b itself: it matches
-    // sqrt(2 I1 b / (R1 T)) = 1/3 s to the event tolerance (1e-10 of a step) plus the
-    // integration error of free flight, which is exact for Newmark under a constant load
-    // (the motion is a parabola).
+    // sqrt(2 I1 b / (R1 T)) = 1/3 s to the event tolerance (a bracket of 1e-10 of a step)
+    // plus the integration error of free flight, which is exact for Newmark under a constant
+    // load (the motion is a parabola) but for round-off: at most an ulp of u per step over
+    // the t / dt steps, which moves the crossing by as much relative to t (delta grows like
+    // t^2, so a relative error r of delta is r / 2 of t).
     for dt in [1e-2, 1e-3, 1e-4, 1e-5] {
         let mut model = fixture("ip_b1mm");
         model.solver.t_end = 0.4;
         model.solver.dt = dt;
         let (_, monitor) = simulate(&model).unwrap();
         let t = monitor[0].first_contact_time.unwrap();
+        let exact = 1.0 / 3.0;
+        let bound = 1e-10 * dt + (exact / dt) * f64::EPSILON * exact;
         assert!(
-            (t - 1.0 / 3.0).abs() <= 1e-9,
-            "dt = {dt}: first contact {t}"
+            (t - exact).abs() <= bound,
+            "dt = {dt}: first contact {t}, off by {:e} > {bound:e}",
+            t - exact
         );
     }
 }
@@ -285,11 +290,12 @@ fn adaptive_located_steps_reach_the_accuracy_target_ten_times_cheaper() {
         h_max: 1e-4,
         ..reference::Options::default()
     };
-    let sol = reference::solve(system, 0.0, &[0.0, 0.0], &[0.0, 0.0], &history.t, &opts).unwrap();
+    let eq = reference::Equations::new(sim.model()).unwrap();
+    let sol = reference::solve(&eq, 0.0, &[0.0, 0.0], &[0.0, 0.0], &history.t, &opts).unwrap();
     let worst = (0..history.len())
         .map(|k| {
             let (a, b) = (history.state(k), sol.history.state(k));
-            (system.delta(0, a.u) - system.delta(0, b.u)).abs()
+            (system.delta(0, a.u) - eq.delta(0, b.u)).abs()
         })
         .fold(0.0, f64::max);
     assert!(worst <= 5e-7, "max delta error {worst:e}");

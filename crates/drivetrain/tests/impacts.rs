@@ -43,13 +43,13 @@ fn report(model: &Model) -> (MeshSummary, DriverSpeed) {
 #[test]
 fn impact_pair_impacts_match_the_reference() {
     let mut model = fixture("ip_b1mm");
-    let system = Drivetrain::new(&model).unwrap();
-    let (u0, v0) = model.initial_state(&model.dof_map());
+    let eq = reference::Equations::new(&model).unwrap();
+    let (u0, v0) = eq.initial();
     let sol = reference::solve(
-        &system,
+        &eq,
         0.0,
-        &u0,
-        &v0,
+        u0,
+        v0,
         &[model.solver.t_end],
         &reference::Options::default(),
     )
@@ -73,6 +73,8 @@ fn impact_pair_impacts_match_the_reference() {
                 .fold(0.0, f64::max),
         );
     }
+    // Second order: a tenth of the step divides the error by 100; an observed order above
+    // log10(50) = 1.7 leaves room for the pre-asymptotic first impacts.
     assert!(worst[1] < worst[0] / 50.0, "{worst:?}");
 }
 

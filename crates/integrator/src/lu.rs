@@ -240,12 +240,23 @@ mod tests {
             n in 1usize..24,
             entries in proptest::collection::vec(-1.0..1.0f64, 24 * 24),
             x in proptest::collection::vec(-1.0..1.0f64, 24),
+            shift in 0usize..24,
         ) {
             // A diagonally dominant matrix (condition number below 3n), so that the solution's
-            // error is bounded by a small multiple of n eps (Golub & Van Loan, sec. 3.3).
-            let mut a: Vec<f64> = entries[..n * n].to_vec();
+            // error is bounded by a small multiple of n eps (Golub & Van Loan, sec. 3.3), with
+            // its rows shifted cyclically: its dominant entries then lie off the diagonal, and
+            // only partial pivoting (row swaps) reaches that bound. A permutation changes no
+            // condition number.
+            let mut d: Vec<f64> = entries[..n * n].to_vec();
             for i in 0..n {
-                a[i + i * n] += 2.0 * n as f64 * if a[i + i * n] < 0.0 { -1.0 } else { 1.0 };
+                d[i + i * n] += 2.0 * n as f64 * if d[i + i * n] < 0.0 { -1.0 } else { 1.0 };
+            }
+            let s = shift % n;
+            let mut a = vec![0.0; n * n];
+            for j in 0..n {
+                for i in 0..n {
+                    a[i + j * n] = d[(i + s) % n + j * n];
+                }
             }
             let x = &x[..n];
             let mut b = vec![0.0; n];

@@ -72,7 +72,12 @@ proptest! {
     #![proptest_config(ProptestConfig::with_cases(64))]
 
     /// Average acceleration conserves `v^T M v / 2 + u^T K u / 2` exactly on a linear undamped
-    /// system (Geradin & Rixen sec. 7.3.4), at any step: only round-off remains.
+    /// system (Geradin & Rixen sec. 7.3.4), at any step: only round-off remains. Each step
+    /// solves `S da = -psi` with `S = M + beta dt^2 K`, whose solution carries a relative error
+    /// of about `n eps kappa(S)` (Golub & Van Loan, Matrix Computations, 4th ed., sec. 3.5),
+    /// and updates `u` and `v` by increments (eq. 7) that are up to `Omega = omega_max dt` and
+    /// `beta Omega^2` times the state, each rounded to an ulp of itself. Over `N` steps the
+    /// energy drifts by at most `N eps (n kappa(S) + 1 + Omega + beta Omega^2)`, relative.
     #[test]
     fn average_acceleration_conserves_energy(sys in free_system(), omega_dt in 0.01..100.0f64) {
         let w = max_frequency(sys.m.as_ref(), sys.k.as_ref()).unwrap();
@@ -81,12 +86,23 @@ proptest! {
         let energy = |u: &[f64], v: &[f64]| 0.5 * quad(&sys.m, v) + 0.5 * quad(&sys.k, u);
         let e0 = energy(&sys.u0, &sys.v0);
         prop_assume!(e0 > 1e-12, "a state at rest has no energy to conserve");
-        for _ in 0..10_000 {
+        let steps = 10_000;
+        for _ in 0..steps {
             s.step(dt).unwrap();
         }
         let st = s.state();
         let drift = (energy(st.u, st.v) - e0).abs() / e0;
-        prop_assert!(drift <= 1e-10, "relative drift {drift:e} at omega_max dt = {omega_dt}");
+        let n = sys.m.nrows();
+        let effective = &sys.m + Mat::<f64>::from_fn(n, n, |i, j| 0.25 * dt * dt * sys.k[(i, j)]);
+        let eig = effective.self_adjoint_eigenvalues(faer::Side::Lower).unwrap();
+        let kappa = eig.iter().fold(0.0f64, |m, x| m.max(x.abs()))
+            / eig.iter().fold(f64::INFINITY, |m, x| m.min(x.abs()));
+        let increments = 1.0 + omega_dt + 0.25 * omega_dt * omega_dt;
+        let bound = steps as f64 * f64::EPSILON * (n as f64 * kappa + increments);
+        prop_assert!(
+            drift <= bound,
+            "relative drift {drift:e} > {bound:e} at omega_max dt = {omega_dt}, kappa(S) = {kappa:e}"
+        );
     }
 
     /// Linear acceleration conserves the modified energy

@@ -2,6 +2,11 @@
 //! explicit adaptive Runge-Kutta method of Dormand and Prince of order 8 (DOP853) on the
 //! first-order form, at tight tolerances, landing exactly on every kink of the force law.
 //!
+//! The equations of a drivetrain model are written out here too ([`Equations`]), from the model
+//! file's numbers and the format's documentation, sharing the parsed file and nothing of the
+//! drivetrain crate's assembly: the reference checks the model's equations, not only the
+//! integrator.
+//!
 //! A kink is where an event function of the [`integrator::Residual`] changes sign (a backlash
 //! flank: contact begins or ends) or a load breakpoint (a jump of a `steps` signal). The solver
 //! never integrates across one: it lands on it, the crossing located by bisection on the step
@@ -16,6 +21,8 @@
 
 pub mod closed_form;
 mod dop853;
+mod equations;
 mod solver;
 
+pub use equations::{Equations, Flank};
 pub use solver::{Crossing, Options, ReferenceError, Solution, solve};

@@ -4,7 +4,7 @@
 use drivetrain::{Drivetrain, MeshSummary, columns};
 use integrator::{History, Residual};
 use metrics::ContactEvents;
-use reference::Solution;
+use reference::{Equations, Flank, Solution};
 
 use super::{MeshEvents, SeriesErrors};
 
@@ -12,26 +12,28 @@ pub(super) fn column(h: &History, i: usize) -> Vec<f64> {
     h.displacement(i).collect()
 }
 
-/// Mesh `m`'s delta along a history.
+/// Mesh `m`'s delta along a Newmark history, by the assembly's coordinate.
 pub(super) fn deltas(system: &Drivetrain, h: &History, m: usize) -> Vec<f64> {
     (0..h.len())
         .map(|k| system.delta(m, h.state(k).u))
         .collect()
 }
 
-/// The reference's contact events of mesh `m`: first entry into contact and number of entries.
-pub(super) fn reference_events(
-    system: &Drivetrain,
-    sol: &Solution,
-    m: usize,
-) -> (Option<f64>, u64) {
-    if system.event_count() == 0
-        || !(0..system.event_count()).any(|e| system.event_owner(e).is_some_and(|(o, _)| o == m))
-    {
+/// Mesh `m`'s delta along a reference history, by the reference's own equations.
+pub(super) fn reference_deltas(eq: &Equations, h: &History, m: usize) -> Vec<f64> {
+    (0..h.len()).map(|k| eq.delta(m, h.state(k).u)).collect()
+}
+
+/// The reference's contact events of mesh `m`: first entry into contact and number of entries,
+/// from its located crossings (or, for a mesh without kinks, its flank along the history).
+pub(super) fn reference_events(eq: &Equations, sol: &Solution, m: usize) -> (Option<f64>, u64) {
+    let watched = (0..eq.event_count()).any(|e| eq.event_owner(e).is_some_and(|(o, _)| o == m));
+    if !watched {
         let states: Vec<i8> = (0..sol.history.len())
-            .map(|k| {
-                let s = sol.history.state(k);
-                system.mesh_by_delta(m, s.u, s.v).contact.as_i8()
+            .map(|k| match eq.flank(m, sol.history.state(k).u) {
+                Flank::Drive => 1,
+                Flank::Free => 0,
+                Flank::Back => -1,
             })
             .collect();
         let ev = ContactEvents::from_series(&sol.history.t, &states);
@@ -40,7 +42,7 @@ pub(super) fn reference_events(
     let entries: Vec<f64> = sol
         .crossings
         .iter()
-        .filter(|c| c.rising && system.event_owner(c.event).is_some_and(|(o, _)| o == m))
+        .filter(|c| c.rising && eq.event_owner(c.event).is_some_and(|(o, _)| o == m))
         .map(|c| c.t)
         .collect();
     (entries.first().copied(), entries.len() as u64)
@@ -56,6 +58,7 @@ pub(super) struct Comparison {
 /// Compares a Newmark run with the reference on the same grid.
 pub(super) fn compare(
     system: &Drivetrain,
+    eq: &Equations,
     nm: &History,
     report: &[MeshSummary],
     sol: &Solution,
@@ -77,11 +80,11 @@ pub(super) fn compare(
     for (m, name) in system.mesh_names().iter().enumerate() {
         delta.push(SeriesErrors::new(
             columns::header(name, &columns::DELTA),
-            &deltas(system, r, m),
+            &reference_deltas(eq, r, m),
             &deltas(system, nm, m),
         )?);
         let summary = &report[m];
-        let (first_ref, impacts_ref) = reference_events(system, sol, m);
+        let (first_ref, impacts_ref) = reference_events(eq, sol, m);
         let entries = || {
             summary
                 .contact_changes

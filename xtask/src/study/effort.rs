@@ -6,7 +6,9 @@ use integrator::History;
 use metrics::max_abs;
 use serde::Serialize;
 
-use super::compare::deltas;
+use reference::Equations;
+
+use super::compare::{deltas, reference_deltas};
 use super::{REFERENCE, assemble};
 
 /// One run of the accuracy-for-cost comparison.
@@ -33,7 +35,8 @@ pub const DELTA_TARGET: f64 = 5e-7;
 /// and tolerances, each compared with the reference on its own time points.
 pub fn effort(model: &Model) -> Result<Vec<Effort>, String> {
     let system = assemble(model)?;
-    let (u0, v0) = model.initial_state(&model.dof_map());
+    let eq = Equations::new(model)?;
+    let (u0, v0) = eq.initial();
     let mut out = Vec::new();
     let mut measure = |method: &'static str, parameter: f64, m: &Model| -> Result<(), String> {
         let mut sim = Simulation::new(m.clone()).map_err(|e| e.to_string())?;
@@ -41,13 +44,13 @@ pub fn effort(model: &Model) -> Result<Vec<Effort>, String> {
         sim.run(Outputs::default(), &mut history)
             .result
             .map_err(|e| e.to_string())?;
-        let sol = reference::solve(&system, 0.0, &u0, &v0, &history.t, &REFERENCE)
+        let sol = reference::solve(&eq, 0.0, u0, v0, &history.t, &REFERENCE)
             .map_err(|e| format!("reference: {e}"))?;
         let mut worst = 0.0f64;
         for mesh in 0..system.mesh_names().len() {
             worst = worst.max(
                 max_abs(
-                    &deltas(&system, &sol.history, mesh),
+                    &reference_deltas(&eq, &sol.history, mesh),
                     &deltas(&system, &history, mesh),
                 )
                 .map_err(|e| e.to_string())?,

@@ -6,7 +6,7 @@ use drivetrain::{Drivetrain, MeshSummary, Model, Outputs, Scheme, Simulation};
 use integrator::{History, Residual, Stats, TimeGrid};
 use metrics::max_abs;
 use reference::closed_form::Oscillator;
-use reference::{Options, Solution};
+use reference::{Equations, Options, Solution};
 use serde::Serialize;
 
 mod compare;
@@ -46,6 +46,9 @@ pub const REFERENCE: Options = Options {
     h_max: 1e-4,
     max_steps: 100_000_000,
 };
+
+/// The step cap of the reference's self-check, as a multiple of [`REFERENCE`]'s.
+pub const LOOSE_H_MAX: f64 = 1.7;
 
 /// Errors below this fraction of the series' scale are round-off: no order is read from them.
 pub const ROUND_OFF: f64 = 1e-11;
@@ -271,9 +274,9 @@ pub fn grid_times(model: &Model, dt: f64) -> Result<Vec<f64>, String> {
 
 /// The reference on the grid of step `dt`.
 pub fn reference(model: &Model, dt: f64) -> Result<Solution, String> {
-    let system = assemble(model)?;
-    let (u0, v0) = model.initial_state(&model.dof_map());
-    reference::solve(&system, 0.0, &u0, &v0, &grid_times(model, dt)?, &REFERENCE)
+    let eq = Equations::new(model)?;
+    let (u0, v0) = eq.initial();
+    reference::solve(&eq, 0.0, u0, v0, &grid_times(model, dt)?, &REFERENCE)
         .map_err(|e| format!("reference: {e}"))
 }
 
@@ -346,6 +349,7 @@ fn closed_form(model: &Model) -> Option<impl Fn(f64) -> f64> {
 /// `tick` is called after each Newmark run.
 pub fn run_case(plan: &CasePlan, mut tick: impl FnMut()) -> Result<CaseResult, String> {
     let system = assemble(&plan.model)?;
+    let eq = Equations::new(&plan.model)?;
     let variants = variants(&plan.model);
     let mut runs: Vec<Vec<RunResult>> = vec![Vec::new(); variants.len()];
     let mut reference_checks = Vec::new();
@@ -367,26 +371,33 @@ pub fn run_case(plan: &CasePlan, mut tick: impl FnMut()) -> Result<CaseResult, S
                     difference: diff / scale,
                 });
             }
-            // The reference against itself at a 100 times looser tolerance: an upper estimate of
-            // its own error.
+            // The reference against itself at a 100 times looser tolerance and a step cap
+            // 1.7 times larger, on every second point of the grid (so that neither the grid, the
+            // tolerance nor the cap chooses the same steps): an upper estimate of its own error.
             let loose = Options {
                 rtol: 100.0 * REFERENCE.rtol,
                 atol: 100.0 * REFERENCE.atol,
+                h_max: LOOSE_H_MAX * REFERENCE.h_max,
                 ..REFERENCE
             };
-            let (u0, v0) = plan.model.initial_state(&plan.model.dof_map());
-            let other = reference::solve(&system, 0.0, &u0, &v0, &sol.history.t, &loose)
+            let (u0, v0) = eq.initial();
+            let every_second: Vec<f64> = sol.history.t.iter().step_by(2).copied().collect();
+            let other = reference::solve(&eq, 0.0, u0, v0, &every_second, &loose)
                 .map_err(|e| format!("reference: {e}"))?;
             let scale = sol.history.u.iter().fold(0.0f64, |m, x| m.max(x.abs()));
-            let diff = max_abs(&sol.history.u, &other.history.u).map_err(|e| e.to_string())?;
+            let tight: Vec<f64> = (0..sol.history.len())
+                .step_by(2)
+                .flat_map(|k| sol.history.state(k).u.to_vec())
+                .collect();
+            let diff = max_abs(&tight, &other.history.u).map_err(|e| e.to_string())?;
             reference_checks.push(ReferenceCheck {
                 what: format!(
-                    "max |u_ref - u_ref(100 x tolerance)| / max |u_ref| on the dt = {dt} grid"
+                    "max |u_ref - u_ref(100 x tolerance, {LOOSE_H_MAX} x step cap, every second point)| / max |u_ref| on the dt = {dt} grid"
                 ),
                 difference: diff / scale,
             });
             if plan.name == "ip_b1mm" {
-                let (first, _) = reference_events(&system, &sol, 0);
+                let (first, _) = reference_events(&eq, &sol, 0);
                 if let Some(t) = first {
                     reference_checks.push(ReferenceCheck {
                         what: "first contact t_ref - sqrt(2 I1 b / (R1 T)) (s)".into(),
@@ -399,7 +410,7 @@ pub fn run_case(plan: &CasePlan, mut tick: impl FnMut()) -> Result<CaseResult, S
             let result = match newmark(&plan.model, scheme, located, dt) {
                 Ok((history, monitor, stats)) => {
                     let Comparison { u, delta, events } =
-                        compare(&system, &history, &monitor, &sol)?;
+                        compare(&system, &eq, &history, &monitor, &sol)?;
                     RunResult {
                         scheme: scheme.name(),
                         located,

@@ -95,9 +95,10 @@ impl MeshElement {
     }
 
     /// The damping coefficient on a contact state (N s/m): full in contact, with the ratio
-    /// alpha inside the clearance.
+    /// alpha inside the clearance; without a clearance the mesh is a linear spring-damper
+    /// (full at `delta = 0` too).
     fn damping_in(&self, contact: Contact) -> f64 {
-        if contact.is_engaged() {
+        if contact.is_engaged() || self.law.half_clearance() == 0.0 {
             self.damping
         } else {
             self.damping * self.law.alpha()

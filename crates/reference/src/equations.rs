@@ -1,0 +1,405 @@
+//! The equations of motion of a drivetrain model, written out from the model file's numbers
+//! and docs/model-format.md, independently of the drivetrain crate's assembly: its own name
+//! resolution, its own shaft and mesh laws (seed eqs. 8-9 with the damping gated to contact),
+//! its own contact events and its own evaluation of the load signals. Only the parsed file
+//! (`drivetrain::Model`) is shared, so that a mistake in the assembly (a radius, a sign, eq. 9,
+//! the gating, a load) shows up as a disagreement with the reference instead of in both.
+
+use std::collections::HashMap;
+
+use drivetrain::{GROUND, Model, Signal};
+use integrator::{At, Residual, Side};
+
+/// A shaft: `T = k x + cubic x^3 + c x'` on `x = u_from - u_to` (docs/model-format.md,
+/// `springs[i]`), ground being `None`.
+#[derive(Clone, Debug)]
+struct Shaft {
+    from: Option<usize>,
+    to: Option<usize>,
+    k: f64,
+    cubic: f64,
+    c: f64,
+}
+
+/// A gear mesh (`meshes[i]`): `delta = r1 u1 - r2 u2` (eq. 8),
+/// `F = k f(delta) + c g delta'` with `f` of eq. 9 and `g = 1` in contact, `alpha` inside.
+#[derive(Clone, Debug)]
+struct Gear {
+    driver: usize,
+    driven: usize,
+    r1: f64,
+    r2: f64,
+    k: f64,
+    c: f64,
+    /// Half-clearance `b = backlash / 2` (m).
+    b: f64,
+    alpha: f64,
+    /// The first of its two event functions, when its law has kinks (`b > 0`, `alpha < 1`).
+    events: Option<usize>,
+}
+
+/// The flank a gear mesh is on.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Flank {
+    /// `delta > b`: the drive flank.
+    Drive,
+    /// `|delta| <= b`: in the clearance.
+    Free,
+    /// `delta < -b`: the back flank.
+    Back,
+}
+
+impl Gear {
+    fn delta(&self, u: &[f64]) -> f64 {
+        self.r1 * u[self.driver] - self.r2 * u[self.driven]
+    }
+
+    /// The flank on the regime's flags (two per mesh with kinks), else from `delta`.
+    fn flank(&self, regime: &[bool], delta: f64) -> Flank {
+        match self.events {
+            Some(e) if regime[e] => Flank::Drive,
+            Some(e) if regime[e + 1] => Flank::Back,
+            Some(_) => Flank::Free,
+            None if delta > self.b => Flank::Drive,
+            None if delta < -self.b => Flank::Back,
+            None => Flank::Free,
+        }
+    }
+
+    /// Eq. 9 on a flank and its slope.
+    fn law(&self, flank: Flank, delta: f64) -> (f64, f64) {
+        let (b, alpha) = (self.b, self.alpha);
+        match flank {
+            Flank::Drive => (delta - b + alpha * b, 1.0),
+            Flank::Back => (delta + b - alpha * b, 1.0),
+            // Without a clearance the mesh is a linear spring-damper.
+            Flank::Free if b == 0.0 => (delta, 1.0),
+            Flank::Free => (alpha * delta, alpha),
+        }
+    }
+
+    /// The damping ratio `g`: 1 in contact (and without a clearance), `alpha` inside.
+    fn gate(&self, flank: Flank) -> f64 {
+        if flank == Flank::Free && self.b > 0.0 {
+            self.alpha
+        } else {
+            1.0
+        }
+    }
+}
+
+/// A load signal `s(t)` (`loads[i].signal`).
+#[derive(Clone, Debug)]
+enum Load {
+    Constant(f64),
+    Harmonic {
+        amplitude: f64,
+        omega: f64,
+        phase: f64,
+        offset: f64,
+    },
+    Steps(Vec<f64>, Vec<f64>),
+    Table(Vec<f64>, Vec<f64>),
+}
+
+impl Load {
+    /// `s(t)`; on `Side::Before`, the limit from the left (the value a step ending at a jump
+    /// balances).
+    fn at(&self, t: f64, side: Side) -> f64 {
+        match self {
+            Self::Constant(x) => *x,
+            Self::Harmonic {
+                amplitude,
+                omega,
+                phase,
+                offset,
+            } => offset + amplitude * (omega * t + phase).sin(),
+            // `values[i]` on `[times[i], times[i+1])`, the last after the last time, 0 before
+            // the first.
+            Self::Steps(times, values) => {
+                let passed = times
+                    .iter()
+                    .take_while(|&&ti| match side {
+                        Side::After => ti <= t,
+                        Side::Before => ti < t,
+                    })
+                    .count();
+                if passed == 0 { 0.0 } else { values[passed - 1] }
+            }
+            // Piecewise linear through the points, constant outside: continuous, so both
+            // sides agree.
+            Self::Table(times, values) => {
+                let last = times.len() - 1;
+                if t <= times[0] {
+                    values[0]
+                } else if t >= times[last] {
+                    values[last]
+                } else {
+                    let i = times
+                        .iter()
+                        .rposition(|&ti| ti <= t)
+                        .unwrap_or(0)
+                        .min(last - 1);
+                    let w = (t - times[i]) / (times[i + 1] - times[i]);
+                    values[i] + w * (values[i + 1] - values[i])
+                }
+            }
+        }
+    }
+
+    /// The first time strictly after `t` where the signal jumps or has a kink.
+    fn next_kink(&self, t: f64) -> Option<f64> {
+        match self {
+            Self::Steps(times, _) | Self::Table(times, _) => {
+                times.iter().copied().find(|&ti| ti > t)
+            }
+            _ => None,
+        }
+    }
+}
+
+/// A model's equations of motion `M u'' + P(u', u) = F(t)` as the reference integrates them.
+#[derive(Clone, Debug)]
+pub struct Equations {
+    inertia: Vec<f64>,
+    shafts: Vec<Shaft>,
+    gears: Vec<Gear>,
+    loads: Vec<(usize, Load)>,
+    initial: (Vec<f64>, Vec<f64>),
+    events: usize,
+}
+
+impl Equations {
+    /// The equations of a model file.
+    ///
+    /// # Errors
+    /// The model's validation issues, as a message.
+    pub fn new(model: &Model) -> Result<Self, String> {
+        model.validate().map_err(|issues| {
+            let issues: Vec<String> = issues.iter().map(ToString::to_string).collect();
+            format!("{}: invalid model: {}", model.name, issues.join("; "))
+        })?;
+        let index: HashMap<&str, usize> = model
+            .dofs
+            .iter()
+            .enumerate()
+            .map(|(i, d)| (d.name.as_str(), i))
+            .collect();
+        let node = |name: &str| (name != GROUND).then(|| index[name]);
+        let shafts = model
+            .springs
+            .iter()
+            .map(|s| Shaft {
+                from: node(&s.from),
+                to: node(&s.to),
+                k: s.stiffness,
+                cubic: s.cubic,
+                c: s.damping,
+            })
+            .collect();
+        let mut events = 0;
+        let gears = model
+            .meshes
+            .iter()
+            .map(|m| {
+                let b = 0.5 * m.backlash;
+                let kinked = b > 0.0 && m.alpha < 1.0;
+                let first = kinked.then_some(events);
+                events += if kinked { 2 } else { 0 };
+                Gear {
+                    driver: index[m.driver.as_str()],
+                    driven: index[m.driven.as_str()],
+                    r1: m.driver_radius,
+                    r2: m.driven_radius,
+                    k: m.stiffness,
+                    c: m.damping,
+                    b,
+                    alpha: m.alpha,
+                    events: first,
+                }
+            })
+            .collect();
+        let loads = model
+            .loads
+            .iter()
+            .map(|l| {
+                let load = match &l.signal {
+                    Signal::Constant { value } => Load::Constant(*value),
+                    Signal::Harmonic {
+                        amplitude,
+                        omega,
+                        phase,
+                        offset,
+                    } => Load::Harmonic {
+                        amplitude: *amplitude,
+                        omega: *omega,
+                        phase: *phase,
+                        offset: *offset,
+                    },
+                    Signal::Steps { times, values } => Load::Steps(times.clone(), values.clone()),
+                    Signal::Table { times, values } => Load::Table(times.clone(), values.clone()),
+                };
+                (index[l.dof.as_str()], load)
+            })
+            .collect();
+        let n = model.dofs.len();
+        let (mut u0, mut v0) = (vec![0.0; n], vec![0.0; n]);
+        for init in &model.initial {
+            let i = index[init.dof.as_str()];
+            (u0[i], v0[i]) = (init.u, init.v);
+        }
+        Ok(Self {
+            inertia: model.dofs.iter().map(|d| d.inertia).collect(),
+            shafts,
+            gears,
+            loads,
+            initial: (u0, v0),
+            events,
+        })
+    }
+
+    /// The initial displacements and velocities (`initial[i]`, the rest at rest at 0).
+    #[must_use]
+    pub fn initial(&self) -> (&[f64], &[f64]) {
+        (&self.initial.0, &self.initial.1)
+    }
+
+    /// The deflection `delta` of mesh `m` at `u` (m), eq. 8.
+    ///
+    /// # Panics
+    /// If `m` is not a mesh index.
+    #[must_use]
+    pub fn delta(&self, m: usize, u: &[f64]) -> f64 {
+        self.gears[m].delta(u)
+    }
+
+    /// The flank of mesh `m` at `u` from the sign of `|delta| - b`.
+    ///
+    /// # Panics
+    /// If `m` is not a mesh index.
+    #[must_use]
+    pub fn flank(&self, m: usize, u: &[f64]) -> Flank {
+        let g = &self.gears[m];
+        let delta = g.delta(u);
+        if delta > g.b {
+            Flank::Drive
+        } else if delta < -g.b {
+            Flank::Back
+        } else {
+            Flank::Free
+        }
+    }
+
+    /// The mesh and flank that event function `e` watches: `(mesh, true)` for the drive flank
+    /// (`delta - b`), `(mesh, false)` for the back flank (`-delta - b`).
+    #[must_use]
+    pub fn event_owner(&self, e: usize) -> Option<(usize, bool)> {
+        self.gears
+            .iter()
+            .position(|g| g.events.is_some_and(|f| f == e || f + 1 == e))
+            .map(|m| (m, self.gears[m].events == Some(e)))
+    }
+}
+
+impl Residual for Equations {
+    fn dim(&self) -> usize {
+        self.inertia.len()
+    }
+
+    fn mass_entries(&self) -> Vec<(usize, usize, f64)> {
+        self.inertia
+            .iter()
+            .enumerate()
+            .map(|(i, &j)| (i, i, j))
+            .collect()
+    }
+
+    fn internal_force(&self, at: &At<'_>, u: &[f64], v: &[f64], p: &mut [f64]) {
+        p.fill(0.0);
+        let at_node = |x: &[f64], i: Option<usize>| i.map_or(0.0, |i| x[i]);
+        for s in &self.shafts {
+            let x = at_node(u, s.from) - at_node(u, s.to);
+            let xd = at_node(v, s.from) - at_node(v, s.to);
+            let torque = s.k * x + s.cubic * x * x * x + s.c * xd;
+            if let Some(i) = s.from {
+                p[i] += torque;
+            }
+            if let Some(j) = s.to {
+                p[j] -= torque;
+            }
+        }
+        for g in &self.gears {
+            let delta = g.delta(u);
+            let delta_dot = g.r1 * v[g.driver] - g.r2 * v[g.driven];
+            let flank = g.flank(at.regime, delta);
+            let force = g.k * g.law(flank, delta).0 + g.c * g.gate(flank) * delta_dot;
+            // The driver feels -r1 F, the driven +r2 F: P is their negatives.
+            p[g.driver] += g.r1 * force;
+            p[g.driven] -= g.r2 * force;
+        }
+    }
+
+    fn add_tangent(
+        &self,
+        at: &At<'_>,
+        u: &[f64],
+        _v: &[f64],
+        cu: f64,
+        cv: f64,
+        add: &mut dyn FnMut(usize, usize, f64),
+    ) {
+        let at_node = |x: &[f64], i: Option<usize>| i.map_or(0.0, |i| x[i]);
+        let mut block = |ends: [(Option<usize>, f64); 2], k: f64| {
+            for (a, ga) in ends {
+                for (b, gb) in ends {
+                    if let (Some(i), Some(j)) = (a, b) {
+                        add(i, j, k * ga * gb);
+                    }
+                }
+            }
+        };
+        for s in &self.shafts {
+            let x = at_node(u, s.from) - at_node(u, s.to);
+            let k = cu * (s.k + 3.0 * s.cubic * x * x) + cv * s.c;
+            block([(s.from, 1.0), (s.to, -1.0)], k);
+        }
+        for g in &self.gears {
+            let flank = g.flank(at.regime, g.delta(u));
+            let k = cu * g.k * g.law(flank, 0.0).1 + cv * g.c * g.gate(flank);
+            block([(Some(g.driver), g.r1), (Some(g.driven), -g.r2)], k);
+        }
+    }
+
+    fn external_force(&self, t: f64, side: Side, f: &mut [f64]) {
+        f.fill(0.0);
+        for (i, load) in &self.loads {
+            f[*i] += load.at(t, side);
+        }
+    }
+
+    fn next_breakpoint(&self, t: f64) -> Option<f64> {
+        self.loads
+            .iter()
+            .filter_map(|(_, l)| l.next_kink(t))
+            .reduce(f64::min)
+    }
+
+    fn event_count(&self) -> usize {
+        self.events
+    }
+
+    /// `delta - b` and `-delta - b` for each mesh with kinks.
+    fn events(&self, _t: f64, u: &[f64], _v: &[f64], g: &mut [f64]) {
+        for gear in &self.gears {
+            if let Some(e) = gear.events {
+                let delta = gear.delta(u);
+                g[e] = delta - gear.b;
+                g[e + 1] = -delta - gear.b;
+            }
+        }
+    }
+
+    fn linear_in_regime(&self) -> bool {
+        self.shafts.iter().all(|s| s.cubic == 0.0)
+    }
+}
