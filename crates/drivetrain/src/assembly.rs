@@ -121,6 +121,12 @@ impl Drivetrain {
         self.dof_index.get(name).copied()
     }
 
+    /// Every DOF's index by name, resolved once at assembly.
+    #[must_use]
+    pub fn dof_map(&self) -> &HashMap<String, usize> {
+        &self.dof_index
+    }
+
     /// Mesh names, in model order.
     #[must_use]
     pub fn mesh_names(&self) -> &[String] {

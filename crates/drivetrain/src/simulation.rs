@@ -91,7 +91,7 @@ impl Simulation {
             source,
         };
         let solver = &model.solver;
-        let (u0, v0) = model.initial_state(&model.dof_map());
+        let (u0, v0) = model.initial_state(system.dof_map());
         let mut stepper = Stepper::new(system, solver.newmark(), solver.newton(), 0.0, &u0, &v0)
             .map_err(start)?;
         stepper.set_events(solver.events()).map_err(start)?;

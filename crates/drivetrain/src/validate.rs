@@ -13,6 +13,17 @@ struct Dofs<'a> {
     index: &'a HashMap<String, usize>,
 }
 
+/// Where in the model a field is: `section[index]` and what follows, formatted only when an
+/// issue is reported there (a valid model of 100,000 DOFs formats no path at all).
+#[derive(Clone, Copy)]
+struct Site(&'static str, usize, &'static str);
+
+impl std::fmt::Display for Site {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{}[{}]{}", self.0, self.1, self.2)
+    }
+}
+
 /// Collects issues while walking a model.
 struct Checker {
     issues: Vec<Issue>,
@@ -32,58 +43,72 @@ impl Checker {
         });
     }
 
-    fn positive(&mut self, path: String, x: f64) {
+    fn positive(&mut self, path: impl FnOnce() -> String, x: f64) {
         if !(x.is_finite() && x > 0.0) {
-            self.push(path, "a finite number > 0", fmt_num(x));
+            self.push(path(), "a finite number > 0", fmt_num(x));
         }
     }
 
-    fn non_negative(&mut self, path: String, x: f64) {
+    fn non_negative(&mut self, path: impl FnOnce() -> String, x: f64) {
         if !(x.is_finite() && x >= 0.0) {
-            self.push(path, "a finite number >= 0", fmt_num(x));
+            self.push(path(), "a finite number >= 0", fmt_num(x));
         }
     }
 
-    fn finite(&mut self, path: String, x: f64) {
+    fn finite(&mut self, path: impl FnOnce() -> String, x: f64) {
         if !x.is_finite() {
-            self.push(path, "a finite number", fmt_num(x));
+            self.push(path(), "a finite number", fmt_num(x));
         }
     }
 
-    fn name(&mut self, path: String, name: &str, seen: &mut HashMap<String, String>) {
+    /// The name of element `index` of a section (`dofs`, `springs`, ...), unique across them
+    /// all; `seen` keeps where each name was first given.
+    fn name<'m>(
+        &mut self,
+        (section, index): (&'static str, usize),
+        name: &'m str,
+        seen: &mut HashMap<&'m str, (&'static str, usize)>,
+    ) {
+        let path = || format!("{section}[{index}].name");
         let ok = !name.is_empty()
             && name
                 .chars()
                 .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-');
         if !ok {
             self.push(
-                path,
+                path(),
                 "a name of letters, digits, '_' or '-'",
                 format!("{name:?}"),
             );
         } else if name == GROUND {
             self.push(
-                path,
+                path(),
                 "a name other than the reserved \"ground\"",
                 "\"ground\"",
             );
-        } else if let Some(first) = seen.get(name) {
+        } else if let Some((s, i)) = seen.get(name) {
             self.push(
-                path,
-                format!("a unique name (\"{name}\" is already {first})"),
+                path(),
+                format!("a unique name (\"{name}\" is already {s}[{i}].name)"),
                 format!("{name:?}"),
             );
         } else {
-            seen.insert(name.to_owned(), path);
+            seen.insert(name, (section, index));
         }
     }
 
     /// A reference to a DOF (or, where allowed, ground).
-    fn dof_ref(&mut self, path: String, name: &str, dofs: &Dofs<'_>, ground_ok: bool) {
+    fn dof_ref(
+        &mut self,
+        path: impl FnOnce() -> String,
+        name: &str,
+        dofs: &Dofs<'_>,
+        ground_ok: bool,
+    ) {
         let model = dofs.model;
         if name == GROUND {
             if !ground_ok {
-                self.push(path, "the name of a DOF (not ground)", "\"ground\"");
+                self.push(path(), "the name of a DOF (not ground)", "\"ground\"");
             }
         } else if !dofs.index.contains_key(name) {
             let names: Vec<&str> = model.dofs.iter().map(|d| d.name.as_str()).collect();
@@ -92,11 +117,11 @@ impl Checker {
             } else {
                 format!("one of the DOFs {names:?}")
             };
-            self.push(path, expected, format!("{name:?}"));
+            self.push(path(), expected, format!("{name:?}"));
         }
     }
 
-    fn times(&mut self, path: &str, times: &[f64], values: &[f64]) {
+    fn times(&mut self, path: &dyn std::fmt::Display, times: &[f64], values: &[f64]) {
         if times.is_empty() {
             self.push(format!("{path}.times"), "at least one time", "[]");
         }
@@ -108,7 +133,7 @@ impl Checker {
             );
         }
         for (i, t) in times.iter().enumerate() {
-            self.finite(format!("{path}.times[{i}]"), *t);
+            self.finite(|| format!("{path}.times[{i}]"), *t);
         }
         for (i, w) in times.windows(2).enumerate() {
             // Non-finite times are reported by the loop above.
@@ -124,7 +149,7 @@ impl Checker {
             }
         }
         for (i, v) in values.iter().enumerate() {
-            self.finite(format!("{path}.values[{i}]"), *v);
+            self.finite(|| format!("{path}.values[{i}]"), *v);
         }
     }
 }
@@ -163,14 +188,14 @@ impl Model {
             c.push("dofs", "at least one DOF", "[]");
         }
         for (i, d) in self.dofs.iter().enumerate() {
-            c.name(format!("dofs[{i}].name"), &d.name, &mut names);
-            c.positive(format!("dofs[{i}].inertia"), d.inertia);
+            c.name(("dofs", i), &d.name, &mut names);
+            c.positive(|| format!("dofs[{i}].inertia"), d.inertia);
         }
         for (i, s) in self.springs.iter().enumerate() {
-            let p = format!("springs[{i}]");
-            c.name(format!("{p}.name"), &s.name, &mut names);
-            c.dof_ref(format!("{p}.from"), &s.from, &dofs, true);
-            c.dof_ref(format!("{p}.to"), &s.to, &dofs, true);
+            let p = Site("springs", i, "");
+            c.name(("springs", i), &s.name, &mut names);
+            c.dof_ref(|| format!("{p}.from"), &s.from, &dofs, true);
+            c.dof_ref(|| format!("{p}.to"), &s.to, &dofs, true);
             if s.from == s.to {
                 c.push(
                     format!("{p}.to"),
@@ -178,15 +203,15 @@ impl Model {
                     format!("{:?}", s.to),
                 );
             }
-            c.non_negative(format!("{p}.stiffness"), s.stiffness);
-            c.non_negative(format!("{p}.damping"), s.damping);
-            c.finite(format!("{p}.cubic"), s.cubic);
+            c.non_negative(|| format!("{p}.stiffness"), s.stiffness);
+            c.non_negative(|| format!("{p}.damping"), s.damping);
+            c.finite(|| format!("{p}.cubic"), s.cubic);
         }
         for (i, m) in self.meshes.iter().enumerate() {
-            let p = format!("meshes[{i}]");
-            c.name(format!("{p}.name"), &m.name, &mut names);
-            c.dof_ref(format!("{p}.driver"), &m.driver, &dofs, false);
-            c.dof_ref(format!("{p}.driven"), &m.driven, &dofs, false);
+            let p = Site("meshes", i, "");
+            c.name(("meshes", i), &m.name, &mut names);
+            c.dof_ref(|| format!("{p}.driver"), &m.driver, &dofs, false);
+            c.dof_ref(|| format!("{p}.driven"), &m.driven, &dofs, false);
             if m.driver == m.driven {
                 c.push(
                     format!("{p}.driven"),
@@ -194,31 +219,31 @@ impl Model {
                     format!("{:?}", m.driven),
                 );
             }
-            c.positive(format!("{p}.driver_radius"), m.driver_radius);
-            c.positive(format!("{p}.driven_radius"), m.driven_radius);
-            c.positive(format!("{p}.stiffness"), m.stiffness);
-            c.non_negative(format!("{p}.damping"), m.damping);
-            c.non_negative(format!("{p}.backlash"), m.backlash);
+            c.positive(|| format!("{p}.driver_radius"), m.driver_radius);
+            c.positive(|| format!("{p}.driven_radius"), m.driven_radius);
+            c.positive(|| format!("{p}.stiffness"), m.stiffness);
+            c.non_negative(|| format!("{p}.damping"), m.damping);
+            c.non_negative(|| format!("{p}.backlash"), m.backlash);
             if Backlash::new(0.0, m.alpha).is_err() {
                 c.push(format!("{p}.alpha"), "a ratio in [0, 1]", fmt_num(m.alpha));
             }
         }
         for (i, l) in self.loads.iter().enumerate() {
-            let p = format!("loads[{i}]");
-            c.dof_ref(format!("{p}.dof"), &l.dof, &dofs, false);
-            let p = format!("{p}.signal");
+            let p = Site("loads", i, "");
+            c.dof_ref(|| format!("{p}.dof"), &l.dof, &dofs, false);
+            let p = Site("loads", i, ".signal");
             match &l.signal {
-                Signal::Constant { value } => c.finite(format!("{p}.value"), *value),
+                Signal::Constant { value } => c.finite(|| format!("{p}.value"), *value),
                 Signal::Harmonic {
                     amplitude,
                     omega,
                     phase,
                     offset,
                 } => {
-                    c.finite(format!("{p}.amplitude"), *amplitude);
-                    c.finite(format!("{p}.omega"), *omega);
-                    c.finite(format!("{p}.phase"), *phase);
-                    c.finite(format!("{p}.offset"), *offset);
+                    c.finite(|| format!("{p}.amplitude"), *amplitude);
+                    c.finite(|| format!("{p}.omega"), *omega);
+                    c.finite(|| format!("{p}.phase"), *phase);
+                    c.finite(|| format!("{p}.offset"), *offset);
                 }
                 Signal::Steps { times, values } | Signal::Table { times, values } => {
                     c.times(&p, times, values);
@@ -227,8 +252,8 @@ impl Model {
         }
         let mut initial_seen: HashMap<&str, usize> = HashMap::new();
         for (i, init) in self.initial.iter().enumerate() {
-            let p = format!("initial[{i}]");
-            c.dof_ref(format!("{p}.dof"), &init.dof, &dofs, false);
+            let p = Site("initial", i, "");
+            c.dof_ref(|| format!("{p}.dof"), &init.dof, &dofs, false);
             if let Some(first) = initial_seen.insert(&init.dof, i) {
                 c.push(
                     format!("{p}.dof"),
@@ -236,12 +261,12 @@ impl Model {
                     format!("{:?}", init.dof),
                 );
             }
-            c.finite(format!("{p}.u"), init.u);
-            c.finite(format!("{p}.v"), init.v);
+            c.finite(|| format!("{p}.u"), init.u);
+            c.finite(|| format!("{p}.v"), init.v);
         }
         let s = &self.solver;
-        c.positive("solver.t_end".into(), s.t_end);
-        c.positive("solver.dt".into(), s.dt);
+        c.positive(|| "solver.t_end".into(), s.t_end);
+        c.positive(|| "solver.dt".into(), s.dt);
         if s.dt.is_finite() && s.t_end.is_finite() && s.dt > s.t_end {
             c.push(
                 "solver.dt",
@@ -299,8 +324,8 @@ impl Model {
                     fmt_num(a.tol),
                 );
             }
-            c.positive("solver.adaptive.dt_min".into(), a.dt_min);
-            c.positive("solver.adaptive.dt_max".into(), a.dt_max);
+            c.positive(|| "solver.adaptive.dt_min".into(), a.dt_min);
+            c.positive(|| "solver.adaptive.dt_max".into(), a.dt_max);
             if a.dt_max < a.dt_min {
                 c.push(
                     "solver.adaptive.dt_max",
