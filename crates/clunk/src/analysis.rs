@@ -259,6 +259,14 @@ impl Metric {
         }
     }
 
+    /// Whether it counts events (an integer).
+    pub fn is_count(self) -> bool {
+        matches!(
+            self,
+            Metric::Impacts | Metric::DriveImpacts | Metric::BackImpacts | Metric::Separations
+        )
+    }
+
     /// Its unit, for plots and tables.
     pub fn unit(self) -> &'static str {
         match self {

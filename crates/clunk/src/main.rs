@@ -56,15 +56,28 @@ struct SimulateArgs {
     /// Override solver.t_end (s).
     #[arg(long = "t-end", allow_hyphen_values = true)]
     t_end: Option<f64>,
-    /// Override solver.scheme.
+    /// Override solver.scheme (either spelling: `linear-acceleration` or `linear_acceleration`).
     #[arg(long, value_enum)]
     scheme: Option<SchemeArg>,
+    /// gamma, with `--scheme newmark`.
+    #[arg(long, allow_hyphen_values = true)]
+    gamma: Option<f64>,
+    /// beta, with `--scheme newmark`.
+    #[arg(long, allow_hyphen_values = true)]
+    beta: Option<f64>,
+    /// The high-frequency spectral radius in [0, 1], with `--scheme generalized-alpha`.
+    #[arg(long = "rho-inf", allow_hyphen_values = true)]
+    rho_inf: Option<f64>,
+    /// alpha in [-1/3, 0], with `--scheme hht`.
+    #[arg(long = "hht-alpha", allow_hyphen_values = true)]
+    hht_alpha: Option<f64>,
     /// Switch contact states at step ends only (solver.locate_events = false).
     #[arg(long)]
     no_locate: bool,
-    /// Print the impact report: per mesh totals and every contact episode.
-    #[arg(long)]
-    report: bool,
+    /// Print the impact report (per mesh totals and every contact episode) to standard error,
+    /// or to FILE: never into the time history on standard output.
+    #[arg(long, value_name = "FILE", num_args = 0..=1, default_missing_value = "-")]
+    report: Option<PathBuf>,
 }
 
 /// Arguments of `clunk threshold`.
@@ -161,10 +174,35 @@ enum PlotKind {
     Sweep,
 }
 
+/// The schemes of `solver.scheme`, in the command line's spelling or the file's.
 #[derive(Clone, Copy, Debug, ValueEnum)]
 enum SchemeArg {
+    /// gamma = 1/2, beta = 1/4.
+    #[value(alias = "average_acceleration")]
     AverageAcceleration,
+    /// gamma = 1/2, beta = 1/6.
+    #[value(alias = "linear_acceleration")]
     LinearAcceleration,
+    /// gamma and beta given (`--gamma`, `--beta`).
+    Newmark,
+    /// Chung-Hulbert generalized-alpha (`--rho-inf`).
+    #[value(alias = "generalized_alpha")]
+    GeneralizedAlpha,
+    /// Hilber-Hughes-Taylor (`--hht-alpha`).
+    Hht,
+}
+
+/// Writes `text` to standard output; a reader that closed the pipe (`| head`) ends the
+/// command quietly instead of failing it.
+fn print_out(text: &str) -> Result<(), Failure> {
+    use std::io::Write;
+    let mut out = std::io::stdout().lock();
+    match out.write_all(text.as_bytes()).and_then(|()| out.flush()) {
+        Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => Err(Failure::Run(format!(
+            "cannot write to standard output: {e}"
+        ))),
+        _ => Ok(()),
+    }
 }
 
 fn main() -> ExitCode {
@@ -197,15 +235,13 @@ fn run_threshold(args: &ThresholdArgs) -> Result<(), Failure> {
     };
     let found = threshold::search(&base, &search)?;
     if args.json {
-        println!(
-            "{}",
-            serde_json::to_string_pretty(&found).map_err(|e| Failure::Run(e.to_string()))?
-        );
+        let text = serde_json::to_string_pretty(&found).map_err(|e| Failure::Run(e.to_string()))?;
+        print_out(&format!("{text}\n"))
     } else {
         let side = |holds: bool| if holds { "holds" } else { "does not hold" };
         let [a, b] = found.bracket;
-        println!(
-            "{}: {} {} above and {} below {} = {} (bracket [{a}, {b}], {} runs)",
+        print_out(&format!(
+            "{}: {} {} above and {} below {} = {} (bracket [{a}, {b}], {} runs)\n",
             found.model,
             found.criterion,
             side(found.holds_above),
@@ -213,9 +249,8 @@ fn run_threshold(args: &ThresholdArgs) -> Result<(), Failure> {
             found.param,
             found.threshold,
             found.runs
-        );
+        ))
     }
-    Ok(())
 }
 
 /// `clunk sweep`: the grid (or a shard) run with a progress bar, written as CSV.

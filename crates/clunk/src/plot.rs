@@ -301,9 +301,10 @@ pub fn run(args: &PlotArgs) -> Result<(), Failure> {
     }
     .map_err(Failure::Run)?;
     eprintln!(
-        "{}: {} panels written to {}",
+        "{}: {} panel{} written to {}",
         path.display(),
         panels.len(),
+        if panels.len() == 1 { "" } else { "s" },
         out.display()
     );
     Ok(())

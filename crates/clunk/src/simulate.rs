@@ -13,6 +13,20 @@ use serde::Serialize;
 use crate::progress::Progress;
 use crate::{Failure, SchemeArg, SimulateArgs};
 
+impl SchemeArg {
+    /// Whether this is the file's `scheme`.
+    fn is(self, scheme: Scheme) -> bool {
+        matches!(
+            (self, scheme),
+            (Self::AverageAcceleration, Scheme::AverageAcceleration)
+                | (Self::LinearAcceleration, Scheme::LinearAcceleration)
+                | (Self::Newmark, Scheme::Newmark)
+                | (Self::GeneralizedAlpha, Scheme::GeneralizedAlpha)
+                | (Self::Hht, Scheme::Hht)
+        )
+    }
+}
+
 /// The summary JSON of a run.
 #[derive(Serialize)]
 struct Summary<'a> {
@@ -64,6 +78,16 @@ fn load(args: &SimulateArgs) -> Result<Simulation, Failure> {
     let source = args.model.display().to_string();
     let bad = |e: LoadError| Failure::Input(e.to_string());
     let mut model = Model::read(&args.model).map_err(bad)?;
+    // A flag is checked as a flag: its error names it, not the file's field it replaces.
+    for (flag, value) in [("--dt", args.dt), ("--t-end", args.t_end)] {
+        if let Some(x) = value
+            && !(x.is_finite() && x > 0.0)
+        {
+            return Err(Failure::Input(format!(
+                "{flag} {x}: expected a finite time > 0 (s)"
+            )));
+        }
+    }
     if let Some(dt) = args.dt {
         model.solver.dt = dt;
     }
@@ -74,10 +98,28 @@ fn load(args: &SimulateArgs) -> Result<Simulation, Failure> {
         model.solver.locate_events = false;
     }
     if let Some(s) = args.scheme {
-        model.solver.scheme = match s {
+        let solver = &mut model.solver;
+        solver.scheme = match s {
             SchemeArg::AverageAcceleration => Scheme::AverageAcceleration,
             SchemeArg::LinearAcceleration => Scheme::LinearAcceleration,
+            SchemeArg::Newmark => Scheme::Newmark,
+            SchemeArg::GeneralizedAlpha => Scheme::GeneralizedAlpha,
+            SchemeArg::Hht => Scheme::Hht,
         };
+        // The scheme's own parameters come with it; the file's for another scheme go.
+        solver.gamma = args
+            .gamma
+            .or(solver.gamma)
+            .filter(|_| s.is(Scheme::Newmark));
+        solver.beta = args.beta.or(solver.beta).filter(|_| s.is(Scheme::Newmark));
+        solver.rho_inf = args
+            .rho_inf
+            .or(solver.rho_inf)
+            .filter(|_| s.is(Scheme::GeneralizedAlpha));
+        solver.hht_alpha = args
+            .hht_alpha
+            .or(solver.hht_alpha)
+            .filter(|_| s.is(Scheme::Hht));
     }
     Ok(Simulation::with_source(model, &source)?)
 }
@@ -105,6 +147,15 @@ fn write_json(path: &Path, value: &impl Serialize) -> Result<(), String> {
 /// file is written as `FILE.partial`, renamed when the run completes; a device or a pipe
 /// (`/dev/null`, a FIFO) is written to as it is, there being no earlier file to protect.
 fn open_output(out: &Path, flag: &str) -> Result<(Box<dyn Write>, Option<PathBuf>), Failure> {
+    if let Some(folder) = out.parent().filter(|p| !p.as_os_str().is_empty())
+        && !folder.is_dir()
+    {
+        return Err(Failure::Input(format!(
+            "{flag} {}: expected a file in an existing folder, found no folder {}",
+            out.display(),
+            folder.display()
+        )));
+    }
     if out.is_dir() {
         return Err(Failure::Input(format!(
             "{flag} {}: expected the path of a CSV file, found a directory",
@@ -270,8 +321,15 @@ pub fn run(args: &SimulateArgs) -> Result<(), Failure> {
         ));
     }
     eprintln!("{line}");
-    if args.report {
-        print!("{}", clunk::report::table(sim.report()));
+    match args.report.as_deref() {
+        None => {}
+        Some(path) if path == Path::new("-") => eprint!("{}", clunk::report::table(sim.report())),
+        Some(path) => std::fs::write(path, clunk::report::table(sim.report())).map_err(|e| {
+            Failure::Input(format!(
+                "--report {}: cannot write the report: {e}",
+                path.display()
+            ))
+        })?,
     }
     Ok(())
 }

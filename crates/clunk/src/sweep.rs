@@ -109,7 +109,14 @@ fn row(base: &Base, axes: &[Axis], runs: usize, k: usize, mesh: Option<&str>) ->
     match outcome {
         Ok(t) => {
             fields.push("completed".into());
-            fields.extend(Metric::ALL.iter().map(|&m| number(t.get(m))));
+            fields.extend(Metric::ALL.iter().map(|&m| {
+                if m.is_count() {
+                    // Counts print as integers: 78, not 78.0.
+                    format!("{}", t.get(m) as u64)
+                } else {
+                    number(t.get(m))
+                }
+            }));
             fields.push(t.first_contact_time.map_or_else(String::new, number));
             fields.push(String::new());
         }
@@ -140,6 +147,15 @@ pub fn header(axes: &[Axis]) -> Vec<String> {
 /// # Errors
 /// [`Failure::Input`] for a directory, [`Failure::Run`] when writing fails.
 pub fn write_csv(out: &Path, header: &[String], rows: &[Vec<String>]) -> Result<(), Failure> {
+    if let Some(folder) = out.parent().filter(|p| !p.as_os_str().is_empty())
+        && !folder.is_dir()
+    {
+        return Err(Failure::Input(format!(
+            "--out {}: expected a file in an existing folder, found no folder {}",
+            out.display(),
+            folder.display()
+        )));
+    }
     if out.is_dir() {
         return Err(Failure::Input(format!(
             "--out {}: expected the path of a CSV file, found a directory",

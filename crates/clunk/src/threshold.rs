@@ -99,7 +99,7 @@ pub fn search(base: &Base, search: &Search) -> Result<Found, Failure> {
     let (at_lo, at_hi) = (probe(lo)?, probe(hi)?);
     if at_lo == at_hi {
         let (m_lo, m_hi) = (probes[0].metric, probes[1].metric);
-        return Err(Failure::Run(format!(
+        return Err(Failure::Input(format!(
             "{}: {criterion} is {at_lo} at both ends of --range ({} = {lo}: {name} = {m_lo}; \
              {hi}: {name} = {m_hi}), so there is no threshold to bisect in it: widen the range \
              or change the criterion",

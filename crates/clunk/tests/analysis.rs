@@ -88,7 +88,8 @@ fn threshold_refuses_a_range_without_a_change() {
         "--criterion",
         "separations>=1",
     ]);
-    assert_eq!(o.status.code(), Some(1));
+    // A range in which the criterion does not change is bad usage: exit 2.
+    assert_eq!(o.status.code(), Some(2));
     assert!(
         stderr(&o).contains("is false at both ends of --range"),
         "{}",

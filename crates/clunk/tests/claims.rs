@@ -53,7 +53,7 @@ fn the_minimum_clunk_torque_of_ip_tip_is_the_documented_one() {
 }
 
 /// `simulate --report` prints every contact episode of the summary, one row each, after the
-/// mesh's totals.
+/// mesh's totals, on standard error.
 #[test]
 fn the_report_lists_every_episode_of_the_summary() {
     let dir = scratch("report");
@@ -68,7 +68,8 @@ fn the_report_lists_every_episode_of_the_summary() {
         "--report",
     ]);
     assert!(o.status.success(), "{}", stderr(&o));
-    let text = String::from_utf8(o.stdout).unwrap();
+    let err = stderr(&o);
+    let text = &err[err.find("mesh mesh:").expect("the report")..];
     let mesh = &json(&summary)["meshes"][0];
     let episodes = mesh["episodes"].as_array().unwrap();
     assert!(!episodes.is_empty());

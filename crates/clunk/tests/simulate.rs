@@ -171,10 +171,11 @@ fn bad_input_exits_2_naming_file_field_and_expectation() {
         stderr(&o)
     );
 
+    // A bad flag is named as the flag, not as the file's field it would replace.
     let o = clunk(&["simulate", "fixtures/ip_b1mm.json", "--dt", "-1"]);
     assert_eq!(o.status.code(), Some(2));
     assert!(
-        stderr(&o).contains("solver.dt: expected a finite number > 0"),
+        stderr(&o).contains("--dt -1: expected a finite time > 0 (s)"),
         "{}",
         stderr(&o)
     );

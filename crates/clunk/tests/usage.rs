@@ -1,0 +1,202 @@
+//! The command line as a user meets it: the data stream kept clean, closed pipes, scheme
+//! spellings, flags named in their errors, exit codes (2 for bad input or usage, 1 for a run
+//! that failed), integer counts.
+
+mod common;
+
+use std::io::Read;
+use std::process::{Command, Stdio};
+
+use common::{clunk, root, scratch, stderr};
+
+/// `--report` without `--out` keeps standard output a CSV: the report goes to standard
+/// error, or to `--report FILE`.
+#[test]
+fn the_report_never_enters_the_csv_on_standard_output() {
+    let o = clunk(&["simulate", "fixtures/ip_tip.json", "--report"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let csv = String::from_utf8(o.stdout.clone()).unwrap();
+    let mut lines = csv.lines();
+    let width = lines.next().unwrap().split(',').count();
+    for line in lines {
+        let fields: Vec<&str> = line.split(',').collect();
+        assert_eq!(fields.len(), width, "{line}");
+        assert!(fields.iter().all(|f| f.parse::<f64>().is_ok()), "{line}");
+    }
+    assert!(stderr(&o).contains("mesh mesh:"));
+    let dir = scratch("usage", "report");
+    let file = dir.join("report.txt");
+    let o = clunk(&[
+        "simulate",
+        "fixtures/ip_tip.json",
+        "--out",
+        dir.join("h.csv").to_str().unwrap(),
+        "--report",
+        file.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(
+        std::fs::read_to_string(&file)
+            .unwrap()
+            .starts_with("mesh mesh:")
+    );
+    assert!(!stderr(&o).contains("mesh mesh:"));
+}
+
+/// A reader that closes the pipe early (`| head`) ends the command quietly: exit 0, no panic.
+#[test]
+fn a_closed_pipe_is_no_panic() {
+    let mut child = Command::new(env!("CARGO_BIN_EXE_clunk"))
+        .args([
+            "threshold",
+            "fixtures/tip_out_single_mode.json",
+            "--param",
+            "loads[0].signal.values[1]",
+            "--range",
+            "0",
+            "0.45",
+            "--criterion",
+            "separations>=1",
+            "--tol",
+            "0.05",
+            "--json",
+        ])
+        .current_dir(root())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    drop(child.stdout.take());
+    let status = child.wait().unwrap();
+    let mut err = String::new();
+    child
+        .stderr
+        .take()
+        .unwrap()
+        .read_to_string(&mut err)
+        .unwrap();
+    assert!(!err.contains("panicked"), "{err}");
+    assert_eq!(status.code(), Some(0), "{err}");
+}
+
+/// Every scheme of the file on the command line, in either spelling, with its parameters;
+/// generalized-alpha at rho_inf = 1 is average acceleration (to the Newton tolerance).
+#[test]
+fn every_scheme_is_accepted_in_either_spelling() {
+    let dir = scratch("usage", "schemes");
+    let run = |extra: &[&str], name: &str| -> serde_json::Value {
+        let summary = dir.join(format!("{name}.json"));
+        let mut args = vec![
+            "simulate",
+            "fixtures/ip_b1mm.json",
+            "--t-end",
+            "1",
+            "--out",
+            "/dev/null",
+            "--summary",
+            summary.to_str().unwrap(),
+        ];
+        args.extend_from_slice(extra);
+        let o = clunk(&args);
+        assert!(o.status.success(), "{extra:?}: {}", stderr(&o));
+        serde_json::from_str(&std::fs::read_to_string(&summary).unwrap()).unwrap()
+    };
+    for spelling in ["linear-acceleration", "linear_acceleration"] {
+        assert_eq!(
+            run(&["--scheme", spelling], "la")["scheme"],
+            "linear_acceleration"
+        );
+    }
+    let ga = run(&["--scheme", "generalized_alpha", "--rho-inf", "1"], "ga");
+    let aa = run(&["--scheme", "average-acceleration"], "aa");
+    assert_eq!(ga["scheme"], "generalized_alpha");
+    let first = |s: &serde_json::Value| s["meshes"][0]["first_contact_time"].as_f64().unwrap();
+    assert!((first(&ga) - first(&aa)).abs() < 1e-12);
+    let hht = run(&["--scheme", "hht", "--hht-alpha", "-0.1"], "hht");
+    assert_eq!(hht["scheme"], "hht");
+    let nm = run(
+        &["--scheme", "newmark", "--gamma", "0.5", "--beta", "0.25"],
+        "nm",
+    );
+    assert_eq!(
+        (nm["gamma"].as_f64(), nm["beta"].as_f64()),
+        (Some(0.5), Some(0.25))
+    );
+    // A scheme without its parameter is bad input, named.
+    let o = clunk(&["simulate", "fixtures/ip_b1mm.json", "--scheme", "hht"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("solver.hht_alpha"), "{}", stderr(&o));
+}
+
+/// Bad usage exits 2 and names what was wrong: a flag by its name, a range without a change,
+/// an output in a folder that does not exist.
+#[test]
+fn bad_usage_exits_2_naming_the_flag() {
+    let o = clunk(&["simulate", "fixtures/ip_b1mm.json", "--dt", "0"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        stderr(&o).contains("--dt 0: expected a finite time > 0"),
+        "{}",
+        stderr(&o)
+    );
+    let o = clunk(&["simulate", "fixtures/ip_b1mm.json", "--t-end", "-1"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("--t-end -1"), "{}", stderr(&o));
+    let o = clunk(&[
+        "threshold",
+        "fixtures/ip_b1mm.json",
+        "--param",
+        "loads[0].signal.value",
+        "--range",
+        "0.4",
+        "0.5",
+        "--criterion",
+        "impacts>=1",
+    ]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("no threshold to bisect"));
+    for sub in [
+        &["simulate", "fixtures/ip_b1mm.json", "--out"][..],
+        &[
+            "sweep",
+            "fixtures/ip_b1mm.json",
+            "--param",
+            "meshes[0].backlash=1e-3:2e-3:2",
+            "--out",
+        ][..],
+    ] {
+        let mut args = sub.to_vec();
+        args.push("no/such/folder/x.csv");
+        let o = clunk(&args);
+        assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+        assert!(
+            stderr(&o).contains("found no folder no/such/folder"),
+            "{}",
+            stderr(&o)
+        );
+    }
+}
+
+/// A sweep's counts are integers.
+#[test]
+fn sweep_counts_print_as_integers() {
+    let dir = scratch("usage", "sweep");
+    let out = dir.join("s.csv");
+    let o = clunk(&[
+        "sweep",
+        "fixtures/ip_b1mm.json",
+        "--param",
+        "meshes[0].backlash=1e-3:2e-3:2",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = std::fs::read_to_string(&out).unwrap();
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let col = header.iter().position(|h| *h == "impacts").unwrap();
+    for line in lines {
+        let impacts = line.split(',').nth(col).unwrap();
+        assert!(impacts.parse::<u64>().is_ok(), "{impacts} in {line}");
+    }
+}
