@@ -135,6 +135,12 @@ impl EnergyLedger {
         }
     }
 
+    /// The loads changed at the current point (an input set between two steps): the next
+    /// step's work is taken from the loads as they are then, not carried from the last step.
+    pub fn loads_changed(&mut self) {
+        self.last.drop_carry();
+    }
+
     /// The instability detected, if any.
     #[must_use]
     pub fn runaway(&self) -> Option<Runaway> {

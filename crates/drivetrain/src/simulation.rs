@@ -61,8 +61,18 @@ pub struct Simulation {
     monitor: MeshMonitor,
     grid: Option<TimeGrid>,
     stability: Option<Option<Stability>>,
-    /// Grid points reached when stepping piece by piece; `None` before the observers started.
-    reached: Option<u64>,
+    phase: Phase,
+}
+
+/// How far a simulation has gone, and by which path.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Phase {
+    /// At the initial state, nothing observed yet.
+    Fresh,
+    /// Advanced piece by piece ([`Simulation::advance_to`]), past this many grid points.
+    Stepping(u64),
+    /// Run whole ([`Simulation::run`], [`Simulation::integrate`]).
+    Ran,
 }
 
 impl Simulation {
@@ -106,7 +116,7 @@ impl Simulation {
             monitor: MeshMonitor::new(),
             grid,
             stability: None,
-            reached: None,
+            phase: Phase::Fresh,
         })
     }
 
@@ -196,7 +206,7 @@ impl Simulation {
     /// `outputs` and calling `extra` (a progress bar, a recorder) as well.
     ///
     /// # Panics
-    /// If the simulation was already advanced piece by piece ([`Simulation::advance_to`]).
+    /// If the simulation was already run or advanced ([`Simulation::advance_to`]).
     pub fn run<O: Observer<Drivetrain>>(&mut self, outputs: Outputs<'_>, extra: O) -> Outcome {
         let every = self.model.output.every;
         let mut csv = outputs.history.map(|w| CsvWriter::new(w, every));
@@ -238,15 +248,17 @@ impl Simulation {
     /// The first step failure.
     ///
     /// # Panics
-    /// If the simulation was already advanced.
+    /// If the simulation was already run or advanced.
     pub fn integrate<O: Observer<Drivetrain>>(
         &mut self,
         observer: O,
     ) -> Result<RunEnd, integrator::Error> {
-        assert!(
-            self.reached.is_none(),
+        assert_eq!(
+            self.phase,
+            Phase::Fresh,
             "a run starts from the initial state"
         );
+        self.phase = Phase::Ran;
         let solver = &self.model.solver;
         let end = match (self.grid, solver.adaptive) {
             (Some(grid), _) => self.stepper.run(&grid, observer),
@@ -256,7 +268,6 @@ impl Simulation {
             }
             (None, None) => unreachable!("a run is on a grid or adaptive"),
         };
-        self.reached = Some(self.stepper.stats().steps);
         end
     }
 
@@ -288,20 +299,22 @@ impl Simulation {
     /// # Errors
     /// [`RunError::Time`] for a `t` not ahead of the state or past the end;
     /// [`RunError::Integrator`] for a failed step, [`RunError::Unstable`] for a run that
-    /// grows without bound; adaptive models cannot yet be advanced piece by piece
-    /// ([`RunError::Time`]).
+    /// grows without bound; adaptive models, and simulations already run whole, cannot be
+    /// advanced piece by piece ([`RunError::Time`]).
     pub fn advance_to(&mut self, t: f64) -> Result<(), RunError> {
         let now = self.stepper.state().t;
         let t_end = self.model.solver.t_end;
+        let refused = RunError::Time { t, now, t_end };
         let Some(grid) = self.grid else {
-            return Err(RunError::Time { t, now, t_end });
+            return Err(refused);
         };
         if !(t > now && t <= t_end * (1.0 + 1e-12)) {
-            return Err(RunError::Time { t, now, t_end });
+            return Err(refused);
         }
-        let mut k = match self.reached {
-            Some(k) => k,
-            None => {
+        let mut k = match self.phase {
+            Phase::Stepping(k) => k,
+            Phase::Ran => return Err(refused),
+            Phase::Fresh => {
                 let run = self.stepper.run_info(t_end, false);
                 let mut observers = (&mut self.ledger, &mut self.monitor);
                 let _ = observers.initial(self.stepper.system(), &run, &self.stepper.state());
@@ -323,7 +336,7 @@ impl Simulation {
             }
             let state = self.stepper.state();
             let stop = observers.step(self.stepper.system(), k, &state);
-            self.reached = Some(k);
+            self.phase = Phase::Stepping(k);
             if stop.is_break() {
                 return self.ending(RunEnd::Stopped { step: k });
             }
@@ -344,6 +357,8 @@ impl Simulation {
     pub fn set_input(&mut self, dof: usize, value: f64) -> Result<(), RunError> {
         self.stepper.system_mut().set_input(dof, value);
         self.stepper.restart()?;
+        // The loads jumped here: the next step's work starts from the new ones.
+        self.ledger.loads_changed();
         Ok(())
     }
 }
