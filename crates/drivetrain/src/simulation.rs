@@ -260,15 +260,14 @@ impl Simulation {
         );
         self.phase = Phase::Ran;
         let solver = &self.model.solver;
-        let end = match (self.grid, solver.adaptive) {
+        match (self.grid, solver.adaptive) {
             (Some(grid), _) => self.stepper.run(&grid, observer),
             (None, Some(adaptive)) => {
                 self.stepper
                     .run_adaptive(solver.t_end, solver.dt, &adaptive.into(), observer)
             }
             (None, None) => unreachable!("a run is on a grid or adaptive"),
-        };
-        end
+        }
     }
 
     /// Why a run that returned `end` did not finish, if it did not.
