@@ -26,7 +26,7 @@
 //! let mut sim = Simulation::new(model)?;
 //! sim.run(Outputs::default(), ()).result?;
 //! // From rest, the driver crosses half the clearance before the first impact.
-//! assert_eq!(sim.report()[0].impacts >= 1, true);
+//! assert!(sim.report()[0].impacts >= 1);
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 
