@@ -69,7 +69,7 @@ fn stepper(sys: &Free, scheme: Newmark) -> Stepper<LinearSystem<impl Fn(f64, &mu
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(64))]
+    #![proptest_config(ProptestConfig::with_cases(256))]
 
     /// Average acceleration conserves `v^T M v / 2 + u^T K u / 2` exactly on a linear undamped
     /// system (Geradin & Rixen sec. 7.3.4), at any step: only round-off remains. Each step
