@@ -110,13 +110,34 @@ fn tip_in_impact_velocity_matches_the_work_of_the_torque() {
 #[test]
 fn the_frequency_bound_of_large_models_is_safe() {
     use drivetrain::EXACT_FREQUENCY_DOFS;
-    // A chain just above the threshold, its exact value from the same chain with the bound's
-    // size cut to the threshold (the spectrum of a long uniform chain hardly depends on N).
+    use integrator::{At, Residual, dense, dense_tangent};
+    // A chain just above the threshold gets Gershgorin's bound; its eigenvalue, every mesh on
+    // its drive flank, from the same chain's dense matrices.
     let big = drivetrain::examples::chain(EXACT_FREQUENCY_DOFS + 10, 1e-4, 0.01);
-    let small = drivetrain::examples::chain(EXACT_FREQUENCY_DOFS, 1e-4, 0.01);
-    let (bound, exact_b) = Drivetrain::new(&big).unwrap().max_frequency().unwrap();
-    let (w, exact_s) = Drivetrain::new(&small).unwrap().max_frequency().unwrap();
-    assert!(!exact_b && exact_s);
+    let system = Drivetrain::new(&big).unwrap();
+    let (bound, exact) = system.max_frequency().unwrap();
+    assert!(!exact);
+    let n = system.dim();
+    let regime: Vec<bool> = (0..system.event_count())
+        .map(|e| matches!(system.event_owner(e), Some((_, nonlin::Contact::Positive))))
+        .collect();
+    let at = At {
+        t: 0.0,
+        regime: &regime,
+        history: &[],
+    };
+    let zero = vec![0.0; n];
+    let k = dense_tangent(&system, &at, &zero, &zero, 1.0, 0.0);
+    let w =
+        integrator::max_frequency(dense(n, system.mass_entries()).as_ref(), k.as_ref()).unwrap();
+    // Safe: at least the eigenvalue. And not far above it: with M diagonal, the Rayleigh
+    // quotient of a unit vector gives omega_max^2 >= K_ii / M_ii, and this chain's stiffness
+    // (shafts, meshes of equal radii, a spring to ground: a weighted graph Laplacian plus a
+    // diagonal) has off-diagonal row sums at most its diagonal, so Gershgorin's
+    // max_i sum_j |K_ij| / M_ii is at most 2 omega_max^2: the bound is at most sqrt(2) w.
     assert!(bound >= w, "bound {bound} below the eigenvalue {w}");
-    assert!(bound <= 2.0 * w, "bound {bound} against {w}");
+    assert!(
+        bound <= std::f64::consts::SQRT_2 * w * (1.0 + 1e-12),
+        "bound {bound} against {w}"
+    );
 }

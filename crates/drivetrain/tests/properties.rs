@@ -304,19 +304,19 @@ proptest! {
 
     /// Eq. 9 is odd and its classifier mirror-symmetric, so negating every load and the
     /// initial state negates the whole response: u, v, a, delta, the contact state and the
-    /// mesh force, at every point.
+    /// mesh force, at every point. Exactly: IEEE negation commutes with every rounding, the
+    /// flanks' event functions swap exactly, and the contact regimes' matrices are the same.
     #[test]
     fn negating_loads_and_initial_state_negates_the_response(s in spec(true, true, true)) {
         let (a, b) = (run(&s.in_order()), run(&s.negated().in_order()));
         prop_assert_eq!(&a.history.t, &b.history.t);
-        close(&a.history.u, &b.history.u, -1.0, 1e-12)?;
-        close(&a.history.v, &b.history.v, -1.0, 1e-12)?;
-        close(&a.history.a, &b.history.a, -1.0, 1e-12)?;
+        let negated = |x: &[f64]| x.iter().map(|v| -v).collect::<Vec<f64>>();
+        prop_assert_eq!(&a.history.u, &negated(&b.history.u));
+        prop_assert_eq!(&a.history.v, &negated(&b.history.v));
+        prop_assert_eq!(&a.history.a, &negated(&b.history.a));
         for (ma, mb) in a.meshes.iter().zip(&b.meshes) {
             for (x, y) in ma.iter().zip(mb) {
-                prop_assert_eq!(x.1, -y.1);
-                prop_assert!((x.0 + y.0).abs() <= 1e-12 * x.0.abs().max(1e-9));
-                prop_assert!((x.2 + y.2).abs() <= 1e-9 * x.2.abs().max(1e-3));
+                prop_assert_eq!((x.0, x.1, x.2), (-y.0, -y.1, -y.2));
             }
         }
     }
