@@ -9,6 +9,7 @@
 
 pub mod analysis;
 mod failure;
+pub mod files;
 pub mod report;
 pub mod sweep;
 pub mod threshold;

@@ -262,10 +262,8 @@ fn run_sweep(args: &SweepArgs) -> Result<(), Failure> {
         shard: args.shard,
         mesh: args.mesh.clone(),
     };
-    let shard = args.shard.unwrap_or(sweep::Shard { index: 0, count: 1 });
-    let grid: usize = args.params.iter().map(|a| a.values.len()).product();
-    let mine = grid.saturating_sub(shard.index).div_ceil(shard.count);
-    let progress = indicatif::ProgressBar::new(mine as u64).with_style(
+    let shard = spec.shard();
+    let progress = indicatif::ProgressBar::new(spec.mine()?.len() as u64).with_style(
         indicatif::ProgressStyle::with_template(
             "{bar:40} {pos}/{len} runs, {elapsed} elapsed, ETA {eta}",
         )

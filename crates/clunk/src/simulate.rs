@@ -10,20 +10,21 @@ use drivetrain::{
 };
 use serde::Serialize;
 
+use clunk::files::{check_output, partial_path};
+
 use crate::progress::Progress;
 use crate::{Failure, SchemeArg, SimulateArgs};
 
-impl SchemeArg {
-    /// Whether this is the file's `scheme`.
-    fn is(self, scheme: Scheme) -> bool {
-        matches!(
-            (self, scheme),
-            (Self::AverageAcceleration, Scheme::AverageAcceleration)
-                | (Self::LinearAcceleration, Scheme::LinearAcceleration)
-                | (Self::Newmark, Scheme::Newmark)
-                | (Self::GeneralizedAlpha, Scheme::GeneralizedAlpha)
-                | (Self::Hht, Scheme::Hht)
-        )
+/// The command line's scheme as the file names it.
+impl From<SchemeArg> for Scheme {
+    fn from(s: SchemeArg) -> Self {
+        match s {
+            SchemeArg::AverageAcceleration => Scheme::AverageAcceleration,
+            SchemeArg::LinearAcceleration => Scheme::LinearAcceleration,
+            SchemeArg::Newmark => Scheme::Newmark,
+            SchemeArg::GeneralizedAlpha => Scheme::GeneralizedAlpha,
+            SchemeArg::Hht => Scheme::Hht,
+        }
     }
 }
 
@@ -99,36 +100,16 @@ fn load(args: &SimulateArgs) -> Result<Simulation, Failure> {
     }
     if let Some(s) = args.scheme {
         let solver = &mut model.solver;
-        solver.scheme = match s {
-            SchemeArg::AverageAcceleration => Scheme::AverageAcceleration,
-            SchemeArg::LinearAcceleration => Scheme::LinearAcceleration,
-            SchemeArg::Newmark => Scheme::Newmark,
-            SchemeArg::GeneralizedAlpha => Scheme::GeneralizedAlpha,
-            SchemeArg::Hht => Scheme::Hht,
-        };
+        let scheme = Scheme::from(s);
+        solver.scheme = scheme;
         // The scheme's own parameters come with it; the file's for another scheme go.
-        solver.gamma = args
-            .gamma
-            .or(solver.gamma)
-            .filter(|_| s.is(Scheme::Newmark));
-        solver.beta = args.beta.or(solver.beta).filter(|_| s.is(Scheme::Newmark));
-        solver.rho_inf = args
-            .rho_inf
-            .or(solver.rho_inf)
-            .filter(|_| s.is(Scheme::GeneralizedAlpha));
-        solver.hht_alpha = args
-            .hht_alpha
-            .or(solver.hht_alpha)
-            .filter(|_| s.is(Scheme::Hht));
+        let own = |x: Option<f64>, owner: Scheme| x.filter(|_| scheme == owner);
+        solver.gamma = own(args.gamma.or(solver.gamma), Scheme::Newmark);
+        solver.beta = own(args.beta.or(solver.beta), Scheme::Newmark);
+        solver.rho_inf = own(args.rho_inf.or(solver.rho_inf), Scheme::GeneralizedAlpha);
+        solver.hht_alpha = own(args.hht_alpha.or(solver.hht_alpha), Scheme::Hht);
     }
     Ok(Simulation::with_source(model, &source)?)
-}
-
-/// `FILE` -> `FILE.partial`: where a time history is written until the run completes.
-fn partial_path(out: &Path) -> PathBuf {
-    let mut name = out.as_os_str().to_owned();
-    name.push(".partial");
-    PathBuf::from(name)
 }
 
 fn write_json(path: &Path, value: &impl Serialize) -> Result<(), String> {
@@ -147,21 +128,7 @@ fn write_json(path: &Path, value: &impl Serialize) -> Result<(), String> {
 /// file is written as `FILE.partial`, renamed when the run completes; a device or a pipe
 /// (`/dev/null`, a FIFO) is written to as it is, there being no earlier file to protect.
 fn open_output(out: &Path, flag: &str) -> Result<(Box<dyn Write>, Option<PathBuf>), Failure> {
-    if let Some(folder) = out.parent().filter(|p| !p.as_os_str().is_empty())
-        && !folder.is_dir()
-    {
-        return Err(Failure::Input(format!(
-            "{flag} {}: expected a file in an existing folder, found no folder {}",
-            out.display(),
-            folder.display()
-        )));
-    }
-    if out.is_dir() {
-        return Err(Failure::Input(format!(
-            "{flag} {}: expected the path of a CSV file, found a directory",
-            out.display()
-        )));
-    }
+    check_output(flag, out)?;
     if std::fs::metadata(out).is_ok_and(|m| !m.is_file()) {
         let file = std::fs::OpenOptions::new()
             .write(true)

@@ -7,8 +7,8 @@ use std::str::FromStr;
 
 use rayon::prelude::*;
 
-use crate::Failure;
 use crate::analysis::{Base, Metric, ParamPath, Totals, evaluate, select};
+use crate::{Failure, files};
 
 /// `PATH=LO:HI:N`: `N` values from `LO` to `HI`, evenly spaced (`N = 1`: `LO` alone).
 #[derive(Clone, Debug, PartialEq)]
@@ -147,24 +147,8 @@ pub fn header(axes: &[Axis]) -> Vec<String> {
 /// # Errors
 /// [`Failure::Input`] for a directory, [`Failure::Run`] when writing fails.
 pub fn write_csv(out: &Path, header: &[String], rows: &[Vec<String>]) -> Result<(), Failure> {
-    if let Some(folder) = out.parent().filter(|p| !p.as_os_str().is_empty())
-        && !folder.is_dir()
-    {
-        return Err(Failure::Input(format!(
-            "--out {}: expected a file in an existing folder, found no folder {}",
-            out.display(),
-            folder.display()
-        )));
-    }
-    if out.is_dir() {
-        return Err(Failure::Input(format!(
-            "--out {}: expected the path of a CSV file, found a directory",
-            out.display()
-        )));
-    }
-    let mut partial = out.as_os_str().to_owned();
-    partial.push(".partial");
-    let partial = PathBuf::from(partial);
+    files::check_output("--out", out)?;
+    let partial = files::partial_path(out);
     let fail = |e: &dyn std::fmt::Display| {
         Failure::Run(format!("cannot write {}: {e}", partial.display()))
     };
@@ -198,6 +182,35 @@ pub struct Sweep {
     pub mesh: Option<String>,
 }
 
+impl Sweep {
+    /// Runs in the whole grid.
+    ///
+    /// # Errors
+    /// [`Failure::Input`] for a grid of more than 1e8 runs.
+    pub fn runs(&self) -> Result<usize, Failure> {
+        self.axes
+            .iter()
+            .try_fold(1usize, |n, a| n.checked_mul(a.values.len()))
+            .filter(|&n| n <= 100_000_000)
+            .ok_or_else(|| Failure::Input("--param: expected a grid of at most 1e8 runs".into()))
+    }
+
+    /// The shard run: all of the grid by default.
+    #[must_use]
+    pub fn shard(&self) -> Shard {
+        self.shard.unwrap_or(Shard { index: 0, count: 1 })
+    }
+
+    /// The indices of the runs of the shard, in run order.
+    ///
+    /// # Errors
+    /// As [`Sweep::runs`].
+    pub fn mine(&self) -> Result<Vec<usize>, Failure> {
+        let shard = self.shard();
+        Ok((shard.index..self.runs()?).step_by(shard.count).collect())
+    }
+}
+
 /// The rows of a sweep, with what it cost.
 #[derive(Clone, Debug)]
 pub struct Table {
@@ -220,13 +233,8 @@ pub struct Table {
 /// [`Failure::Run`] when the threads cannot start. A failed run is a row, not an error.
 pub fn run(base: &Base, sweep: &Sweep, on_run: &(dyn Fn() + Sync)) -> Result<Table, Failure> {
     let axes = &sweep.axes;
-    let runs = axes
-        .iter()
-        .try_fold(1usize, |n, a| n.checked_mul(a.values.len()))
-        .filter(|&n| n <= 100_000_000)
-        .ok_or_else(|| Failure::Input("--param: expected a grid of at most 1e8 runs".into()))?;
-    let shard = sweep.shard.unwrap_or(Shard { index: 0, count: 1 });
-    let mine: Vec<usize> = (shard.index..runs).step_by(shard.count).collect();
+    let runs = sweep.runs()?;
+    let mine = sweep.mine()?;
     // Every path must lead to a number of the model before any run is spent.
     let first: Vec<f64> = axes.iter().map(|a| a.values[0]).collect();
     let params: Vec<ParamPath> = axes.iter().map(|a| a.path.clone()).collect();
