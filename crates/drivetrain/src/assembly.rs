@@ -191,12 +191,8 @@ impl Drivetrain {
     #[must_use]
     pub fn event_owner(&self, event: usize) -> Option<(usize, Contact)> {
         let set = &self.elements.meshes;
-        let m = set
-            .event_base
-            .iter()
-            .zip(&set.items)
-            .position(|(&b, e)| (b..b + e.event_count()).contains(&event))?;
-        let flank = if event == set.event_base[m] {
+        let m = (0..set.items.len()).position(|m| set.events(m).contains(&event))?;
+        let flank = if event == set.events(m).start {
             Contact::Positive
         } else {
             Contact::Negative
@@ -293,8 +289,7 @@ impl Drivetrain {
         let mut regime = vec![false; self.event_count];
         each_kind!(self.elements, |set| {
             for (k, e) in set.items.iter().enumerate() {
-                let b = set.event_base[k];
-                e.stiffest(&mut regime[b..b + e.event_count()]);
+                e.stiffest(&mut regime[set.events(k)]);
             }
         });
         let zero = vec![0.0; n];
@@ -421,11 +416,10 @@ impl Residual for Drivetrain {
     fn events(&self, t: f64, u: &[f64], v: &[f64], g: &mut [f64]) {
         each_kind!(self.elements, |set| {
             for (k, e) in set.items.iter().enumerate() {
-                let n = e.event_count();
-                if n > 0 {
+                let r = set.events(k);
+                if !r.is_empty() {
                     let c = e.coordinate();
-                    let b = set.event_base[k];
-                    e.events(t, c.of(u), c.of(v), &mut g[b..b + n]);
+                    e.events(t, c.of(u), c.of(v), &mut g[r]);
                 }
             }
         });
@@ -438,11 +432,10 @@ impl Residual for Drivetrain {
     fn initial_history(&self, u: &[f64], v: &[f64], h: &mut [f64]) {
         each_kind!(self.elements, |set| {
             for (k, e) in set.items.iter().enumerate() {
-                let n = e.history_len();
-                if n > 0 {
+                let r = set.history(k);
+                if !r.is_empty() {
                     let c = e.coordinate();
-                    let b = set.history_base[k];
-                    e.initial_history(c.of(u), c.of(v), &mut h[b..b + n]);
+                    e.initial_history(c.of(u), c.of(v), &mut h[r]);
                 }
             }
         });
@@ -451,12 +444,11 @@ impl Residual for Drivetrain {
     fn commit_history(&self, at: &At<'_>, u: &[f64], v: &[f64], h: &mut [f64]) {
         each_kind!(self.elements, |set| {
             for (k, e) in set.items.iter().enumerate() {
-                let n = e.history_len();
-                if n > 0 {
+                let r = set.history(k);
+                if !r.is_empty() {
                     let c = e.coordinate();
                     let local = set.local(k, at.t, at.regime, at.history);
-                    let b = set.history_base[k];
-                    e.commit_history(&local, c.of(u), c.of(v), &mut h[b..b + n]);
+                    e.commit_history(&local, c.of(u), c.of(v), &mut h[r]);
                 }
             }
         });

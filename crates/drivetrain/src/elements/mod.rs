@@ -14,6 +14,8 @@ mod spring;
 pub use mesh::{MeshElement, MeshReading};
 pub use spring::SpringElement;
 
+use std::ops::Range;
+
 use crate::columns::Quantity;
 
 /// The coordinate an element acts along: `x = gains[0] u[dofs[0]] + gains[1] u[dofs[1]]`,
@@ -184,20 +186,14 @@ pub(crate) use each_kind;
 pub struct Kind<E> {
     /// The elements, in model order.
     pub items: Vec<E>,
-    /// Where each element's event functions start in the system's.
-    pub event_base: Vec<usize>,
-    /// Where each element's history variables start in the system's.
-    pub history_base: Vec<usize>,
     /// Each element's event functions and history variables, as ranges of the system's.
-    ranges: Vec<[std::ops::Range<usize>; 2]>,
+    ranges: Vec<[Range<usize>; 2]>,
 }
 
 impl<E> Default for Kind<E> {
     fn default() -> Self {
         Self {
             items: Vec::new(),
-            event_base: Vec::new(),
-            history_base: Vec::new(),
             ranges: Vec::new(),
         }
     }
@@ -207,23 +203,28 @@ impl<E: Element> Kind<E> {
     /// The elements with their offsets counted on from `events` and `history`, which are
     /// advanced past them.
     pub(crate) fn new(items: Vec<E>, events: &mut usize, history: &mut usize) -> Self {
-        let mut event_base = Vec::with_capacity(items.len());
-        let mut history_base = Vec::with_capacity(items.len());
         let mut ranges = Vec::with_capacity(items.len());
         for e in &items {
             let (r, h) = (*events, *history);
             *events += e.event_count();
             *history += e.history_len();
-            event_base.push(r);
-            history_base.push(h);
             ranges.push([r..*events, h..*history]);
         }
-        Self {
-            items,
-            event_base,
-            history_base,
-            ranges,
-        }
+        Self { items, ranges }
+    }
+
+    /// Element `k`'s event functions, as a range of the system's.
+    #[inline]
+    #[must_use]
+    pub fn events(&self, k: usize) -> Range<usize> {
+        self.ranges[k][0].clone()
+    }
+
+    /// Element `k`'s history variables, as a range of the system's.
+    #[inline]
+    #[must_use]
+    pub fn history(&self, k: usize) -> Range<usize> {
+        self.ranges[k][1].clone()
     }
 
     /// Element `k`'s share of the system's regime and history.
