@@ -236,16 +236,12 @@ impl Observer<Drivetrain> for EnergyLedger {
             system.external_force(start.t, Side::After, &mut self.load0);
             system.damping_force(start, &mut self.damp0);
         }
-        let side = if step.at_break {
-            Side::Before
-        } else {
-            Side::After
-        };
-        system.external_force(end.t, side, &mut self.load1);
+        system.external_force(end.t, step.side, &mut self.load1);
         system.damping_force(end, &mut self.damp1);
         self.now.external_work += work(start.u, end.u, &self.load0, &self.load1);
         self.now.dissipated += work(start.u, end.u, &self.damp0, &self.damp1);
-        self.last.advance(step, !step.at_break);
+        // After a load breakpoint the next step starts from the load just after it.
+        self.last.advance(step, step.side == Side::After);
     }
 
     fn step(&mut self, system: &Drivetrain, _step: u64, state: &State<'_>) -> ControlFlow<()> {

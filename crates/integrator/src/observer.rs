@@ -2,7 +2,7 @@
 
 use std::ops::ControlFlow;
 
-use crate::State;
+use crate::{Side, State};
 
 /// Why [`crate::Stepper::run`] returned without error.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -36,9 +36,9 @@ pub struct Substep<'a> {
     /// The state the step started from, with the regime the forces followed there (the
     /// step's frozen regime when events are located).
     pub start: State<'a>,
-    /// Whether the step ends on a load breakpoint, balanced there with the force just before
-    /// it ([`crate::Side::Before`]).
-    pub at_break: bool,
+    /// The side of the end time on which the step balanced the load: [`Side::Before`] when
+    /// it ends on a load breakpoint (the force just before the jump), else [`Side::After`].
+    pub side: Side,
     /// The state the step reached, with the regime the forces follow there (when events are
     /// located, the step's frozen regime: a switch at its end comes after, as an
     /// [`Observer::event`]).

@@ -341,7 +341,7 @@ impl<R: Residual> Stepper<R> {
             &self.system,
             &Substep {
                 start,
-                at_break: side == Side::Before,
+                side,
                 end: self.now.view(),
             },
         );
