@@ -6,14 +6,10 @@ mod common;
 
 use std::path::PathBuf;
 
-use common::{clunk, root, stderr};
+use common::{clunk, read_json, root, stderr};
 
 fn scratch(name: &str) -> PathBuf {
     common::scratch("claims", name)
-}
-
-fn json(path: &std::path::Path) -> serde_json::Value {
-    serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
 }
 
 /// README and docs/analysis.md: on ip_tip "any drop of the input torque below 0.134 N m
@@ -70,7 +66,7 @@ fn the_report_lists_every_episode_of_the_summary() {
     assert!(o.status.success(), "{}", stderr(&o));
     let err = stderr(&o);
     let text = &err[err.find("mesh mesh:").expect("the report")..];
-    let mesh = &json(&summary)["meshes"][0];
+    let mesh = &read_json(&summary)["meshes"][0];
     let episodes = mesh["episodes"].as_array().unwrap();
     assert!(!episodes.is_empty());
     let impacts = mesh["impacts"].as_u64().unwrap();
@@ -142,7 +138,7 @@ fn rebound_velocities_match_the_kelvin_voigt_impact() {
         summary.to_str().unwrap(),
     ]);
     assert!(o.status.success(), "{}", stderr(&o));
-    let ep = &json(&summary)["meshes"][0]["episodes"][0];
+    let ep = &read_json(&summary)["meshes"][0]["episodes"][0];
     let (vin, vout) = (
         ep["impact_velocity"].as_f64().unwrap(),
         ep["rebound_velocity"].as_f64().unwrap(),
@@ -178,7 +174,7 @@ fn the_scheme_override_changes_the_run() {
         args.extend_from_slice(extra);
         let o = clunk(&args);
         assert!(o.status.success(), "{}", stderr(&o));
-        (json(&summary), std::fs::read_to_string(&out).unwrap())
+        (read_json(&summary), std::fs::read_to_string(&out).unwrap())
     };
     let (own, own_csv) = run(&[], "own");
     let (la, la_csv) = run(&["--scheme", "linear-acceleration"], "la");
@@ -214,7 +210,7 @@ fn a_full_device_fails_the_run_with_exit_1() {
         err.contains("cannot write the time history") && err.contains("No space left"),
         "{err}"
     );
-    let s = json(&summary);
+    let s = read_json(&summary);
     assert_eq!(s["status"], "failed");
     assert!(s["t_reached"].as_f64().unwrap() < 5.0);
     let _ = root();

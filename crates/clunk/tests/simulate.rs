@@ -5,14 +5,10 @@ use std::process::Command;
 
 mod common;
 
-use common::{clunk, root, stderr};
+use common::{clunk, read_json, root, stderr};
 
 fn scratch(name: &str) -> PathBuf {
     common::scratch("simulate", name)
-}
-
-fn summary(path: &Path) -> serde_json::Value {
-    serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
 }
 
 #[test]
@@ -53,7 +49,7 @@ fn the_impact_pair_writes_a_complete_history_and_summary() {
 
     // The summary agrees with the history it summarizes: one extra row at each located
     // contact change, the contact column changing exactly there.
-    let s = summary(&json);
+    let s = read_json(&json);
     assert_eq!(s["status"], "completed");
     assert_eq!(s["model"], "ip_b1mm");
     assert_eq!(s["steps"], 50_000);
@@ -136,9 +132,7 @@ fn overrides_and_decimation_shape_the_output() {
 fn every_zero_writes_no_history_to_standard_output() {
     let dir = scratch("quiet");
     let model = dir.join("m.json");
-    let mut v: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(root().join("fixtures/ip_b0.json")).unwrap())
-            .unwrap();
+    let mut v: serde_json::Value = read_json(&root().join("fixtures/ip_b0.json"));
     v["output"]["every"] = serde_json::json!(0);
     std::fs::write(&model, v.to_string()).unwrap();
     let o = clunk(&["simulate", model.to_str().unwrap(), "--t-end", "0.1"]);
@@ -228,7 +222,7 @@ fn a_failed_run_exits_1_and_keeps_what_it_wrote() {
     assert!(partial.ends_with('\n'));
     let rows = partial.lines().count() - 1;
     assert!(rows >= 1);
-    let s = summary(&json);
+    let s = read_json(&json);
     assert_eq!(s["status"], "failed");
     assert!(s["error"].as_str().unwrap().contains("t = "));
     assert_eq!(s["rows_written"], rows as u64);
@@ -292,7 +286,7 @@ fn the_energy_account_balances_and_matches_the_work_of_a_constant_torque() {
     // Dissipation never decreases and balance holds to round-off (the mesh is linear in each
     // contact state and the impacts are located).
     assert!(account.windows(2).all(|w| w[1][3] >= w[0][3]));
-    let s = summary(&json);
+    let s = read_json(&json);
     let balance = &s["energy"];
     let max = account.iter().map(|e| e[5].abs()).fold(0.0, f64::max);
     assert!(balance["max_abs_residual"].as_f64().unwrap() >= max);
@@ -329,7 +323,7 @@ fn linear_acceleration_beyond_its_limit_is_warned_of_and_stopped() {
         "{err}"
     );
     assert!(err.contains("dt below 1.732e-2 s"), "{err}");
-    let s = summary(&json);
+    let s = read_json(&json);
     assert_eq!(s["status"], "failed");
     let w = s["omega_max"].as_f64().unwrap();
     assert!((w - 200.0).abs() < 0.1, "omega_max {w}");

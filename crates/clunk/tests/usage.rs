@@ -7,7 +7,7 @@ mod common;
 use std::io::Read;
 use std::process::{Command, Stdio};
 
-use common::{clunk, root, scratch, stderr};
+use common::{clunk, read_json, root, scratch, stderr};
 
 /// `--report` without `--out` keeps standard output a CSV: the report goes to standard
 /// error, or to `--report FILE`.
@@ -99,7 +99,7 @@ fn every_scheme_is_accepted_in_either_spelling() {
         args.extend_from_slice(extra);
         let o = clunk(&args);
         assert!(o.status.success(), "{extra:?}: {}", stderr(&o));
-        serde_json::from_str(&std::fs::read_to_string(&summary).unwrap()).unwrap()
+        read_json(&summary)
     };
     for spelling in ["linear-acceleration", "linear_acceleration"] {
         assert_eq!(

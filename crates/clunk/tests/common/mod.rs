@@ -30,6 +30,11 @@ pub fn clunk(args: &[&str]) -> Output {
         .unwrap()
 }
 
+/// A JSON file (a summary, a model), parsed.
+pub fn read_json(path: &std::path::Path) -> serde_json::Value {
+    serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
+}
+
 /// A run's standard error, as text.
 pub fn stderr(o: &Output) -> String {
     String::from_utf8_lossy(&o.stderr).into_owned()
