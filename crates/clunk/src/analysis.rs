@@ -166,9 +166,17 @@ impl Base {
     /// [`Failure::Input`] naming the file, as `clunk simulate` would.
     pub fn read(path: &Path) -> Result<Self, Failure> {
         let model = Model::from_path(path).map_err(|e| Failure::Input(e.to_string()))?;
-        let json = serde_json::to_value(&model).map_err(|e| Failure::Input(e.to_string()))?;
+        Self::new(&model, &path.display().to_string())
+    }
+
+    /// The base of a model already read and validated, named `source` in messages.
+    ///
+    /// # Errors
+    /// [`Failure::Input`] if the model cannot be written as JSON.
+    pub fn new(model: &Model, source: &str) -> Result<Self, Failure> {
+        let json = serde_json::to_value(model).map_err(|e| Failure::Input(e.to_string()))?;
         Ok(Self {
-            source: path.display().to_string(),
+            source: source.to_owned(),
             json,
         })
     }

@@ -5,12 +5,12 @@ use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-use drivetrain::{
-    EnergyBalance, LoadError, MeshSummary, Model, Outputs, RunError, Scheme, Simulation,
-};
+use drivetrain::{Csv, Model, Outputs, RunError, Scheme, Simulation, Sink};
 use serde::Serialize;
 
 use clunk::files::{check_output, partial_path};
+use clunk::settings::Overrides;
+use clunk::summary::{Status, Summary};
 
 use crate::progress::Progress;
 use crate::{Failure, SchemeArg, SimulateArgs};
@@ -28,93 +28,26 @@ impl From<SchemeArg> for Scheme {
     }
 }
 
-/// The summary JSON of a run.
-#[derive(Serialize)]
-struct Summary<'a> {
-    /// `completed` or `failed`.
-    status: &'static str,
-    /// Why the run failed, when it did.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    error: Option<String>,
-    model: &'a str,
-    scheme: &'static str,
-    gamma: f64,
-    beta: f64,
-    /// Grid step (s).
-    dt: f64,
-    /// End time asked for (s).
-    t_end: f64,
-    /// Time reached (s).
-    t_reached: f64,
-    /// Grid steps in the run (accepted steps when adaptive).
-    steps: u64,
-    /// Steps taken, counting the extra ones that land on load breakpoints and events.
-    integrator_steps: u64,
-    /// Whether the steps were adaptive.
-    adaptive: bool,
-    /// Adaptive steps rejected by the error estimate.
-    rejected_steps: u64,
-    newton_iterations: NewtonSummary,
-    /// Steps that failed and were retried as two half steps.
-    retries: u64,
-    /// Steps whose interpolant touched a flank that neither end reached, probed with a
-    /// shorter step.
-    probes: u64,
-    /// Wall-clock time of the integration (s).
-    wall_time_s: f64,
-    /// Time-history rows written.
-    rows_written: u64,
-    meshes: &'a [MeshSummary],
-    /// The energy balance's largest residual ([`drivetrain::EnergyLedger`]).
-    energy: EnergyBalance,
-    /// The highest natural frequency with every mesh in contact (rad/s).
-    omega_max: Option<f64>,
-}
-
-#[derive(Serialize)]
-struct NewtonSummary {
-    total: u64,
-    max_per_step: usize,
-}
-
 /// The model file with the command line's overrides, validated and assembled once.
 fn load(args: &SimulateArgs) -> Result<Simulation, Failure> {
     let source = args.model.display().to_string();
-    let bad = |e: LoadError| Failure::Input(e.to_string());
-    let mut model = Model::read(&args.model).map_err(bad)?;
+    let mut model = Model::read(&args.model).map_err(|e| Failure::Input(e.to_string()))?;
+    let overrides = Overrides {
+        dt: args.dt,
+        t_end: args.t_end,
+        scheme: args.scheme.map(Scheme::from),
+        gamma: args.gamma,
+        beta: args.beta,
+        rho_inf: args.rho_inf,
+        hht_alpha: args.hht_alpha,
+        locate: args.no_locate.then_some(false),
+        every: None,
+        grid_only: args.grid_only,
+    };
     // A flag is checked as a flag: its error names it, not the file's field it replaces.
-    for (flag, value) in [("--dt", args.dt), ("--t-end", args.t_end)] {
-        if let Some(x) = value
-            && !(x.is_finite() && x > 0.0)
-        {
-            return Err(Failure::Input(format!(
-                "{flag} {x}: expected a finite time > 0 (s)"
-            )));
-        }
-    }
-    if let Some(dt) = args.dt {
-        model.solver.dt = dt;
-    }
-    if let Some(t_end) = args.t_end {
-        model.solver.t_end = t_end;
-    }
-    if args.no_locate {
-        model.solver.locate_events = false;
-    }
-    if args.grid_only {
-        model.output.events = false;
-    }
-    if let Some(s) = args.scheme {
-        let solver = &mut model.solver;
-        let scheme = Scheme::from(s);
-        solver.scheme = scheme;
-        // The scheme's own parameters come with it; the file's for another scheme go.
-        let own = |x: Option<f64>, owner: Scheme| x.filter(|_| scheme == owner);
-        solver.gamma = own(args.gamma.or(solver.gamma), Scheme::Newmark);
-        solver.beta = own(args.beta.or(solver.beta), Scheme::Newmark);
-        solver.rho_inf = own(args.rho_inf.or(solver.rho_inf), Scheme::GeneralizedAlpha);
-        solver.hht_alpha = own(args.hht_alpha.or(solver.hht_alpha), Scheme::Hht);
-    }
+    overrides
+        .apply(&mut model, |key| format!("--{}", key.replace('_', "-")))
+        .map_err(|i| Failure::Input(format!("{} {}: expected {}", i.path, i.found, i.expected)))?;
     Ok(Simulation::with_source(model, &source)?)
 }
 
@@ -173,11 +106,14 @@ pub fn run(args: &SimulateArgs) -> Result<(), Failure> {
             ),
         }
     };
-    let mut history = sink.map(|w| BufWriter::with_capacity(1 << 16, w));
+    let mut history = sink.map(|w| Csv::new(BufWriter::with_capacity(1 << 16, w)));
     let (energy_sink, energy_partial) = match &args.energy {
         Some(path) => {
             let (sink, partial) = open_output(path, "--energy")?;
-            (Some(BufWriter::with_capacity(1 << 16, sink)), partial)
+            (
+                Some(Csv::new(BufWriter::with_capacity(1 << 16, sink))),
+                partial,
+            )
         }
         None => (None, None),
     };
@@ -186,8 +122,8 @@ pub fn run(args: &SimulateArgs) -> Result<(), Failure> {
 
     let started = Instant::now();
     let outputs = Outputs {
-        history: history.as_mut().map(|w| w as &mut dyn Write),
-        energy: energy.as_mut().map(|w| w as &mut dyn Write),
+        history: history.as_mut().map(|w| w as &mut dyn Sink),
+        energy: energy.as_mut().map(|w| w as &mut dyn Sink),
     };
     let outcome = sim.run(outputs, &mut progress);
     let wall = started.elapsed().as_secs_f64();
@@ -232,39 +168,14 @@ pub fn run(args: &SimulateArgs) -> Result<(), Failure> {
             RunError::Stopped { .. } => format!("{}: {e}", model.name),
             _ => format!("{}: {e}{}", model.name, where_kept(&partial)),
         });
-    let newmark = solver.newmark();
-    let summary = Summary {
-        status: if failure.is_some() {
-            "failed"
-        } else if reader_left {
-            "stopped"
-        } else {
-            "completed"
-        },
-        error: failure.clone(),
-        model: &model.name,
-        scheme: solver.scheme.name(),
-        gamma: newmark.gamma,
-        beta: newmark.beta,
-        dt: solver.dt,
-        t_end: solver.t_end,
-        t_reached: state.t,
-        steps: sim.grid().map_or(stats.steps, |g| g.steps()),
-        integrator_steps: stats.steps,
-        adaptive: solver.adaptive.is_some(),
-        rejected_steps: stats.rejected,
-        newton_iterations: NewtonSummary {
-            total: stats.iterations,
-            max_per_step: stats.max_iterations,
-        },
-        retries: stats.retries,
-        probes: stats.probes,
-        wall_time_s: wall,
-        rows_written: rows,
-        meshes: sim.report(),
-        energy: sim.energy().balance(),
-        omega_max,
+    let status = if failure.is_some() {
+        Status::Failed
+    } else if reader_left {
+        Status::Stopped
+    } else {
+        Status::Completed
     };
+    let summary = Summary::of(&sim, status, failure.clone(), wall, rows, omega_max);
     if let Some(path) = &args.summary {
         write_json(path, &summary).map_err(Failure::Run)?;
     }

@@ -23,10 +23,12 @@ impl Write for Counting {
 
 fn run(model: &Model) -> u64 {
     let mut sim = Simulation::new(model.clone()).expect("valid");
-    let mut csv = CsvWriter::new(io::BufWriter::with_capacity(1 << 16, Counting(0)), 1);
+    let mut csv = CsvWriter::csv(io::BufWriter::with_capacity(1 << 16, Counting(0)), 1);
     sim.integrate(&mut csv).expect("run");
     csv.finish()
         .expect("written")
+        .into_inner()
+        .expect("flushed")
         .into_inner()
         .expect("flushed")
         .0

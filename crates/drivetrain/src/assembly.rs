@@ -35,6 +35,9 @@ pub struct Drivetrain {
     /// Loads set from outside between steps (a co-simulation's inputs), per DOF; `None` until
     /// one is set.
     inputs: Option<Vec<f64>>,
+    /// Per DOF, whether its input replaces the model's loads on it instead of adding to them;
+    /// empty until one does.
+    replaced: Vec<bool>,
     /// Whether the system declares its sparsity pattern (large systems then take the sparse
     /// path).
     declares_pattern: bool,
@@ -104,6 +107,7 @@ impl Drivetrain {
                 .map(|l| (dof(&l.dof), l.signal.clone()))
                 .collect(),
             inputs: None,
+            replaced: Vec::new(),
             declares_pattern: true,
             dof_index,
         })
@@ -153,6 +157,18 @@ impl Drivetrain {
     pub fn set_input(&mut self, dof: usize, value: f64) {
         let n = self.inertia.len();
         self.inputs.get_or_insert_with(|| vec![0.0; n])[dof] = value;
+    }
+
+    /// Sets the whole external load on `dof` (N m or N) from the next step on: the model's
+    /// loads on that DOF are dropped for good, and `value` is held until set again.
+    ///
+    /// # Panics
+    /// If `dof` is not a DOF index.
+    pub fn replace_loads(&mut self, dof: usize, value: f64) {
+        self.set_input(dof, value);
+        let n = self.inertia.len();
+        self.replaced.resize(n, false);
+        self.replaced[dof] = true;
     }
 
     /// The state of mesh `m` at `state`, on its regime: at a located event the contact state
@@ -337,6 +353,9 @@ impl Drivetrain {
     fn loads_into(&self, t: f64, side: Side, f: &mut [f64]) {
         f.fill(0.0);
         for (i, s) in &self.loads {
+            if self.replaced.get(*i).copied().unwrap_or(false) {
+                continue;
+            }
             f[*i] += match side {
                 Side::After => s.eval(t),
                 Side::Before => s.eval_before(t),

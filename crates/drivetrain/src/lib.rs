@@ -54,7 +54,7 @@ pub use model::{
     Output, Scheme, Solver, Spring,
 };
 pub use monitor::{ContactChange, Episode, MeshMonitor, MeshSummary, StateTimes};
-pub use output::{CsvWriter, EnergyWriter};
+pub use output::{Columns, Csv, CsvWriter, EnergyWriter, HistoryWriter, Sink};
 pub use signal::Signal;
 pub use simulation::{Outcome, Outputs, Simulation};
 pub use stability::Stability;

@@ -151,6 +151,23 @@ pub enum Scheme {
 }
 
 impl Scheme {
+    /// Every scheme, in the order the docs list them.
+    pub const ALL: [Scheme; 5] = [
+        Self::AverageAcceleration,
+        Self::LinearAcceleration,
+        Self::Newmark,
+        Self::GeneralizedAlpha,
+        Self::Hht,
+    ];
+
+    /// The scheme named `name` as the model file writes it (`linear_acceleration`) or as a
+    /// command line does (`linear-acceleration`).
+    #[must_use]
+    pub fn from_name(name: &str) -> Option<Self> {
+        let name = name.replace('-', "_");
+        Self::ALL.into_iter().find(|s| s.name() == name)
+    }
+
     /// The name as written in the model file.
     #[must_use]
     pub fn name(self) -> &'static str {

@@ -1,5 +1,7 @@
-//! CSV files written row by row as the integrator reaches each point: the time history and the
-//! energy account, through any `Write` (a buffered file, standard output, a sink).
+//! What a run records as the integrator reaches each point, the time history and the energy
+//! account, row by row into a [`Sink`]: CSV text through any `Write` (a buffered file, standard
+//! output) with [`Csv`], or columns of numbers in memory with [`Columns`] (for front ends that
+//! hand arrays to their users).
 
 use std::io::{self, Write};
 use std::ops::ControlFlow;
@@ -8,48 +10,56 @@ use crate::columns::{self, Quantity};
 use crate::{Drivetrain, EnergyLedger};
 use integrator::{Event, Observer, Run, State, Substep};
 
-/// Rows of floats in shortest round-trip form; a write error is kept for the caller and stops
-/// the run.
-struct Rows<W: Write> {
+/// Where the rows of a time history or an energy account go: a header once, then rows of
+/// numbers, each with the time first.
+pub trait Sink {
+    /// The column names, `t` first.
+    ///
+    /// # Errors
+    /// A write error, which stops the run.
+    fn header(&mut self, names: &[String]) -> io::Result<()>;
+
+    /// One row at time `t`: `values` (one per column after `t`), `integer[i]` telling whether
+    /// `values[i]` is an integer-valued quantity (a contact state).
+    ///
+    /// # Errors
+    /// A write error, which stops the run.
+    fn row(&mut self, t: f64, values: &[f64], integer: &[bool]) -> io::Result<()>;
+
+    /// Pushes out whatever is buffered.
+    ///
+    /// # Errors
+    /// The write error.
+    fn flush(&mut self) -> io::Result<()> {
+        Ok(())
+    }
+}
+
+/// CSV text: a header line, then floats in shortest round-trip form (what is written reads
+/// back to the same `f64`), integer-valued quantities without a decimal point.
+pub struct Csv<W: Write> {
     out: W,
-    rows: u64,
-    last_t: Option<f64>,
-    error: Option<io::Error>,
     line: Vec<u8>,
     num: ryu::Buffer,
 }
 
-impl<W: Write> Rows<W> {
-    fn new(out: W) -> Self {
+impl<W: Write> Csv<W> {
+    /// CSV written to `out`.
+    pub fn new(out: W) -> Self {
         Self {
             out,
-            rows: 0,
-            last_t: None,
-            error: None,
             line: Vec::with_capacity(256),
             num: ryu::Buffer::new(),
         }
     }
 
-    /// Writes the header `names` joined by commas.
-    fn header<S: AsRef<str>>(&mut self, names: impl IntoIterator<Item = S>) -> ControlFlow<()> {
-        self.line.clear();
-        for (i, name) in names.into_iter().enumerate() {
-            if i > 0 {
-                self.line.push(b',');
-            }
-            self.line.extend_from_slice(name.as_ref().as_bytes());
-        }
-        self.end_line()
-    }
-
-    /// Starts a data row at time `t`.
-    fn start(&mut self, t: f64) {
-        self.line.clear();
-        self.line
-            .extend_from_slice(self.num.format_finite(t).as_bytes());
-        self.rows += 1;
-        self.last_t = Some(t);
+    /// The writer, flushed.
+    ///
+    /// # Errors
+    /// The flush's write error.
+    pub fn into_inner(mut self) -> io::Result<W> {
+        self.out.flush()?;
+        Ok(self.out)
     }
 
     fn push(&mut self, x: f64) {
@@ -73,9 +83,142 @@ impl<W: Write> Rows<W> {
         }
     }
 
-    fn end_line(&mut self) -> ControlFlow<()> {
+    fn end_line(&mut self) -> io::Result<()> {
         self.line.push(b'\n');
-        match self.out.write_all(&self.line) {
+        self.out.write_all(&self.line)
+    }
+}
+
+impl<W: Write> Sink for Csv<W> {
+    fn header(&mut self, names: &[String]) -> io::Result<()> {
+        self.line.clear();
+        self.line.extend_from_slice(names.join(",").as_bytes());
+        self.end_line()
+    }
+
+    fn row(&mut self, t: f64, values: &[f64], integer: &[bool]) -> io::Result<()> {
+        self.line.clear();
+        self.line
+            .extend_from_slice(self.num.format_finite(t).as_bytes());
+        for (i, &x) in values.iter().enumerate() {
+            if integer.get(i).copied().unwrap_or(false) {
+                self.push_integer(x);
+            } else {
+                self.push(x);
+            }
+        }
+        self.end_line()
+    }
+
+    fn flush(&mut self) -> io::Result<()> {
+        self.out.flush()
+    }
+}
+
+/// Rows kept in memory as columns of `f64`, named as the CSV's header names them: the same
+/// rows and the same numbers as [`Csv`] writes, without the text.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Columns {
+    names: Vec<String>,
+    data: Vec<Vec<f64>>,
+}
+
+impl Columns {
+    /// No columns yet: the run's header names them.
+    #[must_use]
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// The column names, `t` first.
+    #[must_use]
+    pub fn names(&self) -> &[String] {
+        &self.names
+    }
+
+    /// The column named `name`, if there is one.
+    #[must_use]
+    pub fn column(&self, name: &str) -> Option<&[f64]> {
+        let i = self.names.iter().position(|n| n == name)?;
+        Some(&self.data[i])
+    }
+
+    /// Rows recorded.
+    #[must_use]
+    pub fn rows(&self) -> usize {
+        self.data.first().map_or(0, Vec::len)
+    }
+
+    /// The names and the columns, in the same order.
+    #[must_use]
+    pub fn into_parts(self) -> (Vec<String>, Vec<Vec<f64>>) {
+        (self.names, self.data)
+    }
+}
+
+impl Sink for Columns {
+    fn header(&mut self, names: &[String]) -> io::Result<()> {
+        self.names = names.to_vec();
+        self.data = vec![Vec::new(); names.len()];
+        Ok(())
+    }
+
+    fn row(&mut self, t: f64, values: &[f64], _integer: &[bool]) -> io::Result<()> {
+        if values.len() + 1 != self.data.len() {
+            return Err(io::Error::new(
+                io::ErrorKind::InvalidInput,
+                format!(
+                    "a row of {} values for {} columns",
+                    values.len() + 1,
+                    self.data.len()
+                ),
+            ));
+        }
+        self.data[0].push(t);
+        for (column, &x) in self.data[1..].iter_mut().zip(values) {
+            column.push(x);
+        }
+        Ok(())
+    }
+}
+
+/// Any sink behind a reference (a front end's `&mut dyn Sink`) is a sink.
+impl<S: Sink + ?Sized> Sink for &mut S {
+    fn header(&mut self, names: &[String]) -> io::Result<()> {
+        (**self).header(names)
+    }
+    fn row(&mut self, t: f64, values: &[f64], integer: &[bool]) -> io::Result<()> {
+        (**self).row(t, values, integer)
+    }
+    fn flush(&mut self) -> io::Result<()> {
+        (**self).flush()
+    }
+}
+
+/// A sink with the rows counted, the last row's time, and the first write error kept for the
+/// caller (it stops the run).
+struct Rows<S: Sink> {
+    sink: S,
+    rows: u64,
+    last_t: Option<f64>,
+    error: Option<io::Error>,
+    /// The row being gathered, after `t`.
+    values: Vec<f64>,
+}
+
+impl<S: Sink> Rows<S> {
+    fn new(sink: S) -> Self {
+        Self {
+            sink,
+            rows: 0,
+            last_t: None,
+            error: None,
+            values: Vec::with_capacity(64),
+        }
+    }
+
+    fn kept(&mut self, written: io::Result<()>) -> ControlFlow<()> {
+        match written {
             Ok(()) => ControlFlow::Continue(()),
             Err(e) => {
                 self.error = Some(e);
@@ -84,12 +227,25 @@ impl<W: Write> Rows<W> {
         }
     }
 
-    fn finish(mut self) -> io::Result<W> {
+    fn header(&mut self, names: &[String]) -> ControlFlow<()> {
+        let written = self.sink.header(names);
+        self.kept(written)
+    }
+
+    /// Writes the row gathered in `values` at time `t`.
+    fn write(&mut self, t: f64, integer: &[bool]) -> ControlFlow<()> {
+        self.rows += 1;
+        self.last_t = Some(t);
+        let written = self.sink.row(t, &self.values, integer);
+        self.kept(written)
+    }
+
+    fn finish(mut self) -> io::Result<S> {
         if let Some(e) = self.error.take() {
             return Err(e);
         }
-        self.out.flush()?;
-        Ok(self.out)
+        self.sink.flush()?;
+        Ok(self.sink)
     }
 }
 
@@ -99,27 +255,39 @@ fn wanted(every: u64, t_end: f64, step: u64, t: f64) -> bool {
     every > 0 && (step.is_multiple_of(every) || t >= t_end)
 }
 
-/// Writes `t`, then `<dof>.u,<dof>.v,<dof>.a` per DOF ([`columns::DOF`]) and every element's
+/// Records `t`, then `<dof>.u,<dof>.v,<dof>.a` per DOF ([`columns::DOF`]) and every element's
 /// quantities (`<mesh>.delta,<mesh>.contact,<mesh>.force` per mesh, [`columns::MESH`]), at the
 /// start, every `every`-th step and the last (the one that reaches the run's end), and a row
-/// at every located event (its `t` between steps) unless [`CsvWriter::grid_only`]. Nothing at
-/// all when `every = 0`.
-pub struct CsvWriter<W: Write> {
-    rows: Rows<W>,
+/// at every located event (its `t` between steps) unless [`HistoryWriter::grid_only`], into a
+/// [`Sink`]. Nothing at all when `every = 0`.
+pub struct HistoryWriter<S: Sink> {
+    rows: Rows<S>,
     every: u64,
     /// Whether located events get rows of their own.
     events: bool,
     t_end: f64,
-    /// Whether each element column holds integers.
+    /// Whether each column after `t` holds integers.
     integer: Vec<bool>,
 }
 
-impl<W: Write> CsvWriter<W> {
-    /// A writer of steps `0, every, 2 every, ...` and of the one that reaches the run's end.
+/// The time history as CSV text.
+pub type CsvWriter<W> = HistoryWriter<Csv<W>>;
+
+impl<W: Write> HistoryWriter<Csv<W>> {
+    /// CSV of steps `0, every, 2 every, ...` and of the one that reaches the run's end, to
+    /// `out`.
     #[must_use]
-    pub fn new(out: W, every: u64) -> Self {
+    pub fn csv(out: W, every: u64) -> Self {
+        Self::new(Csv::new(out), every)
+    }
+}
+
+impl<S: Sink> HistoryWriter<S> {
+    /// A recorder of steps `0, every, 2 every, ...` and of the one that reaches the run's end.
+    #[must_use]
+    pub fn new(sink: S, every: u64) -> Self {
         Self {
-            rows: Rows::new(out),
+            rows: Rows::new(sink),
             every,
             events: true,
             t_end: f64::INFINITY,
@@ -127,7 +295,7 @@ impl<W: Write> CsvWriter<W> {
         }
     }
 
-    /// The same writer without the rows of located events: grid points only.
+    /// The same recorder without the rows of located events: grid points only.
     #[must_use]
     pub fn grid_only(mut self) -> Self {
         self.events = false;
@@ -144,33 +312,22 @@ impl<W: Write> CsvWriter<W> {
     ///
     /// # Errors
     /// The first write error of the run, or the flush's.
-    pub fn finish(self) -> io::Result<W> {
+    pub fn finish(self) -> io::Result<S> {
         self.rows.finish()
     }
 
     fn row(&mut self, system: &Drivetrain, state: &State<'_>) -> ControlFlow<()> {
-        let r = &mut self.rows;
-        r.start(state.t);
+        let values = &mut self.rows.values;
+        values.clear();
         for i in 0..state.u.len() {
-            r.push(state.u[i]);
-            r.push(state.v[i]);
-            r.push(state.a[i]);
+            values.extend([state.u[i], state.v[i], state.a[i]]);
         }
-        let mut column = 0;
-        let integer = &self.integer;
-        system.element_values(state, &mut |x| {
-            if integer[column] {
-                r.push_integer(x);
-            } else {
-                r.push(x);
-            }
-            column += 1;
-        });
-        r.end_line()
+        system.element_values(state, &mut |x| values.push(x));
+        self.rows.write(state.t, &self.integer)
     }
 }
 
-impl<W: Write> Observer<Drivetrain> for CsvWriter<W> {
+impl<S: Sink> Observer<Drivetrain> for HistoryWriter<S> {
     fn initial(&mut self, system: &Drivetrain, run: &Run, state: &State<'_>) -> ControlFlow<()> {
         self.t_end = run.t_end;
         if self.every == 0 {
@@ -181,15 +338,14 @@ impl<W: Write> Observer<Drivetrain> for CsvWriter<W> {
             .iter()
             .flat_map(|d| columns::DOF.iter().map(move |q| columns::header(d, q)));
         let elements = system.element_columns();
-        self.integer = elements
-            .iter()
-            .map(|(_, q): &(String, Quantity)| q.integer)
+        self.integer = std::iter::repeat_n(false, 3 * state.u.len())
+            .chain(elements.iter().map(|(_, q): &(String, Quantity)| q.integer))
             .collect();
-        self.rows.header(
-            std::iter::once(columns::TIME.name.to_owned())
-                .chain(dofs)
-                .chain(elements.into_iter().map(|(name, _)| name)),
-        )?;
+        let names: Vec<String> = std::iter::once(columns::TIME.name.to_owned())
+            .chain(dofs)
+            .chain(elements.into_iter().map(|(name, _)| name))
+            .collect();
+        self.rows.header(&names)?;
         self.row(system, state)
     }
 
@@ -208,23 +364,24 @@ impl<W: Write> Observer<Drivetrain> for CsvWriter<W> {
     }
 }
 
-/// Keeps the energy account of the run ([`EnergyLedger`]) and, given a sink, writes it:
-/// `t,kinetic,elastic,dissipated,external_work,residual` (J, [`columns::ENERGY`]) at the start, every `every`-th
-/// step, the last, and every located event (with `every = 0`, the first and last rows only).
-pub struct EnergyWriter<W: Write> {
+/// Keeps the energy account of the run ([`EnergyLedger`]) and, given a sink, records it:
+/// `t,kinetic,elastic,dissipated,external_work,residual` (J, [`columns::ENERGY`]) at the
+/// start, every `every`-th step, the last, and every located event (with `every = 0`, the first
+/// and last rows only).
+pub struct EnergyWriter<S: Sink> {
     ledger: EnergyLedger,
-    rows: Option<Rows<W>>,
+    rows: Option<Rows<S>>,
     every: u64,
     t_end: f64,
 }
 
-impl<W: Write> EnergyWriter<W> {
-    /// The ledger's account, written to `out` if given.
+impl<S: Sink> EnergyWriter<S> {
+    /// The ledger's account, recorded into `sink` if given.
     #[must_use]
-    pub fn new(ledger: EnergyLedger, out: Option<W>, every: u64) -> Self {
+    pub fn new(ledger: EnergyLedger, sink: Option<S>, every: u64) -> Self {
         Self {
             ledger,
-            rows: out.map(Rows::new),
+            rows: sink.map(Rows::new),
             every,
             t_end: f64::INFINITY,
         }
@@ -248,30 +405,28 @@ impl<W: Write> EnergyWriter<W> {
             return ControlFlow::Continue(());
         };
         let e = self.ledger.energy();
-        r.start(e.t);
-        for x in [
+        r.values.clear();
+        r.values.extend([
             e.kinetic,
             e.elastic,
             e.dissipated,
             e.external_work,
             e.residual,
-        ] {
-            r.push(x);
-        }
-        r.end_line()
+        ]);
+        r.write(e.t, &[])
     }
 }
 
-impl<W: Write> Observer<Drivetrain> for EnergyWriter<W> {
+impl<S: Sink> Observer<Drivetrain> for EnergyWriter<S> {
     fn initial(&mut self, system: &Drivetrain, run: &Run, state: &State<'_>) -> ControlFlow<()> {
         self.t_end = run.t_end;
         self.ledger.initial(system, run, state)?;
         if let Some(r) = self.rows.as_mut() {
-            r.header(
-                std::iter::once(&columns::TIME)
-                    .chain(&columns::ENERGY)
-                    .map(|q| q.name),
-            )?;
+            let names: Vec<String> = std::iter::once(&columns::TIME)
+                .chain(&columns::ENERGY)
+                .map(|q| q.name.to_owned())
+                .collect();
+            r.header(&names)?;
         }
         self.row()
     }

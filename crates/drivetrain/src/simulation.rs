@@ -2,25 +2,25 @@
 //! stepper, attach the standard observers from the run's own settings, run (whole, or step by
 //! step), hand back the state, the statistics, the impact report and the energy account.
 
-use std::io::Write;
 use std::path::Path;
 
 use integrator::{Observer, RunEnd, State, Stats, Stepper, TimeGrid};
 
 use crate::stability::{Stability, instability_cause};
 use crate::{
-    CsvWriter, Drivetrain, EnergyLedger, EnergyWriter, Error, LoadError, MeshMonitor, MeshSummary,
-    Model, RunError,
+    Drivetrain, EnergyLedger, EnergyWriter, Error, HistoryWriter, LoadError, MeshMonitor,
+    MeshSummary, Model, RunError, Sink,
 };
 
-/// Where a whole run writes, besides what it keeps in memory: a time history CSV and an
-/// energy account CSV, each to any `Write` the front end chose (a file, standard output).
+/// Where a whole run records, besides what it keeps for its report: a time history and an
+/// energy account, each into any [`Sink`] the front end chose (CSV to a file or standard
+/// output, [`crate::Csv`]; columns in memory, [`crate::Columns`]).
 #[derive(Default)]
 pub struct Outputs<'a> {
-    /// The time history ([`CsvWriter`], every `output.every`-th step): `None` writes none.
-    pub history: Option<&'a mut dyn Write>,
-    /// The energy account ([`EnergyWriter`]): `None` writes none.
-    pub energy: Option<&'a mut dyn Write>,
+    /// The time history ([`HistoryWriter`], every `output.every`-th step): `None` records none.
+    pub history: Option<&'a mut dyn Sink>,
+    /// The energy account ([`EnergyWriter`]): `None` records none.
+    pub energy: Option<&'a mut dyn Sink>,
 }
 
 /// How a whole run ended and what it wrote.
@@ -211,14 +211,14 @@ impl Simulation {
         let every = self.model.output.every;
         let events = self.model.output.events;
         let mut csv = outputs.history.map(|w| {
-            let writer = CsvWriter::new(w, every);
+            let writer = HistoryWriter::new(w, every);
             if events { writer } else { writer.grid_only() }
         });
         let mut energy = EnergyWriter::new(std::mem::take(&mut self.ledger), outputs.energy, every);
         let mut monitor = std::mem::take(&mut self.monitor);
         let end = self.integrate((&mut energy, (&mut monitor, (&mut csv, extra))));
         self.monitor = monitor;
-        let (rows, last_row_t) = csv.as_ref().map_or((0, None), CsvWriter::written);
+        let (rows, last_row_t) = csv.as_ref().map_or((0, None), HistoryWriter::written);
         let written = csv
             .map_or(Ok(()), |w| w.finish().map(drop))
             .map_err(|source| RunError::Write {
@@ -359,6 +359,24 @@ impl Simulation {
     /// If `dof` is not a DOF index.
     pub fn set_input(&mut self, dof: usize, value: f64) -> Result<(), RunError> {
         self.stepper.system_mut().set_input(dof, value);
+        self.loads_changed()
+    }
+
+    /// Sets the whole external load on the DOF `dof` (N m or N): the model's loads on it are
+    /// dropped from now on, and `value` is held until set again; the acceleration restarts
+    /// from it.
+    ///
+    /// # Errors
+    /// [`RunError::Integrator`] when the acceleration is not finite.
+    ///
+    /// # Panics
+    /// If `dof` is not a DOF index.
+    pub fn replace_loads(&mut self, dof: usize, value: f64) -> Result<(), RunError> {
+        self.stepper.system_mut().replace_loads(dof, value);
+        self.loads_changed()
+    }
+
+    fn loads_changed(&mut self) -> Result<(), RunError> {
         self.stepper.restart()?;
         // The loads jumped here: the next step's work starts from the new ones.
         self.ledger.loads_changed();

@@ -71,7 +71,10 @@ fn a_whole_run_allocates_per_impact_not_per_step() {
             let mut model = fixture("ip_tip");
             model.solver.dt = dt;
             model.output.every = 1;
-            let (mut history, mut energy) = (std::io::sink(), std::io::sink());
+            let (mut history, mut energy) = (
+                drivetrain::Csv::new(std::io::sink()),
+                drivetrain::Csv::new(std::io::sink()),
+            );
             let region = Region::new(GLOBAL);
             let mut sim = Simulation::new(model).unwrap();
             let outcome = sim.run(

@@ -1,0 +1,203 @@
+"""clunk: torsional dynamics of geared transmissions with backlash, from Python.
+
+The same engine as the ``clunk`` command line (one Rust library, called directly, not a
+second implementation): the nonlinear Newmark method with located contact events (Comparin
+1988, eqs. 3-9), its impact report and energy balance.
+
+    >>> import clunk
+    >>> result = clunk.simulate("fixtures/ip_b1mm.json")
+    >>> result["mesh.delta"]            # numpy array, m
+    >>> result.summary["meshes"][0]["impacts"]
+    >>> result.to_pandas()              # pandas.DataFrame (pandas imported only here)
+
+Models are a path to a model file or a dict in the model format (docs/model-format.md).
+Bad input raises :class:`ModelError` (a ``ValueError``) with the field path; a run that fails
+part way raises :class:`SimulationError` with what was recorded up to there as ``result``.
+The integration runs with the GIL released: runs in threads proceed in parallel.
+"""
+
+from __future__ import annotations
+
+import os
+from typing import Any, Dict, Iterator, List, Mapping, Optional, Sequence, Union
+
+import numpy as np
+
+from . import _native
+from ._native import ModelError, Simulation, SimulationError
+
+__all__ = [
+    "ModelError",
+    "Result",
+    "Simulation",
+    "SimulationError",
+    "simulate",
+    "sweep",
+    "threshold",
+]
+
+Model = Union[str, "os.PathLike[str]", Mapping[str, Any]]
+
+
+def _model(model: Model) -> Any:
+    """A dict as it is; a path as ``str``: what the extension module reads (and refuses with
+    a ModelError when it is neither)."""
+    if isinstance(model, Mapping):
+        return dict(model)
+    if isinstance(model, (str, os.PathLike)):
+        return os.fspath(model)
+    return model
+
+
+class Result(Mapping[str, np.ndarray]):
+    """One run: the time history's columns by name (as the CSV names them: ``t``,
+    ``<dof>.u``, ``<dof>.v``, ``<dof>.a``, ``<mesh>.delta``, ``<mesh>.contact``,
+    ``<mesh>.force``), the summary, and the energy account when asked for.
+
+    Rows are those of ``clunk simulate``'s CSV: every ``output.every``-th grid step and every
+    located contact event, with the same numbers to the last bit.
+    """
+
+    def __init__(self, raw: Dict[str, Any]) -> None:
+        history = raw["history"]
+        self._columns: Dict[str, np.ndarray] = dict(zip(history["names"], history["data"]))
+        self.summary: Dict[str, Any] = raw["summary"]
+        """The summary (as ``clunk simulate --summary`` writes it), impact report included."""
+        energy = raw.get("energy")
+        self.energy: Optional[Dict[str, np.ndarray]] = (
+            None if energy is None else dict(zip(energy["names"], energy["data"]))
+        )
+        """The energy account (J) by column, with ``energy=True``; otherwise ``None``."""
+
+    @property
+    def columns(self) -> List[str]:
+        """The column names, ``t`` first."""
+        return list(self._columns)
+
+    @property
+    def meshes(self) -> List[Dict[str, Any]]:
+        """The impact report: one dict per mesh (impacts, forces, episodes, ...)."""
+        return self.summary["meshes"]
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        try:
+            return self._columns[name]
+        except KeyError:
+            raise KeyError(
+                f"{name!r}: expected one of the columns {', '.join(self._columns)}"
+            ) from None
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(self._columns)
+
+    def __len__(self) -> int:
+        return len(self._columns)
+
+    def __repr__(self) -> str:
+        rows = len(self._columns.get("t", ()))
+        return (
+            f"Result({self.summary['model']!r}, {self.summary['status']}, "
+            f"{rows} rows, columns={self.columns})"
+        )
+
+    def to_pandas(self) -> Any:
+        """The time history as a ``pandas.DataFrame`` indexed by ``t`` (needs pandas)."""
+        import pandas as pd
+
+        frame = pd.DataFrame(self._columns)
+        return frame.set_index("t")
+
+    def episodes(self) -> Any:
+        """Every contact episode of every mesh as a ``pandas.DataFrame`` (needs pandas): the
+        impact report's table, one row per episode with its mesh's name."""
+        import pandas as pd
+
+        rows = [
+            {"mesh": mesh["name"], **episode}
+            for mesh in self.meshes
+            for episode in mesh["episodes"]
+        ]
+        return pd.DataFrame(rows)
+
+
+def simulate(
+    model: Model,
+    *,
+    dt: Optional[float] = None,
+    t_end: Optional[float] = None,
+    scheme: Optional[str] = None,
+    locate: Optional[bool] = None,
+    every: Optional[int] = None,
+    energy: bool = False,
+) -> Result:
+    """Runs ``model`` (a path or a dict) to its end, as ``clunk simulate`` does.
+
+    Keywords replace the file's settings: ``dt`` and ``t_end`` (s), ``scheme``
+    (``average_acceleration``, ``linear_acceleration``, ``newmark``, ``generalized_alpha``,
+    ``hht``; dashes accepted), ``locate`` (event location), ``every`` (grid steps between
+    rows; 0 records no time history). ``energy=True`` records the energy account too.
+
+    Raises :class:`ModelError` for bad input and :class:`SimulationError` for a run that
+    failed, with the partial :class:`Result` as its ``result``.
+    """
+    try:
+        raw = _native.simulate(
+            _model(model),
+            dt=dt,
+            t_end=t_end,
+            scheme=scheme,
+            locate=locate,
+            every=every,
+            energy=energy,
+        )
+    except SimulationError as e:
+        partial = getattr(e, "partial", None)
+        e.result = None if partial is None else Result(partial)
+        raise
+    return Result(raw)
+
+
+def threshold(
+    model: Model,
+    param: str,
+    lo: float,
+    hi: float,
+    criterion: str,
+    *,
+    mesh: Optional[str] = None,
+    tol: Optional[float] = None,
+) -> Dict[str, Any]:
+    """The value of the number at ``param`` (a path such as ``loads[1].signal.value``) in
+    ``[lo, hi]`` where ``criterion`` (``back_impacts>=1``, ``max_force>1e3``, ...) on the impact
+    report starts or stops holding, by bisection to ``tol`` (default: 1e-3 of the range), as
+    ``clunk threshold --json``: ``threshold``, ``bracket``, ``holds_above``, ``runs`` and every
+    ``probe``."""
+    return _native.threshold(_model(model), param, lo, hi, criterion, mesh=mesh, tol=tol)
+
+
+def sweep(
+    model: Model,
+    params: Mapping[str, Sequence[float]],
+    *,
+    jobs: Optional[int] = None,
+    mesh: Optional[str] = None,
+) -> Dict[str, Union[np.ndarray, List[str]]]:
+    """The impact-report totals over the grid of ``params`` (``{path: values}``, the first
+    varying slowest), run in parallel inside the engine on ``jobs`` threads (default: every
+    core), as ``clunk sweep``'s file: a dict of columns (``run``, the parameters, ``status``,
+    the metrics, ``first_contact_time``, ``error``), ready for ``pandas.DataFrame``. Counts
+    are integer arrays, other numbers float arrays (NaN where a run failed, which makes a
+    count column float too); ``status`` and ``error`` are lists of strings."""
+    axes = [(path, [float(x) for x in values]) for path, values in params.items()]
+    header, rows = _native.sweep(_model(model), axes, jobs=jobs, mesh=mesh)
+    out: Dict[str, Union[np.ndarray, List[str]]] = {}
+    for j, name in enumerate(header):
+        column = [row[j] for row in rows]
+        if name in ("status", "error"):
+            out[name] = column
+        elif all(x.lstrip("-").isdigit() for x in column):
+            # Counts (and run indices) are written as integers.
+            out[name] = np.array([int(x) for x in column], dtype=np.int64)
+        else:
+            out[name] = np.array([float(x) if x else np.nan for x in column])
+    return out

@@ -1,0 +1,85 @@
+"""Type stubs of clunk's extension module (the package wraps these; see ``clunk``)."""
+
+from typing import Any, Dict, List, Optional, Sequence, Tuple, Union
+import os
+
+import numpy as np
+import numpy.typing as npt
+
+_Model = Union[str, Dict[str, Any]]
+
+class ModelError(ValueError):
+    """Bad input: ``path`` is the field path, ``expected`` what it must be, ``found`` what it
+    is; ``issues`` every problem found as ``(path, expected, found)``."""
+
+    path: Optional[str]
+    expected: Optional[str]
+    found: Optional[str]
+    issues: List[Tuple[str, str, str]]
+
+class SimulationError(RuntimeError):
+    """A run that failed part way; ``partial`` (and, from ``clunk.simulate``, ``result``)
+    holds what was recorded up to there."""
+
+    partial: Optional[Dict[str, Any]]
+    result: Any
+
+def simulate(
+    model: _Model,
+    *,
+    dt: Optional[float] = None,
+    t_end: Optional[float] = None,
+    scheme: Optional[str] = None,
+    locate: Optional[bool] = None,
+    every: Optional[int] = None,
+    energy: bool = False,
+) -> Dict[str, Any]: ...
+def threshold(
+    model: _Model,
+    param: str,
+    lo: float,
+    hi: float,
+    criterion: str,
+    *,
+    mesh: Optional[str] = None,
+    tol: Optional[float] = None,
+) -> Dict[str, Any]: ...
+def sweep(
+    model: _Model,
+    params: Sequence[Tuple[str, Sequence[float]]],
+    *,
+    jobs: Optional[int] = None,
+    mesh: Optional[str] = None,
+) -> Tuple[List[str], List[List[str]]]: ...
+
+class Simulation:
+    """A model simulated piece by piece: ``advance_to(t)``, read ``state``, ``set_load``."""
+
+    def __init__(
+        self,
+        model: Union[str, "os.PathLike[str]", Dict[str, Any]],
+        *,
+        dt: Optional[float] = None,
+        t_end: Optional[float] = None,
+        scheme: Optional[str] = None,
+        locate: Optional[bool] = None,
+    ) -> None: ...
+    def advance_to(self, t: float) -> None:
+        """Advances to time ``t`` (s), the model's own steps and located events inside."""
+    def set_load(self, dof: str, value: float, *, replace: bool = False) -> None:
+        """Sets the external load on ``dof`` (N m or N), held until set again: added to the
+        file's loads on it, or with ``replace`` in their place (they are dropped for good)."""
+    @property
+    def t(self) -> float:
+        """The state's time (s)."""
+    @property
+    def dofs(self) -> List[str]:
+        """The DOF names, in the order of the state's arrays."""
+    @property
+    def state(self) -> Dict[str, Union[float, npt.NDArray[np.float64]]]:
+        """``{"t": s, "u": array, "v": array, "a": array}`` in DOF order."""
+    def values(self) -> Dict[str, float]:
+        """Every element's quantity now by column name (``mesh.delta``, ...)."""
+    @property
+    def report(self) -> List[Dict[str, Any]]:
+        """The impact report so far, one dict per mesh."""

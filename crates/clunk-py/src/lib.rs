@@ -1,0 +1,467 @@
+//! `clunk._native`: the Python package's extension module, a thin layer over
+//! [`drivetrain::Simulation`] and the `clunk` library's studies. Every number comes from the
+//! same code as the command line's; this module only converts: models from paths or dicts in,
+//! numpy arrays and dicts out, errors as `clunk.ModelError` and `clunk.SimulationError`.
+//!
+//! The Python package (`python/clunk/__init__.py`) wraps these functions in its `Result` and
+//! documents them; the integration itself always runs with the GIL released.
+
+use std::path::PathBuf;
+use std::time::Instant;
+
+use clunk::Failure;
+use clunk::analysis::{Base, Criterion, ParamPath};
+use clunk::settings::Overrides;
+use clunk::summary::{Status, Summary};
+use clunk::sweep::{Axis, Sweep};
+use drivetrain::{Columns, Issue, LoadError, Model, Outputs, RunError, Scheme, Simulation, Sink};
+use numpy::PyArray1;
+use pyo3::create_exception;
+use pyo3::exceptions::{PyRuntimeError, PyValueError};
+use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyList};
+
+create_exception!(
+    clunk,
+    ModelError,
+    PyValueError,
+    "A model, a setting or an argument that breaks the model format's rules: `path` is the \
+     field path (`meshes[0].backlash`, or the keyword argument), `expected` what it must be, \
+     `found` what it is, `issues` every problem found as (path, expected, found)."
+);
+create_exception!(
+    clunk,
+    SimulationError,
+    PyRuntimeError,
+    "A run that failed part way: the message says where and why; `partial` holds what was \
+     recorded up to there (the package's `simulate` attaches it as `result`)."
+);
+
+/// A `ModelError` carrying `issues`, the first one's fields as `path`, `expected`, `found`.
+fn model_error(py: Python<'_>, message: String, issues: &[Issue]) -> PyErr {
+    let err = ModelError::new_err(message);
+    let value = err.value(py);
+    let first = issues.first();
+    let fields = [
+        ("path", first.map(|i| i.path.clone())),
+        ("expected", first.map(|i| i.expected.clone())),
+        ("found", first.map(|i| i.found.clone())),
+    ];
+    let set = || -> PyResult<()> {
+        for (name, x) in fields {
+            value.setattr(name, x)?;
+        }
+        let list: Vec<(String, String, String)> = issues
+            .iter()
+            .map(|i| (i.path.clone(), i.expected.clone(), i.found.clone()))
+            .collect();
+        value.setattr("issues", list)
+    };
+    match set() {
+        Ok(()) => err,
+        Err(e) => e,
+    }
+}
+
+/// A model that cannot be read, parsed or validated, as a `ModelError` with its field path.
+fn load_error(py: Python<'_>, e: &LoadError) -> PyErr {
+    let issues = match e {
+        LoadError::Invalid { issues, .. } => issues.clone(),
+        LoadError::Parse {
+            path,
+            line,
+            column,
+            message,
+            ..
+        } => vec![Issue {
+            path: path.clone(),
+            expected: "a model of the format (docs/model-format.md)".to_owned(),
+            found: format!("{message} (line {line}, column {column})"),
+        }],
+        LoadError::Io { message, .. } => vec![Issue {
+            path: String::new(),
+            expected: "a readable model file".to_owned(),
+            found: message.clone(),
+        }],
+        _ => Vec::new(),
+    };
+    model_error(py, e.to_string(), &issues)
+}
+
+fn setup_error(py: Python<'_>, e: drivetrain::Error) -> PyErr {
+    match &e {
+        drivetrain::Error::Load(load) => load_error(py, load),
+        _ => SimulationError::new_err(e.to_string()),
+    }
+}
+
+fn failure(py: Python<'_>, f: Failure) -> PyErr {
+    match f {
+        Failure::Input(m) => model_error(py, m, &[]),
+        Failure::Run(m) => SimulationError::new_err(m),
+    }
+}
+
+/// The model of `model`: a path (str or `os.PathLike`) to a model file, or a dict in the
+/// model format; with the name its errors give it.
+fn read_model(model: &Bound<'_, PyAny>) -> PyResult<(Model, String)> {
+    let py = model.py();
+    if let Ok(dict) = model.cast::<PyDict>() {
+        let text: String = py
+            .import("json")?
+            .call_method1("dumps", (dict,))?
+            .extract()?;
+        let source = "<dict>".to_owned();
+        let parsed = Model::from_json(&text, &source).map_err(|e| load_error(py, &e))?;
+        return Ok((parsed, source));
+    }
+    let path: PathBuf = model.extract().map_err(|_| {
+        model_error(
+            py,
+            "model: expected a path to a model file or a dict in the model format".to_owned(),
+            &[Issue {
+                path: "model".to_owned(),
+                expected: "a path (str, os.PathLike) or a dict".to_owned(),
+                found: model
+                    .get_type()
+                    .name()
+                    .map_or_else(|_| "?".to_owned(), |n| n.to_string()),
+            }],
+        )
+    })?;
+    let parsed = Model::read(&path).map_err(|e| load_error(py, &e))?;
+    Ok((parsed, path.display().to_string()))
+}
+
+/// The keyword settings over the file's, checked and named as Python spells them.
+#[allow(clippy::too_many_arguments)]
+fn overrides(
+    py: Python<'_>,
+    dt: Option<f64>,
+    t_end: Option<f64>,
+    scheme: Option<&str>,
+    locate: Option<bool>,
+    every: Option<u64>,
+) -> PyResult<Overrides> {
+    let scheme = scheme
+        .map(|name| {
+            Scheme::from_name(name).ok_or_else(|| {
+                let names: Vec<&str> = Scheme::ALL.iter().map(|s| s.name()).collect();
+                let issue = Issue {
+                    path: "scheme".to_owned(),
+                    expected: format!("one of {}", names.join(", ")),
+                    found: format!("{name:?}"),
+                };
+                model_error(py, issue.to_string(), std::slice::from_ref(&issue))
+            })
+        })
+        .transpose()?;
+    Ok(Overrides {
+        dt,
+        t_end,
+        scheme,
+        locate,
+        every,
+        ..Overrides::default()
+    })
+}
+
+/// The model of `model` with the keyword settings, validated and assembled.
+fn simulation(model: &Bound<'_, PyAny>, settings: &Overrides) -> PyResult<(Simulation, String)> {
+    let py = model.py();
+    let (mut parsed, source) = read_model(model)?;
+    settings
+        .apply(&mut parsed, str::to_owned)
+        .map_err(|i| model_error(py, i.to_string(), std::slice::from_ref(&i)))?;
+    let sim = Simulation::with_source(parsed, &source).map_err(|e| setup_error(py, e))?;
+    Ok((sim, source))
+}
+
+/// A JSON-serializable value as the Python object `json.loads` makes of it.
+fn to_python<'py>(py: Python<'py>, value: &impl serde::Serialize) -> PyResult<Bound<'py, PyAny>> {
+    let text = serde_json::to_string(value).map_err(|e| PyRuntimeError::new_err(e.to_string()))?;
+    py.import("json")?.call_method1("loads", (text,))
+}
+
+/// `{"names": [...], "data": [array, ...]}` of recorded columns.
+fn columns_dict<'py>(py: Python<'py>, columns: Columns) -> PyResult<Bound<'py, PyDict>> {
+    let (names, data) = columns.into_parts();
+    let out = PyDict::new(py);
+    out.set_item("names", names)?;
+    let arrays = PyList::empty(py);
+    for column in data {
+        arrays.append(PyArray1::from_vec(py, column))?;
+    }
+    out.set_item("data", arrays)?;
+    Ok(out)
+}
+
+/// Runs `model` to its end: the time history (every `output.every`-th step and every located
+/// event, as the CSV has it) and, with `energy`, the energy account, as numpy columns, and the
+/// summary as a dict. A failed run raises `SimulationError` with `partial` set to what was
+/// recorded.
+#[pyfunction]
+#[pyo3(signature = (model, *, dt=None, t_end=None, scheme=None, locate=None, every=None, energy=false))]
+#[allow(clippy::too_many_arguments)]
+fn simulate<'py>(
+    model: &Bound<'py, PyAny>,
+    dt: Option<f64>,
+    t_end: Option<f64>,
+    scheme: Option<&str>,
+    locate: Option<bool>,
+    every: Option<u64>,
+    energy: bool,
+) -> PyResult<Bound<'py, PyDict>> {
+    let py = model.py();
+    let settings = overrides(py, dt, t_end, scheme, locate, every)?;
+    let (mut sim, _) = simulation(model, &settings)?;
+    let (mut history, mut account) = (Columns::new(), energy.then(Columns::new));
+    let (outcome, wall, omega_max) = py.detach(|| {
+        let started = Instant::now();
+        let outputs = Outputs {
+            history: Some(&mut history),
+            energy: account.as_mut().map(|c| c as &mut dyn Sink),
+        };
+        let outcome = sim.run(outputs, ());
+        let wall = started.elapsed().as_secs_f64();
+        (outcome, wall, sim.stability().map(|s| s.omega_max))
+    });
+    let error = outcome
+        .result
+        .as_ref()
+        .err()
+        .map(|e| format!("{}: {e} at t = {} s", sim.model().name, sim.state().t));
+    let status = if error.is_some() {
+        Status::Failed
+    } else {
+        Status::Completed
+    };
+    let summary = Summary::of(&sim, status, error.clone(), wall, outcome.rows, omega_max);
+    let out = PyDict::new(py);
+    out.set_item("history", columns_dict(py, history)?)?;
+    out.set_item("energy", account.map(|c| columns_dict(py, c)).transpose()?)?;
+    out.set_item("summary", to_python(py, &summary)?)?;
+    match error {
+        None => Ok(out),
+        Some(message) => {
+            let err = SimulationError::new_err(message);
+            err.value(py).setattr("partial", out)?;
+            Err(err)
+        }
+    }
+}
+
+/// The parameter value at which `criterion` on the impact report starts or stops holding in
+/// `[lo, hi]`, by bisection to `tol`: the command line's `clunk threshold --json` as a dict.
+#[pyfunction]
+#[pyo3(signature = (model, param, lo, hi, criterion, *, mesh=None, tol=None))]
+fn threshold<'py>(
+    model: &Bound<'py, PyAny>,
+    param: &str,
+    lo: f64,
+    hi: f64,
+    criterion: &str,
+    mesh: Option<String>,
+    tol: Option<f64>,
+) -> PyResult<Bound<'py, PyAny>> {
+    let py = model.py();
+    let (parsed, source) = read_model(model)?;
+    let base = Base::new(&parsed, &source).map_err(|f| failure(py, f))?;
+    let param: ParamPath = param.parse().map_err(|m| model_error(py, m, &[]))?;
+    let criterion: Criterion = criterion.parse().map_err(|m| model_error(py, m, &[]))?;
+    let search = clunk::threshold::Search {
+        param,
+        range: (lo, hi),
+        criterion,
+        mesh,
+        tol,
+    };
+    let found = py
+        .detach(|| clunk::threshold::search(&base, &search))
+        .map_err(|f| failure(py, f))?;
+    to_python(py, &found)
+}
+
+/// The impact-report totals of every point of the grid of `params` (`[(path, values)]`, the
+/// first varying slowest) on `jobs` threads: the command line's `clunk sweep` file as
+/// `(header, rows)` of strings, which the package turns into arrays.
+#[pyfunction]
+#[pyo3(signature = (model, params, *, jobs=None, mesh=None))]
+fn sweep<'py>(
+    model: &Bound<'py, PyAny>,
+    params: Vec<(String, Vec<f64>)>,
+    jobs: Option<usize>,
+    mesh: Option<String>,
+) -> PyResult<(Vec<String>, Vec<Vec<String>>)> {
+    let py = model.py();
+    let (parsed, source) = read_model(model)?;
+    let base = Base::new(&parsed, &source).map_err(|f| failure(py, f))?;
+    let mut axes = Vec::with_capacity(params.len());
+    for (path, values) in params {
+        if values.is_empty() || values.iter().any(|x| !x.is_finite()) {
+            let issue = Issue {
+                path: format!("params[{path:?}]"),
+                expected: "one or more finite values".to_owned(),
+                found: format!("{values:?}"),
+            };
+            return Err(model_error(py, issue.to_string(), &[issue]));
+        }
+        let path: ParamPath = path.parse().map_err(|m| model_error(py, m, &[]))?;
+        axes.push(Axis { path, values });
+    }
+    if axes.is_empty() {
+        return Err(model_error(
+            py,
+            "params: expected at least one parameter path with its values".to_owned(),
+            &[],
+        ));
+    }
+    let sweep = Sweep {
+        axes,
+        jobs,
+        shard: None,
+        mesh,
+    };
+    let table = py
+        .detach(|| clunk::sweep::run(&base, &sweep, &|| {}))
+        .map_err(|f| failure(py, f))?;
+    Ok((table.header, table.rows))
+}
+
+/// A model being simulated piece by piece, for a controller in Python closing a loop around
+/// the drivetrain: advance to a time, read the state, set a load, advance again.
+#[pyclass(name = "Simulation", module = "clunk")]
+struct PySimulation {
+    sim: Simulation,
+}
+
+#[pymethods]
+impl PySimulation {
+    #[new]
+    #[pyo3(signature = (model, *, dt=None, t_end=None, scheme=None, locate=None))]
+    fn new(
+        model: &Bound<'_, PyAny>,
+        dt: Option<f64>,
+        t_end: Option<f64>,
+        scheme: Option<&str>,
+        locate: Option<bool>,
+    ) -> PyResult<Self> {
+        let settings = overrides(model.py(), dt, t_end, scheme, locate, None)?;
+        let (sim, _) = simulation(model, &settings)?;
+        Ok(Self { sim })
+    }
+
+    /// Advances to time `t` (s) with the model's own steps inside (located events included).
+    fn advance_to(&mut self, py: Python<'_>, t: f64) -> PyResult<()> {
+        let sim = &mut self.sim;
+        py.detach(|| sim.advance_to(t)).map_err(|e| match e {
+            RunError::Time { .. } => {
+                let issue = Issue {
+                    path: "t".to_owned(),
+                    expected: format!(
+                        "a time after the state's ({} s), within the model's end ({} s)",
+                        self.sim.state().t,
+                        self.sim.model().solver.t_end
+                    ),
+                    found: t.to_string(),
+                };
+                model_error(py, e.to_string(), &[issue])
+            }
+            _ => SimulationError::new_err(format!(
+                "{}: {e} at t = {} s",
+                self.sim.model().name,
+                self.sim.state().t
+            )),
+        })
+    }
+
+    /// Sets the external load on DOF `dof` (N m or N), held until set again: added to the
+    /// file's loads on it, or with `replace` in their place (they are dropped for good).
+    #[pyo3(signature = (dof, value, *, replace=false))]
+    fn set_load(&mut self, py: Python<'_>, dof: &str, value: f64, replace: bool) -> PyResult<()> {
+        let Some(index) = self.sim.system().dof_names().iter().position(|d| d == dof) else {
+            let issue = Issue {
+                path: "dof".to_owned(),
+                expected: format!(
+                    "one of the model's DOFs ({})",
+                    self.sim.system().dof_names().join(", ")
+                ),
+                found: format!("{dof:?}"),
+            };
+            return Err(model_error(py, issue.to_string(), &[issue]));
+        };
+        if !value.is_finite() {
+            let issue = Issue {
+                path: "value".to_owned(),
+                expected: "a finite load (N m or N)".to_owned(),
+                found: value.to_string(),
+            };
+            return Err(model_error(py, issue.to_string(), &[issue]));
+        }
+        let set = if replace {
+            self.sim.replace_loads(index, value)
+        } else {
+            self.sim.set_input(index, value)
+        };
+        set.map_err(|e| SimulationError::new_err(e.to_string()))
+    }
+
+    /// The time of the state (s).
+    #[getter]
+    fn t(&self) -> f64 {
+        self.sim.state().t
+    }
+
+    /// The DOF names, in the order of the state's arrays.
+    #[getter]
+    fn dofs(&self) -> Vec<String> {
+        self.sim.system().dof_names().to_vec()
+    }
+
+    /// The state: `{"t": s, "u": array, "v": array, "a": array}` in DOF order.
+    #[getter]
+    fn state<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let s = self.sim.state();
+        let out = PyDict::new(py);
+        out.set_item("t", s.t)?;
+        out.set_item("u", PyArray1::from_slice(py, s.u))?;
+        out.set_item("v", PyArray1::from_slice(py, s.v))?;
+        out.set_item("a", PyArray1::from_slice(py, s.a))?;
+        Ok(out)
+    }
+
+    /// Every element's time-history quantity now, by column name (`mesh.delta`, ...).
+    fn values<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let system = self.sim.system();
+        let mut values = Vec::new();
+        system.element_values(&self.sim.state(), &mut |x| values.push(x));
+        let out = PyDict::new(py);
+        for ((name, _), x) in system.element_columns().into_iter().zip(values) {
+            out.set_item(name, x)?;
+        }
+        Ok(out)
+    }
+
+    /// The impact report so far, one dict per mesh (as the summary's `meshes`).
+    #[getter]
+    fn report<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        to_python(py, &self.sim.report())
+    }
+
+    fn __repr__(&self) -> String {
+        format!(
+            "Simulation({:?}, t={} s of {} s)",
+            self.sim.model().name,
+            self.sim.state().t,
+            self.sim.model().solver.t_end
+        )
+    }
+}
+
+/// clunk's extension module: simulations, threshold searches and sweeps of drivetrains with
+/// backlash.
+#[pymodule]
+mod _native {
+    #[pymodule_export]
+    use super::{ModelError, PySimulation, SimulationError, simulate, sweep, threshold};
+}

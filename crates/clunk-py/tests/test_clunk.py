@@ -1,0 +1,349 @@
+"""The Python package against the command line and against itself.
+
+The command line's results are the reference: both front ends run the same engine, so every
+number must agree to the last bit (floats written in shortest round-trip form read back to
+the same double). ``CLUNK_BIN`` names the ``clunk`` program; by default the workspace's
+release build, ``target/release/clunk``.
+"""
+
+import concurrent.futures
+import copy
+import csv
+import json
+import os
+import pathlib
+import subprocess
+import threading
+import time
+
+import numpy as np
+import pytest
+
+import clunk
+
+ROOT = pathlib.Path(__file__).resolve().parents[3]
+FIXTURES = ROOT / "fixtures"
+IP_B1MM = FIXTURES / "ip_b1mm.json"
+IP_TIP = FIXTURES / "ip_tip.json"
+
+
+def clunk_bin() -> str:
+    path = os.environ.get("CLUNK_BIN", str(ROOT / "target" / "release" / "clunk"))
+    if not pathlib.Path(path).is_file():
+        pytest.fail(
+            f"the clunk program is not at {path}: build it (cargo build --release) "
+            "or set CLUNK_BIN"
+        )
+    return path
+
+
+def cli(*args: str) -> subprocess.CompletedProcess:
+    return subprocess.run(
+        [clunk_bin(), *map(str, args)], cwd=ROOT, capture_output=True, text=True
+    )
+
+
+def read_csv(path: pathlib.Path):
+    with open(path, newline="") as f:
+        rows = list(csv.reader(f))
+    header, data = rows[0], np.array(rows[1:], dtype=float)
+    return header, {name: data[:, j] for j, name in enumerate(header)}
+
+
+def load(path: pathlib.Path) -> dict:
+    return json.loads(path.read_text())
+
+
+def test_a_run_equals_the_command_lines_csv_to_the_last_bit(tmp_path):
+    out, summary = tmp_path / "ip_b1mm.csv", tmp_path / "summary.json"
+    done = cli("simulate", IP_B1MM, "--out", out, "--summary", summary)
+    assert done.returncode == 0, done.stderr
+    header, columns = read_csv(out)
+    result = clunk.simulate(IP_B1MM)
+    assert result.columns == header
+    for name in header:
+        assert np.array_equal(result[name], columns[name]), name
+    assert result["mesh.delta"].dtype == np.float64
+    expected = load(summary)
+    got = dict(result.summary)
+    for s in (expected, got):
+        s.pop("wall_time_s")
+    assert got == expected
+
+
+def test_keyword_settings_are_the_command_lines_flags(tmp_path):
+    out = tmp_path / "la.csv"
+    done = cli(
+        "simulate", IP_TIP, "--out", out, "--dt", "2e-4", "--t-end", "3",
+        "--scheme", "linear-acceleration",
+    )
+    assert done.returncode == 0, done.stderr
+    header, columns = read_csv(out)
+    result = clunk.simulate(IP_TIP, dt=2e-4, t_end=3.0, scheme="linear_acceleration")
+    assert result.summary["scheme"] == "linear_acceleration"
+    assert result.summary["beta"] == pytest.approx(1.0 / 6.0, rel=1e-15)
+    for name in header:
+        assert np.array_equal(result[name], columns[name]), name
+
+
+def test_a_dict_model_runs_as_its_file():
+    from_file = clunk.simulate(IP_TIP)
+    model = load(IP_TIP)
+    from_dict = clunk.simulate(model)
+    assert from_dict.columns == from_file.columns
+    for name in from_file:
+        assert np.array_equal(from_dict[name], from_file[name]), name
+    assert from_dict.meshes == from_file.meshes
+
+
+def test_every_and_the_energy_account():
+    result = clunk.simulate(IP_TIP, every=100, energy=True)
+    steps = result.summary["steps"]
+    grid = [t for t in result["t"] if abs(t / 1e-4 - round(t / 1e-4)) < 1e-6]
+    # every 100th grid step and the last, plus the located events between them
+    assert len(grid) >= steps // 100
+    assert result.energy is not None
+    residual = np.abs(result.energy["residual"]).max()
+    assert residual <= 1e-9 * max(np.abs(result.energy["external_work"]).max(), 1.0)
+    assert clunk.simulate(IP_TIP, every=0).columns == []
+
+
+def test_to_pandas_and_the_episode_table():
+    pd = pytest.importorskip("pandas")
+    result = clunk.simulate(IP_TIP)
+    frame = result.to_pandas()
+    assert isinstance(frame, pd.DataFrame)
+    assert frame.index.name == "t"
+    assert np.array_equal(frame["mesh.force"].to_numpy(), result["mesh.force"])
+    episodes = result.episodes()
+    assert len(episodes) == sum(len(m["episodes"]) for m in result.meshes)
+    assert set(episodes["mesh"]) == {"mesh"}
+
+
+def invalid_fixtures():
+    return sorted((FIXTURES / "invalid").glob("*.json"))
+
+
+def test_a_bad_field_raises_model_error_with_its_path():
+    model = load(IP_B1MM)
+    model["meshes"][0]["backlash"] = -1e-3
+    with pytest.raises(clunk.ModelError) as caught:
+        clunk.simulate(model)
+    e = caught.value
+    assert isinstance(e, ValueError)
+    assert e.path == "meshes[0].backlash"
+    assert "backlash" in str(e) and e.expected
+    assert e.found == "-0.001"
+    assert (e.path, e.expected, e.found) in e.issues
+
+
+@pytest.mark.parametrize("path", invalid_fixtures(), ids=lambda p: p.stem)
+def test_every_invalid_fixture_names_what_the_command_line_names(path):
+    """Each invalid model is refused with the field path the command line gives it."""
+    done = cli("simulate", path, "--out", os.devnull)
+    assert done.returncode == 2, done.stderr
+    with pytest.raises(clunk.ModelError) as caught:
+        clunk.simulate(path)
+    e = caught.value
+    # Both messages come from the same error: the library's is the program's last line.
+    assert str(e).strip() in done.stderr, (str(e), done.stderr)
+    if e.path:
+        assert e.path in done.stderr
+
+
+def test_settings_and_arguments_are_checked_by_name(tmp_path):
+    with pytest.raises(clunk.ModelError) as caught:
+        clunk.simulate(IP_B1MM, dt=0.0)
+    assert (caught.value.path, caught.value.found) == ("dt", "0")
+    with pytest.raises(clunk.ModelError) as caught:
+        clunk.simulate(IP_B1MM, scheme="central_difference")
+    assert caught.value.path == "scheme"
+    assert "linear_acceleration" in caught.value.expected
+    with pytest.raises(clunk.ModelError) as caught:
+        clunk.simulate(tmp_path / "missing.json")
+    assert "missing.json" in str(caught.value)
+    with pytest.raises(clunk.ModelError) as caught:
+        clunk.simulate(42)
+    assert caught.value.path == "model"
+    sim = clunk.Simulation(IP_B1MM)
+    with pytest.raises(clunk.ModelError) as caught:
+        sim.set_load("flywheel", 1.0)
+    assert caught.value.path == "dof" and "gear_in" in caught.value.expected
+    with pytest.raises(clunk.ModelError) as caught:
+        sim.advance_to(-1.0)
+    assert caught.value.path == "t"
+
+
+def test_a_failed_run_raises_simulation_error_with_what_it_recorded():
+    """Linear acceleration is stable only for omega dt <= 2 sqrt(3) (Geradin & Rixen 7.3):
+    at five times that the run grows without bound and is stopped, keeping its history."""
+    omega = clunk.simulate(IP_B1MM, t_end=1e-3).summary["omega_max"]
+    dt = 5.0 * 2.0 * np.sqrt(3.0) / omega
+    with pytest.raises(clunk.SimulationError) as caught:
+        clunk.simulate(IP_B1MM, scheme="linear_acceleration", dt=dt, locate=False)
+    e = caught.value
+    assert not isinstance(e, ValueError)
+    assert "ip_b1mm" in str(e)
+    partial = e.result
+    assert partial.summary["status"] == "failed"
+    assert partial.summary["error"] == str(e)
+    t = partial["t"]
+    assert 0 < len(t) and t[-1] < partial.summary["t_end"]
+    assert np.all(np.isfinite(partial["mesh.delta"]))
+
+
+def test_stepping_in_pieces_reproduces_a_whole_run():
+    whole = clunk.simulate(IP_TIP)
+    sim = clunk.Simulation(IP_TIP)
+    assert sim.dofs == ["gear_in", "gear_out"]
+    dt = whole.summary["dt"]
+    # Pieces of whole grid steps: the same steps as the whole run, to the bit.
+    n = whole.summary["steps"]
+    for k in range(997, n, 997):
+        sim.advance_to(k * dt)
+    sim.advance_to(whole.summary["t_end"])
+    state = sim.state
+    assert state["t"] == whole["t"][-1]
+    for i, dof in enumerate(sim.dofs):
+        assert state["u"][i] == whole[f"{dof}.u"][-1]
+        assert state["v"][i] == whole[f"{dof}.v"][-1]
+        assert state["a"][i] == whole[f"{dof}.a"][-1]
+    assert sim.values()["mesh.delta"] == whole["mesh.delta"][-1]
+    assert sim.report == whole.meshes
+
+
+def test_a_load_set_from_python_equals_the_same_load_in_the_file():
+    model = load(IP_B1MM)
+    (in_file,) = [l for l in model["loads"] if l["dof"] == "gear_in"]
+    assert in_file["signal"]["kind"] == "constant"
+    torque = in_file["signal"]["value"]
+    without = copy.deepcopy(model)
+    without["loads"] = [l for l in model["loads"] if l is not in_file]
+    whole = clunk.simulate(model)
+    sim = clunk.Simulation(without)
+    sim.set_load("gear_in", torque)
+    sim.advance_to(model["solver"]["t_end"])
+    state = sim.state
+    for i, dof in enumerate(sim.dofs):
+        assert state["u"][i] == whole[f"{dof}.u"][-1], dof
+        assert state["v"][i] == whole[f"{dof}.v"][-1], dof
+    assert sim.report[0]["impacts"] == whole.meshes[0]["impacts"]
+
+
+def test_a_load_that_replaces_the_files_equals_that_load_in_the_file():
+    """ip_tip's tip-in and tip-out on gear_in replaced from the start by a constant torque:
+    the run is the one of a file with that constant torque (and ip_tip's steps, since the
+    dropped signal's breakpoint at 2.5 s is still stepped on: a grid point)."""
+    model = load(IP_TIP)
+    constant = copy.deepcopy(model)
+    (tip,) = [l for l in constant["loads"] if l["dof"] == "gear_in"]
+    tip["signal"] = {"kind": "constant", "value": 0.2}
+    whole = clunk.simulate(constant)
+    sim = clunk.Simulation(model)
+    sim.set_load("gear_in", 0.2, replace=True)
+    sim.advance_to(model["solver"]["t_end"])
+    for i, dof in enumerate(sim.dofs):
+        assert sim.state["u"][i] == whole[f"{dof}.u"][-1], dof
+        assert sim.state["v"][i] == whole[f"{dof}.v"][-1], dof
+    assert sim.report == whole.meshes
+
+
+def test_a_controller_closes_a_loop_around_the_drivetrain():
+    """A proportional-derivative torque on the driver against its own speed: the loop runs
+    in Python, the drivetrain in clunk, one communication step at a time."""
+    sim = clunk.Simulation(IP_TIP, t_end=1.0)
+    dt = 1e-3
+    for k in range(1, 1001):
+        v = sim.state["v"][0]
+        sim.set_load("gear_in", -0.5 * v)
+        sim.advance_to(k * dt)
+    assert sim.t == pytest.approx(1.0, abs=1e-12)
+    assert np.all(np.isfinite(sim.state["u"]))
+
+
+def test_threshold_is_the_command_lines():
+    args = ("loads[0].signal.values[1]", 0.0, 0.45, "back_impacts>=1")
+    done = cli(
+        "threshold", IP_TIP, "--param", args[0], "--range", args[1], args[2],
+        "--criterion", args[3], "--tol", "1e-3", "--json",
+    )
+    assert done.returncode == 0, done.stderr
+    expected = json.loads(done.stdout)
+    got = clunk.threshold(IP_TIP, *args, tol=1e-3)
+    assert got["threshold"] == expected["threshold"]
+    assert got["probes"] == expected["probes"]
+    assert got["bracket"] == expected["bracket"]
+
+
+def test_sweep_is_the_command_lines(tmp_path):
+    out = tmp_path / "sweep.csv"
+    done = cli(
+        "sweep", IP_TIP, "--param", "loads[0].signal.values[1]=-0.45:-0.05:5",
+        "--param", "meshes[0].backlash=5e-4:1e-3:2", "--out", out, "--jobs", "2",
+    )
+    assert done.returncode == 0, done.stderr
+    with open(out, newline="") as f:
+        rows = list(csv.DictReader(f))
+    got = clunk.sweep(
+        IP_TIP,
+        {
+            # the command line's LO:HI:N values, LO + (HI - LO) i / (N - 1)
+            "loads[0].signal.values[1]": [-0.45 + 0.4 * i / 4 for i in range(5)],
+            "meshes[0].backlash": [5e-4, 1e-3],
+        },
+        jobs=2,
+    )
+    assert len(got["run"]) == len(rows) == 10
+    for name in rows[0]:
+        for j, row in enumerate(rows):
+            if name in ("status", "error"):
+                assert got[name][j] == row[name], name
+            elif row[name]:
+                assert got[name][j] == float(row[name]), (name, j)
+            else:
+                assert np.isnan(got[name][j]), (name, j)
+    assert set(got["status"]) == {"completed"}
+
+
+def test_runs_in_threads_release_the_gil_and_run_in_parallel():
+    """While the engine integrates in one thread, Python code runs in another: a run that
+    held the GIL would let no Python bytecode execute until it returned, so a thread that
+    notes the time every millisecond would note none inside the run. Two runs in two
+    threads then take about the CPU time of both in the wall time of one."""
+    model = load(IP_B1MM)
+    model["solver"]["dt"] = 2e-6
+    model["output"] = {"every": 0}
+    noted = []
+    stop = threading.Event()
+
+    def note():
+        while not stop.is_set():
+            noted.append(time.perf_counter())
+            time.sleep(1e-3)
+
+    noter = threading.Thread(target=note)
+    noter.start()
+    try:
+        time.sleep(0.05)
+        start = time.perf_counter()
+        clunk.simulate(model)
+        end = time.perf_counter()
+    finally:
+        stop.set()
+        noter.join()
+    # Inside the run, away from its ends (a switch interval is 5 ms).
+    inside = [t for t in noted if start + 0.02 < t < end - 0.02]
+    possible = (end - start - 0.04) / 1e-3
+    assert end - start > 0.2, "the run is too short to tell"
+    assert len(inside) > 0.25 * possible, (
+        f"{len(inside)} notes in {end - start:.2f} s of integration: the GIL was held"
+    )
+
+    if (os.cpu_count() or 1) < 2:
+        return
+    wall, cpu = time.perf_counter(), time.process_time()
+    with concurrent.futures.ThreadPoolExecutor(max_workers=2) as pool:
+        runs = list(pool.map(clunk.simulate, [model, model]))
+    wall, cpu = time.perf_counter() - wall, time.process_time() - cpu
+    assert runs[0].meshes == runs[1].meshes
+    assert cpu / wall > 1.3, f"{cpu:.2f} s of CPU in {wall:.2f} s: the runs did not overlap"
