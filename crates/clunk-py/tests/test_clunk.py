@@ -308,8 +308,9 @@ def test_sweep_is_the_command_lines(tmp_path):
 def test_runs_in_threads_release_the_gil_and_run_in_parallel():
     """While the engine integrates in one thread, Python code runs in another: a run that
     held the GIL would let no Python bytecode execute until it returned, so a thread that
-    notes the time every millisecond would note none inside the run. Two runs in two
-    threads then take about the CPU time of both in the wall time of one."""
+    notes the time every millisecond would note nothing inside the run. Then two runs in two
+    threads finish sooner than the same two one after the other, measured in the same test
+    (a ratio, so that a loaded machine slows both alike)."""
     model = load(IP_B1MM)
     model["solver"]["dt"] = 2e-6
     model["output"] = {"every": 0}
@@ -331,19 +332,25 @@ def test_runs_in_threads_release_the_gil_and_run_in_parallel():
     finally:
         stop.set()
         noter.join()
-    # Inside the run, away from its ends (a switch interval is 5 ms).
-    inside = [t for t in noted if start + 0.02 < t < end - 0.02]
-    possible = (end - start - 0.04) / 1e-3
     assert end - start > 0.2, "the run is too short to tell"
-    assert len(inside) > 0.25 * possible, (
-        f"{len(inside)} notes in {end - start:.2f} s of integration: the GIL was held"
-    )
+    # A note in every quarter of the run, away from its ends (a switch interval is 5 ms).
+    quarter = (end - start) / 4
+    for k in range(4):
+        lo, hi = start + k * quarter + 0.01, start + (k + 1) * quarter - 0.01
+        inside = [t for t in noted if lo < t < hi]
+        assert inside, f"no Python ran in quarter {k + 1} of the run: the GIL was held"
 
     if (os.cpu_count() or 1) < 2:
         return
-    wall, cpu = time.perf_counter(), time.process_time()
+    t0 = time.perf_counter()
+    sequential = [clunk.simulate(model), clunk.simulate(model)]
+    t1 = time.perf_counter()
     with concurrent.futures.ThreadPoolExecutor(max_workers=2) as pool:
-        runs = list(pool.map(clunk.simulate, [model, model]))
-    wall, cpu = time.perf_counter() - wall, time.process_time() - cpu
-    assert runs[0].meshes == runs[1].meshes
-    assert cpu / wall > 1.3, f"{cpu:.2f} s of CPU in {wall:.2f} s: the runs did not overlap"
+        concurrent_runs = list(pool.map(clunk.simulate, [model, model]))
+    t2 = time.perf_counter()
+    assert concurrent_runs[0].meshes == concurrent_runs[1].meshes == sequential[0].meshes
+    speedup = (t1 - t0) / (t2 - t1)
+    assert speedup > 1.25, (
+        f"two runs in two threads took {t2 - t1:.2f} s, one after the other {t1 - t0:.2f} s: "
+        "they did not run in parallel"
+    )

@@ -10,6 +10,7 @@
 pub mod analysis;
 mod failure;
 pub mod files;
+pub mod fmu;
 pub mod report;
 pub mod settings;
 pub mod summary;

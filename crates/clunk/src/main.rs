@@ -33,6 +33,33 @@ enum Command {
     Merge(MergeArgs),
     /// Draw a figure (SVG or PNG) from a time history, energy or sweep CSV.
     Plot(PlotArgs),
+    /// Package a model as an FMI co-simulation unit (FMU) for Simulink, Modelica tools and
+    /// Python.
+    Fmu(FmuArgs),
+}
+
+/// Arguments of `clunk fmu`.
+#[derive(clap::Args, Debug)]
+struct FmuArgs {
+    /// The model file.
+    model: PathBuf,
+    /// The FMU file written.
+    #[arg(long)]
+    out: PathBuf,
+    /// The FMI version: 2 (2.0, read by every importing tool) or 3 (3.0).
+    #[arg(long, default_value = "2", value_parser = ["2", "3"])]
+    fmi: String,
+    /// A DOF that gets an input load `<dof>.load` (N m or N), added to its loads from the
+    /// file; repeat for more.
+    #[arg(long = "input")]
+    inputs: Vec<String>,
+    /// An output exposed (`mesh.delta`, `gear_in.v`, `mesh.impacts`); repeat for more
+    /// (default: all).
+    #[arg(long = "output")]
+    outputs: Vec<String>,
+    /// The FMU's shared library (default: libclunk_fmi.so next to this program).
+    #[arg(long)]
+    library: Option<PathBuf>,
 }
 
 /// Arguments of `clunk simulate`.
@@ -222,6 +249,7 @@ fn main() -> ExitCode {
         Command::Sweep(args) => run_sweep(&args),
         Command::Merge(args) => run_merge(&args),
         Command::Plot(args) => plot::run(&args),
+        Command::Fmu(args) => run_fmu(&args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -306,6 +334,52 @@ fn run_merge(args: &MergeArgs) -> Result<(), Failure> {
         args.shards.len(),
         rows.len(),
         args.out.display()
+    );
+    Ok(())
+}
+
+/// `clunk fmu`: the model packaged with the shared library found next to this program.
+fn run_fmu(args: &FmuArgs) -> Result<(), Failure> {
+    use clunk::fmu;
+    let model =
+        drivetrain::Model::from_path(&args.model).map_err(|e| Failure::Input(e.to_string()))?;
+    let library = match &args.library {
+        Some(path) => path.clone(),
+        None => std::env::current_exe()
+            .map_err(|e| Failure::Run(format!("cannot locate this program: {e}")))?
+            .with_file_name("libclunk_fmi.so"),
+    };
+    let version = if args.fmi == "3" {
+        fmu::Version::Fmi3
+    } else {
+        fmu::Version::Fmi2
+    };
+    let interface = fmu::Interface {
+        inputs: args.inputs.clone(),
+        outputs: args.outputs.clone(),
+    };
+    let packaged = fmu::package(&model, &interface, version, &library, &args.out)?;
+    let count = |c: fmu::Causality| {
+        packaged
+            .variables
+            .iter()
+            .filter(|v| v.causality == c)
+            .count()
+    };
+    eprintln!(
+        "{}: FMI {} co-simulation unit {} ({} outputs, {} inputs, {} parameters), model \
+         identifier {}",
+        model.name,
+        if version == fmu::Version::Fmi3 {
+            "3.0"
+        } else {
+            "2.0"
+        },
+        args.out.display(),
+        count(fmu::Causality::Output),
+        count(fmu::Causality::Input),
+        count(fmu::Causality::Parameter),
+        packaged.identifier
     );
     Ok(())
 }

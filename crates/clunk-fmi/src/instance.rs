@@ -1,0 +1,300 @@
+//! One FMU instance, whatever the FMI version: the model read from the FMU's resources, its
+//! variables, the parameters and inputs the importer set, and the [`Simulation`] built at the
+//! end of initialisation and advanced one communication step at a time.
+
+use std::path::Path;
+
+use clunk::fmu::{self, Causality, Interface, Source, Variable};
+use drivetrain::{Drivetrain, Model, Simulation};
+use serde_json::Value;
+
+/// Where an instance is in the FMI life cycle.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Phase {
+    /// Instantiated: parameters and inputs may be set.
+    Instantiated,
+    /// In initialisation mode: the same.
+    Initializing,
+    /// Stepping: inputs may be set, parameters are fixed.
+    Stepping,
+    /// A step failed: only getting values, resetting and freeing remain.
+    Failed,
+    /// Terminated.
+    Terminated,
+}
+
+/// An FMU instance.
+pub struct Instance {
+    /// The model file's JSON, as the FMU carries it.
+    base: Value,
+    /// What the FMU exposes.
+    interface: Interface,
+    /// Its variables, in value-reference order from 1.
+    vars: Vec<Variable>,
+    /// The current value of each variable that the importer sets (parameters, inputs).
+    set: Vec<f64>,
+    /// The inputs as last handed to the simulation, per input variable.
+    applied: Vec<Option<f64>>,
+    /// The FMU time of the simulation's t = 0 (s).
+    start: f64,
+    /// The stop time the importer gave, if it did (s).
+    stop: Option<f64>,
+    sim: Option<Simulation>,
+    /// The element columns at the state, refreshed after each step.
+    values: Vec<f64>,
+    phase: Phase,
+    /// The model's name, for messages.
+    name: String,
+}
+
+impl Instance {
+    /// Reads the FMU's model and interface from its `resources` folder.
+    ///
+    /// # Errors
+    /// What is missing or wrong, naming the file.
+    pub fn new(resources: &Path) -> Result<Self, String> {
+        let read = |file: &str| {
+            let path = resources.join(file);
+            std::fs::read_to_string(&path)
+                .map_err(|e| format!("cannot read {}: {e}", path.display()))
+        };
+        let text = read("model.json")?;
+        let source = resources.join("model.json").display().to_string();
+        let model = Model::from_json(&text, &source).map_err(|e| e.to_string())?;
+        let interface: Interface = serde_json::from_str(&read("fmu.json")?)
+            .map_err(|e| format!("{}: {e}", resources.join("fmu.json").display()))?;
+        let system = Drivetrain::new(&model).map_err(|issues| {
+            issues
+                .iter()
+                .map(ToString::to_string)
+                .collect::<Vec<_>>()
+                .join("; ")
+        })?;
+        let vars = fmu::variables(&model, &system, &interface)?;
+        let base = serde_json::to_value(&model).map_err(|e| e.to_string())?;
+        let set = vars.iter().map(|v| v.start.unwrap_or(0.0)).collect();
+        let applied = vec![None; vars.len()];
+        Ok(Self {
+            base,
+            interface,
+            vars,
+            set,
+            applied,
+            start: 0.0,
+            stop: None,
+            sim: None,
+            values: Vec::new(),
+            phase: Phase::Instantiated,
+            name: model.name,
+        })
+    }
+
+    /// The token of the model this instance carries, to compare with the importer's.
+    #[must_use]
+    pub fn token(&self) -> String {
+        fmu::token(&self.base.to_string(), &self.interface)
+    }
+
+    /// The model's name.
+    #[must_use]
+    pub fn name(&self) -> &str {
+        &self.name
+    }
+
+    /// The experiment: the FMU time of t = 0 and the stop time, if given (s).
+    pub fn setup(&mut self, start: f64, stop: Option<f64>) {
+        self.start = start;
+        self.stop = stop;
+    }
+
+    /// Enters initialisation mode.
+    pub fn enter_initialization(&mut self) {
+        self.phase = Phase::Initializing;
+    }
+
+    /// Leaves initialisation mode: the model with its parameters as set is validated,
+    /// assembled and started, and the inputs applied.
+    ///
+    /// # Errors
+    /// The model's issues with the parameters set (each with its path), or why it cannot start.
+    pub fn exit_initialization(&mut self) -> Result<(), String> {
+        let mut json = self.base.clone();
+        for (v, &x) in self.vars.iter().zip(&self.set) {
+            if let Source::Parameter(path) = &v.source {
+                path.set(&mut json, x)
+                    .map_err(|e| e.replace("--param ", ""))?;
+            }
+        }
+        let source = format!("{} (FMU)", self.name);
+        let mut model = Model::from_json(&json.to_string(), &source).map_err(|e| e.to_string())?;
+        if let Some(stop) = self.stop {
+            model.solver.t_end = stop - self.start;
+        }
+        let sim = Simulation::with_source(model, &source).map_err(|e| e.to_string())?;
+        self.sim = Some(sim);
+        self.apply_inputs()?;
+        self.refresh();
+        self.phase = Phase::Stepping;
+        Ok(())
+    }
+
+    /// Hands the inputs that changed since the last step to the simulation (the acceleration
+    /// restarts from them; an unchanged input is left alone, so that a run with constant
+    /// inputs is the run of the same loads in the file).
+    fn apply_inputs(&mut self) -> Result<(), String> {
+        let Some(sim) = self.sim.as_mut() else {
+            return Ok(());
+        };
+        for (k, v) in self.vars.iter().enumerate() {
+            if let Source::Input(dof) = v.source {
+                let x = self.set[k];
+                // An input at zero before any was applied is the file's loads alone.
+                let before = self.applied[k].unwrap_or(0.0);
+                if before != x {
+                    sim.set_input(dof, x)
+                        .map_err(|e| format!("{}: {e}", self.name))?;
+                }
+                self.applied[k] = Some(x);
+            }
+        }
+        Ok(())
+    }
+
+    fn refresh(&mut self) {
+        self.values.clear();
+        if let Some(sim) = &self.sim {
+            let values = &mut self.values;
+            sim.system()
+                .element_values(&sim.state(), &mut |x| values.push(x));
+        }
+    }
+
+    fn variable(&self, reference: u32) -> Result<(usize, &Variable), String> {
+        let k = (reference as usize).wrapping_sub(1);
+        self.vars
+            .get(k)
+            .map(|v| (k, v))
+            .ok_or_else(|| format!("no variable has the value reference {reference}"))
+    }
+
+    /// The value of variable `reference`.
+    ///
+    /// # Errors
+    /// An unknown reference.
+    pub fn get(&self, reference: u32) -> Result<f64, String> {
+        let (k, v) = self.variable(reference)?;
+        let Some(sim) = &self.sim else {
+            // Before initialisation ends, what was set (or the file's) and zero outputs.
+            return Ok(self.set[k]);
+        };
+        let state = sim.state();
+        Ok(match &v.source {
+            Source::Dof { dof, q } => [state.u, state.v, state.a][*q][*dof],
+            Source::Element(column) => self.values[*column],
+            // The impact report starts with the first step.
+            Source::Impacts(mesh) => sim.report().get(*mesh).map_or(0.0, |m| m.impacts as f64),
+            Source::Input(_) | Source::Parameter(_) => self.set[k],
+        })
+    }
+
+    /// Whether variable `reference` holds integers.
+    ///
+    /// # Errors
+    /// An unknown reference.
+    pub fn is_integer(&self, reference: u32) -> Result<bool, String> {
+        Ok(self.variable(reference)?.1.integer)
+    }
+
+    /// Sets variable `reference` to `x`: an input at any time, a parameter only before
+    /// initialisation ends.
+    ///
+    /// # Errors
+    /// An unknown reference, an output, a parameter once running, a value that is not finite.
+    pub fn set(&mut self, reference: u32, x: f64) -> Result<(), String> {
+        let phase = self.phase;
+        let (k, v) = self.variable(reference)?;
+        let name = &v.name;
+        if !x.is_finite() {
+            return Err(format!("{name}: expected a finite value, found {x}"));
+        }
+        match v.causality {
+            Causality::Output => return Err(format!("{name} is an output: it cannot be set")),
+            Causality::Parameter if !matches!(phase, Phase::Instantiated | Phase::Initializing) => {
+                return Err(format!(
+                    "{name} is a fixed parameter: it can be set only before initialisation ends"
+                ));
+            }
+            _ => {}
+        }
+        self.set[k] = x;
+        Ok(())
+    }
+
+    /// The FMU time of the state (s).
+    #[must_use]
+    pub fn time(&self) -> f64 {
+        self.start + self.sim.as_ref().map_or(0.0, |s| s.state().t)
+    }
+
+    /// Advances from FMU time `t` by `h` (s) with the model's own steps inside, the inputs
+    /// held over the step.
+    ///
+    /// # Errors
+    /// A step asked for out of order or past the end, or a failed run (the instance is then
+    /// failed).
+    pub fn step(&mut self, t: f64, h: f64) -> Result<(), String> {
+        if self.phase != Phase::Stepping {
+            return Err(format!(
+                "{}: a step needs an initialised, running instance",
+                self.name
+            ));
+        }
+        let now = self.time();
+        if !(h > 0.0 && h.is_finite()) || (t - now).abs() > 1e-9 * h.max(1e-300) + 1e-12 * now.abs()
+        {
+            return Err(format!(
+                "{}: a step of {h} s from t = {t} s, where the state is at t = {now} s",
+                self.name
+            ));
+        }
+        if let Err(e) = self.apply_inputs() {
+            self.phase = Phase::Failed;
+            return Err(e);
+        }
+        let sim = self.sim.as_mut().expect("running");
+        let target = t + h - self.start;
+        let t_end = sim.model().solver.t_end;
+        // A last step that rounds past the end lands on it.
+        let target = if target > t_end && target <= t_end * (1.0 + 1e-9) {
+            t_end
+        } else {
+            target
+        };
+        let done = sim.advance_to(target);
+        self.refresh();
+        done.map_err(|e| {
+            self.phase = Phase::Failed;
+            match e {
+                drivetrain::RunError::Time { .. } => format!("{}: {e}", self.name),
+                _ => format!("{}: {e} at t = {} s", self.name, self.time()),
+            }
+        })
+    }
+
+    /// Ends the run.
+    pub fn terminate(&mut self) {
+        self.phase = Phase::Terminated;
+    }
+
+    /// Back to the state after instantiation: parameters and inputs at their start values,
+    /// no simulation.
+    pub fn reset(&mut self) {
+        self.set = self.vars.iter().map(|v| v.start.unwrap_or(0.0)).collect();
+        self.applied = vec![None; self.vars.len()];
+        self.sim = None;
+        self.values.clear();
+        self.start = 0.0;
+        self.stop = None;
+        self.phase = Phase::Instantiated;
+    }
+}

@@ -1,0 +1,191 @@
+"""FMUs made by ``clunk fmu``, imported by a real importer (fmpy), against ``clunk simulate``.
+
+The FMU runs the same engine with the model's own steps inside each communication step, so
+at communication points that are grid points its outputs are the program's, which the tests
+hold to 1e-9 m (the acceptance's figure; the two agree to the bit). ``CLUNK_BIN`` names the
+program (default: the workspace's release build); the FMU library is the ``libclunk_fmi.so``
+next to it.
+"""
+
+import copy
+import csv
+import json
+import os
+import pathlib
+import subprocess
+
+import numpy as np
+import pytest
+
+fmpy = pytest.importorskip("fmpy")
+from fmpy import simulate_fmu  # noqa: E402
+from fmpy.validation import validate_fmu  # noqa: E402
+
+ROOT = pathlib.Path(__file__).resolve().parents[3]
+IP_B1MM = ROOT / "fixtures" / "ip_b1mm.json"
+TOL = 1e-9
+
+
+def clunk_bin() -> str:
+    path = os.environ.get("CLUNK_BIN", str(ROOT / "target" / "release" / "clunk"))
+    if not pathlib.Path(path).is_file():
+        pytest.fail(f"the clunk program is not at {path}: build it or set CLUNK_BIN")
+    return path
+
+
+def cli(*args) -> subprocess.CompletedProcess:
+    return subprocess.run(
+        [clunk_bin(), *map(str, args)], cwd=ROOT, capture_output=True, text=True
+    )
+
+
+def package(model: pathlib.Path, out: pathlib.Path, *flags) -> pathlib.Path:
+    done = cli("fmu", model, "--out", out, *flags)
+    assert done.returncode == 0, done.stderr
+    return out
+
+
+def simulated(model: pathlib.Path, tmp: pathlib.Path) -> dict:
+    """The program's time history of ``model``, by column."""
+    out = tmp / f"{model.stem}.csv"
+    done = cli("simulate", model, "--out", out)
+    assert done.returncode == 0, done.stderr
+    with open(out, newline="") as f:
+        rows = list(csv.reader(f))
+    data = np.array(rows[1:], dtype=float)
+    return {name: data[:, j] for j, name in enumerate(rows[0])}
+
+
+def at_points(history: dict, column: str, times: np.ndarray) -> np.ndarray:
+    """``column`` of the program's history at ``times`` (grid rows; event rows skipped)."""
+    t = history["t"]
+    out = []
+    for ti in times:
+        (rows,) = np.nonzero(np.abs(t - ti) <= 1e-12 * max(1.0, ti))
+        assert len(rows) >= 1, f"no row at t = {ti}"
+        out.append(history[column][rows[0]])
+    return np.array(out)
+
+
+def write(tmp: pathlib.Path, name: str, model: dict) -> pathlib.Path:
+    path = tmp / f"{name}.json"
+    path.write_text(json.dumps(model))
+    return path
+
+
+@pytest.mark.parametrize("fmi", ["2", "3"])
+def test_the_model_description_has_no_problem(tmp_path, fmi):
+    fmu = package(IP_B1MM, tmp_path / "ip_b1mm.fmu", "--fmi", fmi)
+    assert validate_fmu(str(fmu)) == []
+    description = fmpy.read_model_description(str(fmu))
+    names = {v.name: v for v in description.modelVariables}
+    for name, unit in [("gear_in.u", "rad"), ("mesh.delta", "m"), ("mesh.force", "N")]:
+        assert names[name].causality == "output"
+        assert names[name].unit == unit
+    assert names["mesh.contact"].type.startswith("Int")
+    assert names["meshes[0].backlash"].causality == "parameter"
+    assert float(names["meshes[0].backlash"].start) == 1e-3
+    fmpy.dump(str(fmu))
+
+
+@pytest.mark.parametrize("fmi", ["2", "3"])
+def test_a_1_ms_communication_step_gives_the_programs_run(tmp_path, fmi):
+    fmu = package(IP_B1MM, tmp_path / "ip_b1mm.fmu", "--fmi", fmi)
+    result = simulate_fmu(str(fmu), output_interval=1e-3)
+    history = simulated(IP_B1MM, tmp_path)
+    t = result["time"]
+    assert t[-1] == pytest.approx(5.0)
+    for column in ["mesh.delta", "gear_in.u", "gear_out.v", "mesh.force"]:
+        expected = at_points(history, column, t)
+        scale = 1.0 if column == "mesh.delta" else max(1.0, np.abs(expected).max())
+        assert np.abs(result[column] - expected).max() <= TOL * scale, column
+    # The impact count at the end is the summary's.
+    assert result["mesh.impacts"][-1] == 18
+    assert set(np.unique(result["mesh.contact"])) <= {-1, 0, 1}
+
+
+@pytest.mark.parametrize("fmi", ["2", "3"])
+def test_a_load_fed_as_an_input_signal_is_the_load_in_the_file(tmp_path, fmi):
+    model = json.loads(IP_B1MM.read_text())
+    (load,) = [l for l in model["loads"] if l["dof"] == "gear_in"]
+    torque = load["signal"]["value"]
+    without = copy.deepcopy(model)
+    without["loads"] = [l for l in without["loads"] if l["dof"] != "gear_in"]
+    source = write(tmp_path, "ip_b1mm_input", without)
+    fmu = package(source, tmp_path / "input.fmu", "--fmi", fmi, "--input", "gear_in")
+    signal = np.array(
+        [(0.0, torque), (5.0, torque)], dtype=[("time", float), ("gear_in.load", float)]
+    )
+    result = simulate_fmu(str(fmu), output_interval=1e-3, input=signal)
+    history = simulated(IP_B1MM, tmp_path)
+    expected = at_points(history, "mesh.delta", result["time"])
+    assert np.abs(result["mesh.delta"] - expected).max() <= TOL
+
+
+@pytest.mark.parametrize("fmi", ["2", "3"])
+def test_a_parameter_set_at_initialisation_is_the_number_in_the_file(tmp_path, fmi):
+    fmu = package(IP_B1MM, tmp_path / "ip_b1mm.fmu", "--fmi", fmi)
+    result = simulate_fmu(
+        str(fmu), output_interval=1e-3, start_values={"meshes[0].backlash": 5e-4}
+    )
+    model = json.loads(IP_B1MM.read_text())
+    model["meshes"][0]["backlash"] = 5e-4
+    history = simulated(write(tmp_path, "ip_b05mm", model), tmp_path)
+    expected = at_points(history, "mesh.delta", result["time"])
+    assert np.abs(result["mesh.delta"] - expected).max() <= TOL
+    # and it is not the file's run
+    default = simulated(IP_B1MM, tmp_path)
+    assert np.abs(result["mesh.delta"] - at_points(default, "mesh.delta", result["time"])).max() > 1e-5
+
+
+def test_fmi_3_and_fmi_2_give_the_same_run(tmp_path):
+    runs = [
+        simulate_fmu(str(package(IP_B1MM, tmp_path / f"v{v}.fmu", "--fmi", v)),
+                     output_interval=1e-3, stop_time=1.0)
+        for v in ("2", "3")
+    ]
+    for name in runs[0].dtype.names:
+        assert np.array_equal(runs[0][name], runs[1][name]), name
+
+
+@pytest.mark.parametrize("fmi", ["2", "3"])
+def test_errors_reach_the_importer_as_statuses_and_messages(tmp_path, fmi):
+    fmu = package(IP_B1MM, tmp_path / "ip_b1mm.fmu", "--fmi", fmi)
+    messages = []
+
+    def logger(*args):
+        # FMI 2: (environment, instance, status, category, message);
+        # FMI 3: (environment, status, category, message).
+        status, message = args[-3], args[-1]
+        messages.append((status, message.decode()))
+
+    # A parameter that breaks the model's rules: initialisation fails, naming the field.
+    with pytest.raises(Exception):
+        simulate_fmu(
+            str(fmu), start_values={"meshes[0].backlash": -1.0}, logger=logger
+        )
+    assert (3, "ip_b1mm (FMU): invalid model:\n  meshes[0].backlash: expected a finite "
+            "number >= 0, found -1") in messages, messages
+    # A run past the model's end: the step fails with the times in the message.
+    messages.clear()
+    with pytest.raises(Exception):
+        simulate_fmu(str(fmu), stop_time=6.0, set_stop_time=False, logger=logger,
+                     output_interval=0.5)
+    assert (3, "ip_b1mm: cannot advance to t = 5.5 s from t = 5 s (the run ends at 5 s)") \
+        in messages, messages
+
+
+def test_bad_packaging_requests_are_refused(tmp_path):
+    adaptive = json.loads(IP_B1MM.read_text())
+    adaptive["solver"]["adaptive"] = {"tol": 1e-6, "dt_min": 1e-8, "dt_max": 1e-3}
+    done = cli("fmu", write(tmp_path, "adaptive", adaptive), "--out", tmp_path / "a.fmu")
+    assert done.returncode == 2 and "solver.adaptive: expected none" in done.stderr, done.stderr
+    for flags, needle in [
+        (["--input", "flywheel"], "--input flywheel: expected one of the model's DOFs"),
+        (["--output", "mesh.torque"], "--output mesh.torque: expected one of"),
+        (["--library", str(tmp_path / "none.so")], "cannot read the FMU library"),
+    ]:
+        done = cli("fmu", IP_B1MM, "--out", tmp_path / "x.fmu", *flags)
+        assert done.returncode == 2, (flags, done.stderr)
+        assert needle in done.stderr, done.stderr
+        assert not (tmp_path / "x.fmu").exists()
