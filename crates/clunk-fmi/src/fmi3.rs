@@ -254,6 +254,17 @@ fn value(instance: &Instance, reference: u32, integer: bool) -> Result<f64, Stri
     }
 }
 
+/// Every variable is a scalar: as many values as value references.
+fn scalars(n_refs: usize, n_values: usize) -> Result<(), String> {
+    if n_values == n_refs {
+        Ok(())
+    } else {
+        Err(format!(
+            "{n_values} values for {n_refs} value references: every variable is a scalar"
+        ))
+    }
+}
+
 /// Gets scalar values: `n_values` must equal `n_refs`.
 fn get_values<T>(
     instance: *mut c_void,
@@ -265,10 +276,8 @@ fn get_values<T>(
     integer: bool,
 ) -> Fmi3Status {
     with(instance, |comp| {
-        if n_values != n_refs {
-            return comp.report(Err(format!(
-                "{n_values} values for {n_refs} value references: every variable is a scalar"
-            )));
+        if let Err(e) = scalars(n_refs, n_values) {
+            return comp.report(Err(e));
         }
         // SAFETY: the importer's arrays of n_refs elements.
         let (Some(refs), Some(values)) = (unsafe { slice(refs, n_refs) }, unsafe {
@@ -317,10 +326,8 @@ pub unsafe extern "C" fn fmi3SetFloat64(
     n_values: usize,
 ) -> Fmi3Status {
     with(instance, |comp| {
-        if n_values != n_refs {
-            return comp.report(Err(format!(
-                "{n_values} values for {n_refs} value references: every variable is a scalar"
-            )));
+        if let Err(e) = scalars(n_refs, n_values) {
+            return comp.report(Err(e));
         }
         // SAFETY: the importer's arrays of n_refs elements.
         let (Some(refs), Some(values)) = (unsafe { slice(refs, n_refs) }, unsafe {

@@ -351,6 +351,16 @@ pub fn identifier(name: &str) -> String {
     id
 }
 
+/// A variable's causality, variability and `initial` attribute, the same in FMI 2 and 3.
+fn roles(v: &Variable) -> (&'static str, &'static str, &'static str) {
+    match v.causality {
+        Causality::Output if v.integer => ("output", "discrete", ""),
+        Causality::Output => ("output", "continuous", ""),
+        Causality::Input => ("input", "continuous", ""),
+        Causality::Parameter => ("parameter", "fixed", " initial=\"exact\""),
+    }
+}
+
 fn number(x: f64) -> String {
     ryu::Buffer::new().format(x).to_owned()
 }
@@ -418,12 +428,7 @@ pub fn description(
             );
             x.push_str("  <ModelVariables>\n");
             for v in vars {
-                let (causality, variability, initial) = match v.causality {
-                    Causality::Output if v.integer => ("output", "discrete", ""),
-                    Causality::Output => ("output", "continuous", ""),
-                    Causality::Input => ("input", "continuous", ""),
-                    Causality::Parameter => ("parameter", "fixed", " initial=\"exact\""),
-                };
+                let (causality, variability, initial) = roles(v);
                 let _ = writeln!(
                     x,
                     "    <ScalarVariable name=\"{}\" valueReference=\"{}\" description=\"{}\" \
@@ -489,12 +494,7 @@ pub fn description(
                  variability=\"continuous\" description=\"simulation time\" unit=\"s\"/>"
             );
             for v in vars {
-                let (causality, variability, initial) = match v.causality {
-                    Causality::Output if v.integer => ("output", "discrete", ""),
-                    Causality::Output => ("output", "continuous", ""),
-                    Causality::Input => ("input", "continuous", ""),
-                    Causality::Parameter => ("parameter", "fixed", " initial=\"exact\""),
-                };
+                let (causality, variability, initial) = roles(v);
                 let element = if v.integer { "Int32" } else { "Float64" };
                 let unit = v
                     .unit
