@@ -134,7 +134,6 @@ fn read_model(model: &Bound<'_, PyAny>) -> PyResult<(Model, String)> {
 }
 
 /// The keyword settings over the file's, checked and named as Python spells them.
-#[allow(clippy::too_many_arguments)]
 fn overrides(
     py: Python<'_>,
     dt: Option<f64>,
@@ -202,7 +201,6 @@ fn columns_dict<'py>(py: Python<'py>, columns: Columns) -> PyResult<Bound<'py, P
 /// recorded.
 #[pyfunction]
 #[pyo3(signature = (model, *, dt=None, t_end=None, scheme=None, locate=None, every=None, energy=false))]
-#[allow(clippy::too_many_arguments)]
 fn simulate<'py>(
     model: &Bound<'py, PyAny>,
     dt: Option<f64>,
