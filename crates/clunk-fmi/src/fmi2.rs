@@ -7,11 +7,9 @@
 
 use std::ffi::{CStr, CString, c_char, c_double, c_int, c_uint, c_void};
 use std::panic::{AssertUnwindSafe, catch_unwind};
-use std::path::PathBuf;
 
 use crate::ffi::{slice, slice_mut, text};
 use crate::instance::Instance;
-use crate::resource_path;
 
 type Fmi2Status = c_int;
 const OK: Fmi2Status = 0;
@@ -182,17 +180,7 @@ pub unsafe extern "C" fn fmi2Instantiate(
                 "{name}: this FMU is for co-simulation only (fmuType {fmu_type})"
             ));
         }
-        let resources: PathBuf = resource_path(&text(resource_location))?;
-        let instance = Instance::new(&resources)?;
-        let expected = instance.token();
-        let given = text(guid);
-        if given != expected {
-            return Err(format!(
-                "{name}: the GUID {given} is not this FMU's ({expected}): the model description \
-                 and the resources are of different models"
-            ));
-        }
-        Ok(instance)
+        Instance::open(&text(resource_location), &text(guid), "GUID")
     });
     match made {
         Ok(Ok(instance)) => Box::into_raw(Box::new(Component {

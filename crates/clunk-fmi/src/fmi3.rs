@@ -13,7 +13,6 @@ use std::panic::{AssertUnwindSafe, catch_unwind};
 
 use crate::ffi::{slice, slice_mut, text};
 use crate::instance::Instance;
-use crate::resource_path;
 
 type Fmi3Status = i32;
 const OK: Fmi3Status = 0;
@@ -95,7 +94,7 @@ pub unsafe extern "C" fn fmi3SetDebugLogging(
 pub unsafe extern "C" fn fmi3InstantiateCoSimulation(
     instance_name: *const c_char,
     token: *const c_char,
-    resource_path_: *const c_char,
+    resource_path: *const c_char,
     _visible: bool,
     logging_on: bool,
     _event_mode_used: bool,
@@ -108,17 +107,7 @@ pub unsafe extern "C" fn fmi3InstantiateCoSimulation(
 ) -> *mut c_void {
     let name = text(instance_name);
     let made = catch_unwind(|| -> Result<Instance, String> {
-        let resources = resource_path(&text(resource_path_))?;
-        let instance = Instance::new(&resources)?;
-        let expected = instance.token();
-        let given = text(token);
-        if given != expected {
-            return Err(format!(
-                "{name}: the instantiation token {given} is not this FMU's ({expected}): the \
-                 model description and the resources are of different models"
-            ));
-        }
-        Ok(instance)
+        Instance::open(&text(resource_path), &text(token), "instantiation token")
     });
     match made {
         Ok(Ok(instance)) => Box::into_raw(Box::new(Component {

@@ -4,8 +4,10 @@
 
 use std::path::Path;
 
-use clunk::fmu::{self, Causality, Interface, Source, Variable};
-use drivetrain::{Drivetrain, Model, Simulation};
+use crate::resource_path;
+
+use clunk::fmu::{Causality, Interface, Source, Unit, Variable};
+use drivetrain::{Model, Simulation};
 use serde_json::Value;
 
 /// Where an instance is in the FMI life cycle.
@@ -27,8 +29,8 @@ enum Phase {
 pub struct Instance {
     /// The model file's JSON, as the FMU carries it.
     base: Value,
-    /// What the FMU exposes.
-    interface: Interface,
+    /// The token of its model description ([`fmu::token`]).
+    token: String,
     /// Its variables, in value-reference order from 1.
     vars: Vec<Variable>,
     /// The current value of each variable that the importer sets (parameters, inputs).
@@ -48,6 +50,24 @@ pub struct Instance {
 }
 
 impl Instance {
+    /// The instance of the FMU whose resources are at `location` (an importer's resource
+    /// location, [`resource_path`]), checked against the `token` the importer read from the
+    /// model description (`what` names it: `GUID` or `instantiation token`).
+    ///
+    /// # Errors
+    /// What is missing or wrong, naming the file; a token that is not this model's.
+    pub fn open(location: &str, token: &str, what: &str) -> Result<Self, String> {
+        let instance = Self::new(&resource_path(location)?)?;
+        if token != instance.token {
+            return Err(format!(
+                "{}: the {what} {token} is not this FMU's ({}): the model description and the \
+                 resources are of different models",
+                instance.name, instance.token
+            ));
+        }
+        Ok(instance)
+    }
+
     /// Reads the FMU's model and interface from its `resources` folder.
     ///
     /// # Errors
@@ -63,20 +83,16 @@ impl Instance {
         let model = Model::from_json(&text, &source).map_err(|e| e.to_string())?;
         let interface: Interface = serde_json::from_str(&read("fmu.json")?)
             .map_err(|e| format!("{}: {e}", resources.join("fmu.json").display()))?;
-        let system = Drivetrain::new(&model).map_err(|issues| {
-            issues
-                .iter()
-                .map(ToString::to_string)
-                .collect::<Vec<_>>()
-                .join("; ")
-        })?;
-        let vars = fmu::variables(&model, &system, &interface)?;
-        let base = serde_json::to_value(&model).map_err(|e| e.to_string())?;
+        let Unit {
+            variables: vars,
+            json: base,
+            token,
+        } = Unit::new(&model, &interface)?;
         let set = vars.iter().map(|v| v.start.unwrap_or(0.0)).collect();
         let applied = vec![None; vars.len()];
         Ok(Self {
             base,
-            interface,
+            token,
             vars,
             set,
             applied,
@@ -87,18 +103,6 @@ impl Instance {
             phase: Phase::Instantiated,
             name: model.name,
         })
-    }
-
-    /// The token of the model this instance carries, to compare with the importer's.
-    #[must_use]
-    pub fn token(&self) -> String {
-        fmu::token(&self.base.to_string(), &self.interface)
-    }
-
-    /// The model's name.
-    #[must_use]
-    pub fn name(&self) -> &str {
-        &self.name
     }
 
     /// The experiment: the FMU time of t = 0 and the stop time, if given (s).

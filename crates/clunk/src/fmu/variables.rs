@@ -1,0 +1,273 @@
+//! The FMU's variables of a model: its outputs, inputs and parameters with their value
+//! references, units and where each value lives.
+
+use drivetrain::columns::{self, Quantity};
+use drivetrain::{Drivetrain, Model};
+
+use super::Interface;
+use crate::analysis::ParamPath;
+
+/// Who a variable is to the importer.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Causality {
+    /// Computed by the FMU.
+    Output,
+    /// Set by the importer, held over each communication step.
+    Input,
+    /// A model number, set before or during initialisation.
+    Parameter,
+}
+
+/// Where a variable's value lives.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Source {
+    /// Quantity `q` (0 u, 1 v, 2 a) of DOF `dof`.
+    Dof {
+        /// The DOF's index.
+        dof: usize,
+        /// 0 displacement, 1 velocity, 2 acceleration.
+        q: usize,
+    },
+    /// Element column `column` of [`Drivetrain::element_values`].
+    Element(usize),
+    /// The impact count of mesh `mesh`.
+    Impacts(usize),
+    /// The input load on DOF `dof`.
+    Input(usize),
+    /// The model number at this path.
+    Parameter(ParamPath),
+}
+
+/// One variable of the FMU.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Variable {
+    /// Its name: the CSV's column name, `<dof>.load`, or the model-file path.
+    pub name: String,
+    /// Its value reference.
+    pub reference: u32,
+    /// Who sets it.
+    pub causality: Causality,
+    /// Whether it is an integer (a contact state, a count).
+    pub integer: bool,
+    /// Its unit (FMI unit name), if it has one.
+    pub unit: Option<&'static str>,
+    /// What it is.
+    pub description: String,
+    /// Its value in the model file (parameters) or at rest (inputs).
+    pub start: Option<f64>,
+    /// Where its value lives.
+    pub source: Source,
+}
+
+/// The FMI unit of a time-history quantity. DOFs are rotational (a translational DOF's
+/// numbers are in m, m/s, m/s^2 under the same names).
+fn unit_of(q: &Quantity) -> Option<&'static str> {
+    Some(match q.name {
+        "u" => "rad",
+        "v" => "rad/s",
+        "a" => "rad/s2",
+        "delta" => "m",
+        "force" => "N",
+        _ => return None,
+    })
+}
+
+/// The FMU's variables for `model` (validated and assembled as `system`) and `interface`.
+///
+/// # Errors
+/// A message naming an input DOF or an output that the model does not have.
+pub fn variables(
+    model: &Model,
+    system: &Drivetrain,
+    interface: &Interface,
+) -> Result<Vec<Variable>, String> {
+    let mut outputs = Vec::new();
+    for (i, dof) in system.dof_names().iter().enumerate() {
+        for (q, quantity) in columns::DOF.iter().enumerate() {
+            outputs.push(Variable {
+                name: columns::header(dof, quantity),
+                reference: 0,
+                causality: Causality::Output,
+                integer: false,
+                unit: unit_of(quantity),
+                description: format!("{} of {dof}", ["angle", "speed", "acceleration"][q]),
+                start: None,
+                source: Source::Dof { dof: i, q },
+            });
+        }
+    }
+    for (column, (name, quantity)) in system.element_columns().into_iter().enumerate() {
+        outputs.push(Variable {
+            description: format!("{} ({})", quantity.name, quantity.unit),
+            name,
+            reference: 0,
+            causality: Causality::Output,
+            integer: quantity.integer,
+            unit: unit_of(&quantity),
+            start: None,
+            source: Source::Element(column),
+        });
+    }
+    for (m, mesh) in model.meshes.iter().enumerate() {
+        outputs.push(Variable {
+            name: format!("{}.impacts", mesh.name),
+            reference: 0,
+            causality: Causality::Output,
+            integer: true,
+            unit: None,
+            description: "entries into contact so far".to_owned(),
+            start: None,
+            source: Source::Impacts(m),
+        });
+    }
+    if !interface.outputs.is_empty() {
+        for name in &interface.outputs {
+            if !outputs.iter().any(|v| &v.name == name) {
+                let names: Vec<&str> = outputs.iter().map(|v| v.name.as_str()).collect();
+                return Err(format!(
+                    "--output {name}: expected one of the model's outputs ({})",
+                    names.join(", ")
+                ));
+            }
+        }
+        outputs.retain(|v| interface.outputs.contains(&v.name));
+    }
+    let mut all = outputs;
+    for dof in &interface.inputs {
+        let Some(i) = system.dof_names().iter().position(|d| d == dof) else {
+            return Err(format!(
+                "--input {dof}: expected one of the model's DOFs ({})",
+                system.dof_names().join(", ")
+            ));
+        };
+        if all.iter().any(|v| v.source == Source::Input(i)) {
+            return Err(format!("--input {dof}: given twice"));
+        }
+        all.push(Variable {
+            name: format!("{dof}.load"),
+            reference: 0,
+            causality: Causality::Input,
+            integer: false,
+            unit: Some("N.m"),
+            description: format!("external load on {dof}, added to the file's"),
+            start: Some(0.0),
+            source: Source::Input(i),
+        });
+    }
+    let mut parameter = |path: String, value: f64, unit: &'static str, what: &str| {
+        let parsed: ParamPath = path.parse().expect("the parameter paths are well formed");
+        all.push(Variable {
+            name: path,
+            reference: 0,
+            causality: Causality::Parameter,
+            integer: false,
+            unit: Some(unit),
+            description: what.to_owned(),
+            start: Some(value),
+            source: Source::Parameter(parsed),
+        });
+    };
+    for (i, d) in model.dofs.iter().enumerate() {
+        parameter(format!("dofs[{i}].inertia"), d.inertia, "kg.m2", "inertia");
+    }
+    for (i, s) in model.springs.iter().enumerate() {
+        parameter(
+            format!("springs[{i}].stiffness"),
+            s.stiffness,
+            "N.m/rad",
+            "stiffness",
+        );
+        parameter(
+            format!("springs[{i}].damping"),
+            s.damping,
+            "N.m.s/rad",
+            "viscous damping",
+        );
+        parameter(
+            format!("springs[{i}].cubic"),
+            s.cubic,
+            "N.m/rad3",
+            "cubic stiffness",
+        );
+    }
+    for (i, m) in model.meshes.iter().enumerate() {
+        parameter(
+            format!("meshes[{i}].driver_radius"),
+            m.driver_radius,
+            "m",
+            "driver's base radius",
+        );
+        parameter(
+            format!("meshes[{i}].driven_radius"),
+            m.driven_radius,
+            "m",
+            "driven gear's base radius",
+        );
+        parameter(
+            format!("meshes[{i}].stiffness"),
+            m.stiffness,
+            "N/m",
+            "mesh stiffness",
+        );
+        parameter(
+            format!("meshes[{i}].damping"),
+            m.damping,
+            "N.s/m",
+            "mesh damping",
+        );
+        parameter(
+            format!("meshes[{i}].backlash"),
+            m.backlash,
+            "m",
+            "backlash (full clearance 2b)",
+        );
+        parameter(
+            format!("meshes[{i}].alpha"),
+            m.alpha,
+            "1",
+            "stiffness ratio inside the clearance",
+        );
+    }
+    for (k, v) in all.iter_mut().enumerate() {
+        v.reference = u32::try_from(k + 1).map_err(|_| "too many variables".to_owned())?;
+    }
+    Ok(all)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn pair() -> (Model, Drivetrain) {
+        let model = drivetrain::examples::chain(2, 1e-4, 1e-2);
+        let system = Drivetrain::new(&model).expect("valid");
+        (model, system)
+    }
+
+    #[test]
+    fn references_are_unique_and_every_output_is_a_column() {
+        let (model, system) = pair();
+        let interface = Interface {
+            inputs: vec!["d0".into()],
+            outputs: vec![],
+        };
+        let vars = variables(&model, &system, &interface).unwrap();
+        let mut refs: Vec<u32> = vars.iter().map(|v| v.reference).collect();
+        refs.dedup();
+        assert_eq!(refs.len(), vars.len());
+        assert!(vars.iter().any(|v| v.name == "d0.load"));
+        let outputs = vars
+            .iter()
+            .filter(|v| v.causality == Causality::Output)
+            .count();
+        // u, v, a per DOF, the element columns and an impact count per mesh
+        let expected = 3 * 2 + system.element_columns().len() + model.meshes.len();
+        assert_eq!(outputs, expected);
+        let bad = Interface {
+            inputs: vec!["flywheel".into()],
+            outputs: vec![],
+        };
+        let e = variables(&model, &system, &bad).unwrap_err();
+        assert!(e.starts_with("--input flywheel: expected one of"), "{e}");
+    }
+}
