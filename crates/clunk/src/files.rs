@@ -36,3 +36,20 @@ pub fn check_output(flag: &str, out: &Path) -> Result<(), Failure> {
     }
     Ok(())
 }
+
+/// Writes `bytes` to `out` through `out.partial`, renamed when complete.
+///
+/// # Errors
+/// [`Failure::Run`] naming the file that could not be written or moved.
+pub fn write_atomic(out: &Path, bytes: &[u8]) -> Result<(), Failure> {
+    let partial = partial_path(out);
+    std::fs::write(&partial, bytes)
+        .map_err(|e| Failure::Run(format!("cannot write {}: {e}", partial.display())))?;
+    std::fs::rename(&partial, out).map_err(|e| {
+        Failure::Run(format!(
+            "cannot move {} to {}: {e}",
+            partial.display(),
+            out.display()
+        ))
+    })
+}

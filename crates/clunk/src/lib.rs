@@ -11,6 +11,8 @@ pub mod analysis;
 mod failure;
 pub mod files;
 pub mod fmu;
+pub mod frf;
+pub mod modes;
 pub mod report;
 pub mod settings;
 pub mod summary;

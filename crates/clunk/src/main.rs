@@ -2,6 +2,7 @@
 //!
 //! Exit codes: 0 success, 1 the simulation (or writing its output) failed, 2 bad input or usage.
 
+mod frequency;
 mod plot;
 mod progress;
 mod simulate;
@@ -33,6 +34,11 @@ enum Command {
     Merge(MergeArgs),
     /// Draw a figure (SVG or PNG) from a time history, energy or sweep CSV.
     Plot(PlotArgs),
+    /// Natural frequencies, damping ratios and mode shapes in each contact regime.
+    Modes(frequency::ModesArgs),
+    /// The steady-state response to a harmonic load stepped through frequency (up, down or
+    /// both), with its rattle regimes and the jumps between branches.
+    Frf(frequency::FrfArgs),
     /// Package a model as an FMI co-simulation unit (FMU) for Simulink, Modelica tools and
     /// Python.
     Fmu(FmuArgs),
@@ -250,6 +256,8 @@ fn main() -> ExitCode {
         Command::Merge(args) => run_merge(&args),
         Command::Plot(args) => plot::run(&args),
         Command::Fmu(args) => run_fmu(&args),
+        Command::Modes(args) => frequency::run_modes(&args),
+        Command::Frf(args) => frequency::run_frf(&args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -275,6 +275,16 @@ impl Drivetrain {
         });
     }
 
+    /// Every element's coordinate `x` at `u` (its deflection: a shaft's twist, a mesh's
+    /// `delta`), element by element in model order.
+    pub fn element_coordinates(&self, u: &[f64], out: &mut dyn FnMut(f64)) {
+        each_kind!(self.elements, |set| {
+            for e in &set.items {
+                out(e.coordinate().of(u));
+            }
+        });
+    }
+
     /// The headers of every element's time-history columns, `<element>.<quantity>`, with the
     /// quantity, in the order of [`Drivetrain::element_values`].
     #[must_use]

@@ -37,6 +37,7 @@ mod energy;
 mod error;
 pub mod examples;
 mod last_step;
+mod linearise;
 mod model;
 mod monitor;
 mod output;
@@ -49,6 +50,7 @@ pub use assembly::{Drivetrain, EXACT_FREQUENCY_DOFS};
 pub use elements::MeshReading;
 pub use energy::{Energy, EnergyBalance, EnergyLedger, RUNAWAY_FACTOR, Runaway};
 pub use error::{Error, Issue, LoadError, RunError};
+pub use linearise::Linearised;
 pub use model::{
     AdaptiveOptions, Dof, GROUND, Initial, Load, MAX_MODEL_BYTES, Mesh, Model, NewtonUpdate,
     Output, Scheme, Solver, Spring,

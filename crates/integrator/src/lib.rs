@@ -25,18 +25,22 @@
 mod error;
 mod linear;
 mod lu;
+mod modal;
 mod newmark;
 mod observer;
 mod residual;
 mod spectrum;
+mod statics;
 mod stats;
 mod stepper;
 mod tangent_cache;
 
 pub use error::Error;
+pub use modal::{Decay, Mode, Modes, RIGID_FRACTION, modes};
 pub use newmark::{Newmark, Newton};
 pub use observer::{Event, History, Observer, Run, RunEnd, Substep};
 pub use residual::{At, LinearSystem, Residual, Side, classify, dense, dense_tangent};
 pub use spectrum::max_frequency;
+pub use statics::{Equilibrium, StaticError, equilibrium};
 pub use stats::Stats;
 pub use stepper::{Adaptive, Events, State, Stepper, TimeGrid};

@@ -1,0 +1,300 @@
+//! `clunk modes`: natural frequencies, damping ratios and mode shapes of a model linearised in
+//! each contact regime: the static operating point's, and every combination of meshes engaged
+//! and free (up to [`MAX_COMBINED_MESHES`] meshes; beyond, all engaged and all free), or the
+//! regimes asked for.
+
+use std::fmt::Write as _;
+
+use drivetrain::{Drivetrain, Model};
+use nonlin::Contact;
+use serde::Serialize;
+use serde::ser::{SerializeMap, Serializer};
+
+use crate::Failure;
+
+/// Up to this many meshes every combination of engaged and free meshes is a regime (2^8 = 256);
+/// beyond, all engaged and all free.
+pub const MAX_COMBINED_MESHES: usize = 8;
+
+/// `(name, value)` pairs written as a JSON object in their order.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Named<T>(pub Vec<(String, T)>);
+
+impl<T: Serialize> Serialize for Named<T> {
+    fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        let mut map = s.serialize_map(Some(self.0.len()))?;
+        for (k, v) in &self.0 {
+            map.serialize_entry(k, v)?;
+        }
+        map.end()
+    }
+}
+
+/// One mode of one regime.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Mode {
+    /// Undamped natural frequency `|lambda| / 2 pi` (Hz); 0 for a rigid-body mode.
+    pub frequency_hz: f64,
+    /// Damping ratio `-Re(lambda) / |lambda|`.
+    pub damping_ratio: f64,
+    /// Damped frequency `Im(lambda) / 2 pi` (Hz).
+    pub damped_frequency_hz: f64,
+    /// The shape by DOF, largest component 1.
+    pub shape: Named<f64>,
+}
+
+/// A non-oscillating solution (overdamped).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Decay {
+    /// Decay rate (1/s).
+    pub rate_per_s: f64,
+    /// The shape by DOF, largest component 1.
+    pub shape: Named<f64>,
+}
+
+/// The modes of one contact regime.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Regime {
+    /// `static` (the operating point under the loads at t = 0), `engaged` (every mesh on its
+    /// drive flank), `free` (every mesh in its clearance), `combination`, `given` (asked
+    /// for), or `initial` (a model without meshes and without a static point, at its initial
+    /// displacements).
+    pub kind: &'static str,
+    /// Each mesh's contact state: 1 drive flank, 0 in the clearance, -1 back flank.
+    pub contacts: Named<i8>,
+    /// The displacements linearised about (rad or m), by DOF.
+    pub at: Named<f64>,
+    /// Rigid-body modes (0 Hz) and oscillating modes, by frequency.
+    pub modes: Vec<Mode>,
+    /// Overdamped solutions, by rate.
+    pub overdamped: Vec<Decay>,
+}
+
+/// The modal analysis of a model.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Report {
+    /// The model's name.
+    pub model: String,
+    /// Why the static operating point is missing from the regimes, if it is.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub no_static: Option<String>,
+    /// The regimes.
+    pub regimes: Vec<Regime>,
+}
+
+/// A `--regime` specification: `mesh=+1,mesh2=0`; meshes not named are engaged on the drive
+/// flank.
+///
+/// # Errors
+/// [`Failure::Input`] naming the mesh or value that is not recognised.
+pub fn parse_regime(text: &str, meshes: &[String]) -> Result<Vec<Contact>, Failure> {
+    let mut contacts = vec![Contact::Positive; meshes.len()];
+    for part in text.split(',').filter(|p| !p.trim().is_empty()) {
+        let bad = |why: String| Failure::Input(format!("--regime {text}: {why}"));
+        let (name, value) = part
+            .split_once('=')
+            .ok_or_else(|| bad(format!("expected mesh=STATE, found {part:?}")))?;
+        let m = meshes
+            .iter()
+            .position(|n| n == name.trim())
+            .ok_or_else(|| {
+                bad(format!(
+                    "expected a mesh of the model ({meshes:?}), found {name:?}"
+                ))
+            })?;
+        contacts[m] = match value.trim() {
+            "1" | "+1" => Contact::Positive,
+            "0" => Contact::Free,
+            "-1" => Contact::Negative,
+            v => return Err(bad(format!("expected +1, 0 or -1 for {name}, found {v:?}"))),
+        };
+    }
+    Ok(contacts)
+}
+
+/// The modal analysis of `model` (validated, named `source` in messages) in the regimes
+/// `given` (each a contact state per mesh), or by default in the static operating point's
+/// regime and every combination of engaged and free meshes. The combinations are linearised at
+/// the static point when there is one (a cubic spring's tangent there), else at the initial
+/// displacements.
+///
+/// # Errors
+/// [`Failure::Input`] for a model that does not validate; [`Failure::Run`] when an
+/// eigen-solver fails.
+pub fn analyse(model: &Model, source: &str, given: &[Vec<Contact>]) -> Result<Report, Failure> {
+    let system = Drivetrain::new(model).map_err(|issues| {
+        Failure::Input(
+            drivetrain::LoadError::Invalid {
+                source_name: source.to_owned(),
+                issues,
+            }
+            .to_string(),
+        )
+    })?;
+    let (u0, _) = model.initial_state(system.dof_map());
+    let meshes = system.mesh_names().len();
+    let mut regimes = Vec::new();
+    let mut no_static = None;
+    let mut at = u0.clone();
+    if given.is_empty() {
+        match system.static_point(0.0, &u0) {
+            Ok(eq) => {
+                regimes.push(regime(&system, "static", &eq.u, &eq.regime)?);
+                at = eq.u;
+            }
+            Err(e) => no_static = Some(e.to_string()),
+        }
+    }
+    let wanted: Vec<(&'static str, Vec<Contact>)> = if given.is_empty() {
+        if meshes == 0 && !regimes.is_empty() {
+            // Without meshes the static point's regime is the only one.
+            Vec::new()
+        } else {
+            combinations(meshes)
+        }
+    } else {
+        given.iter().map(|c| ("given", c.clone())).collect()
+    };
+    for (kind, contacts) in wanted {
+        let set: Vec<Option<Contact>> = contacts.into_iter().map(Some).collect();
+        let flags = system.regime_at(0.0, &at, &set);
+        regimes.push(regime(&system, kind, &at, &flags)?);
+    }
+    Ok(Report {
+        model: model.name.clone(),
+        no_static,
+        regimes,
+    })
+}
+
+/// Every mesh engaged, then the mixed combinations (up to [`MAX_COMBINED_MESHES`] meshes),
+/// then every mesh free.
+fn combinations(meshes: usize) -> Vec<(&'static str, Vec<Contact>)> {
+    if meshes == 0 {
+        return vec![("initial", Vec::new())];
+    }
+    let of = |bits: u32| -> Vec<Contact> {
+        (0..meshes)
+            .map(|m| {
+                if bits >> m & 1 == 1 {
+                    Contact::Free
+                } else {
+                    Contact::Positive
+                }
+            })
+            .collect()
+    };
+    let all_free = (1u32 << meshes.min(31)) - 1;
+    let mut out = vec![("engaged", of(0))];
+    if meshes <= MAX_COMBINED_MESHES {
+        out.extend((1..all_free).map(|b| ("combination", of(b))));
+    }
+    out.push(("free", vec![Contact::Free; meshes]));
+    out
+}
+
+fn regime(
+    system: &Drivetrain,
+    kind: &'static str,
+    u: &[f64],
+    flags: &[bool],
+) -> Result<Regime, Failure> {
+    let lin = system.linearise(0.0, u, flags);
+    let found = integrator::modes(lin.m.as_ref(), lin.c.as_ref(), lin.k.as_ref())
+        .ok_or_else(|| Failure::Run(format!("the eigen-solver failed in the {kind} regime")))?;
+    let dofs = system.dof_names();
+    let shape = |x: &[f64]| Named(dofs.iter().cloned().zip(x.iter().copied()).collect());
+    let tau = std::f64::consts::TAU;
+    Ok(Regime {
+        kind,
+        contacts: Named(
+            system
+                .mesh_names()
+                .iter()
+                .cloned()
+                .zip(lin.contacts.iter().map(|c| c.as_i8()))
+                .collect(),
+        ),
+        at: shape(u),
+        modes: found
+            .modes
+            .iter()
+            .map(|m| Mode {
+                frequency_hz: m.omega / tau,
+                damping_ratio: m.zeta,
+                damped_frequency_hz: m.omega_damped / tau,
+                shape: shape(&m.shape),
+            })
+            .collect(),
+        overdamped: found
+            .decays
+            .iter()
+            .map(|d| Decay {
+                rate_per_s: d.rate,
+                shape: shape(&d.shape),
+            })
+            .collect(),
+    })
+}
+
+impl Report {
+    /// The report as a readable table: per regime its contact states, then one line per mode
+    /// with its frequency, damping ratio and shape.
+    #[must_use]
+    pub fn table(&self) -> String {
+        let mut out = String::new();
+        let _ = writeln!(out, "{}: natural frequencies by contact regime", self.model);
+        if let Some(why) = &self.no_static {
+            let _ = writeln!(out, "no static operating point: {why}");
+        }
+        for r in &self.regimes {
+            let contacts: Vec<String> = r
+                .contacts
+                .0
+                .iter()
+                .map(|(m, c)| {
+                    format!(
+                        "{m}={}",
+                        if *c > 0 {
+                            "+1".to_owned()
+                        } else {
+                            c.to_string()
+                        }
+                    )
+                })
+                .collect();
+            let _ = writeln!(
+                out,
+                "\n{} regime{}{}",
+                r.kind,
+                if contacts.is_empty() { "" } else { ": " },
+                contacts.join(", ")
+            );
+            let _ = writeln!(
+                out,
+                "  {:>4}  {:>12}  {:>8}  shape",
+                "mode", "f (Hz)", "zeta"
+            );
+            for (i, m) in r.modes.iter().enumerate() {
+                let shape: Vec<String> = m
+                    .shape
+                    .0
+                    .iter()
+                    .map(|(d, x)| format!("{d} {x:+.3}"))
+                    .collect();
+                let _ = writeln!(
+                    out,
+                    "  {:>4}  {:>12.5}  {:>8.4}  {}",
+                    i + 1,
+                    m.frequency_hz,
+                    m.damping_ratio,
+                    shape.join(", ")
+                );
+            }
+            for d in &r.overdamped {
+                let _ = writeln!(out, "  overdamped: decay rate {:.5} 1/s", d.rate_per_s);
+            }
+        }
+        out
+    }
+}

@@ -1,0 +1,95 @@
+//! The drivetrain linearised in one contact regime: `M`, the tangent damping `C_t` and the
+//! tangent stiffness `K_t` of seed eq. 6 at a point, for natural frequencies and mode shapes;
+//! and the static operating point under the loads.
+
+use faer::Mat;
+use integrator::{At, Equilibrium, Residual, StaticError, classify, dense, dense_tangent};
+use nonlin::Contact;
+
+use crate::Drivetrain;
+use crate::elements::Element;
+
+/// `M`, `C_t` and `K_t` at a point on a regime.
+#[derive(Clone, Debug)]
+pub struct Linearised {
+    /// The mass matrix (kg m^2 or kg).
+    pub m: Mat<f64>,
+    /// The tangent damping `dP/du'` (N m s/rad or N s/m).
+    pub c: Mat<f64>,
+    /// The tangent stiffness `dP/du` (N m/rad or N/m).
+    pub k: Mat<f64>,
+    /// Each mesh's contact state on the regime.
+    pub contacts: Vec<Contact>,
+}
+
+impl Drivetrain {
+    /// The regime at `u` (at rest) with each mesh's contact state set to `contacts[m]` where
+    /// it is `Some`, and every other event function's branch from its sign at `u`.
+    ///
+    /// # Panics
+    /// If `contacts` is not one entry per mesh or `u` not one per DOF.
+    #[must_use]
+    pub fn regime_at(&self, t: f64, u: &[f64], contacts: &[Option<Contact>]) -> Vec<bool> {
+        let meshes = &self.elements().meshes;
+        assert_eq!(contacts.len(), meshes.items.len(), "one contact per mesh");
+        let zero = vec![0.0; u.len()];
+        let mut g = vec![0.0; self.event_count()];
+        self.events(t, u, &zero, &mut g);
+        let mut regime = vec![false; g.len()];
+        classify(&g, &mut regime);
+        for (m, contact) in contacts.iter().enumerate() {
+            let flags = &mut regime[meshes.events(m)];
+            if let (Some(c), [drive, back]) = (contact, flags) {
+                *drive = *c == Contact::Positive;
+                *back = *c == Contact::Negative;
+            }
+        }
+        regime
+    }
+
+    /// Each mesh's contact state on `regime` at `u`.
+    #[must_use]
+    pub fn contacts(&self, regime: &[bool], u: &[f64]) -> Vec<Contact> {
+        let meshes = &self.elements().meshes;
+        (0..meshes.items.len())
+            .map(|m| {
+                let e = &meshes.items[m];
+                e.contact(&regime[meshes.events(m)], e.coordinate().of(u))
+            })
+            .collect()
+    }
+
+    /// `M`, `C_t` and `K_t` at `u`, at rest, on `regime` at time `t`: a mesh in contact
+    /// contributes `k` and `c` along its line of action, one in its clearance `alpha k` and
+    /// `alpha c`; a cubic spring its tangent `k + 3 cubic x^2` at `u`.
+    ///
+    /// # Panics
+    /// If `u` is not one entry per DOF or `regime` one per event function.
+    #[must_use]
+    pub fn linearise(&self, t: f64, u: &[f64], regime: &[bool]) -> Linearised {
+        let n = self.dim();
+        let zero = vec![0.0; n];
+        let mut history = vec![0.0; self.history_len()];
+        self.initial_history(u, &zero, &mut history);
+        let at = At {
+            t,
+            regime,
+            history: &history,
+        };
+        Linearised {
+            m: dense(n, self.mass_entries()),
+            c: dense_tangent(self, &at, u, &zero, 0.0, 1.0),
+            k: dense_tangent(self, &at, u, &zero, 1.0, 0.0),
+            contacts: self.contacts(regime, u),
+        }
+    }
+
+    /// The static operating point under the loads at `t`, searched from `u0`
+    /// ([`integrator::equilibrium`]).
+    ///
+    /// # Errors
+    /// [`StaticError`] when there is none (a free body under a net load) or it is not found.
+    pub fn static_point(&self, t: f64, u0: &[f64]) -> Result<Equilibrium, StaticError> {
+        integrator::equilibrium(self, t, u0)
+    }
+}
