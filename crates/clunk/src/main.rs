@@ -182,7 +182,7 @@ struct MergeArgs {
 #[derive(clap::Args, Debug)]
 struct PlotArgs {
     /// A CSV written by clunk: a time history (simulate --out), an energy account
-    /// (simulate --energy) or a sweep (sweep --out).
+    /// (simulate --energy), a sweep (sweep --out) or a frequency response (frf --out).
     result: PathBuf,
     /// The figure: `.svg` or `.png`.
     #[arg(long)]
@@ -201,6 +201,9 @@ struct PlotArgs {
     /// shaded with its own contact state.
     #[arg(long)]
     mesh: Option<String>,
+    /// Spectrum: mark the natural frequencies of this `clunk modes --json` file.
+    #[arg(long)]
+    modes: Option<PathBuf>,
 }
 
 /// The kinds of figure.
@@ -214,6 +217,13 @@ enum PlotKind {
     Contact,
     /// Impact-report totals against the first swept parameter.
     Sweep,
+    /// A frequency response (clunk frf): amplitudes against frequency, both sweeps, the rattle
+    /// regimes shaded.
+    Frf,
+    /// A frequency response's Poincaré points of delta against frequency.
+    Bifurcation,
+    /// Amplitude spectra of time-history columns (grid rows only, Hann window).
+    Spectrum,
 }
 
 /// The schemes of `solver.scheme`, in the command line's spelling or the file's.

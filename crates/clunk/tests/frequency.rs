@@ -363,3 +363,177 @@ fn reference_stays_on(model: &Model, branch: &frf::Point) {
         branch.frequency_hz
     );
 }
+
+#[test]
+fn the_free_ringing_of_a_linear_pair_peaks_at_its_natural_frequencies() {
+    // ip_b1mm with the backlash closed and no damping, released with the input gear spinning:
+    // both modes ring for ever. delta carries only the mesh mode (the in-phase mode does not
+    // deflect the mesh), gear_out.u mostly the in-phase one.
+    let mut model = fixture("ip_b1mm");
+    model.meshes[0].backlash = 0.0;
+    model.meshes[0].damping = 0.0;
+    model.loads.clear();
+    model.initial = vec![Initial {
+        dof: "gear_in".into(),
+        u: 0.0,
+        v: 1.0,
+    }];
+    model.solver.t_end = 20.0;
+    let report = modes::analyse(&model, "ringing", &[]).unwrap();
+    let f: Vec<f64> = report.regimes[0]
+        .modes
+        .iter()
+        .map(|m| m.frequency_hz)
+        .collect();
+    let mut sim = drivetrain::Simulation::new(model).unwrap();
+    let mut history = integrator::History::new();
+    sim.integrate(&mut history).unwrap();
+    let n = history.t.len();
+    let delta: Vec<f64> = (0..n)
+        .map(|k| sim.system().delta(0, history.state(k).u))
+        .collect();
+    let out: Vec<f64> = (0..n).map(|k| history.state(k).u[1]).collect();
+    for (series, mode) in [(&delta, f[1]), (&out, f[0])] {
+        let s = metrics::amplitude_spectrum(&history.t, series).unwrap();
+        let peak = (1..s.amplitude.len())
+            .max_by(|&a, &b| s.amplitude[a].total_cmp(&s.amplitude[b]))
+            .unwrap();
+        // Newmark's period error, (omega dt)^2 / 12 <= 3.3e-5 of the frequency, is far inside
+        // the resolution 1 / 20 s.
+        assert!(
+            (s.frequency[peak] - mode).abs() <= s.resolution,
+            "peak at {} Hz, mode at {mode} Hz (resolution {} Hz)",
+            s.frequency[peak],
+            s.resolution
+        );
+    }
+}
+
+fn clunk(args: &[&str]) -> std::process::Output {
+    std::process::Command::new(env!("CARGO_BIN_EXE_clunk"))
+        .args(args)
+        .current_dir(concat!(env!("CARGO_MANIFEST_DIR"), "/../.."))
+        .output()
+        .unwrap()
+}
+
+#[test]
+fn the_commands_write_their_tables_and_figures_and_refuse_bad_input() {
+    let dir = std::env::temp_dir().join(format!("clunk-frequency-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = |name: &str| dir.join(name).display().to_string();
+    let json = clunk(&["modes", "fixtures/ip_b1mm.json", "--json"]);
+    assert!(json.status.success());
+    std::fs::write(path("modes.json"), &json.stdout).unwrap();
+    let parsed: serde_json::Value = serde_json::from_slice(&json.stdout).unwrap();
+    assert_eq!(parsed["regimes"][0]["kind"], "static");
+    assert_eq!(parsed["regimes"][0]["contacts"]["mesh"], 1);
+    let table = clunk(&["modes", "fixtures/ip_b1mm.json"]);
+    assert!(String::from_utf8_lossy(&table.stdout).contains("31.83"));
+    let frf = clunk(&[
+        "frf",
+        "fixtures/ip_frf.json",
+        "--load",
+        "0",
+        "--freq",
+        "25:35:3",
+        "--out",
+        &path("frf.csv"),
+        "--json",
+        &path("frf.json"),
+    ]);
+    assert!(
+        frf.status.success(),
+        "{}",
+        String::from_utf8_lossy(&frf.stderr)
+    );
+    let csv = std::fs::read_to_string(path("frf.csv")).unwrap();
+    let header = csv.lines().next().unwrap();
+    assert!(header.starts_with(
+        "direction,frequency_hz,regime,period,periods_to_settle,steps_per_period,\
+         gear_in.u_amplitude,gear_out.u_amplitude,mesh.regime,mesh.delta_min"
+    ));
+    assert_eq!(csv.lines().count(), 1 + 6);
+    for kind in ["frf", "bifurcation"] {
+        let out = path(&format!("{kind}.svg"));
+        let plot = clunk(&["plot", &path("frf.csv"), "--kind", kind, "--out", &out]);
+        assert!(
+            plot.status.success(),
+            "{}",
+            String::from_utf8_lossy(&plot.stderr)
+        );
+        assert!(std::fs::read_to_string(&out).unwrap().contains("<svg"));
+    }
+    let sim = clunk(&[
+        "simulate",
+        "fixtures/ip_tip.json",
+        "--out",
+        &path("tip.csv"),
+        "--t-end",
+        "1",
+    ]);
+    assert!(sim.status.success());
+    let spectrum = clunk(&[
+        "plot",
+        &path("tip.csv"),
+        "--kind",
+        "spectrum",
+        "--modes",
+        &path("modes.json"),
+        "--out",
+        &path("spectrum.svg"),
+    ]);
+    assert!(
+        spectrum.status.success(),
+        "{}",
+        String::from_utf8_lossy(&spectrum.stderr)
+    );
+    let svg = std::fs::read_to_string(path("spectrum.svg")).unwrap();
+    assert!(svg.contains("31.835 Hz"), "the mesh mode is marked");
+    // Bad input: exit 2 with the flag or field named.
+    for (args, expected) in [
+        (
+            vec![
+                "frf",
+                "fixtures/ip_b1mm.json",
+                "--load",
+                "0",
+                "--freq",
+                "1:2:3",
+            ],
+            "loads[0].signal: expected a harmonic signal",
+        ),
+        (
+            vec![
+                "frf",
+                "fixtures/ip_frf.json",
+                "--load",
+                "3",
+                "--freq",
+                "1:2:3",
+            ],
+            "--load 3",
+        ),
+        (
+            vec![
+                "frf",
+                "fixtures/ip_frf.json",
+                "--load",
+                "0",
+                "--freq",
+                "2:1:3",
+            ],
+            "--freq",
+        ),
+        (
+            vec!["modes", "fixtures/ip_b1mm.json", "--regime", "wheel=1"],
+            "--regime wheel=1",
+        ),
+    ] {
+        let out = clunk(&args);
+        assert_eq!(out.status.code(), Some(2), "{args:?}");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(err.contains(expected), "{args:?}: {err}");
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}

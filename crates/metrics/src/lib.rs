@@ -1,6 +1,6 @@
 //! Comparing simulated time histories with references: the error metrics of the seed's
 //! validation tables, resampling onto common time points, phase portraits, and contact events
-//! read off a contact-state series.
+//! read off a contact-state series, amplitude spectra.
 //!
 //! The functions take plain slices and know nothing of models or integrators: they are for
 //! comparing and summarizing numbers, not for producing them.
@@ -9,7 +9,9 @@ mod compare;
 mod contact;
 mod phase;
 pub mod resample;
+mod spectrum;
 
 pub use compare::{MetricsError, Mpe, mae, max_abs, mpe, nrmse, rmse};
 pub use contact::{ContactEvents, Transition};
 pub use phase::PhasePortrait;
+pub use spectrum::{Spectrum, SpectrumError, amplitude_spectrum, grid_rows};

@@ -135,6 +135,9 @@ pub struct Panel {
     pub marks: Vec<(f64, String)>,
     /// Draw the points as markers too (for sparse data such as a sweep).
     pub markers: bool,
+    /// Draw the points as markers only, without lines (a bifurcation diagram's Poincaré
+    /// points).
+    pub scatter: bool,
 }
 
 /// The font of every label: DejaVu Sans (Bitstream Vera license, `fonts/DejaVuSans.LICENSE`),
@@ -269,6 +272,14 @@ pub fn draw<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, p: &Panel) -> Res
         let color = if c.dashed { darker(c.color) } else { c.color };
         let style = ShapeStyle::from(&color).stroke_width(if c.dashed { 2 } else { 1 });
         let legend = move |(x, y): (i32, i32)| PathElement::new(vec![(x, y), (x + 16, y)], color);
+        if p.scatter {
+            chart
+                .draw_series(c.points.iter().map(|&q| Circle::new(q, 2, color.filled())))
+                .map_err(err)?
+                .label(c.label.clone())
+                .legend(move |(x, y)| Circle::new((x + 8, y), 3, color.filled()));
+            continue;
+        }
         if c.dashed {
             chart
                 .draw_series(DashedLineSeries::new(c.points.iter().copied(), 6, 4, style))

@@ -1,6 +1,8 @@
 //! `clunk plot`: figures from the CSV files clunk writes: time histories with the contact state
 //! as bands, phase portraits, contact histories, sweeps.
 
+mod frequency;
+
 use std::path::Path;
 
 use plot::{Band, Curve, PALETTE, Panel, thin};
@@ -249,6 +251,8 @@ pub fn run(args: &PlotArgs) -> Result<(), Failure> {
     let table = Table::read(path)?;
     let kind = args.kind.unwrap_or(if table.get("run").is_some() {
         PlotKind::Sweep
+    } else if frequency::is_frf(&table.names) {
+        PlotKind::Frf
     } else {
         PlotKind::History
     });
@@ -261,6 +265,11 @@ pub fn run(args: &PlotArgs) -> Result<(), Failure> {
     };
     let panels: Vec<Panel> = match kind {
         PlotKind::History => history_panels(&table, path, args.mesh.as_deref(), &args.columns)?,
+        PlotKind::Frf => frequency::frf_panels(path, &args.columns)?,
+        PlotKind::Bifurcation => frequency::bifurcation_panels(path, &args.columns)?,
+        PlotKind::Spectrum => {
+            frequency::spectrum_panels(&table, path, &args.columns, args.modes.as_deref())?
+        }
         PlotKind::Phase => {
             let dofs: Vec<String> = table
                 .ending(&columns::DISPLACEMENT)
