@@ -48,15 +48,19 @@ pub struct FrfArgs {
     json: Option<PathBuf>,
     /// Periodic when the Poincaré map changes by less than this, relative to each
     /// quantity's peak-to-peak.
-    #[arg(long, default_value_t = 1e-6)]
+    #[arg(long, default_value_t = 1e-4)]
     tol: f64,
     /// Excitation periods integrated at most per frequency before a response is called
     /// aperiodic.
-    #[arg(long = "max-periods", default_value_t = 400)]
+    #[arg(long = "max-periods", default_value_t = 1000)]
     max_periods: u32,
     /// The fewest steps per excitation period (the step is also at most solver.dt).
     #[arg(long = "min-steps", default_value_t = 64)]
     min_steps: u32,
+    /// A model number varied, PATH=LO:HI:N (the load's amplitude, say): one response per
+    /// value, in parallel, for a regime map; its values lead each CSV row.
+    #[arg(long = "param", allow_hyphen_values = true)]
+    param: Option<sweep::Axis>,
 }
 
 /// The sweep directions on the command line.
@@ -138,9 +142,29 @@ pub fn run_frf(args: &FrfArgs) -> Result<(), Failure> {
         .expect("a valid template"),
     );
     let started = std::time::Instant::now();
-    let result = frf::run(&model, &source, &spec, &|| progress.inc(1))?;
+    let total = total * args.param.as_ref().map_or(1, |a| a.values.len());
+    progress.set_length(total as u64);
+    let (responses, header, rows, json) = match &args.param {
+        None => {
+            let result = frf::run(&model, &source, &spec, &|| progress.inc(1))?;
+            let json = serde_json::to_string_pretty(&result);
+            let (header, rows) = (result.header(), result.rows());
+            (vec![(None, result)], header, rows, json)
+        }
+        Some(axis) => {
+            let map = frf::map(&model, &source, &spec, axis, &|| progress.inc(1))?;
+            let json = serde_json::to_string_pretty(&map);
+            let (header, rows) = (map.header(), map.rows());
+            let labelled = map
+                .values
+                .iter()
+                .map(|x| Some(format!("{} = {x}", map.param)))
+                .zip(map.responses)
+                .collect();
+            (labelled, header, rows, json)
+        }
+    };
     progress.finish_and_clear();
-    let (header, rows) = (result.header(), result.rows());
     match &args.out {
         Some(out) => sweep::write_csv(out, &header, &rows)?,
         None => {
@@ -153,30 +177,37 @@ pub fn run_frf(args: &FrfArgs) -> Result<(), Failure> {
         }
     }
     if let Some(path) = &args.json {
-        let text =
-            serde_json::to_string_pretty(&result).map_err(|e| Failure::Run(e.to_string()))?;
+        let text = json.map_err(|e| Failure::Run(e.to_string()))?;
         files::write_atomic(path, format!("{text}\n").as_bytes())?;
     }
-    let aperiodic = result.points.iter().filter(|p| p.period.is_none()).count();
+    let points: usize = responses.iter().map(|(_, r)| r.points.len()).sum();
+    let aperiodic: usize = responses
+        .iter()
+        .map(|(_, r)| r.points.iter().filter(|p| p.period.is_none()).count())
+        .sum();
     eprintln!(
-        "{source}: {} points in {:.2} s, {aperiodic} aperiodic (limit {} periods)",
-        result.points.len(),
+        "{source}: {points} points in {:.2} s, {aperiodic} aperiodic (limit {} periods)",
         started.elapsed().as_secs_f64(),
         spec.max_periods
     );
-    for b in &result.hysteresis {
-        eprintln!(
-            "  up and down branches differ from {} to {} Hz: the up sweep jumps between {} and \
-             {} Hz, the down sweep between {} and {} Hz",
-            b.from_hz,
-            b.to_hz,
-            b.up_jump_hz[0],
-            b.up_jump_hz[1],
-            b.down_jump_hz[0],
-            b.down_jump_hz[1]
-        );
+    let mut failure = None;
+    for (label, result) in &responses {
+        let at = label.as_ref().map_or(String::new(), |l| format!(" at {l}"));
+        for b in &result.hysteresis {
+            eprintln!(
+                "  up and down branches differ from {} to {} Hz{at}: the up sweep jumps between \
+                 {} and {} Hz, the down sweep between {} and {} Hz",
+                b.from_hz,
+                b.to_hz,
+                b.up_jump_hz[0],
+                b.up_jump_hz[1],
+                b.down_jump_hz[0],
+                b.down_jump_hz[1]
+            );
+        }
+        failure = failure.or(result.failure.as_ref().map(|f| format!("{f}{at}")));
     }
-    match result.failure {
+    match failure {
         Some(why) => Err(Failure::Run(why)),
         None => Ok(()),
     }

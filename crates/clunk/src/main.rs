@@ -222,6 +222,8 @@ enum PlotKind {
     Frf,
     /// A frequency response's Poincaré points of delta against frequency.
     Bifurcation,
+    /// The rattle regime over frequency and the number varied (clunk frf --param).
+    RegimeMap,
     /// Amplitude spectra of time-history columns (grid rows only, Hann window).
     Spectrum,
 }

@@ -313,6 +313,82 @@ pub fn run(
     })
 }
 
+/// Frequency responses for each value of one model number (the excitation's amplitude, say):
+/// the data of a regime map over frequency and that number.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Map {
+    /// The number varied, by its path in the model file.
+    pub param: String,
+    /// Its values, one response each.
+    pub values: Vec<f64>,
+    /// The responses, in the order of the values.
+    pub responses: Vec<Frf>,
+}
+
+impl Map {
+    /// The CSV header: the number's path, then [`Frf::header`].
+    #[must_use]
+    pub fn header(&self) -> Vec<String> {
+        let mut h = vec![self.param.clone()];
+        h.extend(self.responses.first().map(Frf::header).unwrap_or_default());
+        h
+    }
+
+    /// The CSV rows: each response's rows after its value.
+    #[must_use]
+    pub fn rows(&self) -> Vec<Vec<String>> {
+        self.values
+            .iter()
+            .zip(&self.responses)
+            .flat_map(|(x, r)| {
+                r.rows().into_iter().map(move |row| {
+                    let mut full = vec![x.to_string()];
+                    full.extend(row);
+                    full
+                })
+            })
+            .collect()
+    }
+}
+
+/// Runs [`run`] for each value of `axis` in the model, in parallel.
+///
+/// # Errors
+/// [`Failure::Input`] for a path that does not lead to a number, a variant that does not
+/// validate, or a bad spec.
+pub fn map(
+    model: &Model,
+    source: &str,
+    spec: &Spec,
+    axis: &crate::sweep::Axis,
+    progress: &(dyn Fn() + Sync),
+) -> Result<Map, Failure> {
+    use rayon::prelude::*;
+    let base = crate::analysis::Base::new(model, source)?;
+    let variants = axis
+        .values
+        .iter()
+        .map(|&x| {
+            let json = base
+                .with(std::slice::from_ref(&axis.path), &[x])
+                .map_err(Failure::Input)?;
+            let name = format!("{source} with {} = {x}", axis.path);
+            let m = Model::from_json(&json.to_string(), &name)
+                .map_err(|e| Failure::Input(e.to_string()))?;
+            Ok((m, name))
+        })
+        .collect::<Result<Vec<_>, Failure>>()?;
+    let responses = variants
+        .par_iter()
+        .map(|(m, name)| run(m, name, spec, progress))
+        .collect::<Result<Vec<_>, _>>()?;
+    Ok(Map {
+        param: axis.path.to_string(),
+        values: axis.values.clone(),
+        responses,
+    })
+}
+
 /// One sweep, each frequency from the previous one's end state.
 fn sweep(
     model: &Model,

@@ -6,7 +6,7 @@ use std::path::Path;
 
 use plot::{Band, Curve, PALETTE, Panel};
 
-use super::{Table, curve, describe};
+use super::{Table, curve, describe, describe_param};
 use crate::Failure;
 
 /// A CSV read as text, for the columns that hold words or lists.
@@ -60,11 +60,26 @@ impl Text {
     fn sweep<'a>(&'a self, dir: usize, direction: &str) -> Vec<&'a Vec<String>> {
         self.rows.iter().filter(|r| r[dir] == direction).collect()
     }
+
+    /// The varied number's column and its distinct values in file order, for a file of
+    /// `clunk frf --param` (its first column); `None` for a single response.
+    fn param(&self) -> Option<(usize, Vec<String>)> {
+        if self.names.first().is_none_or(|n| n == "direction") {
+            return None;
+        }
+        let mut values: Vec<String> = Vec::new();
+        for r in &self.rows {
+            if !values.contains(&r[0]) {
+                values.push(r[0].clone());
+            }
+        }
+        Some((0, values))
+    }
 }
 
 /// Whether a CSV header is that of a frequency response.
 pub fn is_frf(names: &[String]) -> bool {
-    names.first().is_some_and(|n| n == "direction") && names.iter().any(|n| n == "frequency_hz")
+    names.iter().take(2).any(|n| n == "direction") && names.iter().any(|n| n == "frequency_hz")
 }
 
 fn number(cell: &str) -> f64 {
@@ -114,23 +129,42 @@ pub fn frf_panels(path: &Path, asked: &[String]) -> Result<Vec<Panel>, Failure> 
                 None => text.column("regime", path)?,
             };
             let shaded = directions.first().copied().unwrap_or("up");
-            let rows = text.sweep(dir, shaded);
+            // With several responses (clunk frf --param) the first one's regime is shaded.
+            let first = text.param().and_then(|(_, v)| v.into_iter().next());
+            let rows: Vec<_> = text
+                .sweep(dir, shaded)
+                .into_iter()
+                .filter(|r| first.as_ref().is_none_or(|v| &r[0] == v))
+                .collect();
             let bands = regime_bands(
                 &rows.iter().map(|r| number(&r[freq])).collect::<Vec<_>>(),
                 &rows.iter().map(|r| r[regime].as_str()).collect::<Vec<_>>(),
             );
-            let curves = directions
-                .iter()
-                .enumerate()
-                .map(|(i, d)| {
-                    let rows = text.sweep(dir, d);
+            let groups: Vec<Option<String>> = match text.param() {
+                Some((_, values)) => values.into_iter().map(Some).collect(),
+                None => vec![None],
+            };
+            let param_name = text.names[0].clone();
+            let mut curves = Vec::new();
+            for (g, value) in groups.iter().enumerate() {
+                for (i, d) in directions.iter().enumerate() {
+                    let rows: Vec<_> = text
+                        .sweep(dir, d)
+                        .into_iter()
+                        .filter(|r| value.as_ref().is_none_or(|v| &r[0] == v))
+                        .collect();
                     let x: Vec<f64> = rows.iter().map(|r| number(&r[freq])).collect();
                     let y: Vec<f64> = rows.iter().map(|r| number(&r[col])).collect();
-                    let mut k = curve(&format!("{d} sweep"), i, &x, &y);
+                    let label = match value {
+                        Some(v) => format!("{param_name} = {v}, {d}"),
+                        None => format!("{d} sweep"),
+                    };
+                    let color = if value.is_some() { g } else { i };
+                    let mut k = curve(&label, color, &x, &y);
                     k.dashed = i > 0;
-                    k
-                })
-                .collect();
+                    curves.push(k);
+                }
+            }
             Ok(Panel {
                 title: format!(
                     "{c} against frequency (shaded: the {shaded} sweep's regime, SSI blue, DSI red)"
@@ -178,6 +212,51 @@ fn describe_frf(column: &str) -> String {
         _ => "m",
     };
     format!("{column} ({unit})")
+}
+
+/// The rattle regime over frequency and the number varied by `clunk frf --param`, one panel
+/// per sweep direction: each point marked by its regime (NI green, SSI blue, DSI red).
+pub fn regime_map_panels(path: &Path) -> Result<Vec<Panel>, Failure> {
+    let text = Text::read(path)?;
+    let (dir, freq) = (
+        text.column("direction", path)?,
+        text.column("frequency_hz", path)?,
+    );
+    let regime = text.column("regime", path)?;
+    if text.param().is_none() {
+        return Err(Failure::Input(format!(
+            "{}: expected a file of clunk frf --param (a varied number in its first column)",
+            path.display()
+        )));
+    }
+    let param = &text.names[0];
+    let colors = [("NI", PALETTE[2]), ("SSI", PALETTE[0]), ("DSI", PALETTE[1])];
+    Ok(["up", "down"]
+        .iter()
+        .filter(|d| text.rows.iter().any(|r| r[dir] == **d))
+        .map(|d| Panel {
+            title: format!("rattle regime of the {d} sweep over frequency and {param}"),
+            x_desc: "frequency (Hz)".into(),
+            y_desc: describe_param(param),
+            curves: colors
+                .iter()
+                .map(|(name, color)| Curve {
+                    label: (*name).to_owned(),
+                    color: *color,
+                    dashed: false,
+                    points: text
+                        .sweep(dir, d)
+                        .iter()
+                        .filter(|r| r[regime] == *name)
+                        .map(|r| (number(&r[freq]), number(&r[0])))
+                        .collect(),
+                })
+                .filter(|c| !c.points.is_empty())
+                .collect(),
+            scatter: true,
+            ..Panel::default()
+        })
+        .collect())
 }
 
 /// The Poincaré points of each mesh's delta against frequency, per sweep direction: one point

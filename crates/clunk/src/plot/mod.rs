@@ -267,6 +267,7 @@ pub fn run(args: &PlotArgs) -> Result<(), Failure> {
         PlotKind::History => history_panels(&table, path, args.mesh.as_deref(), &args.columns)?,
         PlotKind::Frf => frequency::frf_panels(path, &args.columns)?,
         PlotKind::Bifurcation => frequency::bifurcation_panels(path, &args.columns)?,
+        PlotKind::RegimeMap => frequency::regime_map_panels(path)?,
         PlotKind::Spectrum => {
             frequency::spectrum_panels(&table, path, &args.columns, args.modes.as_deref())?
         }
