@@ -187,7 +187,8 @@ struct PlotArgs {
     /// The figure: `.svg` or `.png`.
     #[arg(long)]
     out: PathBuf,
-    /// What to draw (default: sweep for a sweep file, else history).
+    /// What to draw (default: sweep for a sweep file, frf for a frequency response, else
+    /// history).
     #[arg(long, value_enum)]
     kind: Option<PlotKind>,
     /// The columns drawn, one panel each (phase: the DOFs).
