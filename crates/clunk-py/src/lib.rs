@@ -326,6 +326,108 @@ fn sweep<'py>(
     Ok((table.header, table.rows))
 }
 
+/// The natural frequencies, damping ratios and mode shapes in each contact regime (the
+/// static point's and every engaged/free combination, or `regimes`, each `{mesh: +1 | 0 | -1}`):
+/// the command line's `clunk modes --json` as a dict.
+#[pyfunction]
+#[pyo3(signature = (model, *, regimes=None))]
+fn modes<'py>(
+    model: &Bound<'py, PyAny>,
+    regimes: Option<Vec<std::collections::HashMap<String, i8>>>,
+) -> PyResult<Bound<'py, PyAny>> {
+    let py = model.py();
+    let (parsed, source) = read_model(model)?;
+    let meshes: Vec<String> = parsed.meshes.iter().map(|m| m.name.clone()).collect();
+    let given = regimes
+        .unwrap_or_default()
+        .iter()
+        .map(|r| {
+            let text: Vec<String> = r.iter().map(|(m, c)| format!("{m}={c}")).collect();
+            clunk::modes::parse_regime(&text.join(","), &meshes)
+        })
+        .collect::<Result<Vec<_>, _>>()
+        .map_err(|f| failure(py, f))?;
+    let report = py
+        .detach(|| clunk::modes::analyse(&parsed, &source, &given))
+        .map_err(|f| failure(py, f))?;
+    to_python(py, &report)
+}
+
+/// A CSV's header and rows of text, with its JSON document.
+type Table<'py> = (Vec<String>, Vec<Vec<String>>, Bound<'py, PyAny>);
+
+/// The frequency response to `loads[load]` stepped through `frequencies` (Hz, increasing) in
+/// `directions` (`"up"`, `"down"` or `"both"`, in parallel): `(header, rows, json)`, the
+/// command line's `clunk frf` CSV and its `--json` document, which the package turns into
+/// columns and dicts. A sweep that failed raises `SimulationError` with `partial` set to what
+/// was computed.
+#[pyfunction]
+#[pyo3(signature = (model, load, frequencies, *, directions="both", tol=1e-4, max_periods=1000, min_steps=64))]
+fn frf<'py>(
+    model: &Bound<'py, PyAny>,
+    load: usize,
+    frequencies: Vec<f64>,
+    directions: &str,
+    tol: f64,
+    max_periods: u32,
+    min_steps: u32,
+) -> PyResult<Table<'py>> {
+    use clunk::frf::{Direction, Spec};
+    let py = model.py();
+    let (parsed, source) = read_model(model)?;
+    let bad = |path: &str, expected: &str, found: String| {
+        let issue = Issue {
+            path: path.to_owned(),
+            expected: expected.to_owned(),
+            found,
+        };
+        model_error(py, issue.to_string(), &[issue])
+    };
+    let directions = match directions {
+        "up" => vec![Direction::Up],
+        "down" => vec![Direction::Down],
+        "both" => vec![Direction::Up, Direction::Down],
+        other => {
+            return Err(bad(
+                "directions",
+                "\"up\", \"down\" or \"both\"",
+                format!("{other:?}"),
+            ));
+        }
+    };
+    let increasing = frequencies.windows(2).all(|w| w[1] > w[0]);
+    if frequencies.is_empty()
+        || !increasing
+        || frequencies.iter().any(|f| !(f.is_finite() && *f > 0.0))
+    {
+        return Err(bad(
+            "frequencies",
+            "one or more positive frequencies (Hz), increasing",
+            format!("{frequencies:?}"),
+        ));
+    }
+    let spec = Spec {
+        load,
+        frequencies,
+        directions,
+        tol,
+        max_periods,
+        min_steps,
+    };
+    let result = py
+        .detach(|| clunk::frf::run(&parsed, &source, &spec, &|| {}))
+        .map_err(|f| failure(py, f))?;
+    let out = (result.header(), result.rows(), to_python(py, &result)?);
+    match &result.failure {
+        None => Ok(out),
+        Some(why) => {
+            let err = SimulationError::new_err(why.clone());
+            err.value(py).setattr("partial", out)?;
+            Err(err)
+        }
+    }
+}
+
 /// A model being simulated piece by piece, for a controller in Python closing a loop around
 /// the drivetrain: advance to a time, read the state, set a load, advance again.
 #[pyclass(name = "Simulation", module = "clunk")]
@@ -461,5 +563,7 @@ impl PySimulation {
 #[pymodule]
 mod _native {
     #[pymodule_export]
-    use super::{ModelError, PySimulation, SimulationError, simulate, sweep, threshold};
+    use super::{
+        ModelError, PySimulation, SimulationError, frf, modes, simulate, sweep, threshold,
+    };
 }

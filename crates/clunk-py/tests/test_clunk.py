@@ -354,3 +354,61 @@ def test_runs_in_threads_release_the_gil_and_run_in_parallel():
         f"two runs in two threads took {t2 - t1:.2f} s, one after the other {t1 - t0:.2f} s: "
         "they did not run in parallel"
     )
+
+
+IP_FRF = FIXTURES / "ip_frf.json"
+
+
+def test_modes_are_the_command_lines():
+    done = cli("modes", IP_B1MM, "--json")
+    assert done.returncode == 0, done.stderr
+    assert clunk.modes(IP_B1MM) == json.loads(done.stdout)
+    given = clunk.modes(IP_B1MM, regimes=[{"mesh": 0}])
+    assert [r["kind"] for r in given["regimes"]] == ["given"]
+    assert given["regimes"][0]["contacts"] == {"mesh": 0}
+    assert given["regimes"][0]["modes"][0]["frequency_hz"] == 0.0
+
+
+def test_modes_refuse_an_unknown_mesh():
+    with pytest.raises(clunk.ModelError, match="--regime"):
+        clunk.modes(IP_B1MM, regimes=[{"wheel": 1}])
+
+
+def test_frf_is_the_command_lines(tmp_path):
+    out, doc = tmp_path / "frf.csv", tmp_path / "frf.json"
+    done = cli(
+        "frf", IP_FRF, "--load", "0", "--freq", "25:35:3", "--out", out, "--json", doc
+    )
+    assert done.returncode == 0, done.stderr
+    with open(out, newline="") as f:
+        rows = list(csv.DictReader(f))
+    got = clunk.frf(IP_FRF, 0, [25.0, 30.0, 35.0])
+    assert len(got["frequency_hz"]) == len(rows) == 6
+    for name in rows[0]:
+        for j, row in enumerate(rows):
+            if name in ("direction", "regime") or name.endswith(".regime"):
+                assert got[name][j] == row[name], name
+            elif name.endswith(".poincare_delta"):
+                expected = [float(x) for x in row[name].split()]
+                assert got[name][j].tolist() == expected, (name, j)
+            elif row[name] == "aperiodic":
+                assert np.isnan(got[name][j])
+            else:
+                assert got[name][j] == float(row[name]), (name, j)
+    assert got.hysteresis == load(doc)["hysteresis"]
+    assert got.points == load(doc)["points"]
+    frame = got.to_pandas()
+    assert list(frame.columns) == got.columns
+
+
+def test_frf_refuses_bad_arguments_by_name():
+    with pytest.raises(clunk.ModelError) as e:
+        clunk.frf(IP_FRF, 0, [10.0, 20.0], directions="sideways")
+    assert e.value.path == "directions"
+    with pytest.raises(clunk.ModelError) as e:
+        clunk.frf(IP_FRF, 0, [20.0, 10.0])
+    assert e.value.path == "frequencies"
+    with pytest.raises(clunk.ModelError, match="loads\\[0\\].signal: expected a harmonic"):
+        clunk.frf(IP_B1MM, 0, [10.0, 20.0])
+    with pytest.raises(clunk.ModelError, match="--load 4"):
+        clunk.frf(IP_FRF, 4, [10.0, 20.0])

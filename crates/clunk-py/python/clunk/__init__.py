@@ -27,10 +27,13 @@ from . import _native
 from ._native import ModelError, Simulation, SimulationError
 
 __all__ = [
+    "Frf",
     "ModelError",
     "Result",
     "Simulation",
     "SimulationError",
+    "frf",
+    "modes",
     "simulate",
     "sweep",
     "threshold",
@@ -190,14 +193,126 @@ def sweep(
     count column float too); ``status`` and ``error`` are lists of strings."""
     axes = [(path, [float(x) for x in values]) for path, values in params.items()]
     header, rows = _native.sweep(_model(model), axes, jobs=jobs, mesh=mesh)
-    out: Dict[str, Union[np.ndarray, List[str]]] = {}
+    return _columns(header, rows, text=("status", "error"))
+
+
+def _columns(
+    header: Sequence[str], rows: Sequence[Sequence[str]], text: Sequence[str]
+) -> Dict[str, Any]:
+    """A CSV's rows of text as columns: the ``text`` ones (and ``<owner>.<name>`` for a name
+    in ``text``) as lists of strings, integer columns as int arrays, the others as float
+    arrays (NaN where a cell is empty or not a number)."""
+    out: Dict[str, Any] = {}
     for j, name in enumerate(header):
         column = [row[j] for row in rows]
-        if name in ("status", "error"):
+        if name in text or name.rsplit(".", 1)[-1] in text:
             out[name] = column
-        elif all(x.lstrip("-").isdigit() for x in column):
+        elif column and all(x.lstrip("-").isdigit() for x in column):
             # Counts (and run indices) are written as integers.
             out[name] = np.array([int(x) for x in column], dtype=np.int64)
         else:
-            out[name] = np.array([float(x) if x else np.nan for x in column])
+            out[name] = np.array([_number(x) for x in column])
     return out
+
+
+def _number(cell: str) -> float:
+    try:
+        return float(cell)
+    except ValueError:
+        return float("nan")
+
+
+def modes(
+    model: Model, *, regimes: Optional[Sequence[Mapping[str, int]]] = None
+) -> Dict[str, Any]:
+    """The natural frequencies (Hz), damping ratios and mode shapes of ``model`` linearised in
+    each contact regime, as ``clunk modes --json``: ``regimes``, each with its ``kind``
+    (``static``, ``engaged``, ``free``, ``combination``, ``given``), ``contacts``
+    (``{mesh: 1 | 0 | -1}``), the point ``at`` which it is linearised, ``modes`` (each with
+    ``frequency_hz``, ``damping_ratio``, ``damped_frequency_hz`` and ``shape`` by DOF) and
+    ``overdamped`` decays. By default the static operating point's regime and every
+    combination of engaged and free meshes; ``regimes=[{"mesh": 0}]`` asks for given ones
+    (meshes not named engaged)."""
+    given = None if regimes is None else [dict(r) for r in regimes]
+    return _native.modes(_model(model), regimes=given)
+
+
+class Frf(Mapping[str, Any]):
+    """A frequency response: ``clunk frf``'s CSV columns by name (``direction``,
+    ``frequency_hz``, ``regime``, ``period`` (NaN where ``aperiodic``), ``periods_to_settle``,
+    ``steps_per_period``, ``<dof>.u_amplitude``, ``<mesh>.regime``, ``<mesh>.delta_min`` ...
+    ``<mesh>.delta_h1_phase``; ``<mesh>.poincare_delta`` as a list of arrays), every point
+    with its Poincaré states (``points``) and the ``hysteresis`` bands where the up and down
+    sweeps differ."""
+
+    def __init__(self, header: List[str], rows: List[List[str]], document: Dict[str, Any]) -> None:
+        self._columns = _columns(header, rows, text=("direction", "regime"))
+        for name in header:
+            if name.endswith(".poincare_delta"):
+                self._columns[name] = [
+                    np.array([float(x) for x in row[header.index(name)].split()]) for row in rows
+                ]
+        self.points: List[Dict[str, Any]] = document["points"]
+        self.hysteresis: List[Dict[str, Any]] = document["hysteresis"]
+        self.document = document
+
+    @property
+    def columns(self) -> List[str]:
+        """The column names, in the CSV's order."""
+        return list(self._columns)
+
+    def __getitem__(self, name: str) -> Any:
+        try:
+            return self._columns[name]
+        except KeyError:
+            raise KeyError(f"{name!r}: expected one of {self.columns}") from None
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(self._columns)
+
+    def __len__(self) -> int:
+        return len(self._columns)
+
+    def __repr__(self) -> str:
+        return (
+            f"<clunk.Frf {self.document['model']}: {len(self.points)} points, "
+            f"{len(self.hysteresis)} hysteresis band(s)>"
+        )
+
+    def to_pandas(self) -> Any:
+        """The columns as a ``pandas.DataFrame`` (pandas is imported here, only when asked)."""
+        import pandas as pd
+
+        return pd.DataFrame(dict(self._columns))
+
+
+def frf(
+    model: Model,
+    load: int,
+    frequencies: Sequence[float],
+    *,
+    directions: str = "both",
+    tol: float = 1e-4,
+    max_periods: int = 1000,
+    min_steps: int = 64,
+) -> Frf:
+    """The steady-state response to the harmonic ``loads[load]`` stepped through
+    ``frequencies`` (Hz, increasing) ``"up"``, ``"down"`` or ``"both"`` (in parallel), with
+    continuation, periodicity found on the Poincaré map to ``tol``, and the rattle regimes
+    (``NI``, ``SSI``, ``DSI``), as ``clunk frf`` (docs/frequency.md). A sweep that fails part
+    way raises :class:`SimulationError` with the points computed as ``result``."""
+    try:
+        header, rows, document = _native.frf(
+            _model(model),
+            load,
+            [float(f) for f in frequencies],
+            directions=directions,
+            tol=tol,
+            max_periods=max_periods,
+            min_steps=min_steps,
+        )
+    except SimulationError as e:
+        partial = getattr(e, "partial", None)
+        e.result = None if partial is None else Frf(*partial)
+        raise
+    return Frf(header, rows, document)

@@ -52,6 +52,20 @@ def sweep(
     mesh: Optional[str] = None,
 ) -> Tuple[List[str], List[List[str]]]: ...
 
+def modes(
+    model: _Model, *, regimes: Optional[Sequence[Dict[str, int]]] = None
+) -> Dict[str, Any]: ...
+def frf(
+    model: _Model,
+    load: int,
+    frequencies: Sequence[float],
+    *,
+    directions: str = "both",
+    tol: float = 1e-4,
+    max_periods: int = 1000,
+    min_steps: int = 64,
+) -> Tuple[List[str], List[List[str]], Dict[str, Any]]: ...
+
 class Simulation:
     """A model simulated piece by piece: ``advance_to(t)``, read ``state``, ``set_load``."""
 
