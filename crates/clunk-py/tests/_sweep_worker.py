@@ -16,4 +16,4 @@ def run(torque):
     variant["output"] = {"every": 0}
     mesh = clunk.simulate(variant).meshes[0]
     back = sum(1 for e in mesh["episodes"] if e["impact"] and e["flank"] < 0)
-    return {"torque": torque, "back_impacts": back, "max_force": mesh["max_abs_force"]}
+    return {"torque": torque, "back_impacts": back, "max_force": mesh["max_force"]}

@@ -5,25 +5,28 @@ use std::fmt;
 use std::path::Path;
 
 use drivetrain::{MeshSummary, Model, Outputs, Simulation};
-use nonlin::Contact;
 use serde::Serialize;
 use serde_json::Value;
 
 use crate::Failure;
 
-/// One step of a parameter path: a field name or an array index.
+/// One step of a parameter path: a field name, an array index, or the element of an array
+/// with that `name` (`meshes[mesh1]`).
 #[derive(Clone, Debug, PartialEq)]
 enum Segment {
     Field(String),
     Index(usize),
+    Name(String),
 }
 
-/// The address of a number in a model file, such as `loads[0].signal.values[1]` or
-/// `meshes[0].backlash`.
+/// The address of a number in a model file, such as `loads[0].signal.values[1]`,
+/// `meshes[0].backlash` or `meshes[mesh1].backlash` (an element by its name); or of several
+/// numbers linked to one value, separated by commas
+/// (`meshes[0].backlash,meshes[1].backlash`).
 #[derive(Clone, Debug, PartialEq)]
 pub struct ParamPath {
     text: String,
-    segments: Vec<Segment>,
+    paths: Vec<Vec<Segment>>,
 }
 
 impl fmt::Display for ParamPath {
@@ -36,59 +39,82 @@ impl std::str::FromStr for ParamPath {
     type Err = String;
 
     fn from_str(text: &str) -> Result<Self, String> {
-        let bad = |why: &str| {
-            format!("--param {text}: expected a path such as loads[0].signal.values[1] ({why})")
-        };
-        let mut segments = Vec::new();
-        for part in text.split('.') {
-            let (name, mut rest) = part
-                .split_once('[')
-                .map_or((part, None), |(n, r)| (n, Some(r)));
-            if name.is_empty() && segments.is_empty() {
-                return Err(bad("it starts with a field name"));
-            }
-            if !name.is_empty() {
-                if !name.chars().all(|c| c.is_ascii_alphanumeric() || c == '_') {
-                    return Err(bad(&format!("{name:?} is not a field name")));
-                }
-                segments.push(Segment::Field(name.to_owned()));
-            }
-            // Indices: `[i]` repeated; `rest` starts after each `[`.
-            while let Some(r) = rest {
-                let (index, after) = r
-                    .split_once(']')
-                    .ok_or_else(|| bad("an index is not closed by ]"))?;
-                let i = index
-                    .parse()
-                    .map_err(|_| bad(&format!("{index:?} is not an index")))?;
-                segments.push(Segment::Index(i));
-                rest = match after.strip_prefix('[') {
-                    Some(r) => Some(r),
-                    None if after.is_empty() => None,
-                    None => return Err(bad(&format!("unexpected {after:?} after an index"))),
-                };
-            }
-        }
-        if segments.is_empty() {
-            return Err(bad("it is empty"));
-        }
+        let paths = text
+            .split(',')
+            .map(|one| segments(one, text))
+            .collect::<Result<Vec<_>, _>>()?;
         Ok(Self {
             text: text.to_owned(),
-            segments,
+            paths,
         })
     }
 }
 
+/// The segments of one path `text` of the parameter `whole`.
+fn segments(text: &str, whole: &str) -> Result<Vec<Segment>, String> {
+    let bad = |why: &str| {
+        format!("--param {whole}: expected a path such as loads[0].signal.values[1] ({why})")
+    };
+    let mut segments = Vec::new();
+    for part in text.split('.') {
+        let (name, mut rest) = part
+            .split_once('[')
+            .map_or((part, None), |(n, r)| (n, Some(r)));
+        if name.is_empty() && segments.is_empty() {
+            return Err(bad("it starts with a field name"));
+        }
+        if !name.is_empty() {
+            if !name.chars().all(|c| c.is_ascii_alphanumeric() || c == '_') {
+                return Err(bad(&format!("{name:?} is not a field name")));
+            }
+            segments.push(Segment::Field(name.to_owned()));
+        }
+        // Indices: `[i]` repeated; `rest` starts after each `[`.
+        while let Some(r) = rest {
+            let (index, after) = r
+                .split_once(']')
+                .ok_or_else(|| bad("an index is not closed by ]"))?;
+            let named = !index.is_empty()
+                && index
+                    .chars()
+                    .all(|c| c.is_alphanumeric() || c == '_' || c == '-');
+            segments.push(match index.parse() {
+                Ok(i) => Segment::Index(i),
+                Err(_) if named => Segment::Name(index.to_owned()),
+                Err(_) => {
+                    return Err(bad(&format!("{index:?} is neither an index nor a name")));
+                }
+            });
+            rest = match after.strip_prefix('[') {
+                Some(r) => Some(r),
+                None if after.is_empty() => None,
+                None => return Err(bad(&format!("unexpected {after:?} after an index"))),
+            };
+        }
+    }
+    if segments.is_empty() {
+        return Err(bad("it is empty"));
+    }
+    Ok(segments)
+}
+
 impl ParamPath {
-    /// Sets the number at this path in a model's JSON.
+    /// Sets the number at this path (every one of linked paths) in a model's JSON.
     ///
     /// # Errors
     /// A message naming the path and what was found where it leads, when it does not lead to
     /// a number.
     pub fn set(&self, model: &mut Value, x: f64) -> Result<(), String> {
+        for path in &self.paths {
+            self.set_one(path, model, x)?;
+        }
+        Ok(())
+    }
+
+    fn set_one(&self, path: &[Segment], model: &mut Value, x: f64) -> Result<(), String> {
         let mut node = model;
         let mut walked = String::new();
-        for seg in &self.segments {
+        for seg in path {
             node = match seg {
                 Segment::Field(name) => {
                     if !walked.is_empty() {
@@ -96,11 +122,17 @@ impl ParamPath {
                     }
                     walked.push_str(name);
                     match node {
-                        Value::Object(map) => map.get_mut(name).ok_or_else(|| {
-                            format!(
-                                "--param {self}: expected a field of the model at {walked}, found none"
-                            )
-                        })?,
+                        Value::Object(map) => {
+                            let hint = drivetrain::closest(name, map.keys().map(String::as_str))
+                                .map(|c| format!(" (did you mean `{c}`?)"))
+                                .unwrap_or_default();
+                            map.get_mut(name).ok_or_else(|| {
+                                format!(
+                                    "--param {self}: expected a field of the model at {walked}, \
+                                     found none{hint}"
+                                )
+                            })?
+                        }
                         _ => {
                             return Err(format!(
                                 "--param {self}: expected an object before .{name}, found {}",
@@ -125,6 +157,29 @@ impl ParamPath {
                             ));
                         }
                     }
+                }
+                Segment::Name(name) => {
+                    walked.push_str(&format!("[{name}]"));
+                    let Value::Array(items) = node else {
+                        return Err(format!(
+                            "--param {self}: expected an array before [{name}], found {}",
+                            kind(node)
+                        ));
+                    };
+                    let names: Vec<String> = items
+                        .iter()
+                        .filter_map(|item| item.get("name")?.as_str().map(str::to_owned))
+                        .collect();
+                    let at = names.iter().position(|n| n == name).ok_or_else(|| {
+                        let hint = drivetrain::closest(name, names.iter().map(String::as_str))
+                            .map(|c| format!(" (did you mean `{c}`?)"))
+                            .unwrap_or_default();
+                        format!(
+                            "--param {self}: expected the name of an element at {walked}, one of \
+                             {names:?}{hint}"
+                        )
+                    })?;
+                    &mut items[at]
                 }
             };
         }
@@ -293,22 +348,14 @@ impl Metric {
         let max = |f: fn(&MeshSummary) -> f64| meshes.iter().map(|m| f(m)).fold(0.0, f64::max);
         match self {
             Metric::Impacts => sum(|m| m.impacts as f64),
-            Metric::DriveImpacts => sum(|m| flank_impacts(m, Contact::Positive)),
-            Metric::BackImpacts => sum(|m| flank_impacts(m, Contact::Negative)),
+            Metric::DriveImpacts => sum(|m| m.drive_impacts as f64),
+            Metric::BackImpacts => sum(|m| m.back_impacts as f64),
             Metric::Separations => sum(|m| m.separations as f64),
             Metric::MaxImpactVelocity => max(|m| m.max_impact_velocity),
-            Metric::MaxForce => max(|m| m.max_abs_force),
+            Metric::MaxForce => max(|m| m.max_force),
             Metric::ImpactEnergy => sum(|m| m.impact_energy),
         }
     }
-}
-
-/// Impacts onto one flank (+1 drive, -1 back).
-fn flank_impacts(m: &MeshSummary, flank: Contact) -> f64 {
-    m.episodes
-        .iter()
-        .filter(|e| e.impact && e.flank == flank)
-        .count() as f64
 }
 
 /// The meshes a criterion looks at: one by name, or all.

@@ -15,21 +15,24 @@ pub fn table(meshes: &[MeshSummary]) -> String {
         let st = m.time_in_state;
         let _ = writeln!(
             s,
-            "mesh {}: {} impacts, {} separations, first contact {}, hardest impact {:.4e} m/s{}, \
-             impact energy {:.4e} J (m_eff {:.4e} kg), max |F| {:.4e} N\n  time on the back flank \
-             {:.4} s, free {:.4} s, on the drive flank {:.4} s",
+            "mesh {}: {} impacts ({} on the drive flank, {} on the back flank), {} separations, \
+             first contact {}, hardest impact {:.4e} m/s{}, impact energy {:.4e} J (m_eff {:.4e} \
+             kg), max force {:.4e} N\n  time on the drive flank {:.4} s, free {:.4} s, on the back \
+             flank {:.4} s",
             m.name,
             m.impacts,
+            m.drive_impacts,
+            m.back_impacts,
             m.separations,
             opt(m.first_contact_time, |t| format!("at {t:.6} s")),
             m.max_impact_velocity,
             opt(m.max_impact_time, |t| format!(" at {t:.6} s")),
             m.impact_energy,
             m.effective_mass,
-            m.max_abs_force,
-            st.negative,
+            m.max_force,
+            st.drive_flank,
             st.free,
-            st.positive
+            st.back_flank
         );
         if m.episodes.is_empty() {
             continue;

@@ -85,6 +85,9 @@ pub fn run(args: &SimulateArgs) -> Result<(), Failure> {
     let mut sim = load(args)?;
     let model = sim.model().clone();
     let solver = &model.solver;
+    for why in drivetrain::plausibility::warnings(&mut sim) {
+        eprintln!("warning: {}: {why}", args.model.display());
+    }
     if let Some(why) = sim.instability_warning() {
         eprintln!(
             "warning: {}: {}: {why}; the run will likely grow without bound",
@@ -216,8 +219,8 @@ pub fn run(args: &SimulateArgs) -> Result<(), Failure> {
             .first_contact_time
             .map_or_else(|| "never".to_owned(), |t| format!("at {t} s"));
         line.push_str(&format!(
-            "; {}: first contact {first}, {} impacts, max |F| {:.4e} N",
-            m.name, m.impacts, m.max_abs_force
+            "; {}: first contact {first}, {} impacts, max force {:.4e} N",
+            m.name, m.impacts, m.max_force
         ));
     }
     eprintln!("{line}");

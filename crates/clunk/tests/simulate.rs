@@ -86,7 +86,7 @@ fn the_impact_pair_writes_a_complete_history_and_summary() {
     let bound = 1e-10 * 1e-4 + (1.0 / 3.0 / 1e-4) * f64::EPSILON / 3.0;
     assert!((first - 1.0 / 3.0).abs() <= bound, "first contact {first}");
     let max_force = rows.iter().map(|r| r[9].abs()).fold(0.0, f64::max);
-    assert_eq!(mesh["max_abs_force"].as_f64().unwrap(), max_force);
+    assert_eq!(mesh["max_force"].as_f64().unwrap(), max_force);
     assert!(s["newton_iterations"]["total"].as_u64().unwrap() >= 50_000);
 }
 

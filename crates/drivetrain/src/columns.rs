@@ -51,6 +51,10 @@ pub const MESH: [Quantity; 3] = [
     Quantity::real("force", "N"),
 ];
 
+/// A spring-damper's column (`elements::SpringElement`): the torque (or force) it transmits,
+/// positive when it twists `from` ahead of `to`.
+pub const SPRING: [Quantity; 1] = [Quantity::real("torque", "N m or N")];
+
 /// A DOF's displacement column (`<dof>.u`).
 pub const DISPLACEMENT: Quantity = DOF[0];
 /// A mesh's deflection column (`<mesh>.delta`).
@@ -59,6 +63,8 @@ pub const DELTA: Quantity = MESH[0];
 pub const CONTACT: Quantity = MESH[1];
 /// A mesh's force column (`<mesh>.force`).
 pub const FORCE: Quantity = MESH[2];
+/// A spring-damper's torque column (`<spring>.torque`).
+pub const TORQUE: Quantity = SPRING[0];
 
 /// The energy account's columns after `t` (J).
 pub const ENERGY: [Quantity; 5] = [
@@ -82,7 +88,10 @@ pub fn unit(column: &str) -> Option<&'static str> {
     let suffix = column.rsplit('.').next().unwrap_or(column);
     let owned = column.contains('.');
     let found = if owned {
-        DOF.iter().chain(&MESH).find(|q| q.name == suffix)
+        DOF.iter()
+            .chain(&MESH)
+            .chain(&SPRING)
+            .find(|q| q.name == suffix)
     } else {
         std::iter::once(&TIME)
             .chain(&ENERGY)

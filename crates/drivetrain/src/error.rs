@@ -14,6 +14,36 @@ pub struct Issue {
     pub found: String,
 }
 
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn slips_are_recognised_and_strangers_are_not() {
+        let fields = ["dofs", "springs", "meshes", "loads"];
+        assert_eq!(closest("mesh", fields), Some("meshes"));
+        assert_eq!(closest("sprigns", fields), Some("springs"));
+        assert_eq!(closest("lods", fields), Some("loads"));
+        assert_eq!(closest("gearbox", fields), None);
+        assert_eq!(edit_distance("kitten", "sitting"), 3);
+    }
+
+    #[test]
+    fn an_unknown_field_gets_its_nearest_name_before_the_position() {
+        let m = "unknown field `backlsh`, expected one of `name`, `backlash`, `alpha` at line 3 \
+                 column 9";
+        assert_eq!(
+            with_suggestion(m),
+            "unknown field `backlsh`, expected one of `name`, `backlash`, `alpha` (did you mean \
+             `backlash`?) at line 3 column 9"
+        );
+        assert_eq!(
+            with_suggestion("trailing comma at line 3 column 9"),
+            "trailing comma at line 3 column 9"
+        );
+    }
+}
+
 impl fmt::Display for Issue {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         write!(
@@ -21,6 +51,71 @@ impl fmt::Display for Issue {
             "{}: expected {}, found {}",
             self.path, self.expected, self.found
         )
+    }
+}
+
+/// The candidate nearest to `word`, if it is near enough to be a slip of the keyboard: an
+/// edit distance (Levenshtein) of at most a third of the word's length (at least 1), or one
+/// being the other with letters added at its end (`mesh` for `meshes`).
+#[must_use]
+pub fn closest<'a>(word: &str, candidates: impl IntoIterator<Item = &'a str>) -> Option<&'a str> {
+    let limit = (word.chars().count() / 3).max(1);
+    candidates
+        .into_iter()
+        .filter(|c| *c != word)
+        .map(|c| {
+            let d = if c.starts_with(word) || word.starts_with(c) {
+                0
+            } else {
+                edit_distance(word, c)
+            };
+            (d, c)
+        })
+        .filter(|(d, _)| *d <= limit)
+        .min_by_key(|(d, _)| *d)
+        .map(|(_, c)| c)
+}
+
+/// The Levenshtein distance between two words (insertions, deletions and substitutions).
+fn edit_distance(a: &str, b: &str) -> usize {
+    let b: Vec<char> = b.chars().collect();
+    let mut row: Vec<usize> = (0..=b.len()).collect();
+    for (i, ca) in a.chars().enumerate() {
+        let mut diagonal = row[0];
+        row[0] = i + 1;
+        for (j, cb) in b.iter().enumerate() {
+            let above = row[j + 1];
+            row[j + 1] = (above + 1)
+                .min(row[j] + 1)
+                .min(diagonal + usize::from(ca != *cb));
+            diagonal = above;
+        }
+    }
+    row[b.len()]
+}
+
+/// A parser's message with a suggestion for an unknown field or variant: serde's
+/// "unknown field `mesh`, expected one of `name`, ..., `meshes`, ..." gets "(did you mean
+/// `meshes`?)" before its position.
+pub(crate) fn with_suggestion(message: &str) -> String {
+    let unknown = ["unknown field `", "unknown variant `"];
+    if !unknown.iter().any(|u| message.starts_with(u)) {
+        return message.to_owned();
+    }
+    let quoted: Vec<&str> = message.split('`').skip(1).step_by(2).collect();
+    let Some((word, candidates)) = quoted.split_first() else {
+        return message.to_owned();
+    };
+    let Some(best) = closest(word, candidates.iter().copied()) else {
+        return message.to_owned();
+    };
+    match message.rfind(" at line ") {
+        Some(at) => format!(
+            "{} (did you mean `{best}`?){}",
+            &message[..at],
+            &message[at..]
+        ),
+        None => format!("{message} (did you mean `{best}`?)"),
     }
 }
 

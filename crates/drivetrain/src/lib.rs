@@ -41,6 +41,7 @@ mod linearise;
 mod model;
 mod monitor;
 mod output;
+pub mod plausibility;
 mod signal;
 mod simulation;
 pub mod stability;
@@ -49,7 +50,7 @@ mod validate;
 pub use assembly::{Drivetrain, EXACT_FREQUENCY_DOFS};
 pub use elements::MeshReading;
 pub use energy::{Energy, EnergyBalance, EnergyLedger, RUNAWAY_FACTOR, Runaway};
-pub use error::{Error, Issue, LoadError, RunError};
+pub use error::{Error, Issue, LoadError, RunError, closest};
 pub use linearise::Linearised;
 pub use model::{
     AdaptiveOptions, Dof, GROUND, Initial, Load, MAX_MODEL_BYTES, Mesh, Model, NewtonUpdate,

@@ -395,12 +395,23 @@ impl Model {
         serde_path_to_error::deserialize(de).map_err(|e| {
             let path = e.path().to_string();
             let inner = e.into_inner();
+            // A syntax error is a place in the text, not a field: its path is what the parser
+            // had reached (`solver.?`), so it is given by line and column alone.
+            let syntax = inner.is_syntax() || inner.is_eof();
             LoadError::Parse {
                 source_name: source.to_owned(),
-                path: if path == "." { String::new() } else { path },
+                path: if path == "." || syntax {
+                    String::new()
+                } else {
+                    path
+                },
                 line: inner.line(),
                 column: inner.column(),
-                message: inner.to_string(),
+                message: if syntax {
+                    format!("invalid JSON: {inner}")
+                } else {
+                    crate::error::with_suggestion(&inner.to_string())
+                },
             }
         })
     }

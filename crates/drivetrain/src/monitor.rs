@@ -51,19 +51,19 @@ pub struct Episode {
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
 pub struct StateTimes {
     /// On the back flank (-1).
-    pub negative: f64,
+    pub back_flank: f64,
     /// In the clearance (0).
     pub free: f64,
     /// On the drive flank (+1).
-    pub positive: f64,
+    pub drive_flank: f64,
 }
 
 impl StateTimes {
     fn add(&mut self, state: Contact, dt: f64) {
         match state {
-            Contact::Negative => self.negative += dt,
+            Contact::Negative => self.back_flank += dt,
             Contact::Free => self.free += dt,
-            Contact::Positive => self.positive += dt,
+            Contact::Positive => self.drive_flank += dt,
         }
     }
 }
@@ -78,10 +78,14 @@ pub struct MeshSummary {
     /// Entries into contact: transitions to +1 or -1 from free flight (0) or from the other
     /// flank (the lash crossed within one step).
     pub impacts: u64,
+    /// Impacts onto the drive flank (+1).
+    pub drive_impacts: u64,
+    /// Impacts onto the back flank (-1): the clunk of a tip-out.
+    pub back_impacts: u64,
     /// Exits from contact: transitions from +1 or -1.
     pub separations: u64,
-    /// Largest |mesh force| seen (N).
-    pub max_abs_force: f64,
+    /// Largest mesh force magnitude `|F|` seen (N).
+    pub max_force: f64,
     /// Largest `|delta'|` at an impact (m/s), 0 without impacts.
     pub max_impact_velocity: f64,
     /// When that impact happened (s).
@@ -147,7 +151,7 @@ impl MeshMonitor {
         for m in 0..self.summaries.len() {
             let r = system.mesh(m, state);
             let summary = &mut self.summaries[m];
-            summary.max_abs_force = summary.max_abs_force.max(r.force.abs());
+            summary.max_force = summary.max_force.max(r.force.abs());
             if r.contact.is_engaged() && summary.first_contact_time.is_none() {
                 summary.first_contact_time = Some(state.t);
             }
@@ -167,6 +171,11 @@ impl MeshMonitor {
             // lash was then crossed between two grid points.
             if r.contact.is_engaged() {
                 summary.impacts += 1;
+                if r.contact == Contact::Positive {
+                    summary.drive_impacts += 1;
+                } else {
+                    summary.back_impacts += 1;
+                }
                 summary.impact_energy += 0.5 * summary.effective_mass * r.delta_dot * r.delta_dot;
                 if r.delta_dot.abs() > summary.max_impact_velocity {
                     summary.max_impact_velocity = r.delta_dot.abs();
@@ -217,8 +226,10 @@ impl Observer<Drivetrain> for MeshMonitor {
                 name: name.clone(),
                 first_contact_time: engaged.then_some(state.t),
                 impacts: 0,
+                drive_impacts: 0,
+                back_impacts: 0,
                 separations: 0,
-                max_abs_force: r.force.abs(),
+                max_force: r.force.abs(),
                 max_impact_velocity: 0.0,
                 max_impact_time: None,
                 effective_mass: system.effective_mass(m),

@@ -109,7 +109,7 @@ fn episode_impulses_balance_the_driver_momentum() {
     }
     // Time in the three states covers the run.
     let s = mesh.time_in_state;
-    assert!((s.negative + s.free + s.positive - model.solver.t_end).abs() < 1e-9);
+    assert!((s.back_flank + s.free + s.drive_flank - model.solver.t_end).abs() < 1e-9);
     assert_eq!(mesh.separations + 1, mesh.impacts, "it ends in contact");
 }
 

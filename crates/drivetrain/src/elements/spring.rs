@@ -3,6 +3,7 @@
 use nonlin::CubicSpring;
 
 use super::{Coordinate, Element, Local};
+use crate::columns::{Quantity, SPRING};
 
 /// A spring with a parallel damper between two nodes (either may be ground), acting on the
 /// twist `x = u_from - u_to`: force `k x + alpha x^3 + c x'` (the seed's cubic spring).
@@ -72,5 +73,15 @@ impl Element for SpringElement {
     /// Linear springs are; a cubic one is not.
     fn linear_in_regime(&self) -> bool {
         self.law.alpha == 0.0
+    }
+
+    fn quantities(&self) -> &'static [Quantity] {
+        &SPRING
+    }
+
+    /// The torque (or force) the spring-damper transmits, `k x + alpha x^3 + c x'`: what a
+    /// torque transducer on the shaft measures.
+    fn values(&self, at: &Local<'_>, x: f64, xd: f64, out: &mut dyn FnMut(f64)) {
+        out(self.force(at, x, xd));
     }
 }

@@ -1,0 +1,212 @@
+//! Plausibility checks of a valid model: numbers the format accepts but that are likely slips
+//! (a backlash in mm where m is meant, a DOF joined to nothing, a load that spins a free body
+//! away, a step too coarse for the fastest mode). They are warnings: the run goes on.
+
+use std::collections::HashMap;
+
+use crate::{GROUND, Model, Simulation};
+
+/// A backlash above this fraction of the smaller base radius is taken for a units slip.
+pub const BACKLASH_PER_RADIUS: f64 = 0.1;
+
+/// `omega_max dt` above this leaves the fastest mode with fewer than `2 pi / 0.5 = 12.6` steps
+/// per period: average acceleration then lengthens its period by `(omega dt)^2 / 12 = 2 %`
+/// (Geradin & Rixen, Mechanical Vibrations, 3rd ed., sec. 7.3), enough to move impact times
+/// and counts.
+pub const ACCURATE_OMEGA_DT: f64 = 0.5;
+
+/// The warnings for `sim`'s model, each a sentence naming the field and what to check.
+pub fn warnings(sim: &mut Simulation) -> Vec<String> {
+    let model = sim.model().clone();
+    let mut out = Vec::new();
+    for (i, m) in model.meshes.iter().enumerate() {
+        let radius = m.driver_radius.min(m.driven_radius);
+        if m.backlash > BACKLASH_PER_RADIUS * radius {
+            out.push(format!(
+                "meshes[{i}].backlash: {} m is more than a tenth of the gear's base radius {} m; \
+                 backlash is in m (1 mm is 0.001)",
+                m.backlash, radius
+            ));
+        }
+    }
+    let groups = Groups::of(&model);
+    for (d, dof) in model.dofs.iter().enumerate() {
+        if !groups.joined[d] {
+            out.push(format!(
+                "dofs[{d}] ({}): no spring or mesh joins it to anything; it moves only under its \
+                 own loads",
+                dof.name
+            ));
+        }
+    }
+    let loaded_free: Vec<String> = model
+        .loads
+        .iter()
+        .enumerate()
+        .filter(|(_, l)| {
+            groups
+                .index
+                .get(l.dof.as_str())
+                .is_some_and(|&d| !groups.grounded[groups.find(d)])
+        })
+        .map(|(k, l)| format!("loads[{k}] on {}", l.dof))
+        .collect();
+    if !loaded_free.is_empty() {
+        out.push(format!(
+            "{}: no spring or mesh connects this DOF to ground, so a net load turns it and \
+             everything joined to it as a rigid body (u drifts without bound); if the driveline \
+             is to be held, join it to ground",
+            loaded_free.join(", ")
+        ));
+    }
+    if let (Some(grid), Some(stability)) = (sim.grid(), sim.stability()) {
+        let (w, dt) = (stability.omega_max, grid.dt());
+        if w * dt > ACCURATE_OMEGA_DT {
+            out.push(format!(
+                "solver.dt: {dt} s resolves the fastest mode ({:.4e} Hz, every mesh in contact) \
+                 with omega_max dt = {:.3} > {ACCURATE_OMEGA_DT}, under 13 steps per period: \
+                 impacts and their counts depend on the step; dt <= {:.3e} s resolves it",
+                w / std::f64::consts::TAU,
+                w * dt,
+                ACCURATE_OMEGA_DT / w
+            ));
+        }
+    }
+    out
+}
+
+/// The DOFs grouped by the springs and meshes that join them (union-find), with whether each
+/// group reaches ground.
+struct Groups<'a> {
+    index: HashMap<&'a str, usize>,
+    parent: Vec<usize>,
+    grounded: Vec<bool>,
+    joined: Vec<bool>,
+}
+
+impl<'a> Groups<'a> {
+    fn of(model: &'a Model) -> Self {
+        let index: HashMap<&str, usize> = model
+            .dofs
+            .iter()
+            .enumerate()
+            .map(|(i, d)| (d.name.as_str(), i))
+            .collect();
+        let n = model.dofs.len();
+        let mut g = Self {
+            index,
+            parent: (0..n).collect(),
+            grounded: vec![false; n],
+            joined: vec![false; n],
+        };
+        let links = model
+            .springs
+            .iter()
+            .map(|s| (s.from.as_str(), s.to.as_str()))
+            .chain(
+                model
+                    .meshes
+                    .iter()
+                    .map(|m| (m.driver.as_str(), m.driven.as_str())),
+            );
+        let links: Vec<(&str, &str)> = links.collect();
+        for (a, b) in links {
+            let (ia, ib) = (g.index.get(a).copied(), g.index.get(b).copied());
+            for i in [ia, ib].into_iter().flatten() {
+                g.joined[i] = true;
+            }
+            match (ia, ib) {
+                (Some(i), Some(j)) => g.union(i, j),
+                (Some(i), None) | (None, Some(i)) if a == GROUND || b == GROUND => {
+                    let r = g.find(i);
+                    g.grounded[r] = true;
+                }
+                _ => {}
+            }
+        }
+        g
+    }
+
+    fn find(&self, mut i: usize) -> usize {
+        while self.parent[i] != i {
+            i = self.parent[i];
+        }
+        i
+    }
+
+    fn union(&mut self, i: usize, j: usize) {
+        let (ri, rj) = (self.find(i), self.find(j));
+        if ri != rj {
+            self.parent[rj] = ri;
+            self.grounded[ri] |= self.grounded[rj];
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn model(text: &str) -> Simulation {
+        Simulation::new(Model::from_json(text, "test").unwrap()).unwrap()
+    }
+
+    const PAIR: &str = r#"{
+        "name": "pair",
+        "dofs": [{"name": "a", "inertia": 0.5}, {"name": "b", "inertia": 0.5}],
+        "springs": [{"name": "s", "from": "b", "to": "ground", "stiffness": 10.0}],
+        "meshes": [{"name": "m", "driver": "a", "driven": "b", "driver_radius": 0.01,
+                    "driven_radius": 0.01, "stiffness": 1e8, "backlash": BACKLASH}],
+        "loads": [{"dof": "a", "signal": {"kind": "constant", "value": 1.0}}],
+        "solver": {"t_end": 1.0, "dt": DT}
+    }"#;
+
+    fn pair(backlash: &str, dt: &str) -> Simulation {
+        model(&PAIR.replace("BACKLASH", backlash).replace("DT", dt))
+    }
+
+    #[test]
+    fn a_sound_model_has_no_warning() {
+        assert_eq!(warnings(&mut pair("0.001", "1e-5")), Vec::<String>::new());
+    }
+
+    #[test]
+    fn a_backlash_in_mm_is_flagged() {
+        let w = warnings(&mut pair("1.0", "1e-5"));
+        assert_eq!(w.len(), 1, "{w:?}");
+        assert!(w[0].starts_with("meshes[0].backlash: 1 m"), "{}", w[0]);
+    }
+
+    #[test]
+    fn a_coarse_step_is_flagged_with_the_step_that_resolves_the_mode() {
+        // omega_max = sqrt(2 k r^2 / J) ~ 200 rad/s: dt = 1e-2 gives omega dt ~ 2.
+        let w = warnings(&mut pair("0.001", "1e-2"));
+        assert_eq!(w.len(), 1, "{w:?}");
+        assert!(w[0].starts_with("solver.dt: 0.01 s"), "{}", w[0]);
+        assert!(w[0].contains("dt <= 2.5"), "{}", w[0]);
+    }
+
+    #[test]
+    fn a_loose_dof_and_a_free_body_under_load_are_flagged() {
+        let free = PAIR
+            .replace(r#""to": "ground""#, r#""to": "a""#)
+            .replace("BACKLASH", "0.001")
+            .replace("DT", "1e-5")
+            .replace(
+                r#"{"name": "b", "inertia": 0.5}"#,
+                r#"{"name": "b", "inertia": 0.5}, {"name": "c", "inertia": 1.0}"#,
+            );
+        let w = warnings(&mut model(&free));
+        assert_eq!(w.len(), 2, "{w:?}");
+        assert!(
+            w[0].starts_with("dofs[2] (c): no spring or mesh"),
+            "{}",
+            w[0]
+        );
+        assert!(
+            w[1].starts_with("loads[0] on a: no spring or mesh connects"),
+            "{}",
+            w[1]
+        );
+    }
+}
