@@ -522,9 +522,35 @@ mod tests {
         let mut w = serde_json::json!({"matrix": [[1.0], [2.0]]});
         m.set(&mut w, 5.0).unwrap();
         assert_eq!(w["matrix"][1][0], 5.0);
-        for bad in ["", "[0]", "a[", "a[x]", "a[0]b", "a b"] {
+        for bad in ["", "[0]", "a[", "a[x y]", "a[]", "a[0]b", "a b", "a,"] {
             assert!(bad.parse::<ParamPath>().is_err(), "{bad}");
         }
+        // An element by its name, and two numbers linked to one value.
+        let mut meshes = serde_json::json!({"meshes": [
+            {"name": "first", "backlash": 1e-3},
+            {"name": "second", "backlash": 2e-3}
+        ]});
+        let linked: ParamPath = "meshes[second].backlash,meshes[0].backlash"
+            .parse()
+            .unwrap();
+        linked.set(&mut meshes, 5e-4).unwrap();
+        assert_eq!(meshes["meshes"][0]["backlash"], 5e-4);
+        assert_eq!(meshes["meshes"][1]["backlash"], 5e-4);
+        let e = "meshes[secnd].backlash"
+            .parse::<ParamPath>()
+            .unwrap()
+            .set(&mut meshes, 1.0)
+            .unwrap_err();
+        assert!(
+            e.contains(r#"one of ["first", "second"] (did you mean `second`?)"#),
+            "{e}"
+        );
+        let e = "mesh[0].backlash"
+            .parse::<ParamPath>()
+            .unwrap()
+            .set(&mut meshes, 1.0)
+            .unwrap_err();
+        assert!(e.contains("found none (did you mean `meshes`?)"), "{e}");
         let e = "loads[3].signal"
             .parse::<ParamPath>()
             .unwrap()

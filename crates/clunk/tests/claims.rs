@@ -70,8 +70,15 @@ fn the_report_lists_every_episode_of_the_summary() {
     let episodes = mesh["episodes"].as_array().unwrap();
     assert!(!episodes.is_empty());
     let impacts = mesh["impacts"].as_u64().unwrap();
+    let (drive, back) = (
+        mesh["drive_impacts"].as_u64().unwrap(),
+        mesh["back_impacts"].as_u64().unwrap(),
+    );
+    assert_eq!(drive + back, impacts);
     assert!(
-        text.starts_with(&format!("mesh mesh: {impacts} impacts,")),
+        text.starts_with(&format!(
+            "mesh mesh: {impacts} impacts ({drive} on the drive flank, {back} on the back flank),"
+        )),
         "{text}"
     );
     // One row per episode, numbered from 1, its flank and start time as in the summary.

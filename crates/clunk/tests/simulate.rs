@@ -29,7 +29,8 @@ fn the_impact_pair_writes_a_complete_history_and_summary() {
     let mut lines = text.lines();
     assert_eq!(
         lines.next().unwrap(),
-        "t,gear_in.u,gear_in.v,gear_in.a,gear_out.u,gear_out.v,gear_out.a,mesh.delta,mesh.contact,mesh.force"
+        "t,gear_in.u,gear_in.v,gear_in.a,gear_out.u,gear_out.v,gear_out.a,shaft_out.torque,mesh.delta,\
+         mesh.contact,mesh.force"
     );
     let rows: Vec<Vec<f64>> = lines
         .map(|l| l.split(',').map(|x| x.parse().unwrap()).collect())
@@ -38,8 +39,10 @@ fn the_impact_pair_writes_a_complete_history_and_summary() {
     assert_eq!(rows.last().unwrap()[0], 5.0);
     assert!(
         rows.iter()
-            .all(|r| r.len() == 10 && r.iter().all(|x| x.is_finite()))
+            .all(|r| r.len() == 11 && r.iter().all(|x| x.is_finite()))
     );
+    // The output shaft (10 N m/rad to ground, undamped) transmits k u_out.
+    assert!(rows.iter().all(|r| r[7] == 10.0 * r[4]), "shaft_out.torque");
     assert!(
         rows.windows(2).all(|w| w[1][0] >= w[0][0]),
         "rows in time order"
@@ -66,7 +69,7 @@ fn the_impact_pair_writes_a_complete_history_and_summary() {
     assert_eq!(event_rows, changes.len());
     assert_eq!(rows.len(), 50_001 + changes.len());
     for w in rows.windows(2) {
-        if w[0][8] != w[1][8] {
+        if w[0][9] != w[1][9] {
             assert!(
                 changes.contains(&w[1][0]),
                 "contact changes at t = {} off an event",
@@ -74,7 +77,7 @@ fn the_impact_pair_writes_a_complete_history_and_summary() {
             );
         }
     }
-    let contact: Vec<i64> = rows.iter().map(|r| r[8] as i64).collect();
+    let contact: Vec<i64> = rows.iter().map(|r| r[9] as i64).collect();
     let impacts = contact
         .windows(2)
         .filter(|w| w[1] != 0 && w[0] != w[1])
@@ -85,7 +88,7 @@ fn the_impact_pair_writes_a_complete_history_and_summary() {
     let first = mesh["first_contact_time"].as_f64().unwrap();
     let bound = 1e-10 * 1e-4 + (1.0 / 3.0 / 1e-4) * f64::EPSILON / 3.0;
     assert!((first - 1.0 / 3.0).abs() <= bound, "first contact {first}");
-    let max_force = rows.iter().map(|r| r[9].abs()).fold(0.0, f64::max);
+    let max_force = rows.iter().map(|r| r[10].abs()).fold(0.0, f64::max);
     assert_eq!(mesh["max_force"].as_f64().unwrap(), max_force);
     assert!(s["newton_iterations"]["total"].as_u64().unwrap() >= 50_000);
 }
@@ -329,7 +332,8 @@ fn linear_acceleration_beyond_its_limit_is_warned_of_and_stopped() {
     assert!((w - 200.0).abs() < 0.1, "omega_max {w}");
     assert!(dir.join("h.csv.partial").exists());
 
-    // Just below the limit: bounded, no warning.
+    // Just below the limit: bounded, no warning of instability (only that the step is too
+    // coarse for accuracy).
     let o = clunk(&[
         "simulate",
         "fixtures/ip_b0.json",
@@ -341,7 +345,8 @@ fn linear_acceleration_beyond_its_limit_is_warned_of_and_stopped() {
         dir.join("h.csv").to_str().unwrap(),
     ]);
     assert!(o.status.success(), "{}", stderr(&o));
-    assert!(!stderr(&o).contains("warning"), "{}", stderr(&o));
+    assert!(!stderr(&o).contains("unstable"), "{}", stderr(&o));
+    assert!(stderr(&o).contains("warning: fixtures/ip_b0.json: solver.dt: 0.017 s"));
 }
 
 #[test]

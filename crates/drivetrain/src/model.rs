@@ -395,9 +395,9 @@ impl Model {
         serde_path_to_error::deserialize(de).map_err(|e| {
             let path = e.path().to_string();
             let inner = e.into_inner();
-            // A syntax error is a place in the text, not a field: its path is what the parser
+            // A syntax error between fields is a place in the text: its path is what the parser
             // had reached (`solver.?`), so it is given by line and column alone.
-            let syntax = inner.is_syntax() || inner.is_eof();
+            let syntax = (inner.is_syntax() || inner.is_eof()) && path.contains('?');
             LoadError::Parse {
                 source_name: source.to_owned(),
                 path: if path == "." || syntax {

@@ -4,7 +4,7 @@
 
 use std::ops::ControlFlow;
 
-use drivetrain::{Drivetrain, EnergyLedger, Model, Outputs, Simulation};
+use drivetrain::{Drivetrain, EnergyLedger, Model, Outputs, RunError, Simulation};
 use integrator::{Event, History, Observer, Run as RunInfo, Side, State, Substep};
 use proptest::prelude::*;
 use serde_json::{Value, json};
@@ -337,10 +337,16 @@ struct Run {
     mesh_names: Vec<String>,
 }
 
-fn run(model: &Model) -> Run {
+/// The run, or `None` when the drivetrain itself runs away (a softening cubic spring driven
+/// past the peak of its force, whose stiffness then turns negative).
+fn run(model: &Model) -> Option<Run> {
     let mut sim = Simulation::new(model.clone()).expect("valid model");
     let mut history = History::new();
-    sim.run(Outputs::default(), &mut history).result.unwrap();
+    match sim.run(Outputs::default(), &mut history).result {
+        Ok(()) => {}
+        Err(RunError::Unstable { .. }) => return None,
+        Err(e) => panic!("{e}"),
+    }
     let system = sim.system();
     let meshes = (0..history.t.len())
         .map(|k| {
@@ -353,12 +359,25 @@ fn run(model: &Model) -> Run {
                 .collect()
         })
         .collect();
-    Run {
+    Some(Run {
         history,
         meshes,
         dofs: system.dof_names().to_vec(),
         mesh_names: system.mesh_names().to_vec(),
-    }
+    })
+}
+
+/// The runs of a model and of a variant that must behave as it does: skipped (the case
+/// assumed away) when the model runs away, and then the variant must run away too.
+fn pair(model: &Model, variant: &Model) -> Result<(Run, Run), TestCaseError> {
+    let (a, b) = (run(model), run(variant));
+    prop_assert_eq!(
+        a.is_some(),
+        b.is_some(),
+        "one of the two runs away, not the other"
+    );
+    prop_assume!(a.is_some(), "the drivetrain runs away");
+    Ok((a.unwrap(), b.unwrap()))
 }
 
 fn scale(x: &[f64]) -> f64 {
@@ -402,7 +421,7 @@ proptest! {
     /// flanks' event functions swap exactly, and the contact regimes' matrices are the same.
     #[test]
     fn negating_loads_and_initial_state_negates_the_response(s in spec(true, true, true, true)) {
-        let (a, b) = (run(&s.in_order()), run(&s.negated().in_order()));
+        let (a, b) = pair(&s.in_order(), &s.negated().in_order())?;
         prop_assert_eq!(&a.history.t, &b.history.t);
         let negated = |x: &[f64]| x.iter().map(|v| -v).collect::<Vec<f64>>();
         prop_assert_eq!(&a.history.u, &negated(&b.history.u));
@@ -431,7 +450,7 @@ proptest! {
             x = x.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
             order.swap(i, (x >> 33) as usize % (i + 1));
         }
-        let (a, b) = (run(&s.in_order()), run(&s.model(&order, true, "gear-")));
+        let (a, b) = pair(&s.in_order(), &s.model(&order, true, "gear-"))?;
         // Adaptive steps follow the rounding of their error estimate ([`Solver::round_off`]).
         close(&a.history.t, &b.history.t, 1.0, s.solver.round_off())?;
         let names: Vec<String> = a.dofs.iter().map(|d| format!("gear-{d}")).collect();
@@ -457,7 +476,7 @@ proptest! {
     /// and the force `k f(delta) + c delta'` by `k` and `c` times those.
     #[test]
     fn swapping_driver_and_driven_mirrors_the_mesh(s in spec(true, true, true, true)) {
-        let (a, b) = (run(&s.in_order()), run(&s.swapped().in_order()));
+        let (a, b) = pair(&s.in_order(), &s.swapped().in_order())?;
         let tol = s.solver.round_off();
         close(&a.history.u, &b.history.u, 1.0, tol)?;
         close(&a.history.v, &b.history.v, 1.0, tol)?;
@@ -519,7 +538,10 @@ proptest! {
             energy_scale: 0.0,
             worst: 0.0,
         };
-        sim.run(Outputs::default(), &mut check).result.unwrap();
+        let result = sim.run(Outputs::default(), &mut check).result;
+        // A softening spring driven past the peak of its force runs away for real.
+        prop_assume!(!matches!(result, Err(RunError::Unstable { .. })), "the drivetrain runs away");
+        result.unwrap();
         prop_assert!(check.worst <= 1.0, "residual off its prediction by {} of the allowance", check.worst);
     }
 }
