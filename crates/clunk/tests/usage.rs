@@ -309,3 +309,62 @@ fn grid_only_keeps_the_time_history_uniformly_sampled() {
         .count();
     assert_eq!(off_grid, 38);
 }
+
+/// Linked parameter paths vary several numbers by one value, and an element can be named
+/// instead of indexed: the sweep over `meshes[mesh].backlash,meshes[0].alpha` equals, run by
+/// run, the sweeps that set both numbers by index.
+#[test]
+fn linked_and_named_parameter_paths_set_every_number_they_name() {
+    let dir = scratch("usage", "linked");
+    let (linked, plain) = (dir.join("linked.csv"), dir.join("plain.csv"));
+    let o = clunk(&[
+        "sweep",
+        "fixtures/ip_b1mm.json",
+        "--param",
+        "meshes[mesh].backlash,meshes[0].alpha=0:0.001:3",
+        "--out",
+        linked.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = std::fs::read_to_string(&linked).unwrap();
+    assert!(text.starts_with("run,runs,\"meshes[mesh].backlash,meshes[0].alpha\",status,"));
+    // The same three models by a grid whose second axis repeats the first's value.
+    let o = clunk(&[
+        "sweep",
+        "fixtures/ip_b1mm.json",
+        "--param",
+        "meshes[0].backlash=0:0.001:3",
+        "--param",
+        "meshes[0].alpha=0:0.001:3",
+        "--out",
+        plain.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let rows = |t: &str| -> Vec<String> {
+        t.lines()
+            .skip(1)
+            .map(|l| l.splitn(4, ',').last().unwrap().to_owned())
+            .collect()
+    };
+    let plain_text = std::fs::read_to_string(&plain).unwrap();
+    let plain_rows = rows(&plain_text);
+    let diagonal: Vec<String> = [0, 4, 8]
+        .iter()
+        .map(|&k| plain_rows[k].splitn(2, ',').last().unwrap().to_owned())
+        .collect();
+    assert_eq!(rows(&text), diagonal);
+    let o = clunk(&[
+        "sweep",
+        "fixtures/ip_b1mm.json",
+        "--param",
+        "meshes[msh].backlash=0:0.001:3",
+        "--out",
+        plain.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        stderr(&o).contains("(did you mean `mesh`?)"),
+        "{}",
+        stderr(&o)
+    );
+}

@@ -25,6 +25,10 @@ mod tests {
         assert_eq!(closest("sprigns", fields), Some("springs"));
         assert_eq!(closest("lods", fields), Some("loads"));
         assert_eq!(closest("gearbox", fields), None);
+        assert_eq!(
+            closest("lash", ["name", "backlash", "alpha"]),
+            Some("backlash")
+        );
         assert_eq!(edit_distance("kitten", "sitting"), 3);
     }
 
@@ -56,7 +60,8 @@ impl fmt::Display for Issue {
 
 /// The candidate nearest to `word`, if it is near enough to be a slip of the keyboard: an
 /// edit distance (Levenshtein) of at most a third of the word's length (at least 1), or one
-/// being the other with letters added at its end (`mesh` for `meshes`).
+/// being the other with letters added at its end (`mesh` for `meshes`), or the word being a
+/// part of the candidate (`lash` of `backlash`).
 #[must_use]
 pub fn closest<'a>(word: &str, candidates: impl IntoIterator<Item = &'a str>) -> Option<&'a str> {
     let limit = (word.chars().count() / 3).max(1);
@@ -64,7 +69,8 @@ pub fn closest<'a>(word: &str, candidates: impl IntoIterator<Item = &'a str>) ->
         .into_iter()
         .filter(|c| *c != word)
         .map(|c| {
-            let d = if c.starts_with(word) || word.starts_with(c) {
+            let part = word.len() >= 3 && c.contains(word);
+            let d = if part || c.starts_with(word) || word.starts_with(c) {
                 0
             } else {
                 edit_distance(word, c)

@@ -171,6 +171,97 @@ fn step_curve(label: &str, i: usize, x: &[f64], y: &[f64]) -> Curve {
     curve(label, i, &xs, &ys)
 }
 
+/// The panels of a sweep: each metric against the first parameter, one curve per value of the
+/// other parameters (a 2-D grid: one curve per value of the second, with a legend), in run
+/// order within each curve; `marks` as vertical lines (a threshold).
+fn sweep_panels(
+    table: &Table,
+    path: &Path,
+    metrics: &[String],
+    marks: &[f64],
+) -> Result<Vec<Panel>, Failure> {
+    let status = table
+        .names
+        .iter()
+        .position(|n| n == "status")
+        .ok_or_else(|| {
+            Failure::Input(format!(
+                "{}: expected a sweep file (clunk sweep), with a status column",
+                path.display()
+            ))
+        })?;
+    let x_name = table.names.get(2).filter(|_| status > 2).ok_or_else(|| {
+        Failure::Input(format!(
+            "{}: expected a parameter column after run,runs",
+            path.display()
+        ))
+    })?;
+    let x = &table.columns[2];
+    let others = 3..status;
+    // The distinct values of the other parameters, in run order: one curve each.
+    let key = |k: usize| -> Vec<u64> {
+        others
+            .clone()
+            .map(|j| table.columns[j][k].to_bits())
+            .collect()
+    };
+    let mut groups: Vec<(Vec<u64>, Vec<usize>)> = Vec::new();
+    for k in 0..x.len() {
+        let kk = key(k);
+        match groups.iter_mut().find(|(g, _)| *g == kk) {
+            Some((_, rows)) => rows.push(k),
+            None => groups.push((kk, vec![k])),
+        }
+    }
+    let label = |rows: &[usize], metric: &str| -> String {
+        let parts: Vec<String> = others
+            .clone()
+            .map(|j| format!("{} = {}", table.names[j], table.columns[j][rows[0]]))
+            .collect();
+        if parts.is_empty() {
+            metric.to_owned()
+        } else {
+            parts.join(", ")
+        }
+    };
+    let marks: Vec<(f64, String)> = marks
+        .iter()
+        .map(|&m| (m, format!("threshold {m}")))
+        .collect();
+    metrics
+        .iter()
+        .enumerate()
+        .map(|(i, c)| {
+            let y = table.require(c, path)?;
+            let curves = groups
+                .iter()
+                .enumerate()
+                .map(|(g, (_, rows))| {
+                    let xs: Vec<f64> = rows.iter().map(|&k| x[k]).collect();
+                    let ys: Vec<f64> = rows.iter().map(|&k| y[k]).collect();
+                    let mut k = curve(
+                        &label(rows, c),
+                        if groups.len() == 1 { i } else { g },
+                        &xs,
+                        &ys,
+                    );
+                    k.dashed = g >= PALETTE.len();
+                    k
+                })
+                .collect();
+            Ok(Panel {
+                title: format!("{c} against {x_name}"),
+                x_desc: describe_param(x_name),
+                y_desc: describe(c),
+                curves,
+                marks: marks.clone(),
+                markers: true,
+                ..Panel::default()
+            })
+        })
+        .collect()
+}
+
 /// The panels of a time history: each column against time, shaded with the contact state of
 /// its own mesh (`<mesh>.delta`, `<mesh>.force`, ...), or, for a DOF's columns, of `mesh`
 /// (default: the first mesh). By default the DOFs' angles and the deltas and forces of every
@@ -317,45 +408,12 @@ pub fn run(args: &PlotArgs) -> Result<(), Failure> {
                 })
                 .collect::<Result<_, Failure>>()?
         }
-        PlotKind::Sweep => {
-            let status = table
-                .names
-                .iter()
-                .position(|n| n == "status")
-                .ok_or_else(|| {
-                    Failure::Input(format!(
-                        "{}: expected a sweep file (clunk sweep), with a status column",
-                        path.display()
-                    ))
-                })?;
-            let x_name = table.names.get(2).filter(|_| status > 2).ok_or_else(|| {
-                Failure::Input(format!(
-                    "{}: expected a parameter column after run,runs",
-                    path.display()
-                ))
-            })?;
-            let x = &table.columns[2];
-            let marks: Vec<(f64, String)> = args
-                .mark
-                .iter()
-                .map(|&m| (m, format!("threshold {m}")))
-                .collect();
-            chosen(vec!["impacts", "max_impact_velocity"])
-                .iter()
-                .enumerate()
-                .map(|(i, c)| {
-                    Ok(Panel {
-                        title: format!("{c} against {x_name}"),
-                        x_desc: describe_param(x_name),
-                        y_desc: describe(c),
-                        curves: vec![curve(c, i, x, table.require(c, path)?)],
-                        marks: marks.clone(),
-                        markers: true,
-                        ..Panel::default()
-                    })
-                })
-                .collect::<Result<_, Failure>>()?
-        }
+        PlotKind::Sweep => sweep_panels(
+            &table,
+            path,
+            &chosen(vec!["impacts", "max_impact_velocity"]),
+            &args.mark,
+        )?,
     };
     let out = &args.out;
     let height = 260 * panels.len().max(1) as u32;
@@ -383,6 +441,34 @@ pub fn run(args: &PlotArgs) -> Result<(), Failure> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A 2 x 3 grid (the first parameter slowest) draws one curve per value of the second
+    /// parameter, each through the three runs that share it, labelled with that value.
+    #[test]
+    fn a_two_parameter_sweep_draws_one_curve_per_value_of_the_second() {
+        let names = ["run", "runs", "torque", "backlash", "status", "impacts"];
+        let table = Table {
+            names: names.iter().map(|n| (*n).to_owned()).collect(),
+            columns: vec![
+                (0..6).map(f64::from).collect(),
+                vec![6.0; 6],
+                vec![-0.4, -0.4, -0.2, -0.2, 0.0, 0.0],
+                vec![1e-3, 2e-3, 1e-3, 2e-3, 1e-3, 2e-3],
+                vec![f64::NAN; 6],
+                vec![5.0, 3.0, 4.0, 2.0, 1.0, 0.0],
+            ],
+        };
+        let panels =
+            sweep_panels(&table, Path::new("s.csv"), &["impacts".to_owned()], &[]).unwrap();
+        assert_eq!(panels.len(), 1);
+        let curves = &panels[0].curves;
+        assert_eq!(curves.len(), 2);
+        assert_eq!(curves[0].label, "backlash = 0.001");
+        assert_eq!(curves[0].points, [(-0.4, 5.0), (-0.2, 4.0), (0.0, 1.0)]);
+        assert_eq!(curves[1].label, "backlash = 0.002");
+        assert_eq!(curves[1].points, [(-0.4, 3.0), (-0.2, 2.0), (0.0, 0.0)]);
+        assert_ne!(curves[0].color, curves[1].color);
+    }
 
     /// Two meshes whose contacts differ in time: mesh2's panels carry mesh2's bands, the DOF
     /// panels the first mesh's, or mesh2's with `--mesh mesh2`, which also keeps only its panels.
