@@ -154,8 +154,7 @@ def simulate(
             energy=energy,
         )
     except SimulationError as e:
-        partial = getattr(e, "partial", None)
-        e.result = None if partial is None else Result(partial)
+        _attach_partial(e, Result)
         raise
     return Result(raw)
 
@@ -312,7 +311,13 @@ def frf(
             min_steps=min_steps,
         )
     except SimulationError as e:
-        partial = getattr(e, "partial", None)
-        e.result = None if partial is None else Frf(*partial)
+        _attach_partial(e, lambda partial: Frf(*partial))
         raise
     return Frf(header, rows, document)
+
+
+def _attach_partial(error: SimulationError, wrap: Any) -> None:
+    """Sets ``error.result`` to what the engine computed before it failed (its ``partial``),
+    wrapped as the call's result type, or None."""
+    partial = getattr(error, "partial", None)
+    error.result = None if partial is None else wrap(partial)

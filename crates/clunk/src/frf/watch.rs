@@ -75,11 +75,15 @@ impl Watch {
     fn record(&mut self, system: &Drivetrain, state: &State<'_>) {
         self.rows.push(state.t);
         self.rows.extend_from_slice(state.u);
-        let readings: Vec<_> = (0..self.meshes).map(|m| system.mesh(m, state)).collect();
-        self.rows.extend(readings.iter().map(|r| r.delta));
-        self.rows.extend(readings.iter().map(|r| r.force));
-        self.rows
-            .extend(readings.iter().map(|r| f64::from(r.contact.as_i8())));
+        // The mesh columns in place: every delta, then every force, then every contact state.
+        let at = self.rows.len();
+        self.rows.resize(at + 3 * self.meshes, 0.0);
+        for m in 0..self.meshes {
+            let r = system.mesh(m, state);
+            self.rows[at + m] = r.delta;
+            self.rows[at + self.meshes + m] = r.force;
+            self.rows[at + 2 * self.meshes + m] = f64::from(r.contact.as_i8());
+        }
         self.map_coordinates(system, state);
         for (i, x) in self.buffer.iter().enumerate() {
             self.low[i] = self.low[i].min(*x);
