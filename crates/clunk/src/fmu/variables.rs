@@ -68,6 +68,7 @@ fn unit_of(q: &Quantity) -> Option<&'static str> {
         "a" => "rad/s2",
         "delta" => "m",
         "force" => "N",
+        "torque" => "N.m",
         _ => return None,
     })
 }
