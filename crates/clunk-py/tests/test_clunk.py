@@ -340,19 +340,27 @@ def test_runs_in_threads_release_the_gil_and_run_in_parallel():
         inside = [t for t in noted if lo < t < hi]
         assert inside, f"no Python ran in quarter {k + 1} of the run: the GIL was held"
 
-    if (os.cpu_count() or 1) < 2:
+    cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
+    if (cores or 1) < 2:
         return
-    t0 = time.perf_counter()
-    sequential = [clunk.simulate(model), clunk.simulate(model)]
-    t1 = time.perf_counter()
-    with concurrent.futures.ThreadPoolExecutor(max_workers=2) as pool:
-        concurrent_runs = list(pool.map(clunk.simulate, [model, model]))
-    t2 = time.perf_counter()
-    assert concurrent_runs[0].meshes == concurrent_runs[1].meshes == sequential[0].meshes
-    speedup = (t1 - t0) / (t2 - t1)
-    assert speedup > 1.25, (
-        f"two runs in two threads took {t2 - t1:.2f} s, one after the other {t1 - t0:.2f} s: "
-        "they did not run in parallel"
+    # The best of three attempts: a machine busy with other work can slow one attempt's
+    # concurrent half more than its sequential half, but an engine that held the GIL would
+    # show no speedup in any attempt.
+    speedups = []
+    for _ in range(3):
+        t0 = time.perf_counter()
+        sequential = [clunk.simulate(model), clunk.simulate(model)]
+        t1 = time.perf_counter()
+        with concurrent.futures.ThreadPoolExecutor(max_workers=2) as pool:
+            concurrent_runs = list(pool.map(clunk.simulate, [model, model]))
+        t2 = time.perf_counter()
+        assert concurrent_runs[0].meshes == concurrent_runs[1].meshes == sequential[0].meshes
+        speedups.append((t1 - t0) / (t2 - t1))
+        if speedups[-1] > 1.25:
+            break
+    assert max(speedups) > 1.25, (
+        f"two runs in two threads against the same two one after the other: speedups "
+        f"{[round(x, 2) for x in speedups]} in three attempts: they did not run in parallel"
     )
 
 
