@@ -77,24 +77,18 @@ pub fn warnings(sim: &mut Simulation) -> Vec<String> {
 
 /// The DOFs grouped by the springs and meshes that join them (union-find), with whether each
 /// group reaches ground.
-struct Groups<'a> {
-    index: HashMap<&'a str, usize>,
+struct Groups {
+    index: HashMap<String, usize>,
     parent: Vec<usize>,
     grounded: Vec<bool>,
     joined: Vec<bool>,
 }
 
-impl<'a> Groups<'a> {
-    fn of(model: &'a Model) -> Self {
-        let index: HashMap<&str, usize> = model
-            .dofs
-            .iter()
-            .enumerate()
-            .map(|(i, d)| (d.name.as_str(), i))
-            .collect();
+impl Groups {
+    fn of(model: &Model) -> Self {
         let n = model.dofs.len();
         let mut g = Self {
-            index,
+            index: model.dof_map(),
             parent: (0..n).collect(),
             grounded: vec![false; n],
             joined: vec![false; n],
