@@ -238,7 +238,7 @@ pub fn write_all(
             (0..h.len())
                 .map(|k| {
                     let s = h.state(k);
-                    f(system.mesh_by_delta(0, s.u, s.v))
+                    f(system.mesh_by_delta(0, s.t, s.u, s.v))
                 })
                 .collect()
         };

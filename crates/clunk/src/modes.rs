@@ -131,7 +131,7 @@ pub fn analyse(model: &Model, source: &str, given: &[Vec<Contact>]) -> Result<Re
             .to_string(),
         )
     })?;
-    let (u0, _) = model.initial_state(system.dof_map());
+    let (u0, v0) = model.initial_state(system.dof_map());
     let meshes = system.mesh_names().len();
     let mut regimes = Vec::new();
     let mut no_static = None;
@@ -157,7 +157,7 @@ pub fn analyse(model: &Model, source: &str, given: &[Vec<Contact>]) -> Result<Re
     };
     for (kind, contacts) in wanted {
         let set: Vec<Option<Contact>> = contacts.into_iter().map(Some).collect();
-        let flags = system.regime_at(0.0, &at, &set);
+        let flags = system.regime_at(0.0, &at, &v0, &set);
         regimes.push(regime(&system, kind, &at, &flags)?);
     }
     Ok(Report {

@@ -4,12 +4,13 @@
 use std::collections::HashMap;
 
 use integrator::{At, Residual, Side, State, dense, dense_tangent};
-use nonlin::{Backlash, Contact, CubicSpring};
+use nonlin::{Backlash, Contact, CubicSpring, Slider};
 
 use crate::elements::{
-    Element, Elements, Kind, MeshElement, MeshReading, SpringElement, each_kind,
+    ClutchElement, Element, Elements, FrictionElement, Kind, MeshElement, MeshReading, Periodic,
+    Side as ClutchSide, SpringElement, each_kind,
 };
-use crate::{GROUND, Issue, Model, Signal};
+use crate::{ContactLaw, DEFAULT_PRESLIP, GROUND, Issue, Model, Signal, Stage};
 
 /// Up to this many DOFs [`Drivetrain::max_frequency`] solves the eigenproblem; above it, it
 /// bounds the frequency.
@@ -71,6 +72,25 @@ impl Drivetrain {
                 )
             })
             .collect();
+        let end = |n: &str| if n == GROUND { None } else { node(n) };
+        // A slider's bond between two nodes: the stiffness given (or the default's, for its
+        // breakaway level and the step), critically damped for the nodes' effective inertia.
+        let bond = |given: Option<f64>, breakaway: f64, (from, to): (&str, &str)| {
+            let flex: f64 = [from, to]
+                .iter()
+                .filter_map(|n| end(n))
+                .map(|i| 1.0 / model.dofs[i].inertia)
+                .sum();
+            let inertia = 1.0 / flex;
+            let (k, _) = Slider::bond(
+                breakaway.max(f64::MIN_POSITIVE),
+                DEFAULT_PRESLIP,
+                inertia,
+                model.solver.dt,
+            );
+            let k = given.unwrap_or(k);
+            (k, 2.0 * (k * inertia).sqrt())
+        };
         let mut meshes = Vec::with_capacity(model.meshes.len());
         for (i, m) in model.meshes.iter().enumerate() {
             let law = Backlash::new(0.5 * m.backlash, m.alpha).map_err(|e| {
@@ -80,19 +100,80 @@ impl Drivetrain {
                     found: e.to_string(),
                 }]
             })?;
-            meshes.push(MeshElement::new(
+            let (driver, driven) = (dof(&m.driver), dof(&m.driven));
+            let damping = match (m.contact_law, m.restitution) {
+                // The damping ratio of an isolated impact of the two gears on the mesh
+                // stiffness, through their effective mass along the line of action.
+                (ContactLaw::Restitution, Some(e)) => {
+                    let inertia = |i: usize| model.dofs[i].inertia;
+                    let m_eff = 1.0
+                        / (m.driver_radius.powi(2) / inertia(driver)
+                            + m.driven_radius.powi(2) / inertia(driven));
+                    let zeta = nonlin::damping_ratio(e).unwrap_or(0.0);
+                    2.0 * zeta * (m.stiffness * m_eff).sqrt()
+                }
+                _ => m.damping,
+            };
+            let mut mesh = MeshElement::new(
                 m.name.clone(),
-                (dof(&m.driver), m.driver_radius),
-                (dof(&m.driven), m.driven_radius),
+                (driver, m.driver_radius),
+                (driven, m.driven_radius),
                 m.stiffness,
-                m.damping,
+                damping,
                 law,
-            ));
+            );
+            mesh.no_tension = m.contact_law != ContactLaw::Gated;
+            mesh.variation = m.stiffness_variation.as_ref().map(Periodic::new);
+            mesh.error = m.transmission_error.as_ref().map(Periodic::new);
+            meshes.push(mesh);
         }
+        let clutches = model
+            .clutches
+            .iter()
+            .map(|c| {
+                let side = |stages: &[Stage]| -> ClutchSide {
+                    stages
+                        .iter()
+                        .map(|s| (s.stiffness, s.until, s.hysteresis.unwrap_or(c.hysteresis)))
+                        .collect()
+                };
+                let drive = side(&c.stages);
+                let coast = c
+                    .coast_stages
+                    .as_deref()
+                    .map_or_else(|| drive.clone(), side);
+                let most = drive.iter().chain(&coast).fold(0.0f64, |m, s| m.max(s.2));
+                let bond = bond(c.stick_stiffness, most, (&c.from, &c.to));
+                ClutchElement::new(
+                    c.name.clone(),
+                    (end(&c.from), end(&c.to)),
+                    [drive, coast],
+                    bond,
+                    c.damping,
+                )
+            })
+            .collect();
+        let frictions = model
+            .frictions
+            .iter()
+            .map(|f| {
+                let breakaway = f.breakaway.unwrap_or(f.torque);
+                let (stiffness, damping) = bond(f.stick_stiffness, breakaway, (&f.from, &f.to));
+                let slider = Slider {
+                    level: f.torque,
+                    breakaway,
+                    stiffness,
+                    damping,
+                };
+                FrictionElement::new(f.name.clone(), end(&f.from), end(&f.to), slider, f.viscous)
+            })
+            .collect();
         let (mut events, mut history) = (0, 0);
         let elements = Elements {
             springs: Kind::new(springs, &mut events, &mut history),
             meshes: Kind::new(meshes, &mut events, &mut history),
+            clutches: Kind::new(clutches, &mut events, &mut history),
+            frictions: Kind::new(frictions, &mut events, &mut history),
         };
         Ok(Self {
             dof_names: model.dofs.iter().map(|d| d.name.clone()).collect(),
@@ -179,18 +260,27 @@ impl Drivetrain {
     #[must_use]
     pub fn mesh(&self, m: usize, state: &State<'_>) -> MeshReading {
         let set = &self.elements.meshes;
-        let local = set.local(m, state.t, state.regime, state.history);
-        set.items[m].read(local.regime, state.u, state.v)
+        let local = set.local(m, &state.at(), state.u, state.v);
+        set.items[m].read(&local, state.u, state.v)
     }
 
-    /// The state of mesh `m` at `u`, `v` with its contact state from the sign of
-    /// `|delta| - b`: for states that carry no regime (an independent solver's).
+    /// The state of mesh `m` at `t`, `u`, `v` with its contact state from the sign of
+    /// `|delta - e| - b`: for states that carry no regime (an independent solver's).
     ///
     /// # Panics
     /// If `m` is not a mesh index.
     #[must_use]
-    pub fn mesh_by_delta(&self, m: usize, u: &[f64], v: &[f64]) -> MeshReading {
-        self.elements.meshes.items[m].read(&[], u, v)
+    pub fn mesh_by_delta(&self, m: usize, t: f64, u: &[f64], v: &[f64]) -> MeshReading {
+        let e = &self.elements.meshes.items[m];
+        let driver = e.gears()[0].0;
+        let local = crate::elements::Local {
+            t,
+            regime: &[],
+            history: &[],
+            angle: u[driver],
+            angle_rate: v[driver],
+        };
+        e.read(&local, u, v)
     }
 
     /// The deflection `delta` of mesh `m` along its line of action at `u` (m), seed eq. 8.
@@ -236,7 +326,7 @@ impl Drivetrain {
             total += (0..set.items.len())
                 .map(|k| {
                     let e = &set.items[k];
-                    let local = set.local(k, state.t, state.regime, state.history);
+                    let local = set.local(k, &state.at(), state.u, state.v);
                     e.potential(&local, e.coordinate().of(state.u))
                 })
                 .sum::<f64>();
@@ -254,7 +344,7 @@ impl Drivetrain {
         each_kind!(self.elements, |set| {
             for (k, e) in set.items.iter().enumerate() {
                 let c = e.coordinate();
-                let local = set.local(k, state.t, state.regime, state.history);
+                let local = set.local(k, &state.at(), state.u, state.v);
                 c.distribute(e.damping_force(&local, c.of(state.u), c.of(state.v)), p);
             }
         });
@@ -269,7 +359,7 @@ impl Drivetrain {
                     continue;
                 }
                 let c = e.coordinate();
-                let local = set.local(k, state.t, state.regime, state.history);
+                let local = set.local(k, &state.at(), state.u, state.v);
                 e.values(&local, c.of(state.u), c.of(state.v), out);
             }
         });
@@ -382,11 +472,11 @@ impl Drivetrain {
 /// Applies `$body` to every element `$e` of every kind with its coordinate `$c` and its local
 /// context `$local` at `$at`.
 macro_rules! each_element {
-    ($self:expr, $at:expr, |$e:ident, $c:ident, $local:ident| $body:expr) => {
+    ($self:expr, $at:expr, $u:expr, $v:expr, |$e:ident, $c:ident, $local:ident| $body:expr) => {
         each_kind!($self.elements, |set| {
             for (k, $e) in set.items.iter().enumerate() {
                 let $c = $e.coordinate();
-                let $local = set.local(k, $at.t, $at.regime, $at.history);
+                let $local = set.local(k, $at, $u, $v);
                 $body
             }
         })
@@ -408,7 +498,7 @@ impl Residual for Drivetrain {
 
     fn internal_force(&self, at: &At<'_>, u: &[f64], v: &[f64], p: &mut [f64]) {
         p.fill(0.0);
-        each_element!(self, at, |e, c, local| {
+        each_element!(self, at, u, v, |e, c, local| {
             c.distribute(e.force(&local, c.of(u), c.of(v)), p);
         });
     }
@@ -422,7 +512,7 @@ impl Residual for Drivetrain {
         cv: f64,
         add: &mut dyn FnMut(usize, usize, f64),
     ) {
-        each_element!(self, at, |e, c, local| {
+        each_element!(self, at, u, v, |e, c, local| {
             c.couple(e.tangent(&local, c.of(u), c.of(v), cu, cv), add);
         });
     }
@@ -442,25 +532,33 @@ impl Residual for Drivetrain {
         self.event_count
     }
 
-    fn events(&self, t: f64, u: &[f64], v: &[f64], g: &mut [f64]) {
+    fn events(&self, at: &At<'_>, u: &[f64], v: &[f64], g: &mut [f64]) {
         each_kind!(self.elements, |set| {
             for (k, e) in set.items.iter().enumerate() {
                 let r = set.events(k);
                 if !r.is_empty() {
                     let c = e.coordinate();
-                    e.events(t, c.of(u), c.of(v), &mut g[r]);
+                    e.events(&set.local(k, at, u, v), c.of(u), c.of(v), &mut g[r]);
                 }
             }
         });
     }
 
-    fn event_rates(&self, t: f64, u: &[f64], v: &[f64], a: &[f64], g_rate: &mut [f64]) -> bool {
+    fn event_rates(
+        &self,
+        at: &At<'_>,
+        u: &[f64],
+        v: &[f64],
+        a: &[f64],
+        g_rate: &mut [f64],
+    ) -> bool {
         each_kind!(self.elements, |set| {
             for (k, e) in set.items.iter().enumerate() {
                 let r = set.events(k);
                 if !r.is_empty() {
                     let c = e.coordinate();
-                    e.event_rates(t, c.of(u), c.of(v), c.of(a), &mut g_rate[r]);
+                    let local = set.local(k, at, u, v);
+                    e.event_rates(&local, c.of(u), c.of(v), c.of(a), &mut g_rate[r]);
                 }
             }
         });
@@ -489,7 +587,7 @@ impl Residual for Drivetrain {
                 let r = set.history(k);
                 if !r.is_empty() {
                     let c = e.coordinate();
-                    let local = set.local(k, at.t, at.regime, at.history);
+                    let local = set.local(k, at, u, v);
                     e.commit_history(&local, c.of(u), c.of(v), &mut h[r]);
                 }
             }

@@ -1,6 +1,6 @@
 //! Models built in code, for benchmarks and scaling studies.
 
-use crate::{Dof, GROUND, Initial, Load, Mesh, Model, Output, Signal, Solver, Spring};
+use crate::{ContactLaw, Dof, GROUND, Initial, Load, Mesh, Model, Output, Signal, Solver, Spring};
 
 /// A chain of `n` inertias (0.01 kg m^2 each) joined end to end by shafts (1e3 N m/rad,
 /// 0.05 N m s/rad), every tenth link a gear mesh instead (0.02 m base radii, 1e7 N/m,
@@ -28,6 +28,10 @@ pub fn chain(n: usize, dt: f64, t_end: f64) -> Model {
                 damping: 10.0,
                 backlash: 1e-4,
                 alpha: 0.0,
+                contact_law: ContactLaw::Gated,
+                restitution: None,
+                stiffness_variation: None,
+                transmission_error: None,
             });
         } else {
             springs.push(Spring {
@@ -65,6 +69,8 @@ pub fn chain(n: usize, dt: f64, t_end: f64) -> Model {
             .collect(),
         springs,
         meshes,
+        clutches: Vec::new(),
+        frictions: Vec::new(),
         loads: vec![Load {
             dof: name(0),
             signal: Signal::Harmonic {

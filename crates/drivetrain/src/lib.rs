@@ -53,8 +53,9 @@ pub use energy::{Energy, EnergyBalance, EnergyLedger, RUNAWAY_FACTOR, Runaway};
 pub use error::{Error, Issue, LoadError, RunError, closest};
 pub use linearise::Linearised;
 pub use model::{
-    AdaptiveOptions, Dof, GROUND, Initial, Load, MAX_MODEL_BYTES, Mesh, Model, NewtonUpdate,
-    Output, Scheme, Solver, Spring,
+    AdaptiveOptions, Clutch, ContactLaw, DEFAULT_PRESLIP, Dof, Friction, GROUND, Harmonic, Initial,
+    Load, MAX_MODEL_BYTES, Mesh, Model, NewtonUpdate, Output, Periodic, Scheme, Solver, Spring,
+    Stage,
 };
 pub use monitor::{ContactChange, Episode, MeshMonitor, MeshSummary, StateTimes};
 pub use output::{Columns, Csv, CsvWriter, EnergyWriter, HistoryWriter, Sink};

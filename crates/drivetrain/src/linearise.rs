@@ -23,19 +23,33 @@ pub struct Linearised {
 }
 
 impl Drivetrain {
-    /// The regime at `u` (at rest) with each mesh's contact state set to `contacts[m]` where
-    /// it is `Some`, and every other event function's branch from its sign at `u`.
+    /// The regime at `u` with each mesh's contact state set to `contacts[m]` where it is
+    /// `Some`, and every other event function's branch from its sign at `u`, seen as at the
+    /// start of a run with the velocities `v`: a friction element whose nodes move apart there
+    /// (a moving vehicle's rolling resistance) slides, one at rest sticks.
     ///
     /// # Panics
-    /// If `contacts` is not one entry per mesh or `u` not one per DOF.
+    /// If `contacts` is not one entry per mesh or `u`, `v` not one per DOF.
     #[must_use]
-    pub fn regime_at(&self, t: f64, u: &[f64], contacts: &[Option<Contact>]) -> Vec<bool> {
+    pub fn regime_at(
+        &self,
+        t: f64,
+        u: &[f64],
+        v: &[f64],
+        contacts: &[Option<Contact>],
+    ) -> Vec<bool> {
         let meshes = &self.elements().meshes;
         assert_eq!(contacts.len(), meshes.items.len(), "one contact per mesh");
-        let zero = vec![0.0; u.len()];
         let mut g = vec![0.0; self.event_count()];
-        self.events(t, u, &zero, &mut g);
+        let mut history = vec![0.0; self.history_len()];
+        self.initial_history(u, v, &mut history);
         let mut regime = vec![false; g.len()];
+        let at = At {
+            t,
+            regime: &regime,
+            history: &history,
+        };
+        self.events(&at, u, v, &mut g);
         classify(&g, &mut regime);
         for (m, contact) in contacts.iter().enumerate() {
             let flags = &mut regime[meshes.events(m)];

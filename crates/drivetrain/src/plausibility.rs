@@ -75,7 +75,7 @@ pub fn warnings(sim: &mut Simulation) -> Vec<String> {
     out
 }
 
-/// The DOFs grouped by the springs and meshes that join them (union-find), with whether each
+/// The DOFs grouped by the elements that join them (union-find), with whether each
 /// group reaches ground.
 struct Groups {
     index: HashMap<String, usize>,
@@ -102,6 +102,18 @@ impl Groups {
                     .meshes
                     .iter()
                     .map(|m| (m.driver.as_str(), m.driven.as_str())),
+            )
+            .chain(
+                model
+                    .clutches
+                    .iter()
+                    .map(|c| (c.from.as_str(), c.to.as_str())),
+            )
+            .chain(
+                model
+                    .frictions
+                    .iter()
+                    .map(|f| (f.from.as_str(), f.to.as_str())),
             );
         let links: Vec<(&str, &str)> = links.collect();
         for (a, b) in links {

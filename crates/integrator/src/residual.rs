@@ -83,18 +83,29 @@ pub trait Residual {
     }
 
     /// Writes the event functions `g_i(u, v, t)`, `i < event_count()`, into `g`; branch `i` is
-    /// active where `g_i > 0`. Defaults to writing nothing.
-    fn events(&self, t: f64, u: &[f64], v: &[f64], g: &mut [f64]) {
-        let _ = (t, u, v, g);
+    /// active where `g_i > 0`. `at.regime` is the branch the state is on (the step's), and
+    /// `at.history` the committed history: an element with memory switches with hysteresis
+    /// through them (a friction slider sticks until its bond force reaches the breakaway
+    /// level, then slips until its relative velocity reverses; the function that watches each
+    /// change is the one of the branch it leaves). Defaults to writing nothing.
+    fn events(&self, at: &At<'_>, u: &[f64], v: &[f64], g: &mut [f64]) {
+        let _ = (at, u, v, g);
     }
 
-    /// Writes the rates `dg_i/dt` of the event functions along a motion through `(t, u)` with
+    /// Writes the rates `dg_i/dt` of the event functions along a motion through `(at.t, u)` with
     /// velocities `v` and accelerations `a` into `g_rate`, and returns true. With them the
     /// stepper checks each step's cubic interpolant of `g_i` for a crossing that the step's ends
     /// do not show (a flank touched and left within one step). Defaults to false: the rates are
     /// unknown and only a sign change between a step's ends is found.
-    fn event_rates(&self, t: f64, u: &[f64], v: &[f64], a: &[f64], g_rate: &mut [f64]) -> bool {
-        let _ = (t, u, v, a, g_rate);
+    fn event_rates(
+        &self,
+        at: &At<'_>,
+        u: &[f64],
+        v: &[f64],
+        a: &[f64],
+        g_rate: &mut [f64],
+    ) -> bool {
+        let _ = (at, u, v, a, g_rate);
         false
     }
 
@@ -165,11 +176,18 @@ impl<T: Residual + ?Sized> Residual for &T {
     fn event_count(&self) -> usize {
         (**self).event_count()
     }
-    fn events(&self, t: f64, u: &[f64], v: &[f64], g: &mut [f64]) {
-        (**self).events(t, u, v, g);
+    fn events(&self, at: &At<'_>, u: &[f64], v: &[f64], g: &mut [f64]) {
+        (**self).events(at, u, v, g);
     }
-    fn event_rates(&self, t: f64, u: &[f64], v: &[f64], a: &[f64], g_rate: &mut [f64]) -> bool {
-        (**self).event_rates(t, u, v, a, g_rate)
+    fn event_rates(
+        &self,
+        at: &At<'_>,
+        u: &[f64],
+        v: &[f64],
+        a: &[f64],
+        g_rate: &mut [f64],
+    ) -> bool {
+        (**self).event_rates(at, u, v, a, g_rate)
     }
     fn history_len(&self) -> usize {
         (**self).history_len()

@@ -78,7 +78,8 @@ pub fn equilibrium<R: Residual + ?Sized>(
     let mut g = vec![0.0; events];
     let mut u = u0.to_vec();
     let mut regime = vec![false; events];
-    system.events(t, &u, &zero, &mut g);
+    let off = regime.clone();
+    system.events(&at_rest(t, &off, &history), &u, &zero, &mut g);
     classify(&g, &mut regime);
     let mut p = vec![0.0; n];
     let mut r = vec![0.0; n];
@@ -131,7 +132,7 @@ pub fn equilibrium<R: Residual + ?Sized>(
             }
             if norm(&free) > 1e-9 * scale {
                 // Move along the free motion to the first event function that changes sign.
-                let s = first_crossing(system, t, &u, &free, &mut g)
+                let s = first_crossing(system, &at, &u, &free, &mut g)
                     .ok_or(StaticError::FreeMotion { t })?;
                 for i in 0..n {
                     u[i] += s * free[i];
@@ -141,7 +142,7 @@ pub fn equilibrium<R: Residual + ?Sized>(
             }
         }
         let mut next = vec![false; events];
-        system.events(t, &u, &zero, &mut g);
+        system.events(&at_rest(t, &regime, &history), &u, &zero, &mut g);
         classify(&g, &mut next);
         let g_scale = g
             .iter()
@@ -161,22 +162,27 @@ pub fn equilibrium<R: Residual + ?Sized>(
     Err(StaticError::NoConvergence { t, iterations })
 }
 
+/// The time, branches and history of a state at rest.
+fn at_rest<'a>(t: f64, regime: &'a [bool], history: &'a [f64]) -> At<'a> {
+    At { t, regime, history }
+}
+
 /// The smallest step `s > 0` along `d` from `u` at which an event function changes sign
 /// (a little past it, so that the branch changes), with the event functions taken as affine
 /// along `d`.
 fn first_crossing<R: Residual + ?Sized>(
     system: &R,
-    t: f64,
+    at: &At<'_>,
     u: &[f64],
     d: &[f64],
     g: &mut [f64],
 ) -> Option<f64> {
     let n = u.len();
     let zero = vec![0.0; n];
-    system.events(t, u, &zero, g);
+    system.events(at, u, &zero, g);
     let g0 = g.to_vec();
     let ahead: Vec<f64> = (0..n).map(|i| u[i] + d[i]).collect();
-    system.events(t, &ahead, &zero, g);
+    system.events(at, &ahead, &zero, g);
     let mut best: Option<f64> = None;
     for (a, b) in g0.iter().zip(g.iter()) {
         let rate = b - a;

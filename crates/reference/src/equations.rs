@@ -389,7 +389,7 @@ impl Residual for Equations {
     }
 
     /// `delta - b` and `-delta - b` for each mesh with kinks.
-    fn events(&self, _t: f64, u: &[f64], _v: &[f64], g: &mut [f64]) {
+    fn events(&self, _at: &At<'_>, u: &[f64], _v: &[f64], g: &mut [f64]) {
         for gear in &self.gears {
             if let Some(e) = gear.events {
                 let delta = gear.delta(u);
@@ -400,7 +400,14 @@ impl Residual for Equations {
     }
 
     /// `delta'` and `-delta'`: the flank functions' rates along the motion.
-    fn event_rates(&self, _t: f64, _u: &[f64], v: &[f64], _a: &[f64], g_rate: &mut [f64]) -> bool {
+    fn event_rates(
+        &self,
+        _at: &At<'_>,
+        _u: &[f64],
+        v: &[f64],
+        _a: &[f64],
+        g_rate: &mut [f64],
+    ) -> bool {
         for gear in &self.gears {
             if let Some(e) = gear.events {
                 let rate = gear.delta(v);

@@ -135,7 +135,12 @@ impl<R: Residual + ?Sized> FirstOrder<'_, R> {
 
     /// `P(v, u, t)` on the branches the signs of the event functions at `(u, v)` select.
     fn internal(&mut self, t: f64, u: &[f64], v: &[f64]) {
-        self.system.events(t, u, v, &mut self.g);
+        let seen_from = At {
+            t,
+            regime: &self.regime,
+            history: &self.history,
+        };
+        self.system.events(&seen_from, u, v, &mut self.g);
         classify(&self.g, &mut self.regime);
         let at = At {
             t,
@@ -283,6 +288,7 @@ pub fn solve<R: Residual + ?Sized>(
     };
     let ne = system.event_count();
     let (mut g, mut flags, mut flags_new) = (vec![0.0; ne], vec![false; ne], vec![false; ne]);
+    let no_branches = vec![false; ne];
 
     let mut y: Vec<f64> = u0.iter().chain(v0).copied().collect();
     let mut t = t0;
@@ -346,10 +352,16 @@ pub fn solve<R: Residual + ?Sized>(
             let mut h_taken = h_try;
             if ne > 0 {
                 let (u, v) = y.split_at(n);
-                system.events(t, u, v, &mut g);
+                // The branches are memoryless here: each is the sign of its function.
+                let seen_from = At {
+                    t,
+                    regime: &no_branches,
+                    history: &[],
+                };
+                system.events(&seen_from, u, v, &mut g);
                 active(&g, &mut flags);
                 let (u, v) = step.y_new.split_at(n);
-                system.events(t, u, v, &mut g);
+                system.events(&seen_from, u, v, &mut g);
                 active(&g, &mut flags_new);
                 if flags != flags_new {
                     // Bisect on the step size for the first change of any branch.
@@ -362,7 +374,7 @@ pub fn solve<R: Residual + ?Sized>(
                         }
                         step.take(&mut rhs, t, &y, mid, opts);
                         let (u, v) = step.y_new.split_at(n);
-                        system.events(t, u, v, &mut g);
+                        system.events(&seen_from, u, v, &mut g);
                         active(&g, &mut flags_new);
                         if flags_new == flags {
                             lo = mid;
@@ -374,7 +386,7 @@ pub fn solve<R: Residual + ?Sized>(
                     h_taken = hi;
                     step.y_new.copy_from_slice(&y_hi);
                     let (u, v) = step.y_new.split_at(n);
-                    system.events(t, u, v, &mut g);
+                    system.events(&seen_from, u, v, &mut g);
                     active(&g, &mut flags_new);
                     for (event, (&before, &after)) in flags.iter().zip(&flags_new).enumerate() {
                         if before != after {

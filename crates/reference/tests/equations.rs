@@ -132,13 +132,15 @@ proptest! {
         prop_assert_eq!(eq.event_count(), system.event_count());
         let ne = eq.event_count();
         let (mut g1, mut g2) = (vec![0.0; ne], vec![0.0; ne]);
-        eq.events(t, &u, &v, &mut g1);
-        system.events(t, &u, &v, &mut g2);
+        let (off, no_history) = (vec![false; ne], vec![0.0; system.history_len()]);
+        let seen_from = At { t, regime: &off, history: &no_history };
+        eq.events(&seen_from, &u, &v, &mut g1);
+        system.events(&seen_from, &u, &v, &mut g2);
         agree("g", &g1, &g2, ULPS)?;
         // Their rates along a motion, which the in-step crossing check reads.
         let a: Vec<f64> = v.iter().rev().map(|x| 3.0 * x).collect();
-        prop_assert!(eq.event_rates(t, &u, &v, &a, &mut g1));
-        prop_assert!(system.event_rates(t, &u, &v, &a, &mut g2));
+        prop_assert!(eq.event_rates(&seen_from, &u, &v, &a, &mut g1));
+        prop_assert!(system.event_rates(&seen_from, &u, &v, &a, &mut g2));
         agree("g'", &g1, &g2, ULPS)?;
         // Forces and tangents on the state's own branches.
         let mut regime = vec![false; ne];

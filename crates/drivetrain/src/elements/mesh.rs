@@ -1,24 +1,35 @@
 //! Gear meshes with backlash: seed eq. 8 for the deflection along the line of action, eq. 9
-//! for the force, with the damping gated to contact.
+//! for the force, with the damping gated to contact; optionally a stiffness that varies with
+//! time or with the driver's angle, a transmission error, and flanks that never pull.
 
 use nonlin::{Backlash, Contact};
 
+use super::periodic::Periodic;
 use super::{Coordinate, Element, Local};
-use crate::columns::{MESH, Quantity};
+use crate::columns::{MESH, MESH_TE, Quantity};
 
 /// A gear mesh between two DOFs: deflection along the line of action
-/// `delta = r_driver u_driver - r_driven u_driven` (eq. 8), force
-/// `F = k f(delta) + c g delta'` with `f` of eq. 9 and `g = 1` in contact, `alpha` inside the
-/// clearance. The driver feels `-r_driver F` as a load, the driven `+r_driven F`.
+/// `delta = r_driver u_driver - r_driven u_driven` (eq. 8), acting on `d = delta - e` with the
+/// transmission error `e` (0 without one): force `F = k s f(d) + c g d'` with `f` of eq. 9,
+/// `s = 1 + sum a cos(...)` the stiffness variation (1 without one) and `g = 1` in contact,
+/// `alpha` inside the clearance. The driver feels `-r_driver F` as a load, the driven
+/// `+r_driven F`.
 #[derive(Clone, Debug)]
 pub struct MeshElement {
     pub(crate) name: String,
     pub(crate) at: Coordinate,
-    /// Stiffness along the line of action (N/m).
+    /// Mean stiffness along the line of action (N/m).
     pub(crate) stiffness: f64,
     /// Damping along the line of action (N s/m).
     pub(crate) damping: f64,
     pub(crate) law: Backlash,
+    /// Whether a flank lets go where its contact force would turn to a pull (the `no_tension`
+    /// and `restitution` laws).
+    pub(crate) no_tension: bool,
+    /// The relative stiffness variation `s - 1`.
+    pub(crate) variation: Option<Periodic>,
+    /// The transmission error `e` (m).
+    pub(crate) error: Option<Periodic>,
 }
 
 /// The state of one mesh at one instant.
@@ -35,7 +46,8 @@ pub struct MeshReading {
 }
 
 impl MeshElement {
-    /// A mesh between `driver` and `driven` with their base radii (m).
+    /// A mesh between `driver` and `driven` with their base radii (m), with the gated contact
+    /// law and neither stiffness variation nor transmission error.
     #[must_use]
     pub fn new(
         name: String,
@@ -54,6 +66,9 @@ impl MeshElement {
             stiffness,
             damping,
             law,
+            no_tension: false,
+            variation: None,
+            error: None,
         }
     }
 
@@ -77,9 +92,10 @@ impl MeshElement {
         self.law.half_clearance()
     }
 
-    /// The contact state on the element's regime, or from `delta` when it has no events.
+    /// The contact state on the element's regime, or from `d = delta - e` when it has no
+    /// events or no regime is given.
     #[must_use]
-    pub fn contact(&self, regime: &[bool], delta: f64) -> Contact {
+    pub fn contact(&self, regime: &[bool], d: f64) -> Contact {
         match regime {
             [drive, back] => {
                 if *drive {
@@ -90,7 +106,7 @@ impl MeshElement {
                     Contact::Free
                 }
             }
-            _ => self.law.contact(delta),
+            _ => self.law.contact(d),
         }
     }
 
@@ -105,24 +121,45 @@ impl MeshElement {
         }
     }
 
-    /// The reading on a contact state (eq. 9's branch), whatever delta says.
+    /// The stiffness factor `s` at `at`.
+    #[inline]
+    fn factor(&self, at: &Local<'_>) -> f64 {
+        self.variation
+            .as_ref()
+            .map_or(1.0, |p| 1.0 + p.value(at.t, at.angle))
+    }
+
+    /// `d = delta - e` and `d' = delta' - e'` at `at`.
+    #[inline]
+    fn relative(&self, at: &Local<'_>, x: f64, xd: f64) -> (f64, f64) {
+        match &self.error {
+            None => (x, xd),
+            Some(e) => (
+                x - e.value(at.t, at.angle),
+                xd - e.rate(at.t, at.angle, at.angle_rate),
+            ),
+        }
+    }
+
+    /// The force on a contact state (eq. 9's branch) at `d`, `d'`, whatever `d` says.
+    #[inline]
+    fn force_in(&self, at: &Local<'_>, contact: Contact, d: f64, dd: f64) -> f64 {
+        self.stiffness * self.factor(at) * self.law.force_in(contact, d)
+            + self.damping_in(contact) * dd
+    }
+
+    /// The reading at `u`, `v` on the element's regime (`at.regime`; from `d` when empty).
     #[must_use]
-    pub fn read_in(&self, contact: Contact, delta: f64, delta_dot: f64) -> MeshReading {
-        let force = self.stiffness * self.law.force_in(contact, delta)
-            + self.damping_in(contact) * delta_dot;
+    pub fn read(&self, at: &Local<'_>, u: &[f64], v: &[f64]) -> MeshReading {
+        let (delta, delta_dot) = (self.at.of(u), self.at.of(v));
+        let (d, dd) = self.relative(at, delta, delta_dot);
+        let contact = self.contact(at.regime, d);
         MeshReading {
             delta,
             delta_dot,
             contact,
-            force,
+            force: self.force_in(at, contact, d, dd),
         }
-    }
-
-    /// The reading at `u`, `v` on the element's regime.
-    #[must_use]
-    pub fn read(&self, regime: &[bool], u: &[f64], v: &[f64]) -> MeshReading {
-        let delta = self.at.of(u);
-        self.read_in(self.contact(regime, delta), delta, self.at.of(v))
     }
 }
 
@@ -136,43 +173,77 @@ impl Element for MeshElement {
     }
 
     fn force(&self, at: &Local<'_>, x: f64, xd: f64) -> f64 {
-        self.read_in(self.contact(at.regime, x), x, xd).force
+        let (d, dd) = self.relative(at, x, xd);
+        self.force_in(at, self.contact(at.regime, d), d, dd)
     }
 
+    /// The tangent along `delta`. With a stiffness or error periodic in the driver's angle,
+    /// the force also depends on that angle alone; that small coupling (relative size
+    /// `z dk/k delta / r` or `z e / r`) is left out, and Newton converges on the exact force
+    /// with a slightly inexact matrix.
     fn tangent(&self, at: &Local<'_>, x: f64, _xd: f64, cu: f64, cv: f64) -> f64 {
-        let contact = self.contact(at.regime, x);
-        cu * self.stiffness * self.law.slope_in(contact) + cv * self.damping_in(contact)
+        let (d, _) = self.relative(at, x, 0.0);
+        let contact = self.contact(at.regime, d);
+        cu * self.stiffness * self.factor(at) * self.law.slope_in(contact)
+            + cv * self.damping_in(contact)
     }
 
     fn damping_force(&self, at: &Local<'_>, x: f64, xd: f64) -> f64 {
-        self.damping_in(self.contact(at.regime, x)) * xd
+        let (d, dd) = self.relative(at, x, xd);
+        self.damping_in(self.contact(at.regime, d)) * dd
     }
 
-    /// `k` times the piecewise-quadratic potential of eq. 9
+    /// `k s` times the piecewise-quadratic potential of eq. 9 at `d`
     /// ([`nonlin::Backlash::potential`]).
-    fn potential(&self, _at: &Local<'_>, x: f64) -> f64 {
-        self.stiffness * self.law.potential(x)
+    fn potential(&self, at: &Local<'_>, x: f64) -> f64 {
+        let (d, _) = self.relative(at, x, 0.0);
+        self.stiffness * self.factor(at) * self.law.potential(d)
     }
 
+    /// Within a regime the tangent is constant unless the stiffness varies or the
+    /// transmission error follows the driver's angle (a time-periodic error only shifts the
+    /// force).
     fn linear_in_regime(&self) -> bool {
-        true
+        self.variation.is_none() && self.error.as_ref().is_none_or(|e| !e.in_angle())
     }
 
-    /// Two for a mesh with a clearance: `delta - b` (drive flank engaged where > 0) and
-    /// `-delta - b` (back flank engaged where > 0), the branches of eq. 9's classifier.
+    /// Two for a mesh with a clearance: `d - b` (drive flank engaged where > 0) and
+    /// `-d - b` (back flank engaged where > 0), the branches of eq. 9's classifier.
     fn event_count(&self) -> usize {
         if self.switches() { 2 } else { 0 }
     }
 
-    fn events(&self, _t: f64, x: f64, _xd: f64, g: &mut [f64]) {
+    /// The flank functions `d - b` and `-d - b`. A flank that never pulls lets go where its
+    /// contact force `k s (1 - alpha) (d - b) + c (1 - alpha) d'` falls to zero, before `d`
+    /// is back at `b` when it withdraws: its function is `d - b + min(0, tau d')` with
+    /// `tau = c / (k s)`, which is `d - b` while it approaches and the contact force over
+    /// `k s (1 - alpha)` while it withdraws.
+    fn events(&self, at: &Local<'_>, x: f64, xd: f64, g: &mut [f64]) {
         let b = self.law.half_clearance();
-        g[0] = x - b;
-        g[1] = -x - b;
+        let (d, dd) = self.relative(at, x, xd);
+        g[0] = d - b;
+        g[1] = -d - b;
+        if self.no_tension {
+            let tau = self.damping / (self.stiffness * self.factor(at));
+            g[0] += (tau * dd).min(0.0);
+            g[1] += (-tau * dd).min(0.0);
+        }
     }
 
-    fn event_rates(&self, _t: f64, _x: f64, xd: f64, _xdd: f64, g_rate: &mut [f64]) {
-        g_rate[0] = xd;
-        g_rate[1] = -xd;
+    fn event_rates(&self, at: &Local<'_>, x: f64, xd: f64, xdd: f64, g_rate: &mut [f64]) {
+        let (_, dd) = self.relative(at, x, xd);
+        g_rate[0] = dd;
+        g_rate[1] = -dd;
+        if self.no_tension {
+            // The error's second derivative is left out: the rates only steer the search for a
+            // crossing inside a step, which the functions themselves confirm.
+            let tau = self.damping / (self.stiffness * self.factor(at));
+            if tau * dd < 0.0 {
+                g_rate[0] += tau * xdd;
+            } else if tau * dd > 0.0 {
+                g_rate[1] -= tau * xdd;
+            }
+        }
     }
 
     /// The drive flank engaged.
@@ -183,13 +254,21 @@ impl Element for MeshElement {
     }
 
     fn quantities(&self) -> &'static [Quantity] {
-        &MESH
+        if self.error.is_some() {
+            &MESH_TE
+        } else {
+            &MESH
+        }
     }
 
     fn values(&self, at: &Local<'_>, x: f64, xd: f64, out: &mut dyn FnMut(f64)) {
-        let r = self.read_in(self.contact(at.regime, x), x, xd);
-        out(r.delta);
-        out(f64::from(r.contact.as_i8()));
-        out(r.force);
+        let (d, dd) = self.relative(at, x, xd);
+        let contact = self.contact(at.regime, d);
+        out(x);
+        out(f64::from(contact.as_i8()));
+        out(self.force_in(at, contact, d, dd));
+        if self.error.is_some() {
+            out(x - d);
+        }
     }
 }

@@ -8,13 +8,21 @@
 //! [`Element`]; the kinds are listed once, in [`Elements`], and every loop over elements goes
 //! through [`Elements::for_each`] or [`Elements::for_each_mut`] (the `each_kind!` macro).
 
+mod clutch;
+mod friction;
 mod mesh;
+mod periodic;
 mod spring;
 
+pub use clutch::{ClutchElement, Side};
+pub use friction::FrictionElement;
 pub use mesh::{MeshElement, MeshReading};
+pub use periodic::Periodic;
 pub use spring::SpringElement;
 
 use std::ops::Range;
+
+use integrator::At;
 
 use crate::columns::Quantity;
 
@@ -71,16 +79,22 @@ impl Coordinate {
     }
 }
 
-/// What an element's law is evaluated at besides `x` and `x'`: the time and the element's own
-/// share of the regime and of the history variables.
+/// What an element's law is evaluated at besides `x` and `x'`: the time, the element's own
+/// share of the regime and of the history variables, and where its first node is.
 #[derive(Clone, Copy, Debug)]
 pub struct Local<'a> {
     /// Time (s).
     pub t: f64,
-    /// The branches of the element's own event functions ([`Element::event_count`] flags).
+    /// The branches of the element's own event functions ([`Element::event_count`] flags): the
+    /// ones the state is on.
     pub regime: &'a [bool],
     /// The element's own committed history variables ([`Element::history_len`] values).
     pub history: &'a [f64],
+    /// The displacement of the coordinate's first node (rad or m; 0 for ground): a mesh's
+    /// driver angle, for laws periodic in it.
+    pub angle: f64,
+    /// Its velocity (rad/s or m/s).
+    pub angle_rate: f64,
 }
 
 /// One force law along a [`Coordinate`]: what every element kind implements.
@@ -116,16 +130,18 @@ pub trait Element {
         0
     }
 
-    /// Writes the event functions at `x`, `x'` into `g` (branch active where `g > 0`).
-    fn events(&self, t: f64, x: f64, xd: f64, g: &mut [f64]) {
-        let _ = (t, x, xd, g);
+    /// Writes the event functions at `x`, `x'` into `g` (branch active where `g > 0`), as
+    /// seen from the branches `at.regime` the state is on: an element with memory watches, on
+    /// each branch, the condition that ends it (see `integrator::Residual::events`).
+    fn events(&self, at: &Local<'_>, x: f64, xd: f64, g: &mut [f64]) {
+        let _ = (at, x, xd, g);
     }
 
     /// Writes the time derivatives of [`Element::events`] along a motion with `x'` and `x''`
     /// into `g_rate`, so that the stepper can see a kink touched and left inside one step. An
     /// element with events must give them; the default writes nothing.
-    fn event_rates(&self, t: f64, x: f64, xd: f64, xdd: f64, g_rate: &mut [f64]) {
-        let _ = (t, x, xd, xdd, g_rate);
+    fn event_rates(&self, at: &Local<'_>, x: f64, xd: f64, xdd: f64, g_rate: &mut [f64]) {
+        let _ = (at, x, xd, xdd, g_rate);
     }
 
     /// Sets the element's regime (its [`Element::event_count`] flags) to its stiffest branch,
@@ -169,6 +185,10 @@ pub struct Elements {
     pub springs: Kind<SpringElement>,
     /// Gear meshes with backlash ([`MeshElement`]).
     pub meshes: Kind<MeshElement>,
+    /// Clutch dampers ([`ClutchElement`]).
+    pub clutches: Kind<ClutchElement>,
+    /// Friction ([`FrictionElement`]).
+    pub frictions: Kind<FrictionElement>,
 }
 
 /// Calls `$body` with `$set` bound to each kind of `$elements` in turn, in the order of the
@@ -181,6 +201,14 @@ macro_rules! each_kind {
         }
         {
             let $set = &$elements.meshes;
+            $body
+        }
+        {
+            let $set = &$elements.clutches;
+            $body
+        }
+        {
+            let $set = &$elements.frictions;
             $body
         }
     }};
@@ -234,20 +262,18 @@ impl<E: Element> Kind<E> {
         self.ranges[k][1].clone()
     }
 
-    /// Element `k`'s share of the system's regime and history.
+    /// Element `k`'s share of the system's regime and history at `at`, with its first node's
+    /// displacement and velocity from `u`, `v`.
     #[inline]
-    pub(crate) fn local<'a>(
-        &self,
-        k: usize,
-        t: f64,
-        regime: &'a [bool],
-        history: &'a [f64],
-    ) -> Local<'a> {
+    pub(crate) fn local<'a>(&self, k: usize, at: &At<'a>, u: &[f64], v: &[f64]) -> Local<'a> {
         let [r, h] = &self.ranges[k];
+        let first = self.items[k].coordinate().dofs[0];
         Local {
-            t,
-            regime: &regime[r.clone()],
-            history: &history[h.clone()],
+            t: at.t,
+            regime: &at.regime[r.clone()],
+            history: &at.history[h.clone()],
+            angle: first.map_or(0.0, |i| u[i]),
+            angle_rate: first.map_or(0.0, |i| v[i]),
         }
     }
 }

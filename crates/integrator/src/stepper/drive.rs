@@ -306,7 +306,7 @@ impl<R: Residual> Stepper<R> {
         }
         if locate && *switches >= MAX_SWITCHES_AT_ONCE {
             self.system
-                .events(self.now.t, &self.now.u, &self.now.v, &mut self.g_end);
+                .events(&self.now.at(), &self.now.u, &self.now.v, &mut self.g_end);
             classify(&self.g_end, &mut self.now.regime);
         }
         *switches = 0;
@@ -327,8 +327,15 @@ impl<R: Residual> Stepper<R> {
         self.stats.steps += 1;
         self.regime_before.copy_from_slice(&self.now.regime);
         if !self.events.locate && !self.now.regime.is_empty() {
-            self.system
-                .events(t1, &self.now.u, &self.now.v, &mut self.g_end);
+            self.system.events(
+                &At {
+                    t: t1,
+                    ..self.now.at()
+                },
+                &self.now.u,
+                &self.now.v,
+                &mut self.g_end,
+            );
             classify(&self.g_end, &mut self.now.regime);
         }
         if !self.now.history.is_empty() {

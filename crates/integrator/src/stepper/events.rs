@@ -2,7 +2,7 @@
 
 use super::Stepper;
 use super::newton::Cache;
-use crate::residual::Side;
+use crate::residual::{At, Side};
 use crate::{Error, Event, Observer, Residual};
 
 impl<R: Residual> Stepper<R> {
@@ -17,13 +17,20 @@ impl<R: Residual> Stepper<R> {
         observer: &mut O,
     ) -> Result<Option<usize>, Error> {
         self.rate_end_known = false;
-        self.system
-            .events(t1, &self.trial.u, &self.trial.v, &mut self.g_end);
+        self.system.events(
+            &At {
+                t: t1,
+                ..self.now.at()
+            },
+            &self.trial.u,
+            &self.trial.v,
+            &mut self.g_end,
+        );
         let mismatch =
             |g: &[f64], regime: &[bool]| g.iter().zip(regime).any(|(gi, r)| (*gi > 0.0) != *r);
         if !self.start_known.g {
             self.system
-                .events(self.now.t, &self.now.u, &self.now.v, &mut self.g_start);
+                .events(&self.now.at(), &self.now.u, &self.now.v, &mut self.g_start);
         }
         let mut span = t1 - self.now.t;
         let width = (self.events.tol * span).max(4.0 * f64::EPSILON * self.now.t.abs());
@@ -38,8 +45,12 @@ impl<R: Residual> Stepper<R> {
             self.stats.probes += 1;
             let t = self.now.t + h;
             iterations += self.try_step(t, Side::After, Cache::Bypass)?;
-            self.system
-                .events(t, &self.trial.u, &self.trial.v, &mut self.g_end);
+            self.system.events(
+                &At { t, ..self.now.at() },
+                &self.trial.u,
+                &self.trial.v,
+                &mut self.g_end,
+            );
             if !mismatch(&self.g_end, &self.now.regime) {
                 self.commit(t, Side::After, observer);
                 return Ok(Some(iterations));
@@ -67,7 +78,7 @@ impl<R: Residual> Stepper<R> {
             iterations += self.try_step(t, Side::After, Cache::Use)?;
             self.commit(t, Side::After, observer);
             self.system
-                .events(self.now.t, &self.now.u, &self.now.v, &mut self.g_end);
+                .events(&self.now.at(), &self.now.u, &self.now.v, &mut self.g_end);
         } else {
             self.g_end.copy_from_slice(&self.g_start);
         }
@@ -104,14 +115,18 @@ impl<R: Residual> Stepper<R> {
         if !self.start_known.rates
             && !self
                 .system
-                .event_rates(now.t, &now.u, &now.v, &now.a, &mut self.rate_start)
+                .event_rates(&now.at(), &now.u, &now.v, &now.a, &mut self.rate_start)
         {
             return None;
         }
         let tr = &self.trial;
-        self.rate_end_known = self
-            .system
-            .event_rates(t1, &tr.u, &tr.v, &tr.a, &mut self.rate_end);
+        self.rate_end_known = self.system.event_rates(
+            &At { t: t1, ..now.at() },
+            &tr.u,
+            &tr.v,
+            &tr.a,
+            &mut self.rate_end,
+        );
         let span = t1 - now.t;
         let mut first: Option<f64> = None;
         for i in 0..now.regime.len() {
@@ -155,8 +170,12 @@ impl<R: Residual> Stepper<R> {
             }
             let t = self.now.t + h;
             iterations += self.try_step(t, Side::After, Cache::Bypass)?;
-            self.system
-                .events(t, &self.trial.u, &self.trial.v, &mut self.g_end);
+            self.system.events(
+                &At { t, ..self.now.at() },
+                &self.trial.u,
+                &self.trial.v,
+                &mut self.g_end,
+            );
             let g = self.g_end[i];
             if (g > 0.0) == (g_lo > 0.0) {
                 lo = h;

@@ -160,6 +160,15 @@ impl Committed {
         self.history.copy_from_slice(&other.history);
     }
 
+    /// The time, regime and history of this state.
+    fn at(&self) -> At<'_> {
+        At {
+            t: self.t,
+            regime: &self.regime,
+            history: &self.history,
+        }
+    }
+
     fn view(&self) -> State<'_> {
         State {
             t: self.t,
@@ -272,10 +281,17 @@ impl<R: Residual> Stepper<R> {
         let linear_in_regime = system.linear_in_regime();
         let mut g_start = vec![0.0; ne];
         let mut regime = vec![false; ne];
-        system.events(t0, u0, v0, &mut g_start);
-        classify(&g_start, &mut regime);
         let mut history = vec![0.0; nh];
         system.initial_history(u0, v0, &mut history);
+        // The initial branches: the signs of the event functions seen from every branch off
+        // (a slider starts stuck).
+        let at = At {
+            t: t0,
+            regime: &vec![false; ne],
+            history: &history,
+        };
+        system.events(&at, u0, v0, &mut g_start);
+        classify(&g_start, &mut regime);
         let committed = |u: Vec<f64>, v: Vec<f64>| Committed {
             t: t0,
             step: 0,

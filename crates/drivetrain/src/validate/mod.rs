@@ -1,5 +1,7 @@
 //! The rules a model must keep before any step is taken.
 
+mod driveline;
+
 use std::collections::HashMap;
 
 use nonlin::Backlash;
@@ -227,6 +229,15 @@ impl Model {
             if Backlash::new(0.0, m.alpha).is_err() {
                 c.push(format!("{p}.alpha"), "a ratio in [0, 1]", fmt_num(m.alpha));
             }
+            c.mesh_extras(i, m);
+        }
+        for (i, clutch) in self.clutches.iter().enumerate() {
+            c.name(("clutches", i), &clutch.name, &mut names);
+            c.clutch(i, clutch, &dofs);
+        }
+        for (i, f) in self.frictions.iter().enumerate() {
+            c.name(("frictions", i), &f.name, &mut names);
+            c.friction(i, f, &dofs);
         }
         for (i, l) in self.loads.iter().enumerate() {
             let p = Site("loads", i, "");

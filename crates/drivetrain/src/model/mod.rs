@@ -2,14 +2,17 @@
 //!
 //! `docs/model-format.md` documents every field with its unit and default.
 
-use std::path::Path;
+mod driveline;
 
 use std::collections::HashMap;
+use std::path::Path;
 
 use integrator::{Newmark, Newton};
 use serde::{Deserialize, Serialize};
 
 use crate::{LoadError, Signal};
+
+pub use driveline::{Clutch, ContactLaw, DEFAULT_PRESLIP, Friction, Harmonic, Periodic, Stage};
 
 /// A model file is a few kB; anything past this (64 MiB) is not one, and is refused before it
 /// is read.
@@ -35,6 +38,12 @@ pub struct Model {
     /// Gear meshes with backlash (default: none).
     #[serde(default)]
     pub meshes: Vec<Mesh>,
+    /// Clutch dampers: staged springs with hysteresis (default: none).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub clutches: Vec<Clutch>,
+    /// Coulomb friction with stick and slip (default: none).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub frictions: Vec<Friction>,
     /// External torques (or forces) (default: none).
     #[serde(default)]
     pub loads: Vec<Load>,
@@ -107,6 +116,22 @@ pub struct Mesh {
     /// Stiffness (and damping) ratio inside the clearance, in [0, 1] (default: 0).
     #[serde(default)]
     pub alpha: f64,
+    /// How the flanks push (default: `gated`).
+    #[serde(default, skip_serializing_if = "is_default")]
+    pub contact_law: ContactLaw,
+    /// The coefficient of restitution in (0, 1], with `contact_law = "restitution"` only.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub restitution: Option<f64>,
+    /// The stiffness's variation, relative: `stiffness (1 + sum a cos(...))` (default: none).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub stiffness_variation: Option<Periodic>,
+    /// The transmission error `e` (m): the mesh acts on `delta - e` (default: none).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub transmission_error: Option<Periodic>,
+}
+
+fn is_default<T: Default + PartialEq>(x: &T) -> bool {
+    *x == T::default()
 }
 
 /// An external load on a DOF.
