@@ -25,6 +25,7 @@ ROOT = pathlib.Path(__file__).resolve().parents[3]
 FIXTURES = ROOT / "fixtures"
 IP_B1MM = FIXTURES / "ip_b1mm.json"
 IP_TIP = FIXTURES / "ip_tip.json"
+DRIVELINE = FIXTURES / "driveline_tip_in.json"
 
 
 def clunk_bin() -> str:
@@ -69,6 +70,24 @@ def test_a_run_equals_the_command_lines_csv_to_the_last_bit(tmp_path):
     for s in (expected, got):
         s.pop("wall_time_s")
     assert got == expected
+
+
+def test_the_driveline_elements_columns_equal_the_command_lines(tmp_path):
+    out = tmp_path / "driveline.csv"
+    done = cli("simulate", DRIVELINE, "--out", out)
+    assert done.returncode == 0, done.stderr
+    header, columns = read_csv(out)
+    result = clunk.simulate(DRIVELINE)
+    assert result.columns == header
+    for name in ("clutch_damper.angle", "clutch_damper.torque", "clutch_damper.stage",
+                 "clutch_damper.slip", "rolling_resistance.torque", "rolling_resistance.slip"):
+        assert name in header, name
+        assert np.array_equal(result[name], columns[name]), name
+    # The car rolls throughout: its friction slides forward at its level.
+    assert set(result["rolling_resistance.slip"][1:]) == {1.0}
+    assert np.allclose(result["rolling_resistance.torque"][1:], 55.0)
+    # The clutch visits both sides of its curve: coast in overrun, drive after the tip-in.
+    assert result["clutch_damper.stage"].min() < 0 < result["clutch_damper.stage"].max()
 
 
 def test_keyword_settings_are_the_command_lines_flags(tmp_path):

@@ -42,6 +42,8 @@ pub struct Drivetrain {
     /// Whether the system declares its sparsity pattern (large systems then take the sparse
     /// path).
     declares_pattern: bool,
+    /// Whether an element feeds energy in by itself ([`Element::excited`]).
+    excited: bool,
 }
 
 impl Drivetrain {
@@ -175,7 +177,12 @@ impl Drivetrain {
             clutches: Kind::new(clutches, &mut events, &mut history),
             frictions: Kind::new(frictions, &mut events, &mut history),
         };
+        let mut excited = false;
+        each_kind!(elements, |set| {
+            excited |= set.items.iter().any(Element::excited);
+        });
         Ok(Self {
+            excited,
             dof_names: model.dofs.iter().map(|d| d.name.clone()).collect(),
             inertia: model.dofs.iter().map(|d| d.inertia).collect(),
             mesh_names: model.meshes.iter().map(|m| m.name.clone()).collect(),
@@ -330,6 +337,30 @@ impl Drivetrain {
                     e.potential(&local, e.coordinate().of(state.u))
                 })
                 .sum::<f64>();
+        });
+        total
+    }
+
+    /// Whether any element feeds energy in by itself (a mesh's stiffness variation or
+    /// transmission error).
+    #[must_use]
+    pub fn excited(&self) -> bool {
+        self.excited
+    }
+
+    /// The power the elements' own excitations feed in at `state` (W): the sum of
+    /// `dV/dt` at constant deflection over the excited elements.
+    #[must_use]
+    pub fn excitation_power(&self, state: &State<'_>) -> f64 {
+        let mut total = 0.0;
+        each_kind!(self.elements, |set| {
+            for (k, e) in set.items.iter().enumerate() {
+                if e.excited() {
+                    let c = e.coordinate();
+                    let local = set.local(k, &state.at(), state.u, state.v);
+                    total += e.excitation_power(&local, c.of(state.u), c.of(state.v));
+                }
+            }
         });
         total
     }

@@ -19,7 +19,8 @@ pub struct Energy {
     pub elastic: f64,
     /// Dissipated by the dampers since the start.
     pub dissipated: f64,
-    /// Work done by the loads since the start.
+    /// Work done by the loads since the start, and by the meshes' own excitations (stiffness
+    /// variation, transmission error) where there are any.
     pub external_work: f64,
     /// The balance `kinetic + elastic + dissipated - external_work - E_0`, with `E_0` the
     /// kinetic and elastic energy at the start.
@@ -84,7 +85,10 @@ pub const RUNAWAY_FACTOR: f64 = 1e3;
 /// - the trapezoidal rule's error on nonlinear springs, for a cubic term exactly
 ///   `-cubic (x_{n+1} - x_n)^3 (x_n + x_{n+1}) / 4` per step (linear springs and meshes
 ///   between located events are integrated exactly),
-/// - the Newton tolerance (equilibrium holds to `tol` times the force scale) and round-off.
+/// - the Newton tolerance (equilibrium holds to `tol` times the force scale) and round-off,
+/// - with a mesh's stiffness variation or transmission error, the trapezoidal rule's error on
+///   the power they feed in (`dV/dt` at constant deflection, booked with the loads' work),
+///   `O(dt^3)` a step.
 ///
 /// For linear acceleration (`beta = 1/6`), HHT and generalized-alpha, the residual also holds
 /// the scheme's own algorithmic energy (`(beta - 1/4) dt^2 a^T M a / 2` for Newmark with
@@ -239,6 +243,12 @@ impl Observer<Drivetrain> for EnergyLedger {
         system.external_force(end.t, step.side, &mut self.load1);
         system.damping_force(end, &mut self.damp1);
         self.now.external_work += work(start.u, end.u, &self.load0, &self.load1);
+        if system.excited() {
+            // The excitations' power by the trapezoidal rule: exact for a power linear over the
+            // step, `O(dt^3)` a step otherwise.
+            let power = system.excitation_power(start) + system.excitation_power(end);
+            self.now.external_work += 0.5 * (end.t - start.t) * power;
+        }
         self.now.dissipated += work(start.u, end.u, &self.damp0, &self.damp1);
         // After a load breakpoint the next step starts from the load just after it.
         self.last.advance(step, step.side == Side::After);

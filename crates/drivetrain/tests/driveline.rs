@@ -315,3 +315,89 @@ fn the_driveline_tip_in_clunks_at_the_gearbox_and_the_final_drive() {
     let b = sim.energy().balance();
     assert!(b.relative <= 1e-9, "{b:?}");
 }
+
+/// The memoryless driveline laws against the independent reference (its own equations for a
+/// staged clutch, a mesh's stiffness variation in the driver's angle, a time-periodic
+/// transmission error and the no-tension release; DOP853 landing on every event): a rattling
+/// pair behind an asymmetric two-stage clutch. Newmark's global error is `O(dt^2)`: halving
+/// the step divides the largest deviation of `delta` by about 4 (between 3 and 5.5, the
+/// constant shifting a little as contact times move), and at the finer step it is below 1e-3
+/// of the half-clearance (`(w dt)^2 / 12` of the motion at the meshes' 3.6 kHz, ~2e-5 of it).
+#[test]
+fn the_memoryless_driveline_laws_converge_to_the_reference() {
+    let model_at = |dt: f64| {
+        model(json!({
+            "name": "rattle",
+            "dofs": [{"name": "engine", "inertia": 0.05}, {"name": "pinion", "inertia": 2e-3},
+                     {"name": "wheel", "inertia": 5e-3}],
+            "clutches": [{"name": "damper", "from": "engine", "to": "pinion",
+                          "stages": [{"stiffness": 40.0, "until": 0.02}, {"stiffness": 400.0}],
+                          "coast_stages": [{"stiffness": 80.0, "until": 0.01},
+                                           {"stiffness": 300.0}],
+                          "damping": 0.05}],
+            "meshes": [{"name": "mesh", "driver": "pinion", "driven": "wheel",
+                        "driver_radius": 0.03, "driven_radius": 0.05, "stiffness": 1e6,
+                        "damping": 40.0, "backlash": 2e-4, "contact_law": "no_tension",
+                        "stiffness_variation": {"teeth": 20, "harmonics": [
+                            {"order": 1, "amplitude": 0.2}]},
+                        "transmission_error": {"harmonics": [
+                            {"frequency": 35.0, "amplitude": 2e-5, "phase": 0.3}]}}],
+            "springs": [{"name": "axle", "from": "wheel", "to": "ground", "stiffness": 200.0,
+                         "damping": 0.2}],
+            "loads": [{"dof": "engine", "signal": {"kind": "harmonic", "amplitude": 3.0,
+                                                   "omega": 60.0, "offset": 0.5}}],
+            "solver": {"t_end": 0.4, "dt": dt},
+            "output": {"every": 1, "events": false}
+        }))
+    };
+    let deviation = |dt: f64| {
+        let m = model_at(dt);
+        let (sim, history, events) = run(&m);
+        assert!(events.0.len() > 10, "{} events: no rattle", events.0.len());
+        let eq = reference::Equations::new(&m).unwrap();
+        let (u0, v0) = eq.initial();
+        let options = reference::Options::default();
+        let sol = reference::solve(&eq, 0.0, u0, v0, &history.t, &options).unwrap();
+        (0..history.len())
+            .map(|k| {
+                let a = sim.system().delta(0, history.state(k).u);
+                (a - eq.delta(0, sol.history.state(k).u)).abs()
+            })
+            .fold(0.0, f64::max)
+    };
+    let (coarse, fine) = (deviation(2e-5), deviation(1e-5));
+    let ratio = coarse / fine;
+    assert!(
+        (3.0..5.5).contains(&ratio),
+        "{coarse:e} -> {fine:e}: ratio {ratio}"
+    );
+    assert!(fine < 1e-3 * 1e-4, "{fine:e} m");
+}
+
+/// A mesh's stiffness variation and transmission error feed energy in; the ledger books their
+/// power `dV/dt` at constant deflection with the loads' work, by the trapezoidal rule, so the
+/// balance closes to `O(dt^2)`: halving the step divides the residual by about 4.
+#[test]
+fn the_excitations_work_closes_the_energy_balance() {
+    let at = |dt: f64| {
+        let m = model(json!({
+            "name": "excited",
+            "dofs": [{"name": "pinion", "inertia": 2e-3}, {"name": "wheel", "inertia": 5e-3}],
+            "meshes": [{"name": "mesh", "driver": "pinion", "driven": "wheel",
+                        "driver_radius": 0.03, "driven_radius": 0.05, "stiffness": 1e7,
+                        "damping": 30.0, "backlash": 0.0,
+                        "stiffness_variation": {"harmonics": [
+                            {"frequency": 150.0, "amplitude": 0.3}]},
+                        "transmission_error": {"harmonics": [
+                            {"frequency": 400.0, "amplitude": 5e-6, "phase": 1.0}]}}],
+            "solver": {"t_end": 0.05, "dt": dt}
+        }));
+        let mut sim = Simulation::new(m).unwrap();
+        sim.run(Outputs::default(), ()).result.unwrap();
+        sim.energy().balance()
+    };
+    let (coarse, fine) = (at(2e-6), at(1e-6));
+    let ratio = coarse.max_abs_residual / fine.max_abs_residual;
+    assert!((3.0..5.5).contains(&ratio), "{coarse:?} -> {fine:?}");
+    assert!(fine.relative < 1e-5, "{fine:?}");
+}

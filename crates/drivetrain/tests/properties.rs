@@ -122,6 +122,27 @@ struct Mesh {
     c: f64,
     backlash: f64,
     alpha: f64,
+    /// The `no_tension` contact law instead of the gated one.
+    no_tension: bool,
+}
+
+/// A two-stage clutch damper (its coast side the mirror) with hysteresis `h` (none at 0).
+#[derive(Clone, Debug)]
+struct Clutch {
+    from: usize,
+    to: Option<usize>,
+    k: [f64; 2],
+    until: f64,
+    h: f64,
+}
+
+/// Coulomb friction of level `f` with viscous drag `c`.
+#[derive(Clone, Debug)]
+struct Friction {
+    from: usize,
+    to: Option<usize>,
+    f: f64,
+    c: f64,
 }
 
 /// A random drivetrain, rendered to a model file with [`Spec::model`].
@@ -130,6 +151,8 @@ struct Spec {
     inertia: Vec<f64>,
     springs: Vec<Spring>,
     meshes: Vec<Mesh>,
+    clutches: Vec<Clutch>,
+    frictions: Vec<Friction>,
     loads: Vec<(usize, Load)>,
     initial: Vec<(f64, f64)>,
     solver: Solver,
@@ -155,9 +178,30 @@ impl Spec {
             .iter()
             .enumerate()
             .map(|(i, m)| {
+                let law = if m.no_tension { "no_tension" } else { "gated" };
                 json!({"name": format!("{prefix}m{i}"), "driver": name(m.driver), "driven": name(m.driven),
                     "driver_radius": m.r1, "driven_radius": m.r2, "stiffness": m.k,
-                    "damping": m.c, "backlash": m.backlash, "alpha": m.alpha})
+                    "damping": m.c, "backlash": m.backlash, "alpha": m.alpha,
+                    "contact_law": law})
+            })
+            .collect();
+        let mut clutches: Vec<Value> = self
+            .clutches
+            .iter()
+            .enumerate()
+            .map(|(i, c)| {
+                json!({"name": format!("{prefix}c{i}"), "from": name(c.from), "to": node(c.to),
+                    "stages": [{"stiffness": c.k[0], "until": c.until}, {"stiffness": c.k[1]}],
+                    "hysteresis": c.h})
+            })
+            .collect();
+        let mut frictions: Vec<Value> = self
+            .frictions
+            .iter()
+            .enumerate()
+            .map(|(i, f)| {
+                json!({"name": format!("{prefix}f{i}"), "from": name(f.from), "to": node(f.to),
+                    "torque": f.f, "viscous": f.c})
             })
             .collect();
         let mut loads: Vec<Value> = self
@@ -185,6 +229,8 @@ impl Spec {
         if reverse {
             springs.reverse();
             meshes.reverse();
+            clutches.reverse();
+            frictions.reverse();
             loads.reverse();
         }
         let dofs: Vec<Value> = order
@@ -197,7 +243,7 @@ impl Spec {
             .collect();
         let text = json!({
             "name": "random", "dofs": dofs, "springs": springs, "meshes": meshes,
-            "loads": loads, "initial": initial, "solver": self.solver.json(),
+            "clutches": clutches, "frictions": frictions, "loads": loads, "initial": initial, "solver": self.solver.json(),
             "output": {"every": 0}
         })
         .to_string();
@@ -295,21 +341,51 @@ fn spec(damped: bool, cubic: bool, loaded: bool, any_solver: bool) -> impl Strat
                 c_lo * 100.0..20.0f64,
                 prop_oneof![Just(0.0), 1e-4..2e-3f64],
                 prop_oneof![Just(0.0), 0.0..1.0f64],
+                any::<bool>(),
             )
-                .prop_map(move |(driver, shift, r1, r2, k, c, backlash, alpha)| Mesh {
-                    driver,
-                    driven: (driver + shift) % n,
-                    r1,
-                    r2,
-                    k,
-                    c: if damped { c } else { 0.0 },
-                    backlash,
-                    alpha,
+                .prop_map(
+                    move |(driver, shift, r1, r2, k, c, backlash, alpha, no_tension)| Mesh {
+                        driver,
+                        driven: (driver + shift) % n,
+                        r1,
+                        r2,
+                        k,
+                        c: if damped { c } else { 0.0 },
+                        backlash,
+                        alpha,
+                        no_tension,
+                    },
+                );
+            let clutch = (
+                0..n,
+                0..=n,
+                1.0..50.0f64,
+                2.0..10.0f64,
+                1e-3..1e-2f64,
+                prop_oneof![Just(0.0), 0.01..0.3f64],
+            )
+                .prop_map(move |(from, to, k, ratio, until, h)| Clutch {
+                    from,
+                    to: (to != n && to != from).then_some(to),
+                    k: [k, k * ratio],
+                    until,
+                    h,
+                });
+            let friction =
+                (0..n, 0..=n, 0.05..0.5f64, c_lo..0.3f64).prop_map(move |(from, to, f, c)| {
+                    Friction {
+                        from,
+                        to: (to != n && to != from).then_some(to),
+                        f,
+                        c: if damped { c } else { 0.0 },
+                    }
                 });
             (
                 prop::collection::vec(0.05..1.0f64, n),
                 prop::collection::vec(spring, 1..=n),
                 prop::collection::vec(mesh, 1..=2),
+                prop::collection::vec(clutch, 0..=1),
+                prop::collection::vec(friction, 0..=1),
                 prop::collection::vec((0..n, load()), if loaded { 1..=2 } else { 0..=0 }),
                 prop::collection::vec((-1e-2..1e-2f64, -0.5..0.5f64), n),
                 if any_solver {
@@ -319,14 +395,27 @@ fn spec(damped: bool, cubic: bool, loaded: bool, any_solver: bool) -> impl Strat
                 },
             )
         })
-        .prop_map(|(inertia, springs, meshes, loads, initial, solver)| Spec {
-            inertia,
-            springs,
-            meshes,
-            loads,
-            initial,
-            solver,
-        })
+        .prop_map(
+            |(inertia, springs, meshes, mut clutches, mut frictions, loads, initial, solver)| {
+                // Without event location a slider's stick and slip are decided at step ends on
+                // a bond far stiffer than the rest, where round-off picks the branch: no
+                // property holds to round-off there, so sliders come with located runs only.
+                if !solver.locate {
+                    clutches.retain(|c| c.h == 0.0);
+                    frictions.clear();
+                }
+                Spec {
+                    inertia,
+                    springs,
+                    meshes,
+                    clutches,
+                    frictions,
+                    loads,
+                    initial,
+                    solver,
+                }
+            },
+        )
 }
 
 /// The run's grid points and, per point, every mesh's (delta, contact, force).
@@ -442,6 +531,10 @@ proptest! {
         s in spec(true, true, true, true),
         seed in any::<u64>(),
     ) {
+        // Adaptive steps without event location cross kinks inside steps, where the error
+        // estimate jumps with the state: a rounding-level difference can flip one step's
+        // acceptance and the two runs then take different step sequences, each correct.
+        prop_assume!(s.solver.locate || s.solver.adaptive.is_none());
         let n = s.inertia.len();
         let mut order: Vec<usize> = (0..n).collect();
         // A permutation from the seed (Fisher-Yates on a small LCG).
@@ -524,6 +617,12 @@ proptest! {
     /// left is the Newton tolerance, `tol |du|_1 (|F| + |M a|)` per step, and round-off.
     #[test]
     fn the_ledger_residual_is_the_cubic_quadrature_error(s in spec(true, true, true, false)) {
+        // A no-tension flank lets go with its spring still compressed, and that energy leaves
+        // with the contact: the gated law alone balances exactly.
+        let mut s = s;
+        for m in &mut s.meshes {
+            m.no_tension = false;
+        }
         let model = s.in_order();
         let tol = model.solver.tol;
         let mut sim = Simulation::new(model).unwrap();

@@ -1,7 +1,9 @@
 //! The equations of motion of a drivetrain model, written out from the model file's numbers
 //! and docs/model-format.md, independently of the drivetrain crate's assembly: its own name
 //! resolution, its own shaft and mesh laws (seed eqs. 8-9 with the damping gated to contact),
-//! its own contact events and its own evaluation of the load signals. Only the parsed file
+//! its own contact events and its own evaluation of the load signals, and of the memoryless
+//! driveline laws (a clutch's stages without hysteresis, a mesh's stiffness variation,
+//! transmission error and no-tension release). Only the parsed file
 //! (`drivetrain::Model`) is shared, so that a mistake in the assembly (a radius, a sign, eq. 9,
 //! the gating, a load) shows up as a disagreement with the reference instead of in both.
 
@@ -36,6 +38,93 @@ struct Gear {
     alpha: f64,
     /// The first of its two event functions, when its law has kinks (`b > 0`, `alpha < 1`).
     events: Option<usize>,
+    /// `contact_law = "no_tension"`: a flank lets go where its contact force reaches zero.
+    no_tension: bool,
+    /// The relative stiffness variation `s - 1` (`stiffness_variation`).
+    variation: Option<Wave>,
+    /// The transmission error `e` (m) (`transmission_error`).
+    error: Option<Wave>,
+}
+
+/// `sum a cos(w s + phi)` in the time (`w = 2 pi f`) or the driver's angle (`w = order z`),
+/// from docs/model-format.md's periodic functions.
+#[derive(Clone, Debug)]
+struct Wave {
+    in_angle: bool,
+    terms: Vec<(f64, f64, f64)>,
+}
+
+impl Wave {
+    fn of(p: &drivetrain::Periodic) -> Self {
+        let terms = p
+            .harmonics
+            .iter()
+            .map(|h| {
+                let w = match (p.teeth, h.order, h.frequency) {
+                    (Some(z), Some(n), _) => n * z,
+                    (_, _, Some(f)) => 2.0 * std::f64::consts::PI * f,
+                    _ => 0.0,
+                };
+                (w, h.amplitude, h.phase)
+            })
+            .collect();
+        Self {
+            in_angle: p.teeth.is_some(),
+            terms,
+        }
+    }
+
+    /// The value and its time derivative at `t` with the driver at `theta`, turning at `omega`.
+    fn at(&self, t: f64, theta: f64, omega: f64) -> (f64, f64) {
+        let (s, ds) = if self.in_angle {
+            (theta, omega)
+        } else {
+            (t, 1.0)
+        };
+        self.terms.iter().fold((0.0, 0.0), |(e, de), (w, a, phi)| {
+            let arg = w * s + phi;
+            (e + a * arg.cos(), de - a * w * ds * arg.sin())
+        })
+    }
+}
+
+/// A clutch damper without hysteresis (`clutches[i]`): the staged curve `K(x)` and viscous
+/// damping on `x = u_from - u_to`.
+#[derive(Clone, Debug)]
+struct Clutch {
+    from: Option<usize>,
+    to: Option<usize>,
+    /// Each side's stages from the origin outwards: `(stiffness, start, end)` in angle
+    /// magnitude (rad), the last one's end infinite; drive then coast.
+    sides: [Vec<(f64, f64, f64)>; 2],
+    c: f64,
+    /// The first of its event functions: one per stage end on each side, then the origin.
+    events: usize,
+}
+
+impl Clutch {
+    /// `K(x)` and its slope, by summing each stage's share of `|x|`.
+    fn curve(&self, x: f64) -> (f64, f64) {
+        let (side, sign) = if x >= 0.0 {
+            (&self.sides[0], 1.0)
+        } else {
+            (&self.sides[1], -1.0)
+        };
+        let a = x.abs();
+        let mut torque = 0.0;
+        let mut slope = side[0].0;
+        for &(k, start, end) in side {
+            if a > start {
+                torque += k * (a.min(end) - start);
+                slope = k;
+            }
+        }
+        (sign * torque, slope)
+    }
+
+    fn event_count(&self) -> usize {
+        self.sides[0].len() + self.sides[1].len() - 1
+    }
 }
 
 /// The flank a gear mesh is on.
@@ -52,6 +141,20 @@ pub enum Flank {
 impl Gear {
     fn delta(&self, u: &[f64]) -> f64 {
         self.r1 * u[self.driver] - self.r2 * u[self.driven]
+    }
+
+    /// `d = delta - e`, `d' = delta' - e'` and the stiffness `k s` at `t`.
+    fn relative(&self, t: f64, u: &[f64], v: &[f64]) -> (f64, f64, f64) {
+        let (theta, omega) = (u[self.driver], v[self.driver]);
+        let (e, de) = self
+            .error
+            .as_ref()
+            .map_or((0.0, 0.0), |w| w.at(t, theta, omega));
+        let s = self
+            .variation
+            .as_ref()
+            .map_or(1.0, |w| 1.0 + w.at(t, theta, omega).0);
+        (self.delta(u) - e, self.delta(v) - de, self.k * s)
     }
 
     /// The flank on the regime's flags (two per mesh with kinks), else from `delta`.
@@ -164,6 +267,7 @@ pub struct Equations {
     inertia: Vec<f64>,
     shafts: Vec<Shaft>,
     gears: Vec<Gear>,
+    clutches: Vec<Clutch>,
     loads: Vec<(usize, Load)>,
     initial: (Vec<f64>, Vec<f64>),
     events: usize,
@@ -179,6 +283,27 @@ impl Equations {
             let issues: Vec<String> = issues.iter().map(ToString::to_string).collect();
             format!("{}: invalid model: {}", model.name, issues.join("; "))
         })?;
+        // Memoryless laws only: a slider's stick and slip, and the restitution law's damping
+        // (set through its inverse formula), are not written out here.
+        let unsupported = !model.frictions.is_empty()
+            || model.clutches.iter().any(|c| {
+                c.hysteresis > 0.0
+                    || c.stages
+                        .iter()
+                        .chain(c.coast_stages.iter().flatten())
+                        .any(|s| s.hysteresis.is_some_and(|h| h > 0.0))
+            })
+            || model
+                .meshes
+                .iter()
+                .any(|m| m.contact_law == drivetrain::ContactLaw::Restitution);
+        if unsupported {
+            return Err(format!(
+                "{}: the reference has no equations for friction, clutch hysteresis or the \
+                 restitution law",
+                model.name
+            ));
+        }
         let index: HashMap<&str, usize> = model
             .dofs
             .iter()
@@ -216,7 +341,39 @@ impl Equations {
                     b,
                     alpha: m.alpha,
                     events: first,
+                    no_tension: m.contact_law == drivetrain::ContactLaw::NoTension,
+                    variation: m.stiffness_variation.as_ref().map(Wave::of),
+                    error: m.transmission_error.as_ref().map(Wave::of),
                 }
+            })
+            .collect();
+        let clutches = model
+            .clutches
+            .iter()
+            .map(|c| {
+                let side = |stages: &[drivetrain::Stage]| {
+                    let mut start = 0.0;
+                    stages
+                        .iter()
+                        .map(|st| {
+                            let end = st.until.unwrap_or(f64::INFINITY);
+                            let stage = (st.stiffness, start, end);
+                            start = end;
+                            stage
+                        })
+                        .collect::<Vec<_>>()
+                };
+                let drive = side(&c.stages);
+                let coast = side(c.coast_stages.as_deref().unwrap_or(&c.stages));
+                let clutch = Clutch {
+                    from: node(&c.from),
+                    to: node(&c.to),
+                    sides: [drive, coast],
+                    c: c.damping,
+                    events,
+                };
+                events += clutch.event_count();
+                clutch
             })
             .collect();
         let loads = model
@@ -252,6 +409,7 @@ impl Equations {
             inertia: model.dofs.iter().map(|d| d.inertia).collect(),
             shafts,
             gears,
+            clutches,
             loads,
             initial: (u0, v0),
             events,
@@ -328,11 +486,21 @@ impl Residual for Equations {
                 p[j] -= torque;
             }
         }
+        for c in &self.clutches {
+            let x = at_node(u, c.from) - at_node(u, c.to);
+            let xd = at_node(v, c.from) - at_node(v, c.to);
+            let torque = c.curve(x).0 + c.c * xd;
+            if let Some(i) = c.from {
+                p[i] += torque;
+            }
+            if let Some(j) = c.to {
+                p[j] -= torque;
+            }
+        }
         for g in &self.gears {
-            let delta = g.delta(u);
-            let delta_dot = g.r1 * v[g.driver] - g.r2 * v[g.driven];
-            let flank = g.flank(at.regime, delta);
-            let force = g.k * g.law(flank, delta).0 + g.c * g.gate(flank) * delta_dot;
+            let (d, dd, k) = g.relative(at.t, u, v);
+            let flank = g.flank(at.regime, d);
+            let force = k * g.law(flank, d).0 + g.c * g.gate(flank) * dd;
             // The driver feels -r1 F, the driven +r2 F: P is their negatives.
             p[g.driver] += g.r1 * force;
             p[g.driven] -= g.r2 * force;
@@ -343,7 +511,7 @@ impl Residual for Equations {
         &self,
         at: &At<'_>,
         u: &[f64],
-        _v: &[f64],
+        v: &[f64],
         cu: f64,
         cv: f64,
         add: &mut dyn FnMut(usize, usize, f64),
@@ -363,9 +531,14 @@ impl Residual for Equations {
             let k = cu * (s.k + 3.0 * s.cubic * x * x) + cv * s.c;
             block([(s.from, 1.0), (s.to, -1.0)], k);
         }
+        for c in &self.clutches {
+            let x = at_node(u, c.from) - at_node(u, c.to);
+            block([(c.from, 1.0), (c.to, -1.0)], cu * c.curve(x).1 + cv * c.c);
+        }
         for g in &self.gears {
-            let flank = g.flank(at.regime, g.delta(u));
-            let k = cu * g.k * g.law(flank, 0.0).1 + cv * g.c * g.gate(flank);
+            let (d, _, k) = g.relative(at.t, u, v);
+            let flank = g.flank(at.regime, d);
+            let k = cu * k * g.law(flank, 0.0).1 + cv * g.c * g.gate(flank);
             block([(Some(g.driver), g.r1), (Some(g.driven), -g.r2)], k);
         }
     }
@@ -388,37 +561,71 @@ impl Residual for Equations {
         self.events
     }
 
-    /// `delta - b` and `-delta - b` for each mesh with kinks.
-    fn events(&self, _at: &At<'_>, u: &[f64], _v: &[f64], g: &mut [f64]) {
+    /// `d - b` and `-d - b` for each mesh with kinks (`d = delta - e`), each lowered by
+    /// `c |d'| / (k s)` while its flank withdraws under the no-tension law; then each clutch's
+    /// stage ends, `x - end` on the drive side and `-x - end` on the coast side, and its
+    /// origin, `x`.
+    fn events(&self, at: &At<'_>, u: &[f64], v: &[f64], g: &mut [f64]) {
         for gear in &self.gears {
             if let Some(e) = gear.events {
-                let delta = gear.delta(u);
-                g[e] = delta - gear.b;
-                g[e + 1] = -delta - gear.b;
+                let (d, dd, k) = gear.relative(at.t, u, v);
+                let tau = if gear.no_tension { gear.c / k } else { 0.0 };
+                g[e] = d - gear.b + (tau * dd).min(0.0);
+                g[e + 1] = -d - gear.b + (-tau * dd).min(0.0);
             }
+        }
+        let at_node = |x: &[f64], i: Option<usize>| i.map_or(0.0, |i| x[i]);
+        for c in &self.clutches {
+            let x = at_node(u, c.from) - at_node(u, c.to);
+            let mut e = c.events;
+            for (side, sign) in c.sides.iter().zip([1.0, -1.0]) {
+                for &(_, _, end) in &side[..side.len() - 1] {
+                    g[e] = sign * x - end;
+                    e += 1;
+                }
+            }
+            g[e] = x;
         }
     }
 
-    /// `delta'` and `-delta'`: the flank functions' rates along the motion.
+    /// `d'` and `-d'`: the flank functions' rates along the motion (the no-tension term's
+    /// left out), and the clutch's stage ends'.
     fn event_rates(
         &self,
-        _at: &At<'_>,
-        _u: &[f64],
+        at: &At<'_>,
+        u: &[f64],
         v: &[f64],
         _a: &[f64],
         g_rate: &mut [f64],
     ) -> bool {
         for gear in &self.gears {
             if let Some(e) = gear.events {
-                let rate = gear.delta(v);
+                let rate = gear.relative(at.t, u, v).1;
                 g_rate[e] = rate;
                 g_rate[e + 1] = -rate;
             }
+        }
+        let at_node = |x: &[f64], i: Option<usize>| i.map_or(0.0, |i| x[i]);
+        for c in &self.clutches {
+            let xd = at_node(v, c.from) - at_node(v, c.to);
+            let mut e = c.events;
+            for (side, sign) in c.sides.iter().zip([1.0, -1.0]) {
+                for _ in &side[..side.len() - 1] {
+                    g_rate[e] = sign * xd;
+                    e += 1;
+                }
+            }
+            g_rate[e] = xd;
         }
         true
     }
 
     fn linear_in_regime(&self) -> bool {
         self.shafts.iter().all(|s| s.cubic == 0.0)
+            && self.clutches.is_empty()
+            && self
+                .gears
+                .iter()
+                .all(|g| g.variation.is_none() && g.error.is_none())
     }
 }

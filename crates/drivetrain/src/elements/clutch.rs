@@ -11,8 +11,8 @@ use crate::columns::{CLUTCH, Quantity};
 /// on ([`nonlin::Slider`], breaking away at that level) and `c` viscous damping (Gaillard &
 /// Singh, J. Sound Vib. 231, 2000, for the staged, hysteretic clutch damper).
 ///
-/// Its events are one per breakpoint of the curve (`x - p_j`, beyond it where > 0) and, with
-/// hysteresis, the slider's two; its history variable is the slider's anchor.
+/// Its events are one per breakpoint of the curve (on beyond it, outwards from the origin) and,
+/// with hysteresis, the slider's two; its history variable is the slider's anchor.
 #[derive(Clone, Debug)]
 pub struct ClutchElement {
     pub(crate) name: String,
@@ -91,10 +91,20 @@ impl ClutchElement {
         self.curve.points().len()
     }
 
-    /// The region of the curve on the regime: the breakpoints passed.
+    /// The breakpoints on the coast side (below 0), which come first.
+    #[inline]
+    fn coast_knees(&self) -> usize {
+        self.curve.points().partition_point(|p| *p < 0.0)
+    }
+
+    /// The region of the curve on the regime: the breakpoints below `x`. A breakpoint's flag
+    /// is on beyond it, outwards from the origin: below a coast one, above a drive one (so that
+    /// a mirrored curve's flags are the mirror of each other's).
     #[inline]
     fn region(&self, regime: &[bool]) -> usize {
-        regime[..self.knees()].iter().filter(|on| **on).count()
+        let (coast, drive) = regime[..self.knees()].split_at(self.coast_knees());
+        let on = |flags: &[bool]| flags.iter().filter(|f| **f).count();
+        coast.len() - on(coast) + on(drive)
     }
 
     /// The slider of the region and its phase on the regime.
@@ -168,10 +178,12 @@ impl Element for ClutchElement {
         self.knees() + if self.sliders.is_some() { 2 } else { 0 }
     }
 
+    /// `p - x` for a coast breakpoint `p < 0`, `x - p` for a drive one, then the slider's.
     fn events(&self, at: &Local<'_>, x: f64, xd: f64, g: &mut [f64]) {
         let m = self.knees();
-        for (gj, p) in g[..m].iter_mut().zip(self.curve.points()) {
-            *gj = x - p;
+        let coast = self.coast_knees();
+        for (j, (gj, p)) in g[..m].iter_mut().zip(self.curve.points()).enumerate() {
+            *gj = if j < coast { p - x } else { x - p };
         }
         if let Some((s, phase)) = self.slider(at.regime) {
             s.events(phase, x, xd, at.history[0], &mut g[m..]);
@@ -179,8 +191,9 @@ impl Element for ClutchElement {
     }
 
     fn event_rates(&self, at: &Local<'_>, _x: f64, xd: f64, xdd: f64, g_rate: &mut [f64]) {
-        let m = self.knees();
-        g_rate[..m].fill(xd);
+        let (m, coast) = (self.knees(), self.coast_knees());
+        g_rate[..coast].fill(-xd);
+        g_rate[coast..m].fill(xd);
         if let Some((s, phase)) = self.slider(at.regime) {
             s.event_rates(phase, xd, xdd, &mut g_rate[m..]);
         }
@@ -188,10 +201,14 @@ impl Element for ClutchElement {
 
     /// The stiffer end stage of the two sides, the slider stuck.
     fn stiffest(&self, regime: &mut [bool]) {
-        let m = self.knees();
+        let (m, coast) = (self.knees(), self.coast_knees());
         let slopes = self.curve.slopes();
+        let flags = &mut regime[..m];
+        flags.fill(false);
         if slopes[m] >= slopes[0] {
-            regime[..m].fill(true);
+            flags[coast..].fill(true);
+        } else {
+            flags[..coast].fill(true);
         }
     }
 

@@ -148,6 +148,16 @@ impl MeshElement {
             + self.damping_in(contact) * dd
     }
 
+    /// The potential's shape on a contact state at `d`: eq. 9's, or the clearance branch's
+    /// `alpha d^2 / 2` alone for a no-tension flank that let go beyond `b`.
+    fn shape(&self, contact: Contact, d: f64) -> f64 {
+        if self.no_tension && contact == Contact::Free {
+            0.5 * self.law.alpha() * d * d
+        } else {
+            self.law.potential(d)
+        }
+    }
+
     /// The reading at `u`, `v` on the element's regime (`at.regime`; from `d` when empty).
     #[must_use]
     pub fn read(&self, at: &Local<'_>, u: &[f64], v: &[f64]) -> MeshReading {
@@ -194,10 +204,35 @@ impl Element for MeshElement {
     }
 
     /// `k s` times the piecewise-quadratic potential of eq. 9 at `d`
-    /// ([`nonlin::Backlash::potential`]).
+    /// ([`nonlin::Backlash::potential`]). A flank that let go beyond `b` (no tension) holds
+    /// the clearance branch's `alpha d^2 / 2` only: the contact spring's `(1 - alpha) (d - b)^2
+    /// / 2` left with the contact (the energy account keeps that loss in its residual).
     fn potential(&self, at: &Local<'_>, x: f64) -> f64 {
         let (d, _) = self.relative(at, x, 0.0);
-        self.stiffness * self.factor(at) * self.law.potential(d)
+        self.stiffness * self.factor(at) * self.shape(self.contact(at.regime, d), d)
+    }
+
+    /// `dV/dt` at constant `delta`: `k s' Phi(d) - F_el e'`, with `Phi` the potential's shape
+    /// and `F_el = k s f(d)` the elastic force (the excitation's rates through the driver's
+    /// angle when it is periodic in it).
+    fn excitation_power(&self, at: &Local<'_>, x: f64, _xd: f64) -> f64 {
+        let (d, _) = self.relative(at, x, 0.0);
+        let contact = self.contact(at.regime, d);
+        let rate = |p: &Option<Periodic>| {
+            p.as_ref()
+                .map_or(0.0, |p| p.rate(at.t, at.angle, at.angle_rate))
+        };
+        let (ds, de) = (rate(&self.variation), rate(&self.error));
+        let stored = if ds == 0.0 {
+            0.0
+        } else {
+            self.stiffness * ds * self.shape(contact, d)
+        };
+        stored - self.stiffness * self.factor(at) * self.law.force_in(contact, d) * de
+    }
+
+    fn excited(&self) -> bool {
+        self.variation.is_some() || self.error.is_some()
     }
 
     /// Within a regime the tangent is constant unless the stiffness varies or the

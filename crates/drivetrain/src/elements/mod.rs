@@ -121,6 +121,20 @@ pub trait Element {
     /// The energy stored in the element (J) at `x`.
     fn potential(&self, at: &Local<'_>, x: f64) -> f64;
 
+    /// The rate at which the law's own dependence on time (or on its first node's angle)
+    /// changes its stored energy at fixed `x`, `dV/dt` at constant `x` (W): the power a
+    /// mesh's stiffness variation or transmission error feeds in. Defaults to none.
+    fn excitation_power(&self, at: &Local<'_>, x: f64, xd: f64) -> f64 {
+        let _ = (at, x, xd);
+        0.0
+    }
+
+    /// Whether the law depends on time or its first node's angle by itself (a periodic mesh
+    /// excitation), so that [`Element::excitation_power`] may be nonzero. Defaults to false.
+    fn excited(&self) -> bool {
+        false
+    }
+
     /// Whether the law is linear in `(x, x')` within each regime with a tangent that depends
     /// on the regime alone (no dependence on `x`, `t` or the history).
     fn linear_in_regime(&self) -> bool;

@@ -20,6 +20,10 @@ pub(super) enum Cache {
     Bypass,
 }
 
+/// The largest relative residual a Newton step whose increment has reached round-off may be
+/// accepted with: a floor that no iteration lowers, far below any error the step makes.
+const STALL_RESIDUAL: f64 = 1e-8;
+
 impl<R: Residual> Stepper<R> {
     /// Solves the step to `t1` into the trial vectors, leaving the committed state untouched;
     /// the load is balanced on `side` of `t1` (`Before` when `t1` is a load breakpoint).
@@ -166,7 +170,13 @@ impl<R: Residual> Stepper<R> {
                     m.max(un1.abs()).max((un1 - un).abs())
                 });
                 rel_increment = increment / disp_scale;
-                residual_ok && increment <= tol * disp_scale
+                // An increment at the round-off of `u` cannot lower the residual further: an
+                // element's own cancellation (a stiff bond's `k_s (x - z)` far from the
+                // origin) sets a floor under it. Such a step is accepted with its residual
+                // still within `STALL_RESIDUAL` of the forces.
+                let stalled =
+                    increment <= 4.0 * f64::EPSILON * disp_scale && rel_residual <= STALL_RESIDUAL;
+                (residual_ok || stalled) && increment <= tol * disp_scale
             };
             if converged {
                 self.stats.iterations += iter as u64;
