@@ -76,30 +76,24 @@ impl Stages {
                 value: *s,
             });
         }
-        // Integrate out from the origin's region both ways.
+        // Integrate out from the origin's region both ways: each breakpoint's force and
+        // energy from the one before it, nearer the origin, across the region between.
         let zero = points.partition_point(|p| *p <= 0.0);
         let m = points.len();
         let (mut forces, mut energies) = (vec![0.0; m], vec![0.0; m]);
-        let (mut f, mut e, mut at) = (0.0, 0.0, 0.0);
-        for i in zero..m {
-            let s = slopes[i];
-            let d = points[i] - at;
-            e += f * d + 0.5 * s * d * d;
-            f += s * d;
-            at = points[i];
-            forces[i] = f;
-            energies[i] = e;
-        }
-        let (mut f, mut e, mut at) = (0.0, 0.0, 0.0);
-        for i in (0..zero).rev() {
-            let s = slopes[i + 1];
-            let d = points[i] - at;
-            e += f * d + 0.5 * s * d * d;
-            f += s * d;
-            at = points[i];
-            forces[i] = f;
-            energies[i] = e;
-        }
+        let mut walk = |order: &mut dyn Iterator<Item = (usize, f64)>| {
+            let (mut f, mut e, mut at) = (0.0, 0.0, 0.0);
+            for (i, s) in order {
+                let d = points[i] - at;
+                e += f * d + 0.5 * s * d * d;
+                f += s * d;
+                at = points[i];
+                forces[i] = f;
+                energies[i] = e;
+            }
+        };
+        walk(&mut (zero..m).map(|i| (i, slopes[i])));
+        walk(&mut (0..zero).rev().map(|i| (i, slopes[i + 1])));
         Ok(Self {
             points,
             slopes,

@@ -75,10 +75,7 @@ impl ClutchElement {
         });
         Self {
             name,
-            at: Coordinate {
-                dofs: [from, to],
-                gains: [1.0, -1.0],
-            },
+            at: Coordinate::between(from, to),
             curve,
             sliders,
             damping,

@@ -31,10 +31,7 @@ impl FrictionElement {
     ) -> Self {
         Self {
             name,
-            at: Coordinate {
-                dofs: [from, to],
-                gains: [1.0, -1.0],
-            },
+            at: Coordinate::between(from, to),
             slider,
             viscous,
         }

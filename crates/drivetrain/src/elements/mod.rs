@@ -37,6 +37,16 @@ pub struct Coordinate {
 }
 
 impl Coordinate {
+    /// The relative displacement `x = u_from - u_to` of two nodes (`None`: ground): a shaft's
+    /// twist, a clutch's wind-up, a friction contact's slip.
+    #[must_use]
+    pub fn between(from: Option<usize>, to: Option<usize>) -> Self {
+        Self {
+            dofs: [from, to],
+            gains: [1.0, -1.0],
+        }
+    }
+
     /// `x` of the displacements `u` (or `x'` of the velocities).
     #[inline]
     #[must_use]

@@ -28,10 +28,7 @@ impl SpringElement {
     ) -> Self {
         Self {
             name,
-            at: Coordinate {
-                dofs: [from, to],
-                gains: [1.0, -1.0],
-            },
+            at: Coordinate::between(from, to),
             law,
             damping,
         }

@@ -92,8 +92,9 @@ impl Checker {
         }
     }
 
-    /// Two distinct nodes, each a DOF or ground.
-    fn ends(&mut self, p: &Site, (from, to): (&str, &str), dofs: &Dofs<'_>) {
+    /// Two distinct nodes, each a DOF or ground (`from` and `to` of a spring, a clutch, a
+    /// friction element).
+    pub(super) fn ends(&mut self, p: &Site, (from, to): (&str, &str), dofs: &Dofs<'_>) {
         self.dof_ref(|| format!("{p}.from"), from, dofs, true);
         self.dof_ref(|| format!("{p}.to"), to, dofs, true);
         if from == to {

@@ -196,15 +196,7 @@ impl Model {
         for (i, s) in self.springs.iter().enumerate() {
             let p = Site("springs", i, "");
             c.name(("springs", i), &s.name, &mut names);
-            c.dof_ref(|| format!("{p}.from"), &s.from, &dofs, true);
-            c.dof_ref(|| format!("{p}.to"), &s.to, &dofs, true);
-            if s.from == s.to {
-                c.push(
-                    format!("{p}.to"),
-                    format!("a node other than from = {:?}", s.from),
-                    format!("{:?}", s.to),
-                );
-            }
+            c.ends(&p, (&s.from, &s.to), &dofs);
             c.non_negative(|| format!("{p}.stiffness"), s.stiffness);
             c.non_negative(|| format!("{p}.damping"), s.damping);
             c.finite(|| format!("{p}.cubic"), s.cubic);
