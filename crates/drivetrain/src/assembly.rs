@@ -4,13 +4,10 @@
 use std::collections::HashMap;
 
 use integrator::{At, Residual, Side, State, dense, dense_tangent};
-use nonlin::{Backlash, Contact, CubicSpring, Slider};
+use nonlin::Contact;
 
-use crate::elements::{
-    ClutchElement, Element, Elements, FrictionElement, Kind, MeshElement, MeshReading, Periodic,
-    Side as ClutchSide, SpringElement, each_kind,
-};
-use crate::{ContactLaw, DEFAULT_PRESLIP, GROUND, Issue, Model, Signal, Stage};
+use crate::elements::{Element, Elements, MeshReading, each_kind};
+use crate::{Issue, Model, Signal};
 
 /// Up to this many DOFs [`Drivetrain::max_frequency`] solves the eigenproblem; above it, it
 /// bounds the frequency.
@@ -54,129 +51,9 @@ impl Drivetrain {
     pub fn new(model: &Model) -> Result<Self, Vec<Issue>> {
         let dof_index = model.dof_map();
         model.validate_with(&dof_index)?;
-        let node = |name: &str| dof_index.get(name).copied();
-        // Validation has resolved every DOF reference; ground maps to None.
-        let dof = |name: &str| node(name).unwrap_or(usize::MAX);
-        let springs: Vec<SpringElement> = model
-            .springs
-            .iter()
-            .map(|s| {
-                let end = |n: &str| if n == GROUND { None } else { node(n) };
-                SpringElement::new(
-                    s.name.clone(),
-                    end(&s.from),
-                    end(&s.to),
-                    CubicSpring {
-                        k: s.stiffness,
-                        alpha: s.cubic,
-                    },
-                    s.damping,
-                )
-            })
-            .collect();
-        let end = |n: &str| if n == GROUND { None } else { node(n) };
-        // A slider's bond between two nodes: the stiffness given (or the default's, for its
-        // breakaway level and the step), critically damped for the nodes' effective inertia.
-        let bond = |given: Option<f64>, breakaway: f64, (from, to): (&str, &str)| {
-            let flex: f64 = [from, to]
-                .iter()
-                .filter_map(|n| end(n))
-                .map(|i| 1.0 / model.dofs[i].inertia)
-                .sum();
-            let inertia = 1.0 / flex;
-            let (k, _) = Slider::bond(
-                breakaway.max(f64::MIN_POSITIVE),
-                DEFAULT_PRESLIP,
-                inertia,
-                model.solver.dt,
-            );
-            let k = given.unwrap_or(k);
-            (k, 2.0 * (k * inertia).sqrt())
-        };
-        let mut meshes = Vec::with_capacity(model.meshes.len());
-        for (i, m) in model.meshes.iter().enumerate() {
-            let law = Backlash::new(0.5 * m.backlash, m.alpha).map_err(|e| {
-                vec![Issue {
-                    path: format!("meshes[{i}]"),
-                    expected: "a valid backlash law".into(),
-                    found: e.to_string(),
-                }]
-            })?;
-            let (driver, driven) = (dof(&m.driver), dof(&m.driven));
-            let damping = match (m.contact_law, m.restitution) {
-                // The damping ratio of an isolated impact of the two gears on the mesh
-                // stiffness, through their effective mass along the line of action.
-                (ContactLaw::Restitution, Some(e)) => {
-                    let inertia = |i: usize| model.dofs[i].inertia;
-                    let m_eff = 1.0
-                        / (m.driver_radius.powi(2) / inertia(driver)
-                            + m.driven_radius.powi(2) / inertia(driven));
-                    let zeta = nonlin::damping_ratio(e).unwrap_or(0.0);
-                    2.0 * zeta * (m.stiffness * m_eff).sqrt()
-                }
-                _ => m.damping,
-            };
-            let mut mesh = MeshElement::new(
-                m.name.clone(),
-                (driver, m.driver_radius),
-                (driven, m.driven_radius),
-                m.stiffness,
-                damping,
-                law,
-            );
-            mesh.no_tension = m.contact_law != ContactLaw::Gated;
-            mesh.variation = m.stiffness_variation.as_ref().map(Periodic::new);
-            mesh.error = m.transmission_error.as_ref().map(Periodic::new);
-            meshes.push(mesh);
-        }
-        let clutches = model
-            .clutches
-            .iter()
-            .map(|c| {
-                let side = |stages: &[Stage]| -> ClutchSide {
-                    stages
-                        .iter()
-                        .map(|s| (s.stiffness, s.until, s.hysteresis.unwrap_or(c.hysteresis)))
-                        .collect()
-                };
-                let drive = side(&c.stages);
-                let coast = c
-                    .coast_stages
-                    .as_deref()
-                    .map_or_else(|| drive.clone(), side);
-                let most = drive.iter().chain(&coast).fold(0.0f64, |m, s| m.max(s.2));
-                let bond = bond(c.stick_stiffness, most, (&c.from, &c.to));
-                ClutchElement::new(
-                    c.name.clone(),
-                    (end(&c.from), end(&c.to)),
-                    [drive, coast],
-                    bond,
-                    c.damping,
-                )
-            })
-            .collect();
-        let frictions = model
-            .frictions
-            .iter()
-            .map(|f| {
-                let breakaway = f.breakaway.unwrap_or(f.torque);
-                let (stiffness, damping) = bond(f.stick_stiffness, breakaway, (&f.from, &f.to));
-                let slider = Slider {
-                    level: f.torque,
-                    breakaway,
-                    stiffness,
-                    damping,
-                };
-                FrictionElement::new(f.name.clone(), end(&f.from), end(&f.to), slider, f.viscous)
-            })
-            .collect();
-        let (mut events, mut history) = (0, 0);
-        let elements = Elements {
-            springs: Kind::new(springs, &mut events, &mut history),
-            meshes: Kind::new(meshes, &mut events, &mut history),
-            clutches: Kind::new(clutches, &mut events, &mut history),
-            frictions: Kind::new(frictions, &mut events, &mut history),
-        };
+        let (elements, events, history) = crate::build::elements(model, &dof_index)?;
+        // Validation has resolved every DOF reference.
+        let dof = |name: &str| dof_index.get(name).copied().unwrap_or(usize::MAX);
         let mut excited = false;
         each_kind!(elements, |set| {
             excited |= set.items.iter().any(Element::excited);

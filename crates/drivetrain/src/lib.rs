@@ -31,6 +31,7 @@
 //! ```
 
 mod assembly;
+mod build;
 pub mod columns;
 pub mod elements;
 mod energy;

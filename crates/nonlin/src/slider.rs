@@ -60,17 +60,23 @@ pub struct Slider {
 }
 
 impl Slider {
-    /// The bond's stiffness and damping for a slider between nodes of effective inertia
-    /// `inertia` (kg m^2 or kg, `1 / (1 / J_from + 1 / J_to)`) taking steps of `dt` (s): the
-    /// stiffness that creeps by `preslip` (rad or m) at `breakaway`, softened if need be to
-    /// `omega_s dt <= 1` with `omega_s = sqrt(k_s / inertia)`, and critically damped. Beyond
-    /// `omega_s dt = 2` the trapezoidal rule's factor `(1 - omega_s dt / 2) / (1 + omega_s dt
-    /// / 2)` turns negative and a critically damped bond overshoots from step to step; at 1 it
-    /// is 1/3, a monotone decay.
+    /// The default bond stiffness for a slider between nodes of effective inertia `inertia`
+    /// (kg m^2 or kg, `1 / (1 / J_from + 1 / J_to)`) taking steps of `dt` (s): the stiffness
+    /// that creeps by `preslip` (rad or m) at `breakaway`, softened if need be to
+    /// `omega_s dt <= 1/2` with `omega_s = sqrt(k_s / inertia)`: half a radian of the bond's
+    /// mode per step, which the step resolves (13 steps a period). Critically damped
+    /// ([`Slider::critical_damping`]), the trapezoidal rule's factor
+    /// `(1 - omega_s dt / 2) / (1 + omega_s dt / 2)` is then 0.6, a monotone decay; past
+    /// `omega_s dt = 2` it turns negative and the bond would overshoot from step to step.
     #[must_use]
-    pub fn bond(breakaway: f64, preslip: f64, inertia: f64, dt: f64) -> (f64, f64) {
-        let stiffness = (breakaway / preslip).min(inertia / (dt * dt));
-        (stiffness, 2.0 * (stiffness * inertia).sqrt())
+    pub fn default_stiffness(breakaway: f64, preslip: f64, inertia: f64, dt: f64) -> f64 {
+        (breakaway / preslip).min(inertia / (2.0 * dt).powi(2))
+    }
+
+    /// The damping that makes a bond of `stiffness` on `inertia` critically damped.
+    #[must_use]
+    pub fn critical_damping(stiffness: f64, inertia: f64) -> f64 {
+        2.0 * (stiffness * inertia).sqrt()
     }
 
     /// The bond's force while stuck.
@@ -252,10 +258,12 @@ mod tests {
 
     #[test]
     fn the_bond_creeps_by_the_preslip_unless_the_step_cannot_follow_it() {
-        let (k, c) = Slider::bond(10.0, 1e-6, 0.01, 1e-4);
-        // 1e7 N m/rad would ring at 3.2e4 rad/s, 3.2 rad per step: softened to 1 rad per step.
-        assert!((k - 1e6).abs() < 1e-6 && (c - 200.0).abs() < 1e-9);
-        let (k, _) = Slider::bond(0.1, 1e-6, 1.0, 1e-3);
+        // 1e7 N m/rad would ring at 3.2e4 rad/s, 3.2 rad per step: softened to 0.5 rad a step.
+        let k = Slider::default_stiffness(10.0, 1e-6, 0.01, 1e-4);
+        assert!((k - 2.5e5).abs() < 1e-6);
+        assert!(((k / 0.01f64).sqrt() * 1e-4 - 0.5).abs() < 1e-12);
+        assert!((Slider::critical_damping(k, 0.01) - 100.0).abs() < 1e-9);
+        let k = Slider::default_stiffness(0.1, 1e-6, 1.0, 1e-3);
         assert!((k - 1e5).abs() < 1e-9);
     }
 

@@ -21,6 +21,7 @@
 
 pub mod closed_form;
 mod dop853;
+mod driveline;
 mod equations;
 mod solver;
 

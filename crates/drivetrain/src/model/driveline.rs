@@ -29,8 +29,8 @@ pub struct Clutch {
     /// Viscous damping (N m s/rad), >= 0 (default: 0).
     #[serde(default)]
     pub damping: f64,
-    /// The slider's bond stiffness while it sticks (N m/rad), > 0 (default: the largest
-    /// hysteresis over 1e-6 rad of pre-slip).
+    /// The slider's bond stiffness while it sticks (N m/rad), > 0 (default: as a friction
+    /// element's, at the largest hysteresis).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub stick_stiffness: Option<f64>,
 }
@@ -71,7 +71,8 @@ pub struct Friction {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub breakaway: Option<f64>,
     /// The bond stiffness while it sticks (N m/rad or N/m), > 0 (default: `breakaway` over
-    /// 1e-6 rad or m of pre-slip).
+    /// [`DEFAULT_PRESLIP`], softened to `J_eff / (2 dt)^2` where the step could not follow
+    /// that bond).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub stick_stiffness: Option<f64>,
 }
