@@ -172,10 +172,12 @@ impl<R: Residual> Stepper<R> {
                 rel_increment = increment / disp_scale;
                 // An increment at the round-off of `u` cannot lower the residual further: an
                 // element's own cancellation (a stiff bond's `k_s (x - z)` far from the
-                // origin) sets a floor under it. Such a step is accepted with its residual
-                // still within `STALL_RESIDUAL` of the forces.
-                let stalled =
-                    increment <= 4.0 * f64::EPSILON * disp_scale && rel_residual <= STALL_RESIDUAL;
+                // origin) sets a floor under it. At the last iteration such a step is accepted
+                // with its residual still within `STALL_RESIDUAL` of the forces, where it would
+                // otherwise fail; every step that converges before that is left as it was.
+                let stalled = iter == self.newton.max_iter
+                    && increment <= 4.0 * f64::EPSILON * disp_scale
+                    && rel_residual <= STALL_RESIDUAL;
                 (residual_ok || stalled) && increment <= tol * disp_scale
             };
             if converged {
