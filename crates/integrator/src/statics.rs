@@ -78,8 +78,14 @@ pub fn equilibrium<R: Residual + ?Sized>(
     let mut g = vec![0.0; events];
     let mut u = u0.to_vec();
     let mut regime = vec![false; events];
-    let off = regime.clone();
-    system.events(&at_rest(t, &off, &history), &u, &zero, &mut g);
+    // The first branches: every event function's sign seen from every branch off.
+    let off = vec![false; events];
+    let first = At {
+        t,
+        regime: &off,
+        history: &history,
+    };
+    system.events(&first, &u, &zero, &mut g);
     classify(&g, &mut regime);
     let mut p = vec![0.0; n];
     let mut r = vec![0.0; n];
@@ -142,7 +148,12 @@ pub fn equilibrium<R: Residual + ?Sized>(
             }
         }
         let mut next = vec![false; events];
-        system.events(&at_rest(t, &regime, &history), &u, &zero, &mut g);
+        let on = At {
+            t,
+            regime: &regime,
+            history: &history,
+        };
+        system.events(&on, &u, &zero, &mut g);
         classify(&g, &mut next);
         let g_scale = g
             .iter()
@@ -160,11 +171,6 @@ pub fn equilibrium<R: Residual + ?Sized>(
         regime = next;
     }
     Err(StaticError::NoConvergence { t, iterations })
-}
-
-/// The time, branches and history of a state at rest.
-fn at_rest<'a>(t: f64, regime: &'a [bool], history: &'a [f64]) -> At<'a> {
-    At { t, regime, history }
 }
 
 /// The smallest step `s > 0` along `d` from `u` at which an event function changes sign

@@ -3,7 +3,7 @@
 
 use super::newton::Cache;
 use super::{Adaptive, Known, State, Stepper, TimeGrid, norm_inf};
-use crate::residual::{At, Side, classify};
+use crate::residual::{Side, classify};
 use crate::{Error, Observer, Residual, Run, RunEnd, Substep};
 
 /// Regime switches allowed at one instant before the stepper stops locating there and lets
@@ -328,10 +328,7 @@ impl<R: Residual> Stepper<R> {
         self.regime_before.copy_from_slice(&self.now.regime);
         if !self.events.locate && !self.now.regime.is_empty() {
             self.system.events(
-                &At {
-                    t: t1,
-                    ..self.now.at()
-                },
+                &self.now.at_time(t1),
                 &self.now.u,
                 &self.now.v,
                 &mut self.g_end,
@@ -340,13 +337,8 @@ impl<R: Residual> Stepper<R> {
         }
         if !self.now.history.is_empty() {
             tr.history.copy_from_slice(&self.now.history);
-            let at = At {
-                t: t1,
-                regime: &self.now.regime,
-                history: &self.now.history,
-            };
             self.system
-                .commit_history(&at, &self.now.u, &self.now.v, &mut tr.history);
+                .commit_history(&self.now.at(), &self.now.u, &self.now.v, &mut tr.history);
             std::mem::swap(&mut self.now.history, &mut tr.history);
         }
         // The trial buffers now hold the state the step started from (the history there is

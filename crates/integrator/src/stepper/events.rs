@@ -2,7 +2,7 @@
 
 use super::Stepper;
 use super::newton::Cache;
-use crate::residual::{At, Side};
+use crate::residual::Side;
 use crate::{Error, Event, Observer, Residual};
 
 impl<R: Residual> Stepper<R> {
@@ -18,10 +18,7 @@ impl<R: Residual> Stepper<R> {
     ) -> Result<Option<usize>, Error> {
         self.rate_end_known = false;
         self.system.events(
-            &At {
-                t: t1,
-                ..self.now.at()
-            },
+            &self.now.at_time(t1),
             &self.trial.u,
             &self.trial.v,
             &mut self.g_end,
@@ -46,7 +43,7 @@ impl<R: Residual> Stepper<R> {
             let t = self.now.t + h;
             iterations += self.try_step(t, Side::After, Cache::Bypass)?;
             self.system.events(
-                &At { t, ..self.now.at() },
+                &self.now.at_time(t),
                 &self.trial.u,
                 &self.trial.v,
                 &mut self.g_end,
@@ -120,13 +117,9 @@ impl<R: Residual> Stepper<R> {
             return None;
         }
         let tr = &self.trial;
-        self.rate_end_known = self.system.event_rates(
-            &At { t: t1, ..now.at() },
-            &tr.u,
-            &tr.v,
-            &tr.a,
-            &mut self.rate_end,
-        );
+        self.rate_end_known =
+            self.system
+                .event_rates(&now.at_time(t1), &tr.u, &tr.v, &tr.a, &mut self.rate_end);
         let span = t1 - now.t;
         let mut first: Option<f64> = None;
         for i in 0..now.regime.len() {
@@ -171,7 +164,7 @@ impl<R: Residual> Stepper<R> {
             let t = self.now.t + h;
             iterations += self.try_step(t, Side::After, Cache::Bypass)?;
             self.system.events(
-                &At { t, ..self.now.at() },
+                &self.now.at_time(t),
                 &self.trial.u,
                 &self.trial.v,
                 &mut self.g_end,

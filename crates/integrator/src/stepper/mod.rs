@@ -162,8 +162,13 @@ impl Committed {
 
     /// The time, regime and history of this state.
     fn at(&self) -> At<'_> {
+        self.at_time(self.t)
+    }
+
+    /// This state's regime and history at time `t`: what a trial from it is evaluated on.
+    fn at_time(&self, t: f64) -> At<'_> {
         At {
-            t: self.t,
+            t,
             regime: &self.regime,
             history: &self.history,
         }

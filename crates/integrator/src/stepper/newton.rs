@@ -66,7 +66,7 @@ impl<R: Residual> Stepper<R> {
         for iter in 1..=self.newton.max_iter {
             // The regime the forces follow: the frozen one, or the signs at the iterate.
             if !frozen {
-                system.events(&At { t: t1, ..now.at() }, &tr.u, &tr.v, &mut tr.g);
+                system.events(&now.at_time(t1), &tr.u, &tr.v, &mut tr.g);
                 classify(&tr.g, &mut tr.regime);
             }
             let at = At {
