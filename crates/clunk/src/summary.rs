@@ -55,6 +55,9 @@ pub struct Summary {
     pub adaptive: bool,
     /// Adaptive steps rejected by the error estimate.
     pub rejected_steps: u64,
+    /// Of those, the ones tried first after a located event (a step size that suited the
+    /// regime before the switch).
+    pub rejected_after_event: u64,
     /// Newton's work.
     pub newton_iterations: NewtonSummary,
     /// Steps that failed and were retried as two half steps.
@@ -105,6 +108,7 @@ impl Summary {
             integrator_steps: stats.steps,
             adaptive: solver.adaptive.is_some(),
             rejected_steps: stats.rejected,
+            rejected_after_event: stats.rejected_after_event,
             newton_iterations: NewtonSummary {
                 total: stats.iterations,
                 max_per_step: stats.max_iterations,

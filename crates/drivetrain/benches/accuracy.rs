@@ -1,11 +1,13 @@
 //! Time to a given accuracy on ip_b1mm: max |delta - delta_ref| <= 5e-7 m (1e-3 of the
 //! half-clearance), reached by plain fixed steps at dt = 2e-5 s, by located fixed steps at
 //! dt = 1e-4 s and by located adaptive steps at tol = 1e-8 (docs/convergence.md, "Accuracy for
-//! cost"). No output: the integration alone.
+//! cost"), beside the hand-written yardstick's located fixed steps at dt = 1e-4 s (`crates/baseline`,
+//! the engine's steps to the bit, 2.6e-7 m). No output: the integration alone.
 
 use std::hint::black_box;
 use std::path::PathBuf;
 
+use baseline::ImpactPair;
 use criterion::{Criterion, criterion_group, criterion_main};
 use drivetrain::{AdaptiveOptions, Model, Simulation};
 
@@ -40,6 +42,13 @@ fn time_to_accuracy(c: &mut Criterion) {
     ] {
         group.bench_function(name, |b| b.iter(|| run(black_box(model))));
     }
+    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../fixtures/ip_b1mm.json");
+    let json =
+        serde_json::from_str(&std::fs::read_to_string(path).expect("fixture")).expect("JSON");
+    let pair = ImpactPair::from_model(&json);
+    group.bench_function("baseline_located_dt1e-4", |b| {
+        b.iter(|| pair.run(pair.start(0.0, [0.0; 2], [0.0; 2]), black_box(1e-4), 50_000));
+    });
     group.finish();
 }
 

@@ -12,7 +12,19 @@
 
 use criterion::{BatchSize, BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
 use drivetrain::Simulation;
-use drivetrain::examples::chain;
+use drivetrain::examples::{chain, rattling_chain};
+
+/// Times the integration alone of a simulation of `model` set up outside the measurement.
+fn integrate(b: &mut criterion::Bencher<'_>, model: &drivetrain::Model) {
+    b.iter_batched(
+        || Simulation::new(model.clone()).expect("a valid chain"),
+        |mut sim| {
+            sim.integrate(()).expect("run");
+            sim.state().u[0]
+        },
+        BatchSize::PerIteration,
+    );
+}
 
 fn scaling(c: &mut Criterion) {
     let mut group = c.benchmark_group("chain");
@@ -23,16 +35,7 @@ fn scaling(c: &mut Criterion) {
         let dt = 1e-4;
         let model = chain(n, dt, 200.0 * dt);
         group.throughput(Throughput::Elements((n as u64) * 200));
-        group.bench_with_input(BenchmarkId::from_parameter(n), &n, |b, _| {
-            b.iter_batched(
-                || Simulation::new(model.clone()).expect("a valid chain"),
-                |mut sim| {
-                    sim.integrate(()).expect("run");
-                    sim.state().u[0]
-                },
-                BatchSize::PerIteration,
-            );
-        });
+        group.bench_function(BenchmarkId::from_parameter(n), |b| integrate(b, &model));
     }
     group.finish();
 }
@@ -59,5 +62,19 @@ fn setup(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, scaling, setup);
+/// The 1,000-DOF chain under a constant torque, its 99 meshes rattling (`rattle`) or locked
+/// (`locked`, backlash 0), 2,000 steps of 1e-4 s, output off. Throughput in DOF-steps.
+fn rattle(c: &mut Criterion) {
+    let mut group = c.benchmark_group("rattle/1000");
+    group.sample_size(10);
+    let (n, dt, steps) = (1_000usize, 1e-4, 2_000u64);
+    group.throughput(Throughput::Elements(n as u64 * steps));
+    for (name, backlash) in [("rattle", 1e-4), ("locked", 0.0)] {
+        let model = rattling_chain(n, dt, steps as f64 * dt, backlash);
+        group.bench_function(name, |b| integrate(b, &model));
+    }
+    group.finish();
+}
+
+criterion_group!(benches, scaling, setup, rattle);
 criterion_main!(benches);

@@ -1,16 +1,27 @@
 //! Cost per step of the fixed-step integration, output off: the impact pair at three steps,
-//! the softening cubic spring (full Newton). Throughput is in steps: criterion's
+//! the softening cubic spring (full Newton), each beside its hand-written yardstick
+//! (`crates/baseline`, the same steps to the bit; tests/baseline.rs) in the same group, so that
+//! the ratio of the two is measured in one run. Throughput is in steps: criterion's
 //! "elements/s" is steps per second. Set-up (validation, assembly) is outside the measurement.
 
 use std::path::PathBuf;
 
+use std::hint::black_box;
+
+use baseline::{CubicOscillator, ImpactPair};
 use criterion::{BatchSize, BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
 use drivetrain::{Model, Simulation};
 
 fn fixture(name: &str) -> Model {
-    let path =
-        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join(format!("../../fixtures/{name}.json"));
-    Model::from_path(&path).expect("fixture")
+    Model::from_path(&path(name)).expect("fixture")
+}
+
+fn path(name: &str) -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join(format!("../../fixtures/{name}.json"))
+}
+
+fn json(name: &str) -> serde_json::Value {
+    serde_json::from_str(&std::fs::read_to_string(path(name)).expect("fixture")).expect("JSON")
 }
 
 /// The integration alone ([`Simulation::integrate`]), from a simulation set up outside the
@@ -41,20 +52,37 @@ fn bench(
 fn steps(c: &mut Criterion) {
     let mut group = c.benchmark_group("step/ip_b1mm");
     group.sample_size(10);
+    let pair = ImpactPair::from_model(&json("ip_b1mm"));
     for dt in [1e-3, 1e-4, 1e-5] {
         let mut model = fixture("ip_b1mm");
         model.solver.dt = dt;
-        bench(&mut group, BenchmarkId::from_parameter(dt), &model);
+        bench(&mut group, BenchmarkId::new("clunk", dt), &model);
+        let steps = (5.0 / dt).round() as u64;
+        group.bench_function(BenchmarkId::new("baseline", dt), |b| {
+            b.iter(|| pair.run(pair.start(0.0, [0.0; 2], [0.0; 2]), black_box(dt), steps));
+        });
     }
+    // The yardstick of the whole-program run (benches/process.rs of the clunk crate).
+    group.throughput(Throughput::Elements(5_000_000));
+    group.bench_function(BenchmarkId::new("baseline", 1e-6), |b| {
+        b.iter(|| {
+            pair.run(
+                pair.start(0.0, [0.0; 2], [0.0; 2]),
+                black_box(1e-6),
+                5_000_000,
+            )
+        });
+    });
     group.finish();
 
     let mut group = c.benchmark_group("step/sdof_force1_neg");
     group.sample_size(10);
-    bench(
-        &mut group,
-        BenchmarkId::from_parameter("dt1e-3"),
-        &fixture("sdof_force1_neg"),
-    );
+    let model = fixture("sdof_force1_neg");
+    bench(&mut group, BenchmarkId::new("clunk", "dt1e-3"), &model);
+    let oscillator = CubicOscillator::from_model(&json("sdof_force1_neg"));
+    group.bench_function(BenchmarkId::new("baseline", "dt1e-3"), |b| {
+        b.iter(|| oscillator.run(0.0, 0.0, black_box(1e-3), 40_000));
+    });
     group.finish();
 }
 

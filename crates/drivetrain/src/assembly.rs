@@ -473,6 +473,30 @@ impl Residual for Drivetrain {
         true
     }
 
+    fn events_and_rates(
+        &self,
+        at: &At<'_>,
+        u: &[f64],
+        v: &[f64],
+        a: &[f64],
+        g: &mut [f64],
+        g_rate: &mut [f64],
+    ) -> bool {
+        each_kind!(self.elements, |set| {
+            for (k, e) in set.items.iter().enumerate() {
+                let r = set.events(k);
+                if !r.is_empty() {
+                    let c = e.coordinate();
+                    let local = set.local(k, at, u, v);
+                    let (x, xd) = (c.of(u), c.of(v));
+                    e.events(&local, x, xd, &mut g[r.clone()]);
+                    e.event_rates(&local, x, xd, c.of(a), &mut g_rate[r]);
+                }
+            }
+        });
+        true
+    }
+
     fn history_len(&self) -> usize {
         self.history_len
     }

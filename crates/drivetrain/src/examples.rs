@@ -89,6 +89,22 @@ pub fn chain(n: usize, dt: f64, t_end: f64) -> Model {
     }
 }
 
+/// [`chain`] under a constant torque of 1 N m on the first inertia instead of the harmonic one,
+/// every mesh with `backlash` (m): with 1e-4 m its 99 meshes per 1,000 DOFs rattle, almost every
+/// step meeting a new combination of contact states; with 0 they are locked, a linear twin.
+///
+/// # Panics
+/// If `n < 2`.
+#[must_use]
+pub fn rattling_chain(n: usize, dt: f64, t_end: f64, backlash: f64) -> Model {
+    let mut model = chain(n, dt, t_end);
+    model.loads[0].signal = Signal::Constant { value: 1.0 };
+    for mesh in &mut model.meshes {
+        mesh.backlash = backlash;
+    }
+    model
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

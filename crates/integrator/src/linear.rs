@@ -1,20 +1,23 @@
 //! The mass and effective matrices and their factorizations: dense for small systems, sparse
 //! for large ones that declare their pattern ([`crate::Residual::tangent_pattern`]).
 //!
-//! The sparse path stores the lower triangle of the symmetric matrices in one compressed-column
-//! pattern (the union of the mass, stiffness and damping patterns), computes the fill-reducing
-//! ordering and the symbolic Cholesky factorization once, and refactorizes numerically
-//! (`L D L^T`, faer's simplicial or supernodal kernels) into storage allocated at construction.
-//! Assembly adds each entry straight into the pattern's values, found by a binary search within
-//! its column.
+//! The sparse path computes the fill-reducing ordering `P` of the symmetric matrices' pattern
+//! (the union of the mass, stiffness and damping patterns) once, stores `P A P^T` in the
+//! triangle that faer's numeric kernel reads (upper for the simplicial, lower for the
+//! supernodal one), computes the symbolic Cholesky factorization of that permuted pattern once,
+//! and refactorizes numerically (`L D L^T`) into storage allocated at construction, with no
+//! permutation or copy of the matrix at each factorization. Assembly adds each entry straight
+//! into its place in the permuted values: found once by a binary search within its column, then
+//! read from the positions recorded for the system's sequence of entries (an element adds the
+//! same entries in the same order at every assembly). Solves permute the right-hand side.
 
 use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
 use faer::linalg::cholesky::ldlt::factor::LdltRegularization;
 use faer::sparse::linalg::cholesky::{
-    CholeskySymbolicParams, LdltRef, SymbolicCholesky, SymmetricOrdering,
+    CholeskySymbolicParams, LdltRef, SymbolicCholesky, SymbolicCholeskyRaw, SymmetricOrdering,
     factorize_symbolic_cholesky,
 };
-use faer::sparse::{SparseColMatRef, SymbolicSparseColMatRef};
+use faer::sparse::{SparseColMatRef, SymbolicSparseColMat, SymbolicSparseColMatRef};
 use faer::{Conj, Mat, MatMut, Par, Side};
 
 use crate::lu::{DenseLu, ZeroPivot};
@@ -30,19 +33,16 @@ pub(crate) enum Factor {
     Sparse(Vec<f64>),
 }
 
-/// The lower triangle of a symmetric sparse matrix, by columns, rows sorted within each.
-struct Pattern {
-    n: usize,
-    col_ptr: Vec<usize>,
-    row_idx: Vec<usize>,
-}
+/// A triangle of a symmetric sparse matrix, by columns, rows sorted within each, checked once.
+struct Pattern(SymbolicSparseColMat<usize>);
 
 impl Pattern {
-    /// The pattern of the given entries (either triangle; duplicates merged) and the diagonal.
-    fn new(n: usize, entries: &[(usize, usize)]) -> Self {
+    /// The pattern of the given entries (either triangle; duplicates merged) and the diagonal,
+    /// in the triangle `side`.
+    fn new(n: usize, entries: &[(usize, usize)], side: Side) -> Self {
         let mut cols: Vec<Vec<usize>> = (0..n).map(|j| vec![j]).collect();
         for &(i, j) in entries {
-            let (r, c) = if i >= j { (i, j) } else { (j, i) };
+            let (r, c) = oriented(i, j, side);
             cols[c].push(r);
         }
         let mut col_ptr = Vec::with_capacity(n + 1);
@@ -54,33 +54,71 @@ impl Pattern {
             row_idx.extend(rows);
             col_ptr.push(row_idx.len());
         }
-        Self {
-            n,
-            col_ptr,
-            row_idx,
-        }
+        Self(SymbolicSparseColMat::new_checked(
+            n, n, col_ptr, None, row_idx,
+        ))
     }
 
     /// Where entry `(i, j)` (either triangle) is stored, if it is in the pattern.
-    fn position(&self, i: usize, j: usize) -> Option<usize> {
-        let (r, c) = if i >= j { (i, j) } else { (j, i) };
-        let (lo, hi) = (self.col_ptr[c], self.col_ptr[c + 1]);
-        self.row_idx[lo..hi].binary_search(&r).ok().map(|k| lo + k)
+    fn position(&self, i: usize, j: usize, side: Side) -> Option<usize> {
+        let (r, c) = oriented(i, j, side);
+        let (lo, hi) = (self.0.col_ptr()[c], self.0.col_ptr()[c + 1]);
+        self.0.row_idx()[lo..hi]
+            .binary_search(&r)
+            .ok()
+            .map(|k| lo + k)
+    }
+
+    /// The number of stored entries.
+    fn len(&self) -> usize {
+        self.0.row_idx().len()
     }
 
     fn symbolic(&self) -> SymbolicSparseColMatRef<'_, usize> {
-        SymbolicSparseColMatRef::new_checked(self.n, self.n, &self.col_ptr, None, &self.row_idx)
+        self.0.as_ref()
     }
+}
+
+/// `(row, column)` of the entry `(i, j)` of a symmetric matrix stored in the triangle `side`.
+fn oriented(i: usize, j: usize, side: Side) -> (usize, usize) {
+    match side {
+        Side::Lower => (i.max(j), i.min(j)),
+        Side::Upper => (i.min(j), i.max(j)),
+    }
+}
+
+/// The positions in the permuted values of the entries an assembly adds, in the order the
+/// system adds them, recorded at one assembly and read at the next ones while the sequence
+/// repeats.
+#[derive(Default)]
+struct Positions {
+    /// The entries `(i, j)` (lower triangle, original numbering) and their positions.
+    keys: Vec<(usize, usize)>,
+    slots: Vec<usize>,
+    /// Whether `keys` holds a whole assembly's sequence.
+    recorded: bool,
 }
 
 /// What the sparse path shares between its factorizations.
 pub(crate) struct Sparse {
+    /// `P A P^T` in the triangle `side`.
     pattern: Pattern,
+    side: Side,
+    /// The fill-reducing ordering: `fwd[new] = old`, `inv[old] = new`.
+    fwd: Vec<usize>,
+    inv: Vec<usize>,
     symbolic: SymbolicCholesky<usize>,
-    /// The mass matrix's values in the pattern.
+    /// The mass matrix's values in the permuted pattern.
     mass: Vec<f64>,
+    /// The mass matrix's entries `(i, j, value)`, lower triangle, original numbering.
+    mass_entries: Vec<(usize, usize, f64)>,
+    /// The positions of the diagonal entries in the permuted pattern, by original index.
+    diagonal: Vec<usize>,
+    positions: Positions,
     /// The matrix being assembled.
     values: Vec<f64>,
+    /// A permuted right-hand side.
+    work: Vec<f64>,
     mem: MemBuffer,
 }
 
@@ -124,20 +162,50 @@ impl Matrices {
     ) -> Option<Self> {
         let mut entries: Vec<(usize, usize)> = pattern.to_vec();
         entries.extend(mass.iter().map(|&(i, j, _)| (i, j)));
-        let pattern = Pattern::new(n, &entries);
-        let symbolic = factorize_symbolic_cholesky(
-            pattern.symbolic(),
+        let ordering = factorize_symbolic_cholesky(
+            Pattern::new(n, &entries, Side::Lower).symbolic(),
             Side::Lower,
             SymmetricOrdering::Amd,
             CholeskySymbolicParams::default(),
         )
         .ok()?;
-        let mut values = vec![0.0; pattern.row_idx.len()];
-        for &(i, j, x) in mass {
-            // A symmetric matrix lists both (i, j) and (j, i): keep the lower one.
-            if i >= j {
-                values[pattern.position(i, j)?] += x;
+        let (fwd, inv): (Vec<usize>, Vec<usize>) = match ordering.perm() {
+            Some(p) => {
+                let (fwd, inv) = p.arrays();
+                (fwd.to_vec(), inv.to_vec())
             }
+            None => ((0..n).collect(), (0..n).collect()),
+        };
+        drop(ordering);
+        let permuted: Vec<(usize, usize)> =
+            entries.iter().map(|&(i, j)| (inv[i], inv[j])).collect();
+        // The simplicial kernel reads the upper triangle, the supernodal one the lower: store
+        // the one the symbolic factorization chose, so that neither copies the matrix.
+        let symbolic_of = |p: &Pattern, side| {
+            factorize_symbolic_cholesky(
+                p.symbolic(),
+                side,
+                SymmetricOrdering::Identity,
+                CholeskySymbolicParams::default(),
+            )
+            .ok()
+        };
+        let mut side = Side::Upper;
+        let mut pattern = Pattern::new(n, &permuted, side);
+        let mut symbolic = symbolic_of(&pattern, side)?;
+        if matches!(symbolic.raw(), SymbolicCholeskyRaw::Supernodal(_)) {
+            side = Side::Lower;
+            pattern = Pattern::new(n, &permuted, side);
+            symbolic = symbolic_of(&pattern, side)?;
+        }
+        let diagonal = (0..n)
+            .map(|i| pattern.position(inv[i], inv[i], side))
+            .collect::<Option<Vec<_>>>()?;
+        let mut values = vec![0.0; pattern.len()];
+        // A symmetric matrix lists both (i, j) and (j, i): keep the lower one.
+        let mass_entries: Vec<_> = mass.iter().copied().filter(|&(i, j, _)| i >= j).collect();
+        for &(i, j, x) in &mass_entries {
+            values[pattern.position(inv[i], inv[j], side)?] += x;
         }
         let req = StackReq::any_of(&[
             symbolic.factorize_numeric_ldlt_scratch::<f64>(Par::Seq, Default::default()),
@@ -154,9 +222,16 @@ impl Matrices {
             mass_diagonal,
             storage: Storage::Sparse(Box::new(Sparse {
                 mass: values.clone(),
+                mass_entries,
                 values,
                 pattern,
+                side,
+                fwd,
+                inv,
                 symbolic,
+                diagonal,
+                positions: Positions::default(),
+                work: vec![0.0; n],
                 mem: MemBuffer::new(req),
             })),
         })
@@ -195,14 +270,10 @@ impl Matrices {
                 }
             }
             Storage::Sparse(s) => {
-                let p = &s.pattern;
-                for j in 0..p.n {
-                    for k in p.col_ptr[j]..p.col_ptr[j + 1] {
-                        let (i, m) = (p.row_idx[k], s.mass[k]);
-                        y[i] += m * x[j];
-                        if i != j {
-                            y[j] += m * x[i];
-                        }
+                for &(i, j, m) in &s.mass_entries {
+                    y[i] += m * x[j];
+                    if i != j {
+                        y[j] += m * x[i];
                     }
                 }
             }
@@ -237,42 +308,69 @@ impl Matrices {
             (Storage::Sparse(sp), Factor::Sparse(l)) => {
                 let Sparse {
                     pattern,
+                    side,
+                    fwd,
+                    inv,
                     symbolic,
                     mass,
+                    diagonal,
+                    positions,
                     values,
                     mem,
+                    ..
                 } = &mut **sp;
                 for (v, m) in values.iter_mut().zip(mass.iter()) {
                     *v = c0 * m;
                 }
                 let mut outside = None;
+                let mut k = 0;
+                let mut repeats = positions.recorded;
                 add_terms(&mut |i, j, x| {
                     if i < j {
                         return;
                     }
-                    match pattern.position(i, j) {
-                        Some(k) => values[k] += x,
+                    if repeats && positions.keys.get(k) == Some(&(i, j)) {
+                        values[positions.slots[k]] += x;
+                        k += 1;
+                        return;
+                    }
+                    repeats = false;
+                    match pattern.position(inv[i], inv[j], *side) {
+                        Some(slot) => {
+                            values[slot] += x;
+                            if !positions.recorded {
+                                positions.keys.push((i, j));
+                                positions.slots.push(slot);
+                            }
+                        }
                         None => outside = outside.or(Some(i)),
                     }
+                    k += 1;
                 });
+                // A sequence that changed (or did not end where the recorded one did) is
+                // recorded anew at the next assembly.
+                if positions.recorded && !(repeats && k == positions.keys.len()) {
+                    *positions = Positions::default();
+                } else if outside.is_none() {
+                    positions.recorded = true;
+                }
                 if let Some(row) = outside {
+                    *positions = Positions::default();
                     return Err(ZeroPivot {
                         index: row,
                         value: f64::NAN,
                     });
                 }
-                let mut ratio = 0.0f64;
-                for j in 0..pattern.n {
-                    if let Some(k) = pattern.position(j, j) {
-                        ratio = ratio.max(values[k].abs() / (c0 * mass[k]).abs());
-                    }
-                }
+                let ratio = diagonal
+                    .iter()
+                    .map(|&k| values[k].abs() / (c0 * mass[k]).abs())
+                    .fold(0.0, f64::max);
                 let a = SparseColMatRef::new(pattern.symbolic(), values);
                 symbolic
                     .factorize_numeric_ldlt(
                         l,
                         a,
-                        Side::Lower,
+                        *side,
                         LdltRegularization::default(),
                         Par::Seq,
                         MemStack::new(mem),
@@ -281,7 +379,11 @@ impl Matrices {
                     .map_err(|e| {
                         let faer::linalg::cholesky::ldlt::factor::LdltError::ZeroPivot { index } =
                             e;
-                        ZeroPivot { index, value: 0.0 }
+                        // The pivot's index in the original numbering.
+                        ZeroPivot {
+                            index: fwd[index],
+                            value: 0.0,
+                        }
                     })?;
                 Ok(ratio)
             }
@@ -295,12 +397,26 @@ impl Matrices {
             (Storage::Dense { .. }, Factor::Dense(lu)) => lu.solve_in_place(rhs),
             (Storage::Sparse(sp), Factor::Sparse(l)) => {
                 let n = rhs.len();
-                LdltRef::new(&sp.symbolic, l).solve_in_place_with_conj(
+                let Sparse {
+                    fwd,
+                    inv,
+                    symbolic,
+                    work,
+                    mem,
+                    ..
+                } = &mut **sp;
+                for (w, &old) in work.iter_mut().zip(fwd.iter()) {
+                    *w = rhs[old];
+                }
+                LdltRef::new(symbolic, l).solve_in_place_with_conj(
                     Conj::No,
-                    MatMut::from_column_major_slice_mut(rhs, n, 1),
+                    MatMut::from_column_major_slice_mut(work, n, 1),
                     Par::Seq,
-                    MemStack::new(&mut sp.mem),
+                    MemStack::new(mem),
                 );
+                for (r, &new) in rhs.iter_mut().zip(inv.iter()) {
+                    *r = work[new];
+                }
             }
             _ => unreachable!("a factor of the other path"),
         }

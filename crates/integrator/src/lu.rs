@@ -1,8 +1,9 @@
 //! Dense LU factorization with partial pivoting into storage allocated once.
 //!
 //! Small systems (n <= [`SMALL`]) use a plain Doolittle elimination with row interchanges,
-//! whose loops cost less than the general kernels' dispatch at that size; larger ones use faer's
-//! blocked in-place LU.
+//! whose loops cost less than the general kernels' dispatch at that size, with fixed-size
+//! copies of its loops for n <= 4 chosen by the dimension; larger ones use faer's blocked
+//! in-place LU.
 
 use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
 use faer::linalg::lu::partial_pivoting::{factor, solve};
@@ -78,9 +79,18 @@ impl DenseLu {
     /// (Golub & Van Loan, Matrix Computations, 4th ed., sec. 3.3).
     pub(crate) fn factor(&mut self) -> Result<(), ZeroPivot> {
         let n = self.n;
-        let scale = self.a.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+        let scale = self
+            .a
+            .iter()
+            .fold(0.0f64, |m, x| if x.abs() > m { x.abs() } else { m });
         if n <= SMALL {
-            self.factor_small();
+            match n {
+                1 => eliminate::<1>(1, &mut self.a, &mut self.perm),
+                2 => eliminate::<2>(2, &mut self.a, &mut self.perm),
+                3 => eliminate::<3>(3, &mut self.a, &mut self.perm),
+                4 => eliminate::<4>(4, &mut self.a, &mut self.perm),
+                _ => eliminate::<0>(n, &mut self.a, &mut self.perm),
+            }
         } else {
             factor::lu_in_place(
                 MatMut::from_column_major_slice_mut(&mut self.a, n, n),
@@ -103,68 +113,17 @@ impl DenseLu {
         Ok(())
     }
 
-    /// Doolittle elimination with partial pivoting (Golub & Van Loan, alg. 3.4.1): at step k,
-    /// swap in the row with the largest |a_ik|, store the multipliers below the pivot, update
-    /// the trailing block. A zero column is skipped (and reported by the pivot check).
-    fn factor_small(&mut self) {
-        let n = self.n;
-        let a = &mut self.a;
-        for k in 0..n {
-            let mut p = k;
-            for i in k + 1..n {
-                if a[i + k * n].abs() > a[p + k * n].abs() {
-                    p = i;
-                }
-            }
-            self.perm[k] = p;
-            if p != k {
-                for j in 0..n {
-                    a.swap(k + j * n, p + j * n);
-                }
-            }
-            let pivot = a[k + k * n];
-            if pivot == 0.0 {
-                continue;
-            }
-            for i in k + 1..n {
-                a[i + k * n] /= pivot;
-            }
-            for j in k + 1..n {
-                let akj = a[k + j * n];
-                if akj != 0.0 {
-                    for i in k + 1..n {
-                        a[i + j * n] -= a[i + k * n] * akj;
-                    }
-                }
-            }
-        }
-    }
-
     /// Overwrites `rhs` with `A^-1 rhs`, using the factors of the last [`Self::factor`].
     pub(crate) fn solve_in_place(&mut self, rhs: &mut [f64]) {
         let n = self.n;
         if n <= SMALL {
-            let a = &self.a;
-            for k in 0..n {
-                rhs.swap(k, self.perm[k]);
-            }
-            // L y = P b (unit lower), then U x = y.
-            for j in 0..n {
-                let yj = rhs[j];
-                if yj != 0.0 {
-                    for i in j + 1..n {
-                        rhs[i] -= a[i + j * n] * yj;
-                    }
-                }
-            }
-            for j in (0..n).rev() {
-                rhs[j] *= self.inv_diag[j];
-                let xj = rhs[j];
-                if xj != 0.0 {
-                    for i in 0..j {
-                        rhs[i] -= a[i + j * n] * xj;
-                    }
-                }
+            let (a, perm, inv) = (&self.a, &self.perm, &self.inv_diag);
+            match n {
+                1 => substitute::<1>(1, a, perm, inv, rhs),
+                2 => substitute::<2>(2, a, perm, inv, rhs),
+                3 => substitute::<3>(3, a, perm, inv, rhs),
+                4 => substitute::<4>(4, a, perm, inv, rhs),
+                _ => substitute::<0>(n, a, perm, inv, rhs),
             }
             return;
         }
@@ -178,6 +137,80 @@ impl DenseLu {
             Par::Seq,
             MemStack::new(&mut self.mem),
         );
+    }
+}
+
+/// The dimension of a small kernel: the const `N` when it is not zero (the loops then have
+/// fixed bounds, unrolled and free of bounds checks), else `n`.
+#[inline(always)]
+fn size<const N: usize>(n: usize) -> usize {
+    if N == 0 { n } else { N }
+}
+
+/// Doolittle elimination with partial pivoting (Golub & Van Loan, alg. 3.4.1) of the `n x n`
+/// column-major `a`: at step k, swap in the row with the largest |a_ik| (recorded in
+/// `perm[k]`), store the multipliers below the pivot, update the trailing block. A zero column
+/// is skipped (and reported by the pivot check).
+#[inline]
+fn eliminate<const N: usize>(n: usize, a: &mut [f64], perm: &mut [usize]) {
+    let n = size::<N>(n);
+    let (a, perm) = (&mut a[..n * n], &mut perm[..n]);
+    for k in 0..n {
+        let mut p = k;
+        for i in k + 1..n {
+            if a[i + k * n].abs() > a[p + k * n].abs() {
+                p = i;
+            }
+        }
+        perm[k] = p;
+        if p != k {
+            for j in 0..n {
+                a.swap(k + j * n, p + j * n);
+            }
+        }
+        let pivot = a[k + k * n];
+        if pivot == 0.0 {
+            continue;
+        }
+        for i in k + 1..n {
+            a[i + k * n] /= pivot;
+        }
+        for j in k + 1..n {
+            let akj = a[k + j * n];
+            if akj != 0.0 {
+                for i in k + 1..n {
+                    a[i + j * n] -= a[i + k * n] * akj;
+                }
+            }
+        }
+    }
+}
+
+/// Overwrites `rhs` with the solution of the factors of [`eliminate`]: the row interchanges,
+/// `L y = P b` (unit lower), then `U x = y` with `U`'s reciprocal diagonal `inv`.
+#[inline]
+fn substitute<const N: usize>(n: usize, a: &[f64], perm: &[usize], inv: &[f64], rhs: &mut [f64]) {
+    let n = size::<N>(n);
+    let (a, perm, inv, rhs) = (&a[..n * n], &perm[..n], &inv[..n], &mut rhs[..n]);
+    for k in 0..n {
+        rhs.swap(k, perm[k]);
+    }
+    for j in 0..n {
+        let yj = rhs[j];
+        if yj != 0.0 {
+            for i in j + 1..n {
+                rhs[i] -= a[i + j * n] * yj;
+            }
+        }
+    }
+    for j in (0..n).rev() {
+        rhs[j] *= inv[j];
+        let xj = rhs[j];
+        if xj != 0.0 {
+            for i in 0..j {
+                rhs[i] -= a[i + j * n] * xj;
+            }
+        }
     }
 }
 
@@ -235,6 +268,37 @@ mod tests {
     }
 
     proptest! {
+        /// The fixed-size loops are the general ones with constant bounds: the same factors
+        /// and solutions, bit for bit.
+        #[test]
+        fn fixed_size_kernels_equal_the_general_one(
+            n in 1usize..=4,
+            entries in proptest::collection::vec(-1.0..1.0f64, 16),
+            b in proptest::collection::vec(-1.0..1.0f64, 4),
+        ) {
+            let (mut a0, mut p0) = (entries[..n * n].to_vec(), vec![0; n]);
+            let (mut a1, mut p1) = (a0.clone(), p0.clone());
+            eliminate::<0>(n, &mut a0, &mut p0);
+            match n {
+                1 => eliminate::<1>(n, &mut a1, &mut p1),
+                2 => eliminate::<2>(n, &mut a1, &mut p1),
+                3 => eliminate::<3>(n, &mut a1, &mut p1),
+                _ => eliminate::<4>(n, &mut a1, &mut p1),
+            }
+            prop_assert_eq!(&a0, &a1);
+            prop_assert_eq!(&p0, &p1);
+            let inv: Vec<f64> = (0..n).map(|i| 1.0 / a0[i + i * n]).collect();
+            let (mut x0, mut x1) = (b[..n].to_vec(), b[..n].to_vec());
+            substitute::<0>(n, &a0, &p0, &inv, &mut x0);
+            match n {
+                1 => substitute::<1>(n, &a1, &p1, &inv, &mut x1),
+                2 => substitute::<2>(n, &a1, &p1, &inv, &mut x1),
+                3 => substitute::<3>(n, &a1, &p1, &inv, &mut x1),
+                _ => substitute::<4>(n, &a1, &p1, &inv, &mut x1),
+            }
+            prop_assert_eq!(x0, x1);
+        }
+
         #[test]
         fn both_kernels_solve_to_the_conditioning(
             n in 1usize..24,

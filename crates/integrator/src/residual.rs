@@ -109,6 +109,22 @@ pub trait Residual {
         false
     }
 
+    /// [`Residual::events`] and [`Residual::event_rates`] at one state, in one pass where the
+    /// system can (the stepper asks for both at the end of every step); returns whether the
+    /// rates are known. Defaults to the two calls.
+    fn events_and_rates(
+        &self,
+        at: &At<'_>,
+        u: &[f64],
+        v: &[f64],
+        a: &[f64],
+        g: &mut [f64],
+        g_rate: &mut [f64],
+    ) -> bool {
+        self.events(at, u, v, g);
+        self.event_rates(at, u, v, a, g_rate)
+    }
+
     /// The number of history variables. Defaults to none.
     fn history_len(&self) -> usize {
         0
@@ -188,6 +204,17 @@ impl<T: Residual + ?Sized> Residual for &T {
         g_rate: &mut [f64],
     ) -> bool {
         (**self).event_rates(at, u, v, a, g_rate)
+    }
+    fn events_and_rates(
+        &self,
+        at: &At<'_>,
+        u: &[f64],
+        v: &[f64],
+        a: &[f64],
+        g: &mut [f64],
+        g_rate: &mut [f64],
+    ) -> bool {
+        (**self).events_and_rates(at, u, v, a, g, g_rate)
     }
     fn history_len(&self) -> usize {
         (**self).history_len()

@@ -25,6 +25,9 @@ pub struct Stats {
     pub probes: u64,
     /// Adaptive steps rejected by the error estimate.
     pub rejected: u64,
+    /// Of those, the ones tried first after a located event, before a step was accepted again:
+    /// the cost of a step size that suited the regime before the switch.
+    pub rejected_after_event: u64,
     /// Newton iterations that reused a cached factorization of a piecewise-linear system.
     pub cache_hits: u64,
 }

@@ -20,15 +20,28 @@ pub(crate) struct TangentCache {
 struct Entry {
     regime: Vec<bool>,
     coeffs: [f64; 3],
+    /// The coefficients last found to match, bit for bit: grid steps `t_{k+1} - t_k` take a
+    /// few values that differ in their last bits, and an exact comparison settles the usual
+    /// lookup before the relative one.
+    seen: [f64; 3],
     factor: Factor,
     /// What the stepper noted of the matrix (its stiffness against the inertia).
     note: f64,
 }
 
+#[inline]
 fn same(a: &[f64; 3], b: &[f64; 3]) -> bool {
-    a.iter()
-        .zip(b)
-        .all(|(x, y)| (x - y).abs() <= SAME * x.abs().max(y.abs()))
+    a == b
+        || a.iter()
+            .zip(b)
+            .all(|(x, y)| (x - y).abs() <= SAME * x.abs().max(y.abs()))
+}
+
+/// Whether two regimes are equal: a plain loop, cheaper than a call to `memcmp` for the few
+/// flags of a small model.
+#[inline]
+fn same_regime(a: &[bool], b: &[bool]) -> bool {
+    a.len() == b.len() && a.iter().zip(b).all(|(x, y)| x == y)
 }
 
 impl TangentCache {
@@ -39,6 +52,7 @@ impl TangentCache {
                 .map(|_| Entry {
                     regime: vec![false; events],
                     coeffs: [f64::NAN; 3],
+                    seen: [f64::NAN; 3],
                     factor: factor(),
                     note: f64::INFINITY,
                 })
@@ -51,11 +65,15 @@ impl TangentCache {
 
     /// The entry factorized for this regime and these coefficients, if any.
     pub(crate) fn find(&mut self, regime: &[bool], coeffs: &[f64; 3]) -> Option<usize> {
-        let hit = |e: &Entry| same(&e.coeffs, coeffs) && e.regime == regime;
-        if self.last < self.filled && hit(&self.entries[self.last]) {
+        let seen = |e: &Entry| e.seen == *coeffs && same_regime(&e.regime, regime);
+        if self.last < self.filled && seen(&self.entries[self.last]) {
             return Some(self.last);
         }
+        // The first entry that matches, as the relative comparison alone would find it.
+        let hit =
+            |e: &Entry| seen(e) || (same(&e.coeffs, coeffs) && same_regime(&e.regime, regime));
         let i = self.entries[..self.filled].iter().position(hit)?;
+        self.entries[i].seen = *coeffs;
         self.last = i;
         Some(i)
     }
@@ -75,12 +93,14 @@ impl TangentCache {
         let e = &mut self.entries[i];
         e.regime.copy_from_slice(regime);
         e.coeffs = [f64::NAN; 3];
+        e.seen = [f64::NAN; 3];
         i
     }
 
     /// Marks entry `i` as holding the factorization for `coeffs`.
     pub(crate) fn commit(&mut self, i: usize, coeffs: [f64; 3]) {
         self.entries[i].coeffs = coeffs;
+        self.entries[i].seen = coeffs;
         self.last = i;
     }
 

@@ -281,6 +281,12 @@ impl Element for MeshElement {
         }
     }
 
+    fn reads_angle(&self) -> bool {
+        [&self.variation, &self.error]
+            .into_iter()
+            .any(|p| p.as_ref().is_some_and(Periodic::in_angle))
+    }
+
     /// The drive flank engaged.
     fn stiffest(&self, regime: &mut [bool]) {
         if let [drive, _] = regime {

@@ -189,6 +189,12 @@ pub trait Element {
         let _ = (at, x, xd, h);
     }
 
+    /// Whether the force reads [`Local::angle`] and [`Local::angle_rate`] (a law periodic in the
+    /// driver's angle); only then are they loaded. Defaults to no.
+    fn reads_angle(&self) -> bool {
+        false
+    }
+
     /// The quantities the element adds to the time history, after its name
     /// (`<name>.<quantity>`). Defaults to none.
     fn quantities(&self) -> &'static [Quantity] {
@@ -247,6 +253,8 @@ pub struct Kind<E> {
     pub items: Vec<E>,
     /// Each element's event functions and history variables, as ranges of the system's.
     ranges: Vec<[Range<usize>; 2]>,
+    /// Whether any element reads its first node's angle ([`Element::reads_angle`]).
+    angle: bool,
 }
 
 impl<E> Default for Kind<E> {
@@ -254,6 +262,7 @@ impl<E> Default for Kind<E> {
         Self {
             items: Vec::new(),
             ranges: Vec::new(),
+            angle: false,
         }
     }
 }
@@ -269,7 +278,12 @@ impl<E: Element> Kind<E> {
             *history += e.history_len();
             ranges.push([r..*events, h..*history]);
         }
-        Self { items, ranges }
+        let angle = items.iter().any(Element::reads_angle);
+        Self {
+            items,
+            ranges,
+            angle,
+        }
     }
 
     /// Element `k`'s event functions, as a range of the system's.
@@ -287,11 +301,16 @@ impl<E: Element> Kind<E> {
     }
 
     /// Element `k`'s share of the system's regime and history at `at`, with its first node's
-    /// displacement and velocity from `u`, `v`.
+    /// displacement and velocity from `u`, `v` when an element of the kind reads them (zero
+    /// otherwise: a model pays for them only when it has a law periodic in an angle).
     #[inline]
     pub(crate) fn local<'a>(&self, k: usize, at: &At<'a>, u: &[f64], v: &[f64]) -> Local<'a> {
         let [r, h] = &self.ranges[k];
-        let first = self.items[k].coordinate().dofs[0];
+        let first = if self.angle {
+            self.items[k].coordinate().dofs[0]
+        } else {
+            None
+        };
         Local {
             t: at.t,
             regime: &at.regime[r.clone()],

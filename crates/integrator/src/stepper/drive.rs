@@ -129,6 +129,7 @@ impl<R: Residual> Stepper<R> {
         let mut h = dt0.clamp(adaptive.dt_min, adaptive.dt_max);
         let mut k = 0u64;
         let mut switches_here = 0;
+        let mut after_event = false;
         let snap = 1e-12 * (t_end - self.now.t);
         while self.now.t < t_end - snap {
             let mut t1 = (self.now.t + h).min(t_end);
@@ -176,6 +177,7 @@ impl<R: Residual> Stepper<R> {
             };
             if err > 1.0 && may_shrink {
                 self.stats.rejected += 1;
+                self.stats.rejected_after_event += u64::from(after_event);
                 h = (h_try * factor.min(0.9)).max(adaptive.dt_min);
                 continue;
             }
@@ -185,8 +187,10 @@ impl<R: Residual> Stepper<R> {
                 if self.stop {
                     return Ok(RunEnd::Stopped { step: k });
                 }
+                after_event = true;
                 continue;
             }
+            after_event = false;
             if side == Side::Before {
                 self.restart()?;
             }

@@ -16,12 +16,16 @@ impl<R: Residual> Stepper<R> {
         t1: f64,
         observer: &mut O,
     ) -> Result<Option<usize>, Error> {
-        self.rate_end_known = false;
-        self.system.events(
+        // The functions and their rates at the trial's end, in one pass: the rates steer the
+        // check for an excursion inside the step, needed unless the end already left.
+        let tr = &self.trial;
+        self.rate_end_known = self.system.events_and_rates(
             &self.now.at_time(t1),
-            &self.trial.u,
-            &self.trial.v,
+            &tr.u,
+            &tr.v,
+            &tr.a,
             &mut self.g_end,
+            &mut self.rate_end,
         );
         let mismatch =
             |g: &[f64], regime: &[bool]| g.iter().zip(regime).any(|(gi, r)| (*gi > 0.0) != *r);
@@ -54,8 +58,11 @@ impl<R: Residual> Stepper<R> {
             }
             span = h;
         }
-        // The earliest crossing over the events that left their regime.
+        // The earliest crossing over the events that left their regime. An event that has not
+        // changed sign by the end of the earliest bracket found so far crosses after it (its
+        // search would only confirm that bracket's end): it is not searched.
         let mut first = span;
+        self.g_first.copy_from_slice(&self.g_end);
         for i in 0..self.now.regime.len() {
             let (g0, g1) = (self.g_start[i], self.g_end[i]);
             if (g1 > 0.0) == self.now.regime[i] {
@@ -64,6 +71,9 @@ impl<R: Residual> Stepper<R> {
             if (g0 > 0.0) == (g1 > 0.0) {
                 // Already past the flank at the start (a graze right after a switch).
                 first = 0.0;
+                continue;
+            }
+            if first == 0.0 || (self.g_first[i] > 0.0) == (g0 > 0.0) {
                 continue;
             }
             let (h, it) = self.crossing(i, span.min(first), g0, g1, width)?;
@@ -116,19 +126,18 @@ impl<R: Residual> Stepper<R> {
         {
             return None;
         }
-        let tr = &self.trial;
-        self.rate_end_known =
-            self.system
-                .event_rates(&now.at_time(t1), &tr.u, &tr.v, &tr.a, &mut self.rate_end);
+        if !self.rate_end_known {
+            return None;
+        }
         let span = t1 - now.t;
         let mut first: Option<f64> = None;
         for i in 0..now.regime.len() {
-            let cubic = Hermite::new(
-                self.g_start[i],
-                span * self.rate_start[i],
-                self.g_end[i],
-                span * self.rate_end[i],
-            );
+            let (p0, d0) = (self.g_start[i], span * self.rate_start[i]);
+            let (p1, d1) = (self.g_end[i], span * self.rate_end[i]);
+            if Hermite::stays(p0, d0, p1, d1, now.regime[i]) {
+                continue;
+            }
+            let cubic = Hermite::new(p0, d0, p1, d1);
             if let Some(theta) = cubic.first_extremum_across(now.regime[i]) {
                 first = Some(first.map_or(theta, |f| f.min(theta)));
             }
@@ -139,7 +148,8 @@ impl<R: Residual> Stepper<R> {
     /// The step length `h` in `(0, hi]` at which event `i` changes sign along the frozen
     /// regime, by regula falsi with the Illinois modification (Dahlquist & Bjorck, Numerical
     /// Methods, sec. 6.2), bracketed to `width`; returns the end of the bracket past the
-    /// crossing and the Newton iterations spent.
+    /// crossing and the Newton iterations spent, and leaves the event functions at that end in
+    /// `g_first` when the bracket moved.
     fn crossing(
         &mut self,
         i: usize,
@@ -151,16 +161,22 @@ impl<R: Residual> Stepper<R> {
         let (mut lo, mut hi, mut g_lo, mut g_hi) = (0.0, hi, g_lo, g_hi);
         let mut iterations = 0;
         let mut side = 0i8;
+        // Trials since the bracket last halved: past two, the next one bisects, so that the
+        // search ends even where the secant crawls (a crossing at zero slope, an end at g = 0).
+        let (mut slow, mut halved_at) = (0, hi - lo);
         for _ in 0..200 {
             if hi - lo <= width {
                 break;
             }
-            let mut h = lo + (hi - lo) * g_lo / (g_lo - g_hi);
-            // Stay inside the bracket by a fraction of it, or bisect.
-            let margin = 0.01 * (hi - lo);
-            if !(h > lo + margin && h < hi - margin) {
-                h = 0.5 * (lo + hi);
-            }
+            // The secant through the bracket's ends, kept half the target width inside them so
+            // that a trial next to the crossing closes the bracket; bisection if it is not a number
+            // or the bracket has been slow to shrink.
+            let h = lo + (hi - lo) * g_lo / (g_lo - g_hi);
+            let h = if h.is_nan() || slow >= 2 {
+                0.5 * (lo + hi)
+            } else {
+                h.clamp(lo + 0.5 * width, hi - 0.5 * width)
+            };
             let t = self.now.t + h;
             iterations += self.try_step(t, Side::After, Cache::Bypass)?;
             self.system.events(
@@ -180,10 +196,16 @@ impl<R: Residual> Stepper<R> {
             } else {
                 hi = h;
                 g_hi = g;
+                self.g_first.copy_from_slice(&self.g_end);
                 if side == 1 {
                     g_lo *= 0.5;
                 }
                 side = 1;
+            }
+            if hi - lo <= 0.5 * halved_at {
+                (slow, halved_at) = (0, hi - lo);
+            } else {
+                slow += 1;
             }
         }
         Ok((hi, iterations))
@@ -207,6 +229,20 @@ impl Hermite {
     fn at(&self, s: f64) -> f64 {
         let [c0, c1, c2, c3] = self.0;
         c0 + s * (c1 + s * (c2 + s * c3))
+    }
+
+    /// Whether the interpolant certainly stays on the `active` side of zero over `[0, 1]`: in
+    /// the Hermite basis `p = p0 h00 + p1 h01 + d0 h10 + d1 h11`, the value functions are a
+    /// partition of unity on `[0, 1]` and the slope functions are bounded by 4/27 there, so
+    /// `p` lies within `4/27 (|d0| + |d1|)` of `[min(p0, p1), max(p0, p1)]`. The usual step,
+    /// far from any flank, is settled by this test alone.
+    fn stays(p0: f64, d0: f64, p1: f64, d1: f64, active: bool) -> bool {
+        let reach = 0.15 * (d0.abs() + d1.abs()) + 1e-12 * (p0.abs() + p1.abs());
+        if active {
+            p0.min(p1) > reach
+        } else {
+            p0.max(p1) < -reach
+        }
     }
 
     /// The first stationary point inside `(0, 1)` at which `p > 0` differs from `active`:
@@ -263,5 +299,35 @@ mod tests {
         let p = Hermite::new(-0.05, 1.0, -0.05, 1.0);
         let s = p.first_extremum_across(false).unwrap();
         assert!((s - 0.5 * (1.0 - (1.0f64 / 3.0).sqrt())).abs() < 1e-15);
+    }
+
+    /// The bound never settles a case that the roots would find: over random ends and slopes,
+    /// wherever `stays` holds, the interpolant sampled finely keeps its side, and its tightness
+    /// shows on the extreme case `h10 = 4/27` at `s = 1/3`.
+    #[test]
+    fn the_stay_bound_is_never_wrong() {
+        let mut x = 0x2545_f491_4f6c_dd1du64;
+        let mut next = || {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            (x >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+        };
+        let mut settled = 0;
+        for _ in 0..20_000 {
+            let (p0, d0, p1, d1) = (next(), 4.0 * next(), next(), 4.0 * next());
+            for active in [false, true] {
+                if Hermite::stays(p0, d0, p1, d1, active) {
+                    settled += 1;
+                    let p = Hermite::new(p0, d0, p1, d1);
+                    assert!((0..=1000).all(|k| (p.at(k as f64 / 1000.0) > 0.0) == active));
+                    assert_eq!(p.first_extremum_across(active), None);
+                }
+            }
+        }
+        assert!(settled > 2_000, "{settled}");
+        // p0 = p1 = 0.148, d0 = -1, d1 = 0 dips to 0.148 - 4/27 = -1.5e-4 at s = 1/3.
+        let p = Hermite::new(0.148, -1.0, 0.148, 0.0);
+        assert!(p.at(1.0 / 3.0) < 0.0 && !Hermite::stays(0.148, -1.0, 0.148, 0.0, true));
     }
 }

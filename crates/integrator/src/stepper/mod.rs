@@ -111,6 +111,8 @@ pub struct Stepper<R> {
     /// Event functions at the start and at the end of a step, and their rates there.
     g_start: Vec<f64>,
     g_end: Vec<f64>,
+    /// The event functions at the end of the earliest crossing's bracket found so far.
+    g_first: Vec<f64>,
     rate_start: Vec<f64>,
     rate_end: Vec<f64>,
     /// Whether `g_start` and `rate_start` hold the values at the committed state: carried
@@ -223,11 +225,23 @@ impl Trial {
     }
 }
 
+/// `max |x_i|`, NaN entries ignored (a comparison with NaN is false).
+#[inline]
 fn norm_inf(x: &[f64]) -> f64 {
-    x.iter().fold(0.0, |m, xi| m.max(xi.abs()))
+    x.iter()
+        .fold(0.0, |m, xi| if xi.abs() > m { xi.abs() } else { m })
 }
 
+/// The index of the first entry that is not finite, over the slices in turn. `x * 0` is zero
+/// for a finite `x` and NaN otherwise, so one branch-free sum answers whether there is any.
+#[inline]
 fn first_non_finite(xs: &[&[f64]]) -> Option<usize> {
+    let any = xs
+        .iter()
+        .fold(0.0, |s, x| x.iter().fold(s, |s, xi| s + xi * 0.0));
+    if any == 0.0 {
+        return None;
+    }
     xs.iter()
         .find_map(|x| x.iter().position(|xi| !xi.is_finite()))
 }
@@ -324,6 +338,7 @@ impl<R: Residual> Stepper<R> {
             regime_before: regime.clone(),
             g_start,
             g_end: vec![0.0; ne],
+            g_first: vec![0.0; ne],
             rate_start: vec![0.0; ne],
             rate_end: vec![0.0; ne],
             start_known: Known::default(),

@@ -53,10 +53,15 @@ impl<R: Residual> Stepper<R> {
         let tr = &mut self.trial;
         let now = &self.now;
         // Predictor, eq. 3.
-        for i in 0..now.u.len() {
-            tr.a[i] = 0.0;
-            tr.v[i] = now.v[i] + (1.0 - gamma) * dt * now.a[i];
-            tr.u[i] = now.u[i] + dt * now.v[i] + (0.5 - beta) * dt * dt * now.a[i];
+        tr.a.fill(0.0);
+        for (((u1, v1), u0), (v0, a0)) in
+            tr.u.iter_mut()
+                .zip(tr.v.iter_mut())
+                .zip(&now.u)
+                .zip(now.v.iter().zip(&now.a))
+        {
+            *v1 = v0 + (1.0 - gamma) * dt * a0;
+            *u1 = u0 + dt * v0 + (0.5 - beta) * dt * dt * a0;
         }
         system.external_force(t1, side, &mut tr.f);
         let (wm, wf) = (1.0 - alpha_m, 1.0 - alpha_f);
@@ -80,15 +85,16 @@ impl<R: Residual> Stepper<R> {
             // With the alpha weights: (1 - alpha_m) M a + (1 - alpha_f) (P - F) + history. The
             // predictor's acceleration is zero, so is its inertia force. A non-finite residual
             // carries through the solve into the state, where it is caught.
+            let forces = tr.p.iter().zip(&tr.f).zip(&self.alpha_history);
             if iter == 1 {
                 tr.ma.fill(0.0);
-                for i in 0..tr.x.len() {
-                    tr.x[i] = -(wf * (tr.p[i] - tr.f[i]) + self.alpha_history[i]);
+                for (x, ((p, f), h)) in tr.x.iter_mut().zip(forces) {
+                    *x = -(wf * (p - f) + h);
                 }
             } else {
                 self.matrices.mass_product(&tr.a, &mut tr.ma);
-                for i in 0..tr.x.len() {
-                    tr.x[i] = -(wm * tr.ma[i] + wf * (tr.p[i] - tr.f[i]) + self.alpha_history[i]);
+                for ((x, ma), ((p, f), h)) in tr.x.iter_mut().zip(&tr.ma).zip(forces) {
+                    *x = -(wm * ma + wf * (p - f) + h);
                 }
             }
             // Effective matrix, eq. 6 (times beta dt^2, with the alpha weights), and increment,
@@ -150,11 +156,15 @@ impl<R: Residual> Stepper<R> {
                 c.commit(i, coeffs);
             }
             // Corrector, eq. 7.
-            for i in 0..tr.x.len() {
-                let da = tr.x[i];
-                tr.a[i] += da;
-                tr.v[i] += cv * da;
-                tr.u[i] += cu * da;
+            for (((a, v), u), da) in
+                tr.a.iter_mut()
+                    .zip(tr.v.iter_mut())
+                    .zip(tr.u.iter_mut())
+                    .zip(&tr.x)
+            {
+                *a += da;
+                *v += cv * da;
+                *u += cu * da;
             }
             if let Some(dof) = first_non_finite(&[&tr.u, &tr.v, &tr.a]) {
                 return Err(Error::NonFinite {
