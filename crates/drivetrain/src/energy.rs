@@ -240,7 +240,7 @@ impl Observer<Drivetrain> for EnergyLedger {
             system.external_force(start.t, Side::After, &mut self.load0);
             system.damping_force(start, &mut self.damp0);
         }
-        system.external_force(end.t, step.side, &mut self.load1);
+        self.load1.copy_from_slice(step.load);
         system.damping_force(end, &mut self.damp1);
         self.now.external_work += work(start.u, end.u, &self.load0, &self.load1);
         if system.excited() {

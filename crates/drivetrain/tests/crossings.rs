@@ -214,3 +214,31 @@ fn adaptive_steps_held_at_dt_min_go_on() {
         "delta off the reference by {worst} m over {steps} steps"
     );
 }
+
+/// The adaptive run counts the rejections of the first step tried after a located event among
+/// its rejections: no more of them than events or rejections, and none without location.
+#[test]
+fn rejections_after_events_are_counted_among_the_rejections() {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../fixtures/ip_b1mm.json");
+    for locate in [true, false] {
+        let mut model = Model::from_path(&path).unwrap();
+        model.solver.locate_events = locate;
+        model.solver.adaptive = Some(drivetrain::AdaptiveOptions {
+            tol: 1e-8,
+            dt_min: 1e-9,
+            dt_max: 1e-2,
+        });
+        let mut sim = Simulation::new(model).unwrap();
+        sim.integrate(()).unwrap();
+        let stats = sim.stats();
+        assert!(
+            stats.rejected_after_event <= stats.rejected.min(stats.events),
+            "{stats:?}"
+        );
+        if locate {
+            assert!(stats.events > 0, "{stats:?}");
+        } else {
+            assert_eq!(stats.rejected_after_event, 0, "{stats:?}");
+        }
+    }
+}

@@ -379,9 +379,14 @@ impl Matrices {
                     .map_err(|e| {
                         let faer::linalg::cholesky::ldlt::factor::LdltError::ZeroPivot { index } =
                             e;
-                        // The pivot's index in the original numbering.
+                        // The pivot's index in the original numbering. The simplicial
+                        // kernel counts it from one (the pivots that succeeded, plus one).
+                        let k = match symbolic.raw() {
+                            SymbolicCholeskyRaw::Simplicial(_) => index.saturating_sub(1),
+                            SymbolicCholeskyRaw::Supernodal(_) => index,
+                        };
                         ZeroPivot {
-                            index: fwd[index],
+                            index: fwd[k.min(fwd.len() - 1)],
                             value: 0.0,
                         }
                     })?;
@@ -467,5 +472,61 @@ mod tests {
         // An entry outside the pattern is refused.
         let mut f = sparse.new_factor();
         assert!(sparse.factor(&mut f, 1.0, |add| add(5, 0, 1.0)).is_err());
+    }
+
+    /// The recorded positions serve the sequence they were recorded for, and a system that adds
+    /// its entries in another order or adds others is assembled by search again: the same
+    /// matrix either way. A singular matrix names its pivot in the system's own numbering.
+    #[test]
+    fn recorded_positions_follow_the_sequence_and_pivots_keep_their_names() {
+        let n = 70;
+        let mass: Vec<(usize, usize, f64)> = (0..n).map(|i| (i, i, 1.0)).collect();
+        let links: Vec<(usize, usize)> = (1..n).map(|i| (i, i - 1)).chain([(n - 1, 0)]).collect();
+        let terms = |order: &[(usize, usize)], k: f64, add: &mut dyn FnMut(usize, usize, f64)| {
+            for &(i, j) in order {
+                add(i, i, k);
+                add(j, j, k);
+                add(i, j, -k);
+                add(j, i, -k);
+            }
+        };
+        let mut sparse = Matrices::sparse(n, &mass, &links).unwrap();
+        let b: Vec<f64> = (0..n).map(|i| (0.3 * i as f64).cos()).collect();
+        let solve = |m: &mut Matrices, order: &[(usize, usize)], k: f64| {
+            let mut f = m.new_factor();
+            m.factor(&mut f, 1.0, |add| terms(order, k, add)).unwrap();
+            let mut x = b.clone();
+            m.solve(&mut f, &mut x);
+            x
+        };
+        // Recorded at the first assembly, read at the second.
+        let first = solve(&mut sparse, &links, 2.0);
+        assert!(sparse_positions(&sparse).recorded);
+        assert_eq!(solve(&mut sparse, &links, 2.0), first);
+        // Reversed: another sequence, searched and recorded anew; the same matrix.
+        let reversed: Vec<_> = links.iter().rev().copied().collect();
+        let again = solve(&mut sparse, &reversed, 2.0);
+        for (a, c) in first.iter().zip(&again) {
+            assert!((a - c).abs() <= 1e-13 * a.abs().max(1.0), "{a} {c}");
+        }
+        assert!(!sparse_positions(&sparse).recorded);
+        assert_eq!(solve(&mut sparse, &reversed, 2.0), again);
+        // An entry outside the pattern after a recording is still refused.
+        let mut f = sparse.new_factor();
+        assert!(sparse.factor(&mut f, 1.0, |add| add(5, 0, 1.0)).is_err());
+        // The identity with a zero at DOF 17: the zero pivot is reported at 17, whatever place
+        // the ordering gave it.
+        let mut f = sparse.new_factor();
+        let err = sparse
+            .factor(&mut f, 1.0, |add| add(17, 17, -1.0))
+            .unwrap_err();
+        assert_eq!(err.index, 17);
+    }
+
+    fn sparse_positions(m: &Matrices) -> &Positions {
+        match &m.storage {
+            Storage::Sparse(s) => &s.positions,
+            Storage::Dense { .. } => unreachable!("a sparse matrix"),
+        }
     }
 }

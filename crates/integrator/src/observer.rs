@@ -43,6 +43,9 @@ pub struct Substep<'a> {
     /// located, the step's frozen regime: a switch at its end comes after, as an
     /// [`Observer::event`]).
     pub end: State<'a>,
+    /// The external force `F` at the end, on `side`, as the step balanced it: what an observer
+    /// that books the loads' work needs, without evaluating the loads again.
+    pub load: &'a [f64],
 }
 
 /// A located sign change of an event function ([`crate::Residual::events`]).

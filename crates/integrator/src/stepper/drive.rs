@@ -361,6 +361,7 @@ impl<R: Residual> Stepper<R> {
                 start,
                 side,
                 end: self.now.view(),
+                load: &tr.f,
             },
         );
         self.refresh_alpha_history();
