@@ -23,7 +23,7 @@ fn main() {
         std::process::exit(2);
     };
     let pair = ImpactPair::from_model(&json);
-    let (end, switches) = pair.run(pair.start(0.0, [0.0; 2], [0.0; 2]), dt, steps);
+    let (end, switches) = pair.run_from_rest(dt, steps);
     println!(
         "t = {} s, u = {:?}, v = {:?}, {switches} switches",
         end.t, end.u, end.v

@@ -172,7 +172,8 @@ impl ImpactPair {
         ];
     }
 
-    /// The state at rest-or-moving `u0`, `v0` at `t0`, its regime from the signs of the events.
+    /// The state with angles `u0` and rates `v0` at `t0`, its regime from the signs of the
+    /// events.
     #[must_use]
     pub fn start(&self, t0: f64, u0: [f64; 2], v0: [f64; 2]) -> PairState {
         let (g, _) = self.events(&u0, &v0);
@@ -185,6 +186,12 @@ impl ImpactPair {
         };
         self.restart(&mut s);
         s
+    }
+
+    /// [`ImpactPair::run`] from rest at the origin at time 0, as the fixtures start.
+    #[must_use]
+    pub fn run_from_rest(&self, dt: f64, steps: u64) -> (PairState, u64) {
+        self.run(self.start(0.0, [0.0; 2], [0.0; 2]), dt, steps)
     }
 
     /// One Newmark step of `dt` on the state's regime (eqs. 3-7; one iteration solves a linear

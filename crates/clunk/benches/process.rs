@@ -38,13 +38,7 @@ fn process(c: &mut Criterion) {
         });
     });
     group.bench_function("baseline", |b| {
-        b.iter(|| {
-            pair.run(
-                pair.start(0.0, [0.0; 2], [0.0; 2]),
-                black_box(1e-6),
-                5_000_000,
-            )
-        });
+        b.iter(|| pair.run_from_rest(black_box(1e-6), 5_000_000));
     });
     group.finish();
     let _ = std::fs::remove_dir_all(&dir);

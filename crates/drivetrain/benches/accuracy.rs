@@ -47,7 +47,7 @@ fn time_to_accuracy(c: &mut Criterion) {
         serde_json::from_str(&std::fs::read_to_string(path).expect("fixture")).expect("JSON");
     let pair = ImpactPair::from_model(&json);
     group.bench_function("baseline_located_dt1e-4", |b| {
-        b.iter(|| pair.run(pair.start(0.0, [0.0; 2], [0.0; 2]), black_box(1e-4), 50_000));
+        b.iter(|| pair.run_from_rest(black_box(1e-4), 50_000));
     });
     group.finish();
 }

@@ -59,19 +59,13 @@ fn steps(c: &mut Criterion) {
         bench(&mut group, BenchmarkId::new("clunk", dt), &model);
         let steps = (5.0 / dt).round() as u64;
         group.bench_function(BenchmarkId::new("baseline", dt), |b| {
-            b.iter(|| pair.run(pair.start(0.0, [0.0; 2], [0.0; 2]), black_box(dt), steps));
+            b.iter(|| pair.run_from_rest(black_box(dt), steps));
         });
     }
     // The yardstick of the whole-program run (benches/process.rs of the clunk crate).
     group.throughput(Throughput::Elements(5_000_000));
     group.bench_function(BenchmarkId::new("baseline", 1e-6), |b| {
-        b.iter(|| {
-            pair.run(
-                pair.start(0.0, [0.0; 2], [0.0; 2]),
-                black_box(1e-6),
-                5_000_000,
-            )
-        });
+        b.iter(|| pair.run_from_rest(black_box(1e-6), 5_000_000));
     });
     group.finish();
 

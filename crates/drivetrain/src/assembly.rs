@@ -391,6 +391,23 @@ macro_rules! each_element {
     };
 }
 
+/// Like `each_element!`, over the elements that have event functions, with `$r` the range of
+/// theirs in the system's.
+macro_rules! each_event_element {
+    ($self:expr, $at:expr, $u:expr, $v:expr, |$e:ident, $c:ident, $local:ident, $r:ident| $body:expr) => {
+        each_kind!($self.elements, |set| {
+            for (k, $e) in set.items.iter().enumerate() {
+                let $r = set.events(k);
+                if !$r.is_empty() {
+                    let $c = $e.coordinate();
+                    let $local = set.local(k, $at, $u, $v);
+                    $body
+                }
+            }
+        })
+    };
+}
+
 impl Residual for Drivetrain {
     fn dim(&self) -> usize {
         self.inertia.len()
@@ -441,14 +458,8 @@ impl Residual for Drivetrain {
     }
 
     fn events(&self, at: &At<'_>, u: &[f64], v: &[f64], g: &mut [f64]) {
-        each_kind!(self.elements, |set| {
-            for (k, e) in set.items.iter().enumerate() {
-                let r = set.events(k);
-                if !r.is_empty() {
-                    let c = e.coordinate();
-                    e.events(&set.local(k, at, u, v), c.of(u), c.of(v), &mut g[r]);
-                }
-            }
+        each_event_element!(self, at, u, v, |e, c, local, r| {
+            e.events(&local, c.of(u), c.of(v), &mut g[r]);
         });
     }
 
@@ -460,15 +471,8 @@ impl Residual for Drivetrain {
         a: &[f64],
         g_rate: &mut [f64],
     ) -> bool {
-        each_kind!(self.elements, |set| {
-            for (k, e) in set.items.iter().enumerate() {
-                let r = set.events(k);
-                if !r.is_empty() {
-                    let c = e.coordinate();
-                    let local = set.local(k, at, u, v);
-                    e.event_rates(&local, c.of(u), c.of(v), c.of(a), &mut g_rate[r]);
-                }
-            }
+        each_event_element!(self, at, u, v, |e, c, local, r| {
+            e.event_rates(&local, c.of(u), c.of(v), c.of(a), &mut g_rate[r]);
         });
         true
     }
@@ -482,17 +486,10 @@ impl Residual for Drivetrain {
         g: &mut [f64],
         g_rate: &mut [f64],
     ) -> bool {
-        each_kind!(self.elements, |set| {
-            for (k, e) in set.items.iter().enumerate() {
-                let r = set.events(k);
-                if !r.is_empty() {
-                    let c = e.coordinate();
-                    let local = set.local(k, at, u, v);
-                    let (x, xd) = (c.of(u), c.of(v));
-                    e.events(&local, x, xd, &mut g[r.clone()]);
-                    e.event_rates(&local, x, xd, c.of(a), &mut g_rate[r]);
-                }
-            }
+        each_event_element!(self, at, u, v, |e, c, local, r| {
+            let (x, xd) = (c.of(u), c.of(v));
+            e.events(&local, x, xd, &mut g[r.clone()]);
+            e.event_rates(&local, x, xd, c.of(a), &mut g_rate[r]);
         });
         true
     }

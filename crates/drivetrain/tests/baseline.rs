@@ -29,7 +29,7 @@ fn the_impact_pair_yardstick_steps_as_clunk_does() {
         sim.integrate(()).expect("run");
         let steps = sim.grid().expect("a grid").steps();
         let pair = ImpactPair::from_model(&json);
-        let (end, switches) = pair.run(pair.start(0.0, [0.0; 2], [0.0; 2]), dt, steps);
+        let (end, switches) = pair.run_from_rest(dt, steps);
         let state = sim.state();
         assert_eq!(switches, sim.stats().events, "dt = {dt}");
         assert_eq!(end.regime, [state.regime[0], state.regime[1]]);
