@@ -41,6 +41,9 @@ pub struct Drivetrain {
     declares_pattern: bool,
     /// Whether an element feeds energy in by itself ([`Element::excited`]).
     excited: bool,
+    /// The model's loads per DOF when every one is constant, summed once (the step then copies
+    /// them instead of evaluating each signal).
+    steady: Option<Vec<f64>>,
 }
 
 impl Drivetrain {
@@ -58,8 +61,9 @@ impl Drivetrain {
         each_kind!(elements, |set| {
             excited |= set.items.iter().any(Element::excited);
         });
-        Ok(Self {
+        let mut system = Self {
             excited,
+            steady: None,
             dof_names: model.dofs.iter().map(|d| d.name.clone()).collect(),
             inertia: model.dofs.iter().map(|d| d.inertia).collect(),
             mesh_names: model.meshes.iter().map(|m| m.name.clone()).collect(),
@@ -75,6 +79,18 @@ impl Drivetrain {
             replaced: Vec::new(),
             declares_pattern: true,
             dof_index,
+        };
+        system.steady = system.steady_loads();
+        Ok(system)
+    }
+
+    /// The model's loads summed per DOF, when none of them varies in time.
+    fn steady_loads(&self) -> Option<Vec<f64>> {
+        let constant = |s: &Signal| matches!(s, Signal::Constant { .. });
+        self.loads.iter().all(|(_, s)| constant(s)).then(|| {
+            let mut f = vec![0.0; self.inertia.len()];
+            self.model_loads(0.0, Side::After, &mut f);
+            f
         })
     }
 
@@ -134,6 +150,7 @@ impl Drivetrain {
         let n = self.inertia.len();
         self.replaced.resize(n, false);
         self.replaced[dof] = true;
+        self.steady = self.steady_loads();
     }
 
     /// The state of mesh `m` at `state`, on its regime: at a located event the contact state
@@ -359,6 +376,20 @@ impl Drivetrain {
     }
 
     fn loads_into(&self, t: f64, side: Side, f: &mut [f64]) {
+        match &self.steady {
+            Some(steady) => f.copy_from_slice(steady),
+            None => self.model_loads(t, side, f),
+        }
+        if let Some(inputs) = &self.inputs {
+            for (fi, x) in f.iter_mut().zip(inputs) {
+                *fi += x;
+            }
+        }
+    }
+
+    /// The model's own loads at `t` into `f` (those not replaced by an input), each signal
+    /// evaluated.
+    fn model_loads(&self, t: f64, side: Side, f: &mut [f64]) {
         f.fill(0.0);
         for (i, s) in &self.loads {
             if self.replaced.get(*i).copied().unwrap_or(false) {
@@ -368,11 +399,6 @@ impl Drivetrain {
                 Side::After => s.eval(t),
                 Side::Before => s.eval_before(t),
             };
-        }
-        if let Some(inputs) = &self.inputs {
-            for (fi, x) in f.iter_mut().zip(inputs) {
-                *fi += x;
-            }
         }
     }
 }

@@ -69,9 +69,11 @@ impl TangentCache {
         if self.last < self.filled && seen(&self.entries[self.last]) {
             return Some(self.last);
         }
-        // The first entry that matches, as the relative comparison alone would find it.
-        let hit =
-            |e: &Entry| seen(e) || (same(&e.coeffs, coeffs) && same_regime(&e.regime, regime));
+        // The first entry that matches, as the relative comparison alone would find it; the
+        // regime, cheaper to compare, first.
+        let hit = |e: &Entry| {
+            same_regime(&e.regime, regime) && (e.seen == *coeffs || same(&e.coeffs, coeffs))
+        };
         let i = self.entries[..self.filled].iter().position(hit)?;
         self.entries[i].seen = *coeffs;
         self.last = i;

@@ -303,7 +303,7 @@ impl<E: Element> Kind<E> {
     /// Element `k`'s share of the system's regime and history at `at`, with its first node's
     /// displacement and velocity from `u`, `v` when an element of the kind reads them (zero
     /// otherwise: a model pays for them only when it has a law periodic in an angle).
-    #[inline]
+    #[inline(always)]
     pub(crate) fn local<'a>(&self, k: usize, at: &At<'a>, u: &[f64], v: &[f64]) -> Local<'a> {
         let [r, h] = &self.ranges[k];
         let first = if self.angle {
