@@ -9,6 +9,39 @@ use nonlin::Contact;
 use crate::elements::{Element, Elements, MeshReading, each_kind};
 use crate::{Issue, Model, Signal};
 
+/// Applies `$body` to every element `$e` of every kind with its coordinate `$c` and its local
+/// context `$local` at `$at`.
+macro_rules! each_element {
+    ($self:expr, $at:expr, $u:expr, $v:expr, |$e:ident, $c:ident, $local:ident| $body:expr) => {
+        each_kind!($self.elements, |set| {
+            for ($e, ranges) in set.items.iter().zip(&set.ranges) {
+                let $c = $e.coordinate();
+                let $local = set.local_of($e, ranges, $at, $u, $v);
+                $body
+            }
+        })
+    };
+}
+
+/// Like `each_element!`, over the elements that have event functions, with `$r` the range of
+/// theirs in the system's.
+macro_rules! each_event_element {
+    ($self:expr, $at:expr, $u:expr, $v:expr, |$e:ident, $c:ident, $local:ident, $r:ident| $body:expr) => {
+        each_kind!($self.elements, |set| {
+            if set.has_events {
+                for ($e, ranges) in set.items.iter().zip(&set.ranges) {
+                    let $r = ranges[0].clone();
+                    if !$r.is_empty() {
+                        let $c = $e.coordinate();
+                        let $local = set.local_of($e, ranges, $at, $u, $v);
+                        $body
+                    }
+                }
+            }
+        })
+    };
+}
+
 /// Up to this many DOFs [`Drivetrain::max_frequency`] solves the eigenproblem; above it, it
 /// bounds the frequency.
 pub const EXACT_FREQUENCY_DOFS: usize = 500;
@@ -223,14 +256,14 @@ impl Drivetrain {
     #[must_use]
     pub fn elastic_energy(&self, state: &State<'_>) -> f64 {
         let mut total = 0.0;
+        let at = state.at();
         each_kind!(self.elements, |set| {
-            total += (0..set.items.len())
-                .map(|k| {
-                    let e = &set.items[k];
-                    let local = set.local(k, &state.at(), state.u, state.v);
-                    e.potential(&local, e.coordinate().of(state.u))
-                })
-                .sum::<f64>();
+            let mut kind = 0.0;
+            for (e, ranges) in set.items.iter().zip(&set.ranges) {
+                let local = set.local_of(e, ranges, &at, state.u, state.v);
+                kind += e.potential(&local, e.coordinate().of(state.u));
+            }
+            total += kind;
         });
         total
     }
@@ -266,11 +299,10 @@ impl Drivetrain {
     /// If the slices are shorter than [`Residual::dim`].
     pub fn damping_force(&self, state: &State<'_>, p: &mut [f64]) {
         p.fill(0.0);
-        each_kind!(self.elements, |set| {
-            for (k, e) in set.items.iter().enumerate() {
-                let c = e.coordinate();
-                let local = set.local(k, &state.at(), state.u, state.v);
-                c.distribute(e.damping_force(&local, c.of(state.u), c.of(state.v)), p);
+        let (at, u, v) = (state.at(), state.u, state.v);
+        each_element!(self, &at, u, v, |e, c, local| {
+            if !e.undamped() {
+                c.distribute(e.damping_force(&local, c.of(u), c.of(v)), p);
             }
         });
     }
@@ -401,37 +433,6 @@ impl Drivetrain {
             };
         }
     }
-}
-
-/// Applies `$body` to every element `$e` of every kind with its coordinate `$c` and its local
-/// context `$local` at `$at`.
-macro_rules! each_element {
-    ($self:expr, $at:expr, $u:expr, $v:expr, |$e:ident, $c:ident, $local:ident| $body:expr) => {
-        each_kind!($self.elements, |set| {
-            for (k, $e) in set.items.iter().enumerate() {
-                let $c = $e.coordinate();
-                let $local = set.local(k, $at, $u, $v);
-                $body
-            }
-        })
-    };
-}
-
-/// Like `each_element!`, over the elements that have event functions, with `$r` the range of
-/// theirs in the system's.
-macro_rules! each_event_element {
-    ($self:expr, $at:expr, $u:expr, $v:expr, |$e:ident, $c:ident, $local:ident, $r:ident| $body:expr) => {
-        each_kind!($self.elements, |set| {
-            for (k, $e) in set.items.iter().enumerate() {
-                let $r = set.events(k);
-                if !$r.is_empty() {
-                    let $c = $e.coordinate();
-                    let $local = set.local(k, $at, $u, $v);
-                    $body
-                }
-            }
-        })
-    };
 }
 
 impl Residual for Drivetrain {

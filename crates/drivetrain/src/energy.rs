@@ -70,9 +70,19 @@ impl std::fmt::Display for Runaway {
 /// `Omega` within 0.05 % of its limit); an unstable one grows geometrically past any bound.
 pub const RUNAWAY_FACTOR: f64 = 1e3;
 
+/// Grid points between two evaluations of the balance (the kinetic and elastic energies, the
+/// residual, the runaway check) when no output row asks for one: the work is booked at every
+/// step, the balance at every [`BALANCE_EVERY`]-th grid point, at every located event, at every
+/// row of the energy account, and at the end of a run or of an advance
+/// ([`EnergyLedger::settle`]). The largest residual is the largest at those points; it grows
+/// smoothly between events (round-off and the Newton tolerance accumulate, the trapezoidal
+/// error of a cubic spring is `O(dt^3)` a step), so the points in between add nothing to it
+/// but their share of one interval's growth.
+pub const BALANCE_EVERY: u64 = 8;
+
 /// An observer that keeps the energy account of a run ([`Energy`]) over every step the
 /// integrator commits ([`Observer::substep`]), evaluating the energies and the balance at the
-/// points it observes (grid points and located events).
+/// points it observes: located events, and grid points as [`BALANCE_EVERY`] says.
 ///
 /// The work of the loads and of the dampers over a step from `u_n` to `u_{n+1}` is
 /// `(u_{n+1} - u_n)^T (f_n + f_{n+1}) / 2`, with the forces evaluated as the step saw them: on
@@ -113,6 +123,8 @@ pub struct EnergyLedger {
     balance: EnergyBalance,
     supplied: f64,
     runaway: Option<Runaway>,
+    /// Whether a step was booked since the balance was last evaluated.
+    stale: bool,
 }
 
 impl Default for EnergyLedger {
@@ -136,6 +148,7 @@ impl EnergyLedger {
             balance: EnergyBalance::default(),
             supplied: 0.0,
             runaway: None,
+            stale: false,
         }
     }
 
@@ -163,8 +176,30 @@ impl EnergyLedger {
         self.balance
     }
 
+    /// Evaluates the balance at `state` (the kinetic and elastic energies, the residual, the
+    /// instability check), whatever the decimation: for a row of the energy account. Breaks
+    /// when the run is unstable.
+    pub fn observe(&mut self, system: &Drivetrain, state: &State<'_>) -> ControlFlow<()> {
+        self.update(system, state);
+        if self.runaway.is_some() {
+            ControlFlow::Break(())
+        } else {
+            ControlFlow::Continue(())
+        }
+    }
+
+    /// Evaluates the balance at `state` if a step was booked since it was last evaluated: at
+    /// the end of a run or of an advance, so that [`Self::energy`] and [`Self::balance`] hold
+    /// at the state reached.
+    pub fn settle(&mut self, system: &Drivetrain, state: &State<'_>) {
+        if self.stale {
+            self.update(system, state);
+        }
+    }
+
     /// The energies at an observed point, the balance and the instability check.
     fn update(&mut self, system: &Drivetrain, state: &State<'_>) {
+        self.stale = false;
         let t = state.t;
         self.now.t = t;
         self.now.kinetic = system.kinetic_energy(state.v);
@@ -225,6 +260,7 @@ impl Observer<Drivetrain> for EnergyLedger {
         self.balance = EnergyBalance::default();
         self.supplied = 0.0;
         self.runaway = None;
+        self.stale = false;
         self.e0 = system.kinetic_energy(state.v) + system.elastic_energy(state);
         self.update(system, state);
         ControlFlow::Continue(())
@@ -252,12 +288,12 @@ impl Observer<Drivetrain> for EnergyLedger {
         self.now.dissipated += work(start.u, end.u, &self.damp0, &self.damp1);
         // After a load breakpoint the next step starts from the load just after it.
         self.last.advance(step, step.side == Side::After);
+        self.stale = true;
     }
 
-    fn step(&mut self, system: &Drivetrain, _step: u64, state: &State<'_>) -> ControlFlow<()> {
-        self.update(system, state);
-        if self.runaway.is_some() {
-            ControlFlow::Break(())
+    fn step(&mut self, system: &Drivetrain, step: u64, state: &State<'_>) -> ControlFlow<()> {
+        if step.is_multiple_of(BALANCE_EVERY) {
+            self.observe(system, state)
         } else {
             ControlFlow::Continue(())
         }

@@ -50,7 +50,7 @@ mod validate;
 
 pub use assembly::{Drivetrain, EXACT_FREQUENCY_DOFS};
 pub use elements::MeshReading;
-pub use energy::{Energy, EnergyBalance, EnergyLedger, RUNAWAY_FACTOR, Runaway};
+pub use energy::{BALANCE_EVERY, Energy, EnergyBalance, EnergyLedger, RUNAWAY_FACTOR, Runaway};
 pub use error::{Error, Issue, LoadError, RunError, closest};
 pub use linearise::Linearised;
 pub use model::{

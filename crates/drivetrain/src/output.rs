@@ -393,6 +393,11 @@ impl<S: Sink> EnergyWriter<S> {
         &self.ledger
     }
 
+    /// Evaluates the ledger's balance at the state a run ended on ([`EnergyLedger::settle`]).
+    pub fn settle(&mut self, system: &Drivetrain, state: &State<'_>) {
+        self.ledger.settle(system, state);
+    }
+
     /// Flushes the sink; returns the ledger and the first write error of the run, or the
     /// flush's.
     pub fn finish(self) -> (EnergyLedger, io::Result<()>) {
@@ -436,11 +441,13 @@ impl<S: Sink> Observer<Drivetrain> for EnergyWriter<S> {
     }
 
     fn step(&mut self, system: &Drivetrain, step: u64, state: &State<'_>) -> ControlFlow<()> {
-        self.ledger.step(system, step, state)?;
-        if wanted(self.every, self.t_end, step, state.t) || state.t >= self.t_end {
+        if self.rows.is_some()
+            && (wanted(self.every, self.t_end, step, state.t) || state.t >= self.t_end)
+        {
+            self.ledger.observe(system, state)?;
             return self.row();
         }
-        ControlFlow::Continue(())
+        self.ledger.step(system, step, state)
     }
 
     fn event(&mut self, system: &Drivetrain, event: &Event, state: &State<'_>) -> ControlFlow<()> {

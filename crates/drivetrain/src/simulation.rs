@@ -217,6 +217,9 @@ impl Simulation {
         let mut energy = EnergyWriter::new(std::mem::take(&mut self.ledger), outputs.energy, every);
         let mut monitor = std::mem::take(&mut self.monitor);
         let end = self.integrate((&mut energy, (&mut monitor, (&mut csv, extra))));
+        if end.is_ok() {
+            energy.settle(self.stepper.system(), &self.stepper.state());
+        }
         self.monitor = monitor;
         let (rows, last_row_t) = csv.as_ref().map_or((0, None), HistoryWriter::written);
         let written = csv
@@ -344,6 +347,7 @@ impl Simulation {
                 return self.ending(RunEnd::Stopped { step: k });
             }
             if !on_grid || next >= t - snap {
+                self.ledger.settle(self.stepper.system(), &state);
                 return Ok(());
             }
         }

@@ -697,8 +697,9 @@ impl Observer<Drivetrain> for Check {
         self.energy_scale = self.energy_scale.max(energy);
     }
 
-    fn step(&mut self, system: &Drivetrain, k: u64, state: &State<'_>) -> ControlFlow<()> {
-        let _ = self.ledger.step(system, k, state);
+    fn step(&mut self, system: &Drivetrain, _k: u64, state: &State<'_>) -> ControlFlow<()> {
+        // The balance at every grid point, not only at the ledger's own decimated ones.
+        let _ = self.ledger.observe(system, state);
         // Round-off: a few ulps of the energy scale per step, accumulated.
         let roundoff = 1e-12 * self.energy_scale.max(f64::MIN_POSITIVE);
         let off = (self.ledger.energy().residual - self.predicted).abs();

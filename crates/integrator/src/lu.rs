@@ -143,7 +143,7 @@ impl DenseLu {
 /// The dimension of a small kernel: the const `N` when it is not zero (the loops then have
 /// fixed bounds, unrolled and free of bounds checks), else `n`.
 #[inline(always)]
-fn size<const N: usize>(n: usize) -> usize {
+pub(crate) fn size<const N: usize>(n: usize) -> usize {
     if N == 0 { n } else { N }
 }
 

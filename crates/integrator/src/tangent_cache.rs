@@ -9,12 +9,16 @@ use crate::linear::Factor;
 const SAME: f64 = 1e-12;
 
 /// A bounded set of factorizations keyed by (regime, coefficients), all storage allocated at
-/// construction; once full, the oldest entry is replaced. The entry found last is tried first.
+/// construction; once full, the oldest entry is replaced. The two entries found last are tried
+/// first: on a uniform grid the step `t_{k+1} - t_k` takes values about `ulp(t) / dt` apart
+/// relatively (1e-11 at dt = 1e-5 s and t ~ 1 s), more than [`SAME`], so that consecutive
+/// steps use two or three entries of one regime in turn.
 pub(crate) struct TangentCache {
     entries: Vec<Entry>,
     filled: usize,
     next: usize,
-    last: usize,
+    /// The entries found or committed last, the latest first.
+    recent: [usize; 2],
 }
 
 struct Entry {
@@ -59,15 +63,20 @@ impl TangentCache {
                 .collect(),
             filled: 0,
             next: 0,
-            last: 0,
+            recent: [0; 2],
         }
     }
 
     /// The entry factorized for this regime and these coefficients, if any.
     pub(crate) fn find(&mut self, regime: &[bool], coeffs: &[f64; 3]) -> Option<usize> {
         let seen = |e: &Entry| e.seen == *coeffs && same_regime(&e.regime, regime);
-        if self.last < self.filled && seen(&self.entries[self.last]) {
-            return Some(self.last);
+        for (k, &i) in self.recent.iter().enumerate() {
+            if i < self.filled && seen(&self.entries[i]) {
+                if k > 0 {
+                    self.recent.swap(0, k);
+                }
+                return Some(i);
+            }
         }
         // The first entry that matches, as the relative comparison alone would find it; the
         // regime, cheaper to compare, first.
@@ -76,8 +85,15 @@ impl TangentCache {
         };
         let i = self.entries[..self.filled].iter().position(hit)?;
         self.entries[i].seen = *coeffs;
-        self.last = i;
+        self.touch(i);
         Some(i)
+    }
+
+    /// Makes entry `i` the latest found.
+    fn touch(&mut self, i: usize) {
+        if self.recent[0] != i {
+            self.recent = [i, self.recent[0]];
+        }
     }
 
     /// An entry to fill for this regime and these coefficients: a free one, or the oldest.
@@ -103,7 +119,7 @@ impl TangentCache {
     pub(crate) fn commit(&mut self, i: usize, coeffs: [f64; 3]) {
         self.entries[i].coeffs = coeffs;
         self.entries[i].seen = coeffs;
-        self.last = i;
+        self.touch(i);
     }
 
     /// The factorization of entry `i` and its note.

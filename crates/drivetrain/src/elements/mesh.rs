@@ -182,6 +182,7 @@ impl Element for MeshElement {
         &self.at
     }
 
+    #[inline]
     fn force(&self, at: &Local<'_>, x: f64, xd: f64) -> f64 {
         let (d, dd) = self.relative(at, x, xd);
         self.force_in(at, self.contact(at.regime, d), d, dd)
@@ -191,6 +192,7 @@ impl Element for MeshElement {
     /// the force also depends on that angle alone; that small coupling (relative size
     /// `z dk/k delta / r` or `z e / r`) is left out, and Newton converges on the exact force
     /// with a slightly inexact matrix.
+    #[inline]
     fn tangent(&self, at: &Local<'_>, x: f64, _xd: f64, cu: f64, cv: f64) -> f64 {
         let (d, _) = self.relative(at, x, 0.0);
         let contact = self.contact(at.regime, d);
@@ -198,15 +200,21 @@ impl Element for MeshElement {
             + cv * self.damping_in(contact)
     }
 
+    #[inline]
     fn damping_force(&self, at: &Local<'_>, x: f64, xd: f64) -> f64 {
         let (d, dd) = self.relative(at, x, xd);
         self.damping_in(self.contact(at.regime, d)) * dd
+    }
+
+    fn undamped(&self) -> bool {
+        self.damping == 0.0
     }
 
     /// `k s` times the piecewise-quadratic potential of eq. 9 at `d`
     /// ([`nonlin::Backlash::potential`]). A flank that let go beyond `b` (no tension) holds
     /// the clearance branch's `alpha d^2 / 2` only: the contact spring's `(1 - alpha) (d - b)^2
     /// / 2` left with the contact (the energy account keeps that loss in its residual).
+    #[inline]
     fn potential(&self, at: &Local<'_>, x: f64) -> f64 {
         let (d, _) = self.relative(at, x, 0.0);
         self.stiffness * self.factor(at) * self.shape(self.contact(at.regime, d), d)
@@ -253,6 +261,7 @@ impl Element for MeshElement {
     /// is back at `b` when it withdraws: its function is `d - b + min(0, tau d')` with
     /// `tau = c / (k s)`, which is `d - b` while it approaches and the contact force over
     /// `k s (1 - alpha)` while it withdraws.
+    #[inline]
     fn events(&self, at: &Local<'_>, x: f64, xd: f64, g: &mut [f64]) {
         let b = self.law.half_clearance();
         let (d, dd) = self.relative(at, x, xd);
@@ -265,6 +274,7 @@ impl Element for MeshElement {
         }
     }
 
+    #[inline]
     fn event_rates(&self, at: &Local<'_>, x: f64, xd: f64, xdd: f64, g_rate: &mut [f64]) {
         let (_, dd) = self.relative(at, x, xd);
         g_rate[0] = dd;

@@ -128,6 +128,12 @@ pub trait Element {
     /// The dissipative part of [`Element::force`] (the dampers'), for the energy account.
     fn damping_force(&self, at: &Local<'_>, x: f64, xd: f64) -> f64;
 
+    /// Whether [`Element::damping_force`] is zero at every state (no damper): the energy
+    /// account passes the element over. Defaults to no.
+    fn undamped(&self) -> bool {
+        false
+    }
+
     /// The energy stored in the element (J) at `x`.
     fn potential(&self, at: &Local<'_>, x: f64) -> f64;
 
@@ -252,9 +258,11 @@ pub struct Kind<E> {
     /// The elements, in model order.
     pub items: Vec<E>,
     /// Each element's event functions and history variables, as ranges of the system's.
-    ranges: Vec<[Range<usize>; 2]>,
+    pub(crate) ranges: Vec<[Range<usize>; 2]>,
     /// Whether any element reads its first node's angle ([`Element::reads_angle`]).
     angle: bool,
+    /// Whether any element has event functions: the event passes skip a kind without.
+    pub(crate) has_events: bool,
 }
 
 impl<E> Default for Kind<E> {
@@ -263,6 +271,7 @@ impl<E> Default for Kind<E> {
             items: Vec::new(),
             ranges: Vec::new(),
             angle: false,
+            has_events: false,
         }
     }
 }
@@ -279,10 +288,12 @@ impl<E: Element> Kind<E> {
             ranges.push([r..*events, h..*history]);
         }
         let angle = items.iter().any(Element::reads_angle);
+        let has_events = items.iter().any(|e| e.event_count() > 0);
         Self {
             items,
             ranges,
             angle,
+            has_events,
         }
     }
 
@@ -303,11 +314,24 @@ impl<E: Element> Kind<E> {
     /// Element `k`'s share of the system's regime and history at `at`, with its first node's
     /// displacement and velocity from `u`, `v` when an element of the kind reads them (zero
     /// otherwise: a model pays for them only when it has a law periodic in an angle).
-    #[inline(always)]
+    #[inline]
     pub(crate) fn local<'a>(&self, k: usize, at: &At<'a>, u: &[f64], v: &[f64]) -> Local<'a> {
-        let [r, h] = &self.ranges[k];
+        self.local_of(&self.items[k], &self.ranges[k], at, u, v)
+    }
+
+    /// [`Kind::local`] for element `e` with its `ranges`, as the loops over
+    /// `items.iter().zip(&ranges)` hold them.
+    #[inline(always)]
+    pub(crate) fn local_of<'a>(
+        &self,
+        e: &E,
+        [r, h]: &[Range<usize>; 2],
+        at: &At<'a>,
+        u: &[f64],
+        v: &[f64],
+    ) -> Local<'a> {
         let first = if self.angle {
-            self.items[k].coordinate().dofs[0]
+            e.coordinate().dofs[0]
         } else {
             None
         };

@@ -50,19 +50,27 @@ impl Element for SpringElement {
         &self.at
     }
 
+    #[inline]
     fn force(&self, _at: &Local<'_>, x: f64, xd: f64) -> f64 {
         self.law.force(x) + self.damping * xd
     }
 
+    #[inline]
     fn tangent(&self, _at: &Local<'_>, x: f64, _xd: f64, cu: f64, cv: f64) -> f64 {
         cu * self.law.slope(x) + cv * self.damping
     }
 
+    #[inline]
     fn damping_force(&self, _at: &Local<'_>, _x: f64, xd: f64) -> f64 {
         self.damping * xd
     }
 
+    fn undamped(&self) -> bool {
+        self.damping == 0.0
+    }
+
     /// `k x^2 / 2 + alpha x^4 / 4`.
+    #[inline]
     fn potential(&self, _at: &Local<'_>, x: f64) -> f64 {
         self.law.potential(x)
     }

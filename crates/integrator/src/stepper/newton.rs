@@ -1,6 +1,7 @@
 //! One step attempt: the Newton-Raphson solve of seed eqs. 3-7 into the trial vectors.
 
 use super::{Stepper, first_non_finite, norm_inf};
+use crate::lu::size;
 use crate::residual::{At, Side, classify};
 use crate::{Error, Newmark, Residual};
 
@@ -34,6 +35,25 @@ impl<R: Residual> Stepper<R> {
     /// effective matrix is stiff enough against the inertia (`ONE_ITERATION_RATIO`) for the
     /// round-off to matter.
     pub(super) fn try_step(&mut self, t1: f64, side: Side, cache: Cache) -> Result<usize, Error> {
+        // The vector loops of a small system at a constant length: unrolled, without bounds
+        // checks (the same operations in the same order as the general loop).
+        match self.now.u.len() {
+            1 => self.try_step_n::<1>(t1, side, cache),
+            2 => self.try_step_n::<2>(t1, side, cache),
+            3 => self.try_step_n::<3>(t1, side, cache),
+            4 => self.try_step_n::<4>(t1, side, cache),
+            _ => self.try_step_n::<0>(t1, side, cache),
+        }
+    }
+
+    /// [`Self::try_step`] for `N` DOFs (any number when `N` is 0).
+    fn try_step_n<const N: usize>(
+        &mut self,
+        t1: f64,
+        side: Side,
+        cache: Cache,
+    ) -> Result<usize, Error> {
+        let n = size::<N>(self.now.u.len());
         let Newmark {
             gamma,
             beta,
@@ -53,12 +73,12 @@ impl<R: Residual> Stepper<R> {
         let tr = &mut self.trial;
         let now = &self.now;
         // Predictor, eq. 3.
-        tr.a.fill(0.0);
-        for (((u1, v1), u0), (v0, a0)) in
-            tr.u.iter_mut()
-                .zip(tr.v.iter_mut())
-                .zip(&now.u)
-                .zip(now.v.iter().zip(&now.a))
+        tr.a[..n].fill(0.0);
+        for (((u1, v1), u0), (v0, a0)) in tr.u[..n]
+            .iter_mut()
+            .zip(&mut tr.v[..n])
+            .zip(&now.u[..n])
+            .zip(now.v[..n].iter().zip(&now.a[..n]))
         {
             *v1 = v0 + (1.0 - gamma) * dt * a0;
             *u1 = u0 + dt * v0 + (0.5 - beta) * dt * dt * a0;
@@ -85,15 +105,18 @@ impl<R: Residual> Stepper<R> {
             // With the alpha weights: (1 - alpha_m) M a + (1 - alpha_f) (P - F) + history. The
             // predictor's acceleration is zero, so is its inertia force. A non-finite residual
             // carries through the solve into the state, where it is caught.
-            let forces = tr.p.iter().zip(&tr.f).zip(&self.alpha_history);
+            let forces = tr.p[..n]
+                .iter()
+                .zip(&tr.f[..n])
+                .zip(&self.alpha_history[..n]);
             if iter == 1 {
-                tr.ma.fill(0.0);
-                for (x, ((p, f), h)) in tr.x.iter_mut().zip(forces) {
+                tr.ma[..n].fill(0.0);
+                for (x, ((p, f), h)) in tr.x[..n].iter_mut().zip(forces) {
                     *x = -(wf * (p - f) + h);
                 }
             } else {
                 self.matrices.mass_product(&tr.a, &mut tr.ma);
-                for ((x, ma), ((p, f), h)) in tr.x.iter_mut().zip(&tr.ma).zip(forces) {
+                for ((x, ma), ((p, f), h)) in tr.x[..n].iter_mut().zip(&tr.ma[..n]).zip(forces) {
                     *x = -(wm * ma + wf * (p - f) + h);
                 }
             }
@@ -146,8 +169,10 @@ impl<R: Residual> Stepper<R> {
             let exact = linear && *note <= ONE_ITERATION_RATIO;
             let mut residual_ok = true;
             if !exact {
-                residual = norm_inf(&tr.x);
-                let force_scale = norm_inf(&tr.f).max(norm_inf(&tr.p)).max(norm_inf(&tr.ma));
+                residual = norm_inf(&tr.x[..n]);
+                let force_scale = norm_inf(&tr.f[..n])
+                    .max(norm_inf(&tr.p[..n]))
+                    .max(norm_inf(&tr.ma[..n]));
                 rel_residual = residual / force_scale;
                 residual_ok = residual <= tol * force_scale;
             }
@@ -156,17 +181,17 @@ impl<R: Residual> Stepper<R> {
                 c.commit(i, coeffs);
             }
             // Corrector, eq. 7.
-            for (((a, v), u), da) in
-                tr.a.iter_mut()
-                    .zip(tr.v.iter_mut())
-                    .zip(tr.u.iter_mut())
-                    .zip(&tr.x)
+            for (((a, v), u), da) in tr.a[..n]
+                .iter_mut()
+                .zip(&mut tr.v[..n])
+                .zip(&mut tr.u[..n])
+                .zip(&tr.x[..n])
             {
                 *a += da;
                 *v += cv * da;
                 *u += cu * da;
             }
-            if let Some(dof) = first_non_finite(&[&tr.u, &tr.v, &tr.a]) {
+            if let Some(dof) = first_non_finite(&[&tr.u[..n], &tr.v[..n], &tr.a[..n]]) {
                 return Err(Error::NonFinite {
                     t: t1,
                     step,
@@ -175,10 +200,13 @@ impl<R: Residual> Stepper<R> {
                 });
             }
             let converged = exact || {
-                let increment = cu * norm_inf(&tr.x);
-                let disp_scale = tr.u.iter().zip(&now.u).fold(0.0f64, |m, (un1, un)| {
-                    m.max(un1.abs()).max((un1 - un).abs())
-                });
+                let increment = cu * norm_inf(&tr.x[..n]);
+                let disp_scale = tr.u[..n]
+                    .iter()
+                    .zip(&now.u[..n])
+                    .fold(0.0f64, |m, (un1, un)| {
+                        m.max(un1.abs()).max((un1 - un).abs())
+                    });
                 rel_increment = increment / disp_scale;
                 // An increment at the round-off of `u` cannot lower the residual further: an
                 // element's own cancellation (a stiff bond's `k_s (x - z)` far from the
