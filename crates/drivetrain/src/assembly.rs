@@ -42,6 +42,20 @@ macro_rules! each_event_element {
     };
 }
 
+/// Sets `p` to zero before the elements add into it: for a few DOFs by stores of a constant
+/// length, which the loads of the element loop that follows read back at once (a call to
+/// `memset` leaves them waiting on its stores).
+#[inline]
+fn zero(p: &mut [f64]) {
+    match p {
+        [a] => *a = 0.0,
+        [a, b] => (*a, *b) = (0.0, 0.0),
+        [a, b, c] => (*a, *b, *c) = (0.0, 0.0, 0.0),
+        [a, b, c, d] => (*a, *b, *c, *d) = (0.0, 0.0, 0.0, 0.0),
+        _ => p.fill(0.0),
+    }
+}
+
 /// Up to this many DOFs [`Drivetrain::max_frequency`] solves the eigenproblem; above it, it
 /// bounds the frequency.
 pub const EXACT_FREQUENCY_DOFS: usize = 500;
@@ -298,7 +312,7 @@ impl Drivetrain {
     /// # Panics
     /// If the slices are shorter than [`Residual::dim`].
     pub fn damping_force(&self, state: &State<'_>, p: &mut [f64]) {
-        p.fill(0.0);
+        zero(p);
         let (at, u, v) = (state.at(), state.u, state.v);
         each_element!(self, &at, u, v, |e, c, local| {
             if !e.undamped() {
@@ -449,7 +463,7 @@ impl Residual for Drivetrain {
     }
 
     fn internal_force(&self, at: &At<'_>, u: &[f64], v: &[f64], p: &mut [f64]) {
-        p.fill(0.0);
+        zero(p);
         each_element!(self, at, u, v, |e, c, local| {
             c.distribute(e.force(&local, c.of(u), c.of(v)), p);
         });
