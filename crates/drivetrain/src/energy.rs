@@ -73,7 +73,7 @@ pub const RUNAWAY_FACTOR: f64 = 1e3;
 /// Grid points between two evaluations of the balance (the kinetic and elastic energies, the
 /// residual, the runaway check) when no output row asks for one: the work is booked at every
 /// step, the balance at every [`BALANCE_EVERY`]-th grid point, at every located event, at every
-/// row of the energy account, and at the end of a run or of an advance
+/// row of the energy account, at the run's last grid point, and at the end of an advance
 /// ([`EnergyLedger::settle`]). The largest residual is the largest at those points; it grows
 /// smoothly between events (round-off and the Newton tolerance accumulate, the trapezoidal
 /// error of a cubic spring is `O(dt^3)` a step), so the points in between add nothing to it
@@ -125,6 +125,8 @@ pub struct EnergyLedger {
     runaway: Option<Runaway>,
     /// Whether a step was booked since the balance was last evaluated.
     stale: bool,
+    /// The run's end time: its last grid point is always evaluated.
+    t_end: f64,
 }
 
 impl Default for EnergyLedger {
@@ -149,6 +151,7 @@ impl EnergyLedger {
             supplied: 0.0,
             runaway: None,
             stale: false,
+            t_end: f64::INFINITY,
         }
     }
 
@@ -244,7 +247,8 @@ fn work(u0: &[f64], u1: &[f64], f0: &[f64], f1: &[f64]) -> f64 {
 }
 
 impl Observer<Drivetrain> for EnergyLedger {
-    fn initial(&mut self, system: &Drivetrain, _run: &Run, state: &State<'_>) -> ControlFlow<()> {
+    fn initial(&mut self, system: &Drivetrain, run: &Run, state: &State<'_>) -> ControlFlow<()> {
+        self.t_end = run.t_end;
         let n = state.u.len();
         for x in [
             &mut self.load0,
@@ -292,7 +296,7 @@ impl Observer<Drivetrain> for EnergyLedger {
     }
 
     fn step(&mut self, system: &Drivetrain, step: u64, state: &State<'_>) -> ControlFlow<()> {
-        if step.is_multiple_of(BALANCE_EVERY) {
+        if step.is_multiple_of(BALANCE_EVERY) || state.t >= self.t_end {
             self.observe(system, state)
         } else {
             ControlFlow::Continue(())

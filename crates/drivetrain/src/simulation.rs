@@ -347,7 +347,12 @@ impl Simulation {
                 return self.ending(RunEnd::Stopped { step: k });
             }
             if !on_grid || next >= t - snap {
+                // The balance and the runaway check at the point reached, whatever the
+                // ledger's decimation.
                 self.ledger.settle(self.stepper.system(), &state);
+                if self.ledger.runaway().is_some() {
+                    return self.ending(RunEnd::Stopped { step: k });
+                }
                 return Ok(());
             }
         }
