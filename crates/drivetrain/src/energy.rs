@@ -74,10 +74,12 @@ pub const RUNAWAY_FACTOR: f64 = 1e3;
 /// residual, the runaway check) when no output row asks for one: the work is booked at every
 /// step, the balance at every [`BALANCE_EVERY`]-th grid point, at every located event, at every
 /// row of the energy account, at the run's last grid point, and at the end of an advance
-/// ([`EnergyLedger::settle`]). The largest residual is the largest at those points; it grows
-/// smoothly between events (round-off and the Newton tolerance accumulate, the trapezoidal
-/// error of a cubic spring is `O(dt^3)` a step), so the points in between add nothing to it
-/// but their share of one interval's growth.
+/// ([`EnergyLedger::settle`]). The largest residual is the largest at those points. For
+/// average acceleration with located events the residual drifts smoothly between events
+/// (round-off and the Newton tolerance accumulate, the trapezoidal error of a cubic spring is
+/// `O(dt^3)` a step), so the points in between add only their share of one interval's drift;
+/// for linear acceleration it also oscillates with the scheme's algorithmic energy at the
+/// modes' frequencies, and the sampled largest can miss part of a peak.
 pub const BALANCE_EVERY: u64 = 8;
 
 /// An observer that keeps the energy account of a run ([`Energy`]) over every step the
