@@ -294,13 +294,10 @@ impl Drivetrain {
     #[must_use]
     pub fn excitation_power(&self, state: &State<'_>) -> f64 {
         let mut total = 0.0;
-        each_kind!(self.elements, |set| {
-            for (k, e) in set.items.iter().enumerate() {
-                if e.excited() {
-                    let c = e.coordinate();
-                    let local = set.local(k, &state.at(), state.u, state.v);
-                    total += e.excitation_power(&local, c.of(state.u), c.of(state.v));
-                }
+        let (at, u, v) = (state.at(), state.u, state.v);
+        each_element!(self, &at, u, v, |e, c, local| {
+            if e.excited() {
+                total += e.excitation_power(&local, c.of(u), c.of(v));
             }
         });
         total
@@ -324,14 +321,10 @@ impl Drivetrain {
     /// Writes the values of every element's time-history quantities at `state`, element by
     /// element in model order.
     pub fn element_values(&self, state: &State<'_>, out: &mut dyn FnMut(f64)) {
-        each_kind!(self.elements, |set| {
-            for (k, e) in set.items.iter().enumerate() {
-                if e.quantities().is_empty() {
-                    continue;
-                }
-                let c = e.coordinate();
-                let local = set.local(k, &state.at(), state.u, state.v);
-                e.values(&local, c.of(state.u), c.of(state.v), out);
+        let (at, u, v) = (state.at(), state.u, state.v);
+        each_element!(self, &at, u, v, |e, c, local| {
+            if !e.quantities().is_empty() {
+                e.values(&local, c.of(u), c.of(v), out);
             }
         });
     }

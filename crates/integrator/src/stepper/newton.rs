@@ -183,7 +183,7 @@ impl<R: Residual> Stepper<R> {
             // Corrector, eq. 7, with the finiteness check on the values as they are written:
             // `x * 0` is zero for a finite `x` and NaN otherwise (reading the vectors back
             // after the loop would wait on the stores just made).
-            let mut zero = 0.0;
+            let mut probe = 0.0;
             for (((a, v), u), da) in tr.a[..n]
                 .iter_mut()
                 .zip(&mut tr.v[..n])
@@ -193,9 +193,9 @@ impl<R: Residual> Stepper<R> {
                 *a += da;
                 *v += cv * da;
                 *u += cu * da;
-                zero += *a * 0.0 + *v * 0.0 + *u * 0.0;
+                probe += *a * 0.0 + *v * 0.0 + *u * 0.0;
             }
-            if zero != 0.0
+            if probe != 0.0
                 && let Some(dof) = first_non_finite(&[&tr.u[..n], &tr.v[..n], &tr.a[..n]])
             {
                 return Err(Error::NonFinite {
