@@ -10,6 +10,7 @@ use std::panic::{AssertUnwindSafe, catch_unwind};
 
 use crate::ffi::{slice, slice_mut, text};
 use crate::instance::Instance;
+use crate::state;
 
 type Fmi2Status = c_int;
 const OK: Fmi2Status = 0;
@@ -428,48 +429,75 @@ fn unsupported(c: *mut c_void, what: &str) -> Fmi2Status {
     })
 }
 
-#[unsafe(no_mangle)]
-pub unsafe extern "C" fn fmi2GetFMUstate(c: *mut c_void, _state: *mut *mut c_void) -> Fmi2Status {
-    unsupported(c, "fmi2GetFMUstate")
+/// Runs a state function `f` on the component behind `c`, its error reported under `what`.
+fn with_state(
+    c: *mut c_void,
+    what: &str,
+    f: impl FnOnce(&mut Instance) -> Result<(), String>,
+) -> Fmi2Status {
+    with(c, |comp| {
+        let result = f(&mut comp.instance).map_err(|e| format!("{what}: {e}"));
+        comp.report(result, ERROR)
+    })
 }
 
 #[unsafe(no_mangle)]
-pub unsafe extern "C" fn fmi2SetFMUstate(c: *mut c_void, _state: *mut c_void) -> Fmi2Status {
-    unsupported(c, "fmi2SetFMUstate")
+pub unsafe extern "C" fn fmi2GetFMUstate(c: *mut c_void, s: *mut *mut c_void) -> Fmi2Status {
+    // SAFETY: the importer's pointer to its state handle (FMI 2.0 sec. 2.1.8).
+    with_state(c, "fmi2GetFMUstate", |i| unsafe { state::get(i, s) })
 }
 
 #[unsafe(no_mangle)]
-pub unsafe extern "C" fn fmi2FreeFMUstate(c: *mut c_void, _state: *mut *mut c_void) -> Fmi2Status {
-    unsupported(c, "fmi2FreeFMUstate")
+pub unsafe extern "C" fn fmi2SetFMUstate(c: *mut c_void, s: *mut c_void) -> Fmi2Status {
+    // SAFETY: a handle this FMU returned.
+    with_state(c, "fmi2SetFMUstate", |i| unsafe { state::set(i, s) })
+}
+
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi2FreeFMUstate(c: *mut c_void, s: *mut *mut c_void) -> Fmi2Status {
+    // SAFETY: the importer's pointer to a handle this FMU returned.
+    with_state(c, "fmi2FreeFMUstate", |_| {
+        unsafe { state::free(s) };
+        Ok(())
+    })
 }
 
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn fmi2SerializedFMUstateSize(
     c: *mut c_void,
-    _state: *mut c_void,
-    _size: *mut usize,
+    s: *mut c_void,
+    size: *mut usize,
 ) -> Fmi2Status {
-    unsupported(c, "fmi2SerializedFMUstateSize")
+    // SAFETY: a handle this FMU returned and the importer's output pointer.
+    with_state(c, "fmi2SerializedFMUstateSize", |_| unsafe {
+        state::size(s, size)
+    })
 }
 
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn fmi2SerializeFMUstate(
     c: *mut c_void,
-    _state: *mut c_void,
-    _bytes: *mut c_char,
-    _size: usize,
+    s: *mut c_void,
+    bytes: *mut c_char,
+    size: usize,
 ) -> Fmi2Status {
-    unsupported(c, "fmi2SerializeFMUstate")
+    // SAFETY: a handle this FMU returned and the importer's buffer of `size` bytes.
+    with_state(c, "fmi2SerializeFMUstate", |_| unsafe {
+        state::serialize(s, bytes.cast(), size)
+    })
 }
 
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn fmi2DeSerializeFMUstate(
     c: *mut c_void,
-    _bytes: *const c_char,
-    _size: usize,
-    _state: *mut *mut c_void,
+    bytes: *const c_char,
+    size: usize,
+    s: *mut *mut c_void,
 ) -> Fmi2Status {
-    unsupported(c, "fmi2DeSerializeFMUstate")
+    // SAFETY: the importer's buffer of `size` bytes and its pointer to a state handle.
+    with_state(c, "fmi2DeSerializeFMUstate", |_| unsafe {
+        state::deserialize(bytes.cast(), size, s)
+    })
 }
 
 #[unsafe(no_mangle)]

@@ -2,8 +2,8 @@
 //! FMI 2.0: pointers checked, panics caught, errors reported through the importer's
 //! `logMessage` and the returned status. The variables are `Float64` (reals) and `Int32`
 //! (contact states, impact counts), with the independent variable `time` at value
-//! reference 0; every other type, model exchange, scheduled execution, clocks, event mode and
-//! FMU states are declared absent in the model description and refused here.
+//! reference 0; every other type, model exchange, scheduled execution, clocks and event mode
+//! are declared absent in the model description and refused here.
 
 // Each function is the FMI 3.0 standard's of the same name, documented there.
 #![allow(unsafe_code, non_snake_case, missing_docs, clippy::missing_safety_doc)]
@@ -13,6 +13,7 @@ use std::panic::{AssertUnwindSafe, catch_unwind};
 
 use crate::ffi::{slice, slice_mut, text};
 use crate::instance::Instance;
+use crate::state;
 
 type Fmi3Status = i32;
 const OK: Fmi3Status = 0;
@@ -390,6 +391,80 @@ macro_rules! refused {
     };
 }
 
+/// Runs a state function `f` on the instance behind `instance`, its error reported under `what`.
+fn with_state(
+    instance: *mut c_void,
+    what: &str,
+    f: impl FnOnce(&mut Instance) -> Result<(), String>,
+) -> Fmi3Status {
+    with(instance, |comp| {
+        let result = f(&mut comp.instance).map_err(|e| format!("{what}: {e}"));
+        comp.report(result)
+    })
+}
+
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi3GetFMUState(instance: *mut c_void, s: *mut *mut c_void) -> Fmi3Status {
+    // SAFETY: the importer's pointer to its state handle (FMI 3.0 sec. 2.2.6.4).
+    with_state(instance, "fmi3GetFMUState", |i| unsafe { state::get(i, s) })
+}
+
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi3SetFMUState(instance: *mut c_void, s: *mut c_void) -> Fmi3Status {
+    // SAFETY: a handle this FMU returned.
+    with_state(instance, "fmi3SetFMUState", |i| unsafe { state::set(i, s) })
+}
+
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi3FreeFMUState(
+    instance: *mut c_void,
+    s: *mut *mut c_void,
+) -> Fmi3Status {
+    // SAFETY: the importer's pointer to a handle this FMU returned.
+    with_state(instance, "fmi3FreeFMUState", |_| {
+        unsafe { state::free(s) };
+        Ok(())
+    })
+}
+
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi3SerializedFMUStateSize(
+    instance: *mut c_void,
+    s: *mut c_void,
+    size: *mut usize,
+) -> Fmi3Status {
+    // SAFETY: a handle this FMU returned and the importer's output pointer.
+    with_state(instance, "fmi3SerializedFMUStateSize", |_| unsafe {
+        state::size(s, size)
+    })
+}
+
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi3SerializeFMUState(
+    instance: *mut c_void,
+    s: *mut c_void,
+    bytes: *mut u8,
+    size: usize,
+) -> Fmi3Status {
+    // SAFETY: a handle this FMU returned and the importer's buffer of `size` bytes.
+    with_state(instance, "fmi3SerializeFMUState", |_| unsafe {
+        state::serialize(s, bytes, size)
+    })
+}
+
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi3DeserializeFMUState(
+    instance: *mut c_void,
+    bytes: *const u8,
+    size: usize,
+    s: *mut *mut c_void,
+) -> Fmi3Status {
+    // SAFETY: the importer's buffer of `size` bytes and its pointer to a state handle.
+    with_state(instance, "fmi3DeserializeFMUState", |_| unsafe {
+        state::deserialize(bytes, size, s)
+    })
+}
+
 /// Getters and setters of the types this FMU has no variable of.
 macro_rules! absent_types {
     ($($get:ident, $set:ident, $t:ty;)*) => {
@@ -448,12 +523,6 @@ refused! {
     fmi3GetNumberOfContinuousStates(n: *mut usize) "this FMU is for co-simulation only";
     fmi3GetNumberOfVariableDependencies(r: u32, n: *mut usize) "variable dependencies are not given";
     fmi3GetVariableDependencies(r: u32, a: *mut usize, b: *mut u32, c: *mut usize, d: *mut i32, n: usize) "variable dependencies are not given";
-    fmi3GetFMUState(s: *mut *mut c_void) "FMU states are not supported";
-    fmi3SetFMUState(s: *mut c_void) "FMU states are not supported";
-    fmi3FreeFMUState(s: *mut *mut c_void) "FMU states are not supported";
-    fmi3SerializedFMUStateSize(s: *mut c_void, n: *mut usize) "FMU states are not supported";
-    fmi3SerializeFMUState(s: *mut c_void, b: *mut u8, n: usize) "FMU states are not supported";
-    fmi3DeserializeFMUState(b: *const u8, n: usize, s: *mut *mut c_void) "FMU states are not supported";
     fmi3GetDirectionalDerivative(a: *const u32, b: usize, c: *const u32, d: usize, e: *const c_double, f: usize, g: *mut c_double, h: usize) "derivatives are not provided";
     fmi3GetAdjointDerivative(a: *const u32, b: usize, c: *const u32, d: usize, e: *const c_double, f: usize, g: *mut c_double, h: usize) "derivatives are not provided";
     fmi3GetOutputDerivatives(a: *const u32, b: usize, c: *const i32, d: *mut c_double, e: usize) "output derivatives are not provided";

@@ -7,11 +7,11 @@ use std::path::Path;
 use crate::resource_path;
 
 use clunk::fmu::{Causality, Interface, Source, Unit, Variable};
-use drivetrain::{Model, Simulation};
+use drivetrain::{Model, Simulation, Snapshot};
 use serde_json::Value;
 
 /// Where an instance is in the FMI life cycle.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 enum Phase {
     /// Instantiated: parameters and inputs may be set.
     Instantiated,
@@ -23,6 +23,39 @@ enum Phase {
     Failed,
     /// Terminated.
     Terminated,
+}
+
+/// An instance's whole state, as `fmi2GetFMUstate` saves it: the simulation's [`Snapshot`]
+/// (none before initialisation ends), the values the importer set, the inputs last applied,
+/// the experiment and the life-cycle phase (FMI 2.0 sec. 2.1.8; FMI 3.0 sec. 2.2.6.4).
+#[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
+pub struct Saved {
+    /// The token of the FMU it was taken from.
+    token: String,
+    /// The simulation's snapshot, as bytes ([`Snapshot::to_bytes`]).
+    snapshot: Option<Vec<u8>>,
+    set: Vec<f64>,
+    applied: Vec<Option<f64>>,
+    start: f64,
+    stop: Option<f64>,
+    phase: Phase,
+}
+
+impl Saved {
+    /// The state as bytes, for `fmi2SerializeFMUstate`.
+    #[must_use]
+    pub fn to_bytes(&self) -> Vec<u8> {
+        postcard::to_stdvec(self).unwrap_or_default()
+    }
+
+    /// The state from [`Saved::to_bytes`].
+    ///
+    /// # Errors
+    /// Bytes that are not a saved state of a clunk FMU.
+    pub fn from_bytes(bytes: &[u8]) -> Result<Self, String> {
+        postcard::from_bytes(bytes)
+            .map_err(|e| format!("the bytes are not a saved state of a clunk FMU ({e})"))
+    }
 }
 
 /// An FMU instance.
@@ -122,8 +155,19 @@ impl Instance {
     /// # Errors
     /// The model's issues with the parameters set (each with its path), or why it cannot start.
     pub fn exit_initialization(&mut self) -> Result<(), String> {
+        let sim = self.build(&self.set, self.start, self.stop)?;
+        self.sim = Some(sim);
+        self.apply_inputs()?;
+        self.refresh();
+        self.phase = Phase::Stepping;
+        Ok(())
+    }
+
+    /// The simulation of the model with the parameters `set` over the experiment from `start`
+    /// to `stop` (FMU time, s), at its initial state.
+    fn build(&self, set: &[f64], start: f64, stop: Option<f64>) -> Result<Simulation, String> {
         let mut json = self.base.clone();
-        for (v, &x) in self.vars.iter().zip(&self.set) {
+        for (v, &x) in self.vars.iter().zip(set) {
             if let Source::Parameter(path) = &v.source {
                 path.set(&mut json, x)
                     .map_err(|e| e.replace("--param ", ""))?;
@@ -131,15 +175,10 @@ impl Instance {
         }
         let source = format!("{} (FMU)", self.name);
         let mut model = Model::from_json(&json.to_string(), &source).map_err(|e| e.to_string())?;
-        if let Some(stop) = self.stop {
-            model.solver.t_end = stop - self.start;
+        if let Some(stop) = stop {
+            model.solver.t_end = stop - start;
         }
-        let sim = Simulation::with_source(model, &source).map_err(|e| e.to_string())?;
-        self.sim = Some(sim);
-        self.apply_inputs()?;
-        self.refresh();
-        self.phase = Phase::Stepping;
-        Ok(())
+        Simulation::with_source(model, &source).map_err(|e| e.to_string())
     }
 
     /// Hands the inputs that changed since the last step to the simulation (the acceleration
@@ -283,6 +322,69 @@ impl Instance {
                 _ => format!("{}: {e} at t = {} s", self.name, self.time()),
             }
         })
+    }
+
+    /// The instance's whole state, to be set again by [`Instance::load`].
+    #[must_use]
+    pub fn save(&self) -> Saved {
+        Saved {
+            token: self.token.clone(),
+            snapshot: self.sim.as_ref().map(|s| s.snapshot().to_bytes()),
+            set: self.set.clone(),
+            applied: self.applied.clone(),
+            start: self.start,
+            stop: self.stop,
+            phase: self.phase,
+        }
+    }
+
+    /// Goes back to a state that [`Instance::save`] took, from this instance or another of the
+    /// same FMU (a deserialized one): stepping on from it gives the numbers stepping on from
+    /// the saved point gave, to the bit. A simulation with other parameters than the state's
+    /// is built anew from the state's.
+    ///
+    /// # Errors
+    /// A state of another FMU, or one whose simulation cannot be restored (the message says
+    /// why); the instance is then unchanged.
+    pub fn load(&mut self, saved: &Saved) -> Result<(), String> {
+        if saved.token != self.token {
+            return Err(format!(
+                "{}: the state is of another FMU (token {}, this FMU's {})",
+                self.name, saved.token, self.token
+            ));
+        }
+        let sim = match &saved.snapshot {
+            None => None,
+            Some(bytes) => {
+                let snapshot =
+                    Snapshot::from_bytes(bytes).map_err(|e| format!("{}: {e}", self.name))?;
+                let same = self.sim.as_ref().is_some_and(|s| {
+                    self.set == saved.set
+                        && self.start == saved.start
+                        && self.stop == saved.stop
+                        && s.model().name == snapshot.model_name()
+                });
+                let mut sim = match (same, self.sim.take()) {
+                    (true, Some(sim)) => sim,
+                    (_, kept) => {
+                        self.sim = kept;
+                        self.build(&saved.set, saved.start, saved.stop)?
+                    }
+                };
+                if let Err(e) = sim.restore(&snapshot) {
+                    return Err(format!("{}: the state cannot be set: {e}", self.name));
+                }
+                Some(sim)
+            }
+        };
+        self.sim = sim;
+        self.set.clone_from(&saved.set);
+        self.applied.clone_from(&saved.applied);
+        self.start = saved.start;
+        self.stop = saved.stop;
+        self.phase = saved.phase;
+        self.refresh();
+        Ok(())
     }
 
     /// Ends the run.

@@ -9,6 +9,7 @@ mod ffi;
 pub mod fmi2;
 pub mod fmi3;
 mod instance;
+mod state;
 
 pub use instance::Instance;
 

@@ -219,6 +219,7 @@ fn simulate<'py>(
         let outputs = Outputs {
             history: Some(&mut history),
             energy: account.as_mut().map(|c| c as &mut dyn Sink),
+            ..Outputs::default()
         };
         let outcome = sim.run(outputs, ());
         let wall = started.elapsed().as_secs_f64();

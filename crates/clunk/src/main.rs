@@ -115,6 +115,24 @@ struct SimulateArgs {
     /// or to FILE: never into the time history on standard output.
     #[arg(long, value_name = "FILE", num_args = 0..=1, default_missing_value = "-")]
     report: Option<PathBuf>,
+    /// Save the run's state to FILE as it goes (atomically: a killed run leaves the last whole
+    /// checkpoint), every `--checkpoint-every` seconds of model time.
+    #[arg(long, value_name = "FILE", requires = "checkpoint_every")]
+    checkpoint: Option<PathBuf>,
+    /// Model time between two checkpoints (s): one at the first step end at or after each
+    /// multiple.
+    #[arg(
+        long = "checkpoint-every",
+        value_name = "S",
+        requires = "checkpoint",
+        allow_hyphen_values = true
+    )]
+    checkpoint_every: Option<f64>,
+    /// Continue the run saved in the checkpoint FILE (the same model file and options): the
+    /// killed run's `--out` file is cut back to the checkpoint's rows and appended to, a new
+    /// one receives the rows after it; `--summary` covers the whole run.
+    #[arg(long, value_name = "FILE")]
+    resume: Option<PathBuf>,
 }
 
 /// Arguments of `clunk threshold`.

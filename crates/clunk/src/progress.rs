@@ -20,10 +20,10 @@ pub struct Progress {
 const STRIDE: u64 = 4096;
 
 impl Progress {
-    /// A bar that learns the run's end time when the run starts.
-    pub fn new() -> Self {
+    /// A bar up to the run's end time `t_end` (s), which a run from the start also tells it.
+    pub fn new(t_end: f64) -> Self {
         Self {
-            t_end: f64::INFINITY,
+            t_end,
             start: Instant::now(),
             bar: None,
             enabled: std::io::stderr().is_terminal(),

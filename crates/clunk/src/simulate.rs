@@ -1,11 +1,14 @@
 //! `clunk simulate`: one model, one run, a time history and a summary.
 
 use std::fs::File;
-use std::io::{BufWriter, Write};
+use std::io::{BufRead, BufReader, BufWriter, Write};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-use drivetrain::{Csv, Model, Outputs, RunError, Scheme, Simulation, Sink};
+use drivetrain::{
+    Checkpoint, Checkpoints, Csv, Model, Outcome, Outputs, RunError, Scheme, Simulation, Sink,
+    Written,
+};
 use serde::Serialize;
 
 use clunk::files::{check_output, partial_path};
@@ -81,58 +84,228 @@ fn open_output(out: &Path, flag: &str) -> Result<(Box<dyn Write>, Option<PathBuf
     Ok((Box::new(file), Some(partial)))
 }
 
-pub fn run(args: &SimulateArgs) -> Result<(), Failure> {
-    let mut sim = load(args)?;
-    let model = sim.model().clone();
-    let solver = &model.solver;
-    for why in drivetrain::plausibility::warnings(&mut sim) {
+/// One CSV output of a run: the writer, the `.partial` file it fills (renamed to the file
+/// named when the run completes), and whether it goes on from rows already in the file.
+struct Output {
+    csv: Option<Csv<BufWriter<Box<dyn Write>>>>,
+    partial: Option<PathBuf>,
+    append: bool,
+}
+
+impl Output {
+    fn none() -> Self {
+        Self {
+            csv: None,
+            partial: None,
+            append: false,
+        }
+    }
+
+    fn new(w: Box<dyn Write>, partial: Option<PathBuf>, append: bool) -> Self {
+        Self {
+            csv: Some(Csv::new(BufWriter::with_capacity(1 << 16, w))),
+            partial,
+            append,
+        }
+    }
+
+    /// The output to `out` (`flag` names it): a new file, or, for a run resumed with `rows`
+    /// rows already written (the last at `last_t`), the interrupted run's file (`OUT.partial`,
+    /// else `OUT`) cut back to those rows and appended to.
+    fn open(out: &Path, flag: &str, resumed: Option<(u64, Option<f64>)>) -> Result<Self, Failure> {
+        let Some((rows, last_t)) = resumed else {
+            let (w, partial) = open_output(out, flag)?;
+            return Ok(Self::new(w, partial, false));
+        };
+        check_output(flag, out)?;
+        let partial = partial_path(out);
+        if !partial.is_file() && out.is_file() {
+            std::fs::rename(out, &partial).map_err(|e| {
+                Failure::Run(format!(
+                    "cannot move {} to {}: {e}",
+                    out.display(),
+                    partial.display()
+                ))
+            })?;
+        }
+        if !partial.is_file() {
+            let (w, partial) = open_output(out, flag)?;
+            return Ok(Self::new(w, partial, false));
+        }
+        cut_back(&partial, flag, rows, last_t)?;
+        let file = std::fs::OpenOptions::new()
+            .append(true)
+            .open(&partial)
+            .map_err(|e| Failure::Run(format!("cannot open {}: {e}", partial.display())))?;
+        Ok(Self::new(Box::new(file), Some(partial), true))
+    }
+
+    fn sink(&mut self) -> Option<&mut dyn Sink> {
+        self.csv.as_mut().map(|w| w as &mut dyn Sink)
+    }
+}
+
+/// Cuts the CSV file `path` back to its header and `rows` rows, checking that the last one
+/// kept is at `last_t` (s) when that is known: the rows a checkpoint counts.
+fn cut_back(path: &Path, flag: &str, rows: u64, last_t: Option<f64>) -> Result<(), Failure> {
+    let shown = path.display();
+    let unreadable = |e: std::io::Error| Failure::Run(format!("cannot read {shown}: {e}"));
+    let mut reader = BufReader::new(File::open(path).map_err(unreadable)?);
+    let mut line = Vec::new();
+    let mut kept = 0u64;
+    for i in 0..=rows {
+        line.clear();
+        let n = reader.read_until(b'\n', &mut line).map_err(unreadable)?;
+        if n == 0 || line.last() != Some(&b'\n') {
+            return Err(Failure::Input(format!(
+                "{flag}: {shown} holds {} complete rows, fewer than the {rows} the checkpoint \
+                 counts: it is not the output of the run checkpointed (name a new file, or \
+                 remove it)",
+                i.saturating_sub(1)
+            )));
+        }
+        kept += n as u64;
+    }
+    if let (Some(t), true) = (last_t, rows > 0) {
+        let text = String::from_utf8_lossy(&line);
+        let found = text
+            .split(',')
+            .next()
+            .and_then(|x| x.trim().parse::<f64>().ok());
+        if found != Some(t) {
+            return Err(Failure::Input(format!(
+                "{flag}: row {rows} of {shown} is at t = {} s where the checkpoint's last row is \
+                 at t = {t} s: it is not the output of the run checkpointed (name a new file, or \
+                 remove it)",
+                found.map_or_else(|| "?".to_owned(), |x| x.to_string())
+            )));
+        }
+    }
+    let file = std::fs::OpenOptions::new()
+        .write(true)
+        .open(path)
+        .map_err(|e| Failure::Run(format!("cannot open {shown}: {e}")))?;
+    file.set_len(kept)
+        .map_err(|e| Failure::Run(format!("cannot cut {shown} back: {e}")))
+}
+
+/// Writes a checkpoint atomically: to `FILE.partial`, synced, then renamed over `FILE`, so that
+/// a process killed at any moment leaves the last complete checkpoint.
+fn write_checkpoint(path: &Path, checkpoint: &Checkpoint) -> std::io::Result<()> {
+    let tmp = partial_path(path);
+    let mut file = File::create(&tmp)?;
+    file.write_all(&checkpoint.to_bytes())?;
+    file.sync_all()?;
+    std::fs::rename(&tmp, path)
+}
+
+/// The checkpoint file and the model time between two checkpoints (s), checked.
+fn checkpoint_plan(args: &SimulateArgs) -> Result<Option<(&Path, f64)>, Failure> {
+    let (Some(path), Some(every)) = (args.checkpoint.as_deref(), args.checkpoint_every) else {
+        return Ok(None);
+    };
+    if !(every.is_finite() && every > 0.0) {
+        return Err(Failure::Input(format!(
+            "--checkpoint-every {every}: expected a positive, finite time in s"
+        )));
+    }
+    check_output("--checkpoint", path)?;
+    Ok(Some((path, every)))
+}
+
+/// Restores `sim` from the checkpoint file `path`.
+fn resume(sim: &mut Simulation, path: &Path) -> Result<Checkpoint, Failure> {
+    let shown = path.display();
+    let bytes = std::fs::read(path)
+        .map_err(|e| Failure::Input(format!("--resume {shown}: cannot read it: {e}")))?;
+    let checkpoint = Checkpoint::from_bytes(&bytes)
+        .map_err(|e| Failure::Input(format!("--resume {shown}: {e}")))?;
+    sim.restore_checkpoint(&checkpoint)
+        .map_err(|e| Failure::Input(format!("--resume {shown}: {e}")))?;
+    if sim.ended() {
+        return Err(Failure::Input(format!(
+            "--resume {shown}: the checkpoint is of a run at its end, with nothing left to run"
+        )));
+    }
+    Ok(checkpoint)
+}
+
+/// Warns of what the model looks like it will do wrong.
+fn warn(sim: &mut Simulation, args: &SimulateArgs) {
+    for why in drivetrain::plausibility::warnings(sim) {
         eprintln!("warning: {}: {why}", args.model.display());
     }
     if let Some(why) = sim.instability_warning() {
+        let model = sim.model();
         eprintln!(
             "warning: {}: {}: {why}; the run will likely grow without bound",
             model.name,
-            solver.scheme.name()
+            model.solver.scheme.name()
         );
     }
-    let (sink, partial) = if model.output.every == 0 {
-        (None, None)
+}
+
+/// The time history's and the energy account's outputs, resumed from `written` if given.
+fn open_outputs(
+    args: &SimulateArgs,
+    sim: &Simulation,
+    written: Option<Written>,
+) -> Result<(Output, Output), Failure> {
+    let history = if sim.model().output.every == 0 {
+        Output::none()
     } else {
         match &args.out {
-            Some(out) => {
-                let (w, p) = open_output(out, "--out")?;
-                (Some(w), p)
-            }
-            None => (
-                Some(Box::new(std::io::stdout().lock()) as Box<dyn Write>),
-                None,
-            ),
+            Some(out) => Output::open(out, "--out", written.map(|w| (w.history, w.last_t)))?,
+            None => Output::new(Box::new(std::io::stdout().lock()), None, false),
         }
     };
-    let mut history = sink.map(|w| Csv::new(BufWriter::with_capacity(1 << 16, w)));
-    let (energy_sink, energy_partial) = match &args.energy {
-        Some(path) => {
-            let (sink, partial) = open_output(path, "--energy")?;
-            (
-                Some(Csv::new(BufWriter::with_capacity(1 << 16, sink))),
-                partial,
-            )
-        }
-        None => (None, None),
+    let energy = match &args.energy {
+        Some(path) => Output::open(path, "--energy", written.map(|w| (w.energy, None)))?,
+        None => Output::none(),
     };
-    let mut energy = energy_sink;
-    let mut progress = Progress::new();
+    Ok((history, energy))
+}
 
-    let started = Instant::now();
-    let outputs = Outputs {
-        history: history.as_mut().map(|w| w as &mut dyn Sink),
-        energy: energy.as_mut().map(|w| w as &mut dyn Sink),
+pub fn run(args: &SimulateArgs) -> Result<(), Failure> {
+    let mut sim = load(args)?;
+    let plan = checkpoint_plan(args)?;
+    warn(&mut sim, args);
+    let written = match &args.resume {
+        Some(path) => Some(resume(&mut sim, path)?.snapshot.written),
+        None => None,
     };
-    let outcome = sim.run(outputs, &mut progress);
+    let (mut history, mut energy) = open_outputs(args, &sim, written)?;
+    let mut progress = Progress::new(sim.model().solver.t_end);
+    let started = Instant::now();
+    let (append_history, append_energy) = (history.append, energy.append);
+    let outputs = Outputs {
+        history: history.sink(),
+        energy: energy.sink(),
+        append_history,
+        append_energy,
+    };
+    let mut save = |c: &Checkpoint| plan.map_or(Ok(()), |(path, _)| write_checkpoint(path, c));
+    let checkpoints = plan.map(|(_, every)| Checkpoints {
+        every,
+        save: &mut save,
+    });
+    let outcome = sim.run_with(outputs, &mut progress, checkpoints);
     let wall = started.elapsed().as_secs_f64();
     progress.finish();
+    let partials = [history.partial.take(), energy.partial.take()];
     drop((history, energy));
+    conclude(args, &mut sim, &outcome, &partials, wall)
+}
 
+/// What the run that ended in `outcome` leaves: the summary, the files renamed to their
+/// names, the summary line and the report, or the failure with where its rows are kept.
+fn conclude(
+    args: &SimulateArgs,
+    sim: &mut Simulation,
+    outcome: &Outcome,
+    partials: &[Option<PathBuf>; 2],
+    wall: f64,
+) -> Result<(), Failure> {
     let (rows, last_row_t) = (outcome.rows, outcome.last_row_t);
     // The highest frequency is worth an eigenproblem only for the summary.
     let omega_max = args
@@ -140,8 +313,7 @@ pub fn run(args: &SimulateArgs) -> Result<(), Failure> {
         .is_some()
         .then(|| sim.stability().map(|s| s.omega_max))
         .flatten();
-    let state = sim.state();
-    let stats = sim.stats();
+    let name = sim.model().name.clone();
     let where_kept = |partial: &Option<PathBuf>| match (partial, last_row_t) {
         (Some(p), Some(t)) => format!(
             "; the time history up to t = {t} s ({rows} rows) is kept in {}",
@@ -163,13 +335,12 @@ pub fn run(args: &SimulateArgs) -> Result<(), Failure> {
         .filter(|_| !reader_left)
         .map(|e| match e {
             RunError::Write { .. } => format!(
-                "{}: {e} at t = {} s{}",
-                model.name,
-                state.t,
-                where_kept(&partial)
+                "{name}: {e} at t = {} s{}",
+                sim.state().t,
+                where_kept(&partials[0])
             ),
-            RunError::Stopped { .. } => format!("{}: {e}", model.name),
-            _ => format!("{}: {e}{}", model.name, where_kept(&partial)),
+            RunError::Stopped { .. } => format!("{name}: {e}"),
+            _ => format!("{name}: {e}{}", where_kept(&partials[0])),
         });
     let status = if failure.is_some() {
         Status::Failed
@@ -178,7 +349,7 @@ pub fn run(args: &SimulateArgs) -> Result<(), Failure> {
     } else {
         Status::Completed
     };
-    let summary = Summary::of(&sim, status, failure.clone(), wall, rows, omega_max);
+    let summary = Summary::of(sim, status, failure.clone(), wall, rows, omega_max);
     if let Some(path) = &args.summary {
         write_json(path, &summary).map_err(Failure::Run)?;
     }
@@ -189,7 +360,7 @@ pub fn run(args: &SimulateArgs) -> Result<(), Failure> {
         return Ok(());
     }
     // Only now do the complete files replace any earlier ones of the same names.
-    for (partial, out) in [(&partial, &args.out), (&energy_partial, &args.energy)] {
+    for (partial, out) in partials.iter().zip([&args.out, &args.energy]) {
         if let (Some(partial), Some(out)) = (partial, out) {
             std::fs::rename(partial, out).map_err(|e| {
                 Failure::Run(format!(
@@ -200,6 +371,25 @@ pub fn run(args: &SimulateArgs) -> Result<(), Failure> {
             })?;
         }
     }
+    eprintln!("{}", summary_line(sim, wall));
+    match args.report.as_deref() {
+        None => {}
+        Some(path) if path == Path::new("-") => eprint!("{}", clunk::report::table(sim.report())),
+        Some(path) => std::fs::write(path, clunk::report::table(sim.report())).map_err(|e| {
+            Failure::Input(format!(
+                "--report {}: cannot write the report: {e}",
+                path.display()
+            ))
+        })?,
+    }
+    Ok(())
+}
+
+/// The line a completed run prints: its steps, time, Newton iterations and each mesh's first
+/// contact, impacts and largest force.
+fn summary_line(sim: &Simulation, wall: f64) -> String {
+    let model = sim.model();
+    let stats = sim.stats();
     let mut line = format!(
         "{}: {} to t = {} s in {wall:.3} s, {} Newton iterations (at most {} in a step)",
         model.name,
@@ -208,9 +398,9 @@ pub fn run(args: &SimulateArgs) -> Result<(), Failure> {
                 "{} adaptive steps ({} rejected)",
                 stats.steps, stats.rejected
             ),
-            Some(grid) => format!("{} steps of {} s", grid.steps(), solver.dt),
+            Some(grid) => format!("{} steps of {} s", grid.steps(), model.solver.dt),
         },
-        state.t,
+        sim.state().t,
         stats.iterations,
         stats.max_iterations
     );
@@ -223,16 +413,5 @@ pub fn run(args: &SimulateArgs) -> Result<(), Failure> {
             m.name, m.impacts, m.max_force
         ));
     }
-    eprintln!("{line}");
-    match args.report.as_deref() {
-        None => {}
-        Some(path) if path == Path::new("-") => eprint!("{}", clunk::report::table(sim.report())),
-        Some(path) => std::fs::write(path, clunk::report::table(sim.report())).map_err(|e| {
-            Failure::Input(format!(
-                "--report {}: cannot write the report: {e}",
-                path.display()
-            ))
-        })?,
-    }
-    Ok(())
+    line
 }

@@ -60,6 +60,14 @@ fn zero(p: &mut [f64]) {
 /// bounds the frequency.
 pub const EXACT_FREQUENCY_DOFS: usize = 500;
 
+/// The loads a front end set on a drivetrain between steps: the value per DOF (`None` until
+/// one is set) and, per DOF, whether it replaces the model's loads there.
+#[derive(Clone, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Inputs {
+    values: Option<Vec<f64>>,
+    replaced: Vec<bool>,
+}
+
 /// A drivetrain ready to integrate: diagonal inertias, the elements (spring-dampers, backlash
 /// meshes) and the loads.
 ///
@@ -185,6 +193,36 @@ impl Drivetrain {
     pub fn set_input(&mut self, dof: usize, value: f64) {
         let n = self.inertia.len();
         self.inputs.get_or_insert_with(|| vec![0.0; n])[dof] = value;
+    }
+
+    /// The loads set from outside so far ([`Drivetrain::set_input`],
+    /// [`Drivetrain::replace_loads`]): part of a run's saved state.
+    #[must_use]
+    pub fn inputs(&self) -> Inputs {
+        Inputs {
+            values: self.inputs.clone(),
+            replaced: self.replaced.clone(),
+        }
+    }
+
+    /// Sets the loads from outside back to `inputs` (of [`Drivetrain::inputs`] on a system of
+    /// the same DOFs).
+    ///
+    /// # Errors
+    /// Inputs of another number of DOFs.
+    pub fn set_inputs(&mut self, inputs: &Inputs) -> Result<(), String> {
+        let n = self.inertia.len();
+        let fits = inputs.values.as_ref().is_none_or(|v| v.len() == n)
+            && (inputs.replaced.is_empty() || inputs.replaced.len() == n);
+        if !fits {
+            return Err(format!(
+                "its inputs are for other than this model's {n} DOFs"
+            ));
+        }
+        self.inputs.clone_from(&inputs.values);
+        self.replaced.clone_from(&inputs.replaced);
+        self.steady = self.steady_loads();
+        Ok(())
     }
 
     /// Sets the whole external load on `dof` (N m or N) from the next step on: the model's

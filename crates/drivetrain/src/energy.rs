@@ -3,13 +3,13 @@
 use std::ops::ControlFlow;
 
 use integrator::{Event, Observer, Residual, Run, Side, State, Substep};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use crate::Drivetrain;
 use crate::last_step::LastStep;
 
 /// The energy account at one instant (J), from the start of the run.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct Energy {
     /// Time (s).
     pub t: f64,
@@ -28,7 +28,7 @@ pub struct Energy {
 }
 
 /// The largest balance residual of a run and the energy it is measured against.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct EnergyBalance {
     /// Largest `|residual|` seen (J).
     pub max_abs_residual: f64,
@@ -42,7 +42,7 @@ pub struct EnergyBalance {
 }
 
 /// A run whose stored energy has outgrown everything put into it: numerical instability.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Runaway {
     /// When it was detected (s).
     pub t: f64,
@@ -110,7 +110,7 @@ pub const BALANCE_EVERY: u64 = 8;
 /// The ledger also watches for numerical instability: when the stored energy exceeds
 /// [`RUNAWAY_FACTOR`] times the energy supplied, it stops the run at that grid point and
 /// reports a [`Runaway`].
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct EnergyLedger {
     /// The end of the last integrator step; its forces carry over unless a load breakpoint or
     /// a contact event came in between.

@@ -5,7 +5,7 @@ use integrator::{State, Substep};
 
 /// When the last integrator step ended, and whether the forces evaluated there still hold at
 /// the start of the next (`carry`).
-#[derive(Clone, Copy, Debug, Default)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub(crate) struct LastStep {
     t: f64,
     carry: bool,

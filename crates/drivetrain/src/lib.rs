@@ -45,10 +45,11 @@ mod output;
 pub mod plausibility;
 mod signal;
 mod simulation;
+mod snapshot;
 pub mod stability;
 mod validate;
 
-pub use assembly::{Drivetrain, EXACT_FREQUENCY_DOFS};
+pub use assembly::{Drivetrain, EXACT_FREQUENCY_DOFS, Inputs};
 pub use elements::MeshReading;
 pub use energy::{BALANCE_EVERY, Energy, EnergyBalance, EnergyLedger, RUNAWAY_FACTOR, Runaway};
 pub use error::{Error, Issue, LoadError, RunError, closest};
@@ -58,8 +59,11 @@ pub use model::{
     Load, MAX_MODEL_BYTES, Mesh, Model, NewtonUpdate, Output, Periodic, Scheme, Solver, Spring,
     Stage,
 };
-pub use monitor::{ContactChange, Episode, MeshMonitor, MeshSummary, StateTimes};
+pub use monitor::{
+    ContactChange, Episode, MeshMonitor, MeshRecord, MeshSummary, MonitorState, StateTimes,
+};
 pub use output::{Columns, Csv, CsvWriter, EnergyWriter, HistoryWriter, Sink};
 pub use signal::Signal;
-pub use simulation::{Outcome, Outputs, Simulation};
+pub use simulation::{Checkpoints, Outcome, Outputs, Simulation};
+pub use snapshot::{Checkpoint, SNAPSHOT_FORMAT, Snapshot, SnapshotError, Written};
 pub use stability::Stability;

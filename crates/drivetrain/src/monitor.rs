@@ -4,7 +4,7 @@ use std::ops::ControlFlow;
 
 use integrator::{Event, Observer, Run, State, Substep};
 use nonlin::Contact;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use crate::Drivetrain;
 use crate::elements::MeshReading;
@@ -12,7 +12,7 @@ use crate::last_step::LastStep;
 
 /// A change of a mesh's contact state: at the located crossing when the integrator locates
 /// events, else at the first grid point in the new state.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct ContactChange {
     /// Time of the change (s).
     pub t: f64,
@@ -25,7 +25,7 @@ pub struct ContactChange {
 }
 
 /// One stay of a mesh on one flank, from entering it to leaving it.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Episode {
     /// The flank: drive (`Positive`, written +1) or back (`Negative`, -1).
     pub flank: Contact,
@@ -48,7 +48,7 @@ pub struct Episode {
 }
 
 /// Time spent in each contact state (s).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct StateTimes {
     /// On the back flank (-1).
     pub back_flank: f64,
@@ -69,7 +69,7 @@ impl StateTimes {
 }
 
 /// What one mesh did over a run: its impact report.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct MeshSummary {
     /// Mesh name.
     pub name: String,
@@ -101,6 +101,30 @@ pub struct MeshSummary {
     /// Every stay on a flank, in time order.
     pub episodes: Vec<Episode>,
     /// Every contact change, in time order.
+    pub contact_changes: Vec<ContactChange>,
+}
+
+/// What a [`MeshMonitor`] holds at one point of a run, but for the lists that grow with it:
+/// each mesh's running totals with only the episode in progress, how many episodes and
+/// contact changes were complete before it, and the forces carried into the next step. Its
+/// size is bounded whatever the run's length; [`MeshRecord`] holds the lists.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct MonitorState {
+    summaries: Vec<MeshSummary>,
+    /// Per mesh, the completed episodes and the contact changes before the point.
+    counts: Vec<(usize, usize)>,
+    last: Vec<Contact>,
+    step_end: LastStep,
+    force: Vec<f64>,
+}
+
+/// The lists of one mesh's report that grow with the run: its completed episodes and its
+/// contact changes, up to a point.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct MeshRecord {
+    /// Completed episodes, in time order.
+    pub episodes: Vec<Episode>,
+    /// Contact changes, in time order.
     pub contact_changes: Vec<ContactChange>,
 }
 
@@ -145,6 +169,98 @@ impl MeshMonitor {
     #[must_use]
     pub fn into_summaries(self) -> Vec<MeshSummary> {
         self.summaries
+    }
+
+    /// What the monitor holds now, but for its growing lists.
+    #[must_use]
+    pub fn state(&self) -> MonitorState {
+        let mut counts = Vec::with_capacity(self.summaries.len());
+        let summaries = self
+            .summaries
+            .iter()
+            .map(|s| {
+                let open = s.episodes.last().filter(|e| e.end.is_none());
+                counts.push((
+                    s.episodes.len() - usize::from(open.is_some()),
+                    s.contact_changes.len(),
+                ));
+                s.with_lists(open.into_iter().copied().collect(), Vec::new())
+            })
+            .collect();
+        MonitorState {
+            summaries,
+            counts,
+            last: self.last.clone(),
+            step_end: self.step_end,
+            force: self.force.clone(),
+        }
+    }
+
+    /// The growing lists of every mesh's report, in mesh order.
+    #[must_use]
+    pub fn records(&self) -> Vec<MeshRecord> {
+        self.summaries
+            .iter()
+            .map(|s| {
+                let done = s.episodes.iter().take_while(|e| e.end.is_some()).count();
+                MeshRecord {
+                    episodes: s.episodes[..done].to_vec(),
+                    contact_changes: s.contact_changes.clone(),
+                }
+            })
+            .collect()
+    }
+
+    /// Goes back to `state`. The lists before it come from `records` when given (one per
+    /// mesh, cut to the state's counts); otherwise this monitor's own lists are kept up to
+    /// those counts: the same run's past when the state was taken from this run, and only
+    /// what this monitor has recorded when it has recorded less.
+    ///
+    /// # Errors
+    /// Records that are fewer than the state's meshes or hold less than the state counts.
+    pub fn restore(
+        &mut self,
+        state: &MonitorState,
+        records: Option<&[MeshRecord]>,
+    ) -> Result<(), String> {
+        if let Some(records) = records
+            && (records.len() != state.summaries.len()
+                || records
+                    .iter()
+                    .zip(&state.counts)
+                    .any(|(r, &(e, c))| r.episodes.len() < e || r.contact_changes.len() < c))
+        {
+            return Err(format!(
+                "the impact record holds {} meshes' lists, shorter than the {} its state counts",
+                records.len(),
+                state.summaries.len()
+            ));
+        }
+        let mut own = std::mem::take(&mut self.summaries);
+        self.summaries = state
+            .summaries
+            .iter()
+            .zip(&state.counts)
+            .enumerate()
+            .map(|(m, (s, &(episodes, changes)))| {
+                let (mut e, mut c) = match (records, own.get_mut(m)) {
+                    (Some(r), _) => (r[m].episodes.clone(), r[m].contact_changes.clone()),
+                    (None, Some(mine)) => (
+                        std::mem::take(&mut mine.episodes),
+                        std::mem::take(&mut mine.contact_changes),
+                    ),
+                    (None, None) => (Vec::new(), Vec::new()),
+                };
+                e.truncate(episodes);
+                c.truncate(changes);
+                e.extend_from_slice(&s.episodes);
+                s.with_lists(e, c)
+            })
+            .collect();
+        self.last.clone_from(&state.last);
+        self.step_end = state.step_end;
+        self.force.clone_from(&state.force);
+        Ok(())
     }
 
     fn see(&mut self, system: &Drivetrain, state: &State<'_>) {
@@ -192,6 +308,28 @@ impl MeshMonitor {
             self.last[m] = r.contact;
             // The damping switches with the contact state: the next step starts on new forces.
             self.step_end.drop_carry();
+        }
+    }
+}
+
+impl MeshSummary {
+    /// This summary's totals with other lists of episodes and contact changes.
+    fn with_lists(&self, episodes: Vec<Episode>, contact_changes: Vec<ContactChange>) -> Self {
+        Self {
+            name: self.name.clone(),
+            first_contact_time: self.first_contact_time,
+            impacts: self.impacts,
+            drive_impacts: self.drive_impacts,
+            back_impacts: self.back_impacts,
+            separations: self.separations,
+            max_force: self.max_force,
+            max_impact_velocity: self.max_impact_velocity,
+            max_impact_time: self.max_impact_time,
+            effective_mass: self.effective_mass,
+            impact_energy: self.impact_energy,
+            time_in_state: self.time_in_state,
+            episodes,
+            contact_changes,
         }
     }
 }

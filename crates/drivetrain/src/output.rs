@@ -240,6 +240,13 @@ impl<S: Sink> Rows<S> {
         self.kept(written)
     }
 
+    fn flush(&mut self) -> io::Result<()> {
+        if let Some(e) = self.error.take() {
+            return Err(e);
+        }
+        self.sink.flush()
+    }
+
     fn finish(mut self) -> io::Result<S> {
         if let Some(e) = self.error.take() {
             return Err(e);
@@ -327,24 +334,64 @@ impl<S: Sink> HistoryWriter<S> {
     }
 }
 
+impl<S: Sink> HistoryWriter<S> {
+    /// The column names (after `t`) and, per column, whether it holds integers.
+    fn columns(&mut self, system: &Drivetrain) -> Vec<String> {
+        let dofs = system
+            .dof_names()
+            .iter()
+            .flat_map(|d| columns::DOF.iter().map(move |q| columns::header(d, q)));
+        let elements = system.element_columns();
+        self.integer = std::iter::repeat_n(false, 3 * system.dof_names().len())
+            .chain(elements.iter().map(|(_, q): &(String, Quantity)| q.integer))
+            .collect();
+        std::iter::once(columns::TIME.name.to_owned())
+            .chain(dofs)
+            .chain(elements.into_iter().map(|(name, _)| name))
+            .collect()
+    }
+
+    /// Continues a history of which an earlier part of the run wrote `rows` rows, the last at
+    /// `last_t`, into a sink that holds them (`header` false) or into a new one (`header`
+    /// true: the header is written first): a run resumed from a snapshot up to `t_end`.
+    /// [`Observer::initial`] is not to be called.
+    pub fn resume(
+        &mut self,
+        system: &Drivetrain,
+        t_end: f64,
+        rows: u64,
+        last_t: Option<f64>,
+        header: bool,
+    ) -> ControlFlow<()> {
+        self.t_end = t_end;
+        self.rows.rows = rows;
+        self.rows.last_t = last_t;
+        if self.every == 0 {
+            return ControlFlow::Continue(());
+        }
+        let names = self.columns(system);
+        if header {
+            self.rows.header(&names)?;
+        }
+        ControlFlow::Continue(())
+    }
+
+    /// Flushes the sink, so that every row written so far is in it.
+    ///
+    /// # Errors
+    /// The first write error of the run, or the flush's.
+    pub fn flush(&mut self) -> io::Result<()> {
+        self.rows.flush()
+    }
+}
+
 impl<S: Sink> Observer<Drivetrain> for HistoryWriter<S> {
     fn initial(&mut self, system: &Drivetrain, run: &Run, state: &State<'_>) -> ControlFlow<()> {
         self.t_end = run.t_end;
         if self.every == 0 {
             return ControlFlow::Continue(());
         }
-        let dofs = system
-            .dof_names()
-            .iter()
-            .flat_map(|d| columns::DOF.iter().map(move |q| columns::header(d, q)));
-        let elements = system.element_columns();
-        self.integer = std::iter::repeat_n(false, 3 * state.u.len())
-            .chain(elements.iter().map(|(_, q): &(String, Quantity)| q.integer))
-            .collect();
-        let names: Vec<String> = std::iter::once(columns::TIME.name.to_owned())
-            .chain(dofs)
-            .chain(elements.into_iter().map(|(name, _)| name))
-            .collect();
+        let names = self.columns(system);
         self.rows.header(&names)?;
         self.row(system, state)
     }
@@ -362,6 +409,14 @@ impl<S: Sink> Observer<Drivetrain> for HistoryWriter<S> {
         }
         self.row(system, state)
     }
+}
+
+/// The energy account's column names.
+fn energy_names() -> Vec<String> {
+    std::iter::once(&columns::TIME)
+        .chain(&columns::ENERGY)
+        .map(|q| q.name.to_owned())
+        .collect()
 }
 
 /// Keeps the energy account of the run ([`EnergyLedger`]) and, given a sink, records it:
@@ -398,6 +453,34 @@ impl<S: Sink> EnergyWriter<S> {
         self.ledger.settle(system, state);
     }
 
+    /// Continues an energy account of which an earlier part of the run wrote `rows` rows, as
+    /// [`HistoryWriter::resume`] does.
+    pub fn resume(&mut self, t_end: f64, rows: u64, header: bool) -> ControlFlow<()> {
+        self.t_end = t_end;
+        let Some(r) = self.rows.as_mut() else {
+            return ControlFlow::Continue(());
+        };
+        r.rows = rows;
+        if header {
+            r.header(&energy_names())?;
+        }
+        ControlFlow::Continue(())
+    }
+
+    /// Rows written so far.
+    #[must_use]
+    pub fn written(&self) -> u64 {
+        self.rows.as_ref().map_or(0, |r| r.rows)
+    }
+
+    /// Flushes the sink, so that every row written so far is in it.
+    ///
+    /// # Errors
+    /// The first write error of the run, or the flush's.
+    pub fn flush(&mut self) -> io::Result<()> {
+        self.rows.as_mut().map_or(Ok(()), Rows::flush)
+    }
+
     /// Flushes the sink; returns the ledger and the first write error of the run, or the
     /// flush's.
     pub fn finish(self) -> (EnergyLedger, io::Result<()>) {
@@ -427,11 +510,7 @@ impl<S: Sink> Observer<Drivetrain> for EnergyWriter<S> {
         self.t_end = run.t_end;
         self.ledger.initial(system, run, state)?;
         if let Some(r) = self.rows.as_mut() {
-            let names: Vec<String> = std::iter::once(&columns::TIME)
-                .chain(&columns::ENERGY)
-                .map(|q| q.name.to_owned())
-                .collect();
-            r.header(&names)?;
+            r.header(&energy_names())?;
         }
         self.row()
     }

@@ -3,13 +3,15 @@
 //! step), hand back the state, the statistics, the impact report and the energy account.
 
 use std::path::Path;
+use std::sync::OnceLock;
 
 use integrator::{Observer, RunEnd, State, Stats, Stepper, TimeGrid};
 
+use crate::snapshot::{Parts, Progress, model_hash};
 use crate::stability::{Stability, instability_cause};
 use crate::{
-    Drivetrain, EnergyLedger, EnergyWriter, Error, HistoryWriter, LoadError, MeshMonitor,
-    MeshSummary, Model, RunError, Sink,
+    Checkpoint, Drivetrain, EnergyLedger, EnergyWriter, Error, HistoryWriter, LoadError,
+    MeshMonitor, MeshRecord, MeshSummary, Model, RunError, Sink, Snapshot, SnapshotError, Written,
 };
 
 /// Where a whole run records, besides what it keeps for its report: a time history and an
@@ -21,6 +23,23 @@ pub struct Outputs<'a> {
     pub history: Option<&'a mut dyn Sink>,
     /// The energy account ([`EnergyWriter`]): `None` records none.
     pub energy: Option<&'a mut dyn Sink>,
+    /// For a run resumed from a snapshot: whether the history's sink already holds the rows
+    /// written before it (the file of the interrupted run, cut back to the checkpoint's rows),
+    /// so that no header is written; otherwise it gets its header, then the rows after the
+    /// snapshot (default: false).
+    pub append_history: bool,
+    /// The same for the energy account's sink (default: false).
+    pub append_energy: bool,
+}
+
+/// Checkpoints of a whole run: a [`Checkpoint`] handed to `save` at the first accepted step end
+/// at or after each multiple `k every` (k >= 1) of model time before the end, the sinks flushed
+/// first so that they hold every row the checkpoint counts. Checkpoints never change a step.
+pub struct Checkpoints<'a> {
+    /// Model time between two checkpoints (s), positive.
+    pub every: f64,
+    /// Stores a checkpoint (atomically, for a file: a killed process leaves the last whole one).
+    pub save: &'a mut dyn FnMut(&Checkpoint) -> std::io::Result<()>,
 }
 
 /// How a whole run ended and what it wrote.
@@ -28,7 +47,7 @@ pub struct Outputs<'a> {
 pub struct Outcome {
     /// `Ok` when the run reached its end and everything was written.
     pub result: Result<(), RunError>,
-    /// Time-history rows written.
+    /// Time-history rows written, by this run and, for a resumed one, before it.
     pub rows: u64,
     /// The time of the last row written (s).
     pub last_row_t: Option<f64>,
@@ -61,18 +80,11 @@ pub struct Simulation {
     monitor: MeshMonitor,
     grid: Option<TimeGrid>,
     stability: Option<Option<Stability>>,
-    phase: Phase,
-}
-
-/// How far a simulation has gone, and by which path.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-enum Phase {
-    /// At the initial state, nothing observed yet.
-    Fresh,
-    /// Advanced piece by piece ([`Simulation::advance_to`]), past this many grid points.
-    Stepping(u64),
-    /// Run whole ([`Simulation::run`], [`Simulation::integrate`]).
-    Ran,
+    progress: Progress,
+    /// The rows the run has written.
+    written: Written,
+    /// The model's hash, computed on first use ([`model_hash`]).
+    hash: OnceLock<u64>,
 }
 
 impl Simulation {
@@ -116,7 +128,9 @@ impl Simulation {
             monitor: MeshMonitor::new(),
             grid,
             stability: None,
-            phase: Phase::Fresh,
+            progress: Progress::Fresh,
+            written: Written::default(),
+            hash: OnceLock::new(),
         })
     }
 
@@ -202,13 +216,33 @@ impl Simulation {
         self.stability()?.unstable_at(dt)
     }
 
-    /// Runs from the start to the model's end time with the standard observers, writing to
-    /// `outputs` and calling `extra` (a progress bar, a recorder) as well.
+    /// Runs to the model's end time with the standard observers, writing to `outputs` and
+    /// calling `extra` (a progress bar, a recorder) as well: from the start, or on from the
+    /// point a snapshot was restored at or [`Simulation::advance_to`] reached.
     ///
     /// # Panics
-    /// If the simulation was already run or advanced ([`Simulation::advance_to`]).
+    /// If the simulation has already run to its end.
     pub fn run<O: Observer<Drivetrain>>(&mut self, outputs: Outputs<'_>, extra: O) -> Outcome {
+        self.run_with(outputs, extra, None)
+    }
+
+    /// As [`Simulation::run`], saving a [`Checkpoint`] as `checkpoints` says.
+    ///
+    /// # Panics
+    /// If the simulation has already run to its end.
+    pub fn run_with<O: Observer<Drivetrain>>(
+        &mut self,
+        outputs: Outputs<'_>,
+        extra: O,
+        checkpoints: Option<Checkpoints<'_>>,
+    ) -> Outcome {
+        assert_ne!(
+            self.progress,
+            Progress::Ended,
+            "a run goes on from a state before its end"
+        );
         let every = self.model.output.every;
+        let t_end = self.model.solver.t_end;
         let events = self.model.output.events;
         let mut csv = outputs.history.map(|w| {
             let writer = HistoryWriter::new(w, every);
@@ -216,12 +250,31 @@ impl Simulation {
         });
         let mut energy = EnergyWriter::new(std::mem::take(&mut self.ledger), outputs.energy, every);
         let mut monitor = std::mem::take(&mut self.monitor);
-        let end = self.integrate((&mut energy, (&mut monitor, (&mut csv, extra))));
-        if end.is_ok() {
+        if self.progress != Progress::Fresh {
+            let w = self.written;
+            if let Some(csv) = csv.as_mut() {
+                let header = !outputs.append_history;
+                let _ = csv.resume(self.stepper.system(), t_end, w.history, w.last_t, header);
+            }
+            let _ = energy.resume(t_end, w.energy, !outputs.append_energy);
+        }
+        let mut parts = RunParts {
+            energy: &mut energy,
+            monitor: &mut monitor,
+            csv: &mut csv,
+        };
+        let end = self.drive(&mut parts, extra, checkpoints);
+        self.progress = Progress::Ended;
+        if matches!(end, Ok(RunEnd::Finished)) {
             energy.settle(self.stepper.system(), &self.stepper.state());
         }
         self.monitor = monitor;
         let (rows, last_row_t) = csv.as_ref().map_or((0, None), HistoryWriter::written);
+        self.written = Written {
+            history: rows,
+            energy: energy.written(),
+            last_t: last_row_t,
+        };
         let written = csv
             .map_or(Ok(()), |w| w.finish().map(drop))
             .map_err(|source| RunError::Write {
@@ -237,7 +290,7 @@ impl Simulation {
                 })
             });
         let result = match end {
-            Err(e) => Err(RunError::Integrator(e)),
+            Err(e) => Err(e),
             Ok(end) => written.and_then(|()| self.ending(end)),
         };
         Outcome {
@@ -245,6 +298,75 @@ impl Simulation {
             rows,
             last_row_t,
         }
+    }
+
+    /// Integrates to the end with the run's observers, in parts between checkpoints.
+    fn drive<S: Sink, E: Sink, O: Observer<Drivetrain>>(
+        &mut self,
+        parts: &mut RunParts<'_, S, E>,
+        mut extra: O,
+        mut checkpoints: Option<Checkpoints<'_>>,
+    ) -> Result<RunEnd, RunError> {
+        if self.progress == Progress::Fresh {
+            let stopped = self.start(&mut (parts.observers(), &mut extra))?;
+            if let Some(end) = stopped {
+                return Ok(end);
+            }
+        }
+        loop {
+            let pause = checkpoints.as_ref().map_or(f64::INFINITY, |c| {
+                let t = self.stepper.state().t;
+                ((t / c.every).floor() + 1.0) * c.every
+            });
+            let observers = (parts.observers(), &mut extra);
+            let end = match self.progress {
+                Progress::Grid(k) => {
+                    let grid = self.grid.expect("a grid run has a grid");
+                    let to = grid_point_at(&grid, k, pause);
+                    let end = self.stepper.run_grid(&grid, k + 1..=to, observers)?;
+                    self.progress = Progress::Grid(to);
+                    (end != RunEnd::Finished || to == grid.steps()).then_some(end)
+                }
+                Progress::Adaptive(mut c) => {
+                    let end = self.stepper.adapt(&mut c, pause, observers)?;
+                    self.progress = Progress::Adaptive(c);
+                    end
+                }
+                Progress::Fresh | Progress::Ended => unreachable!("started and not ended"),
+            };
+            if let Some(end) = end {
+                return Ok(end);
+            }
+            if let Some(c) = checkpoints.as_mut() {
+                let checkpoint = parts.checkpoint(self)?;
+                (c.save)(&checkpoint).map_err(|source| RunError::Write {
+                    what: "checkpoint",
+                    source,
+                })?;
+            }
+        }
+    }
+
+    /// Shows the initial state to `observer` and sets the run on its grid or its adaptive
+    /// controller; `Some` when an observer stopped it there.
+    fn start<O: Observer<Drivetrain>>(
+        &mut self,
+        observer: &mut O,
+    ) -> Result<Option<RunEnd>, RunError> {
+        let solver = &self.model.solver;
+        let t_end = solver.t_end;
+        self.progress = match (self.grid, solver.adaptive) {
+            (Some(_), _) => Progress::Grid(0),
+            (None, Some(adaptive)) => {
+                Progress::Adaptive(self.stepper.adapting(t_end, solver.dt, &adaptive.into())?)
+            }
+            (None, None) => unreachable!("a run is on a grid or adaptive"),
+        };
+        let run = self.stepper.run_info(t_end, self.grid.is_none());
+        let stopped = observer
+            .initial(self.stepper.system(), &run, &self.stepper.state())
+            .is_break();
+        Ok(stopped.then_some(RunEnd::Stopped { step: 0 }))
     }
 
     /// Integrates from the start to the model's end time on its grid or adaptive steps with
@@ -261,11 +383,11 @@ impl Simulation {
         observer: O,
     ) -> Result<RunEnd, integrator::Error> {
         assert_eq!(
-            self.phase,
-            Phase::Fresh,
+            self.progress,
+            Progress::Fresh,
             "a run starts from the initial state"
         );
-        self.phase = Phase::Ran;
+        self.progress = Progress::Ended;
         let solver = &self.model.solver;
         match (self.grid, solver.adaptive) {
             (Some(grid), _) => self.stepper.run(&grid, observer),
@@ -275,6 +397,111 @@ impl Simulation {
             }
             (None, None) => unreachable!("a run is on a grid or adaptive"),
         }
+    }
+
+    /// Whether the run has gone to its end (or failed on the way) by [`Simulation::run`] or
+    /// [`Simulation::integrate`]: nothing is left to run.
+    #[must_use]
+    pub fn ended(&self) -> bool {
+        self.progress == Progress::Ended
+    }
+
+    /// The model's hash as instantiated, which snapshots carry.
+    fn hash(&self) -> u64 {
+        model_hash(&self.model, &self.hash)
+    }
+
+    /// The whole state of the run at this point (see [`Snapshot`]): between two calls of
+    /// [`Simulation::advance_to`], before a run, or after it.
+    #[must_use]
+    pub fn snapshot(&self) -> Snapshot {
+        self.snapshot_with(&self.ledger, &self.monitor, self.written)
+    }
+
+    fn snapshot_with(&self, ledger: &EnergyLedger, monitor: &MeshMonitor, w: Written) -> Snapshot {
+        let parts = Parts {
+            stepper: self.stepper.snapshot(),
+            progress: self.progress,
+            ledger: ledger.clone(),
+            monitor: monitor.state(),
+            inputs: self.stepper.system().inputs(),
+            written: w,
+        };
+        Snapshot::new(&self.model, self.hash(), parts)
+    }
+
+    /// The snapshot and the impact report's lists up to it: what a checkpoint file holds.
+    #[must_use]
+    pub fn checkpoint(&self) -> Checkpoint {
+        Checkpoint {
+            snapshot: self.snapshot(),
+            records: self.monitor.records(),
+        }
+    }
+
+    /// Goes back to `snapshot`, taken from this simulation or another of the same model:
+    /// advancing or running on from here gives the same numbers, to the bit, as the run it
+    /// was taken from. The impact report's lists of episodes and contact changes keep what
+    /// this simulation recorded before the snapshot's point (all of them when the snapshot is
+    /// of its own past; [`Simulation::restore_checkpoint`] brings another run's).
+    ///
+    /// # Errors
+    /// [`SnapshotError::Model`] for a snapshot of another model (or the same file with other
+    /// numbers), [`SnapshotError::Mismatch`] when it does not fit the system; the simulation
+    /// is then unchanged.
+    pub fn restore(&mut self, snapshot: &Snapshot) -> Result<(), SnapshotError> {
+        self.restore_parts(snapshot, None)
+    }
+
+    /// As [`Simulation::restore`], with the impact report's lists from the checkpoint: the
+    /// report then covers the whole run from t = 0.
+    ///
+    /// # Errors
+    /// As [`Simulation::restore`].
+    pub fn restore_checkpoint(&mut self, checkpoint: &Checkpoint) -> Result<(), SnapshotError> {
+        self.restore_parts(&checkpoint.snapshot, Some(&checkpoint.records))
+    }
+
+    fn restore_parts(
+        &mut self,
+        s: &Snapshot,
+        records: Option<&[MeshRecord]>,
+    ) -> Result<(), SnapshotError> {
+        s.check_model(&self.model.name, self.hash())?;
+        let mismatch = |why: String| SnapshotError::Mismatch { why };
+        match (s.progress, self.grid) {
+            (Progress::Grid(k), Some(grid)) if k > grid.steps() => {
+                return Err(mismatch(format!(
+                    "it is past grid point {k} of {}",
+                    grid.steps()
+                )));
+            }
+            (Progress::Grid(_), None) => {
+                return Err(mismatch("it is of a fixed-step run".to_owned()));
+            }
+            (Progress::Adaptive(_), Some(_)) => {
+                return Err(mismatch("it is of an adaptive run".to_owned()));
+            }
+            _ => {}
+        }
+        let mut monitor = self.monitor.clone();
+        monitor.restore(&s.monitor, records).map_err(mismatch)?;
+        // The inputs go through the system first: the stepper's restore then sets what it
+        // knows of the state, untouched by anything after it.
+        let inputs = self.stepper.system().inputs();
+        self.stepper
+            .system_mut()
+            .set_inputs(&s.inputs)
+            .map_err(mismatch)?;
+        if let Err(e) = self.stepper.restore(&s.stepper) {
+            let _ = self.stepper.system_mut().set_inputs(&inputs);
+            return Err(mismatch(e.to_string()));
+        }
+        self.monitor = monitor;
+        self.ledger = s.ledger.clone();
+        self.progress = s.progress;
+        self.written = s.written;
+        Ok(())
     }
 
     /// Why a run that returned `end` did not finish, if it did not.
@@ -317,10 +544,10 @@ impl Simulation {
         if !(t > now && t <= t_end * (1.0 + 1e-12)) {
             return Err(refused);
         }
-        let mut k = match self.phase {
-            Phase::Stepping(k) => k,
-            Phase::Ran => return Err(refused),
-            Phase::Fresh => {
+        let mut k = match self.progress {
+            Progress::Grid(k) => k,
+            Progress::Ended | Progress::Adaptive(_) => return Err(refused),
+            Progress::Fresh => {
                 let run = self.stepper.run_info(t_end, false);
                 let mut observers = (&mut self.ledger, &mut self.monitor);
                 let _ = observers.initial(self.stepper.system(), &run, &self.stepper.state());
@@ -342,7 +569,7 @@ impl Simulation {
             }
             let state = self.stepper.state();
             let stop = observers.step(self.stepper.system(), k, &state);
-            self.phase = Phase::Stepping(k);
+            self.progress = Progress::Grid(k);
             if stop.is_break() {
                 return self.ending(RunEnd::Stopped { step: k });
             }
@@ -391,4 +618,64 @@ impl Simulation {
         self.ledger.loads_changed();
         Ok(())
     }
+}
+
+/// The standard observers of a whole run, which a checkpoint reads between its parts.
+struct RunParts<'r, S: Sink, E: Sink> {
+    energy: &'r mut EnergyWriter<E>,
+    monitor: &'r mut MeshMonitor,
+    csv: &'r mut Option<HistoryWriter<S>>,
+}
+
+impl<S: Sink, E: Sink> RunParts<'_, S, E> {
+    /// The observers, in the order they see every call: the energy account, the impact
+    /// monitor, the time history.
+    fn observers(&mut self) -> impl Observer<Drivetrain> + '_ {
+        (&mut *self.energy, (&mut *self.monitor, &mut *self.csv))
+    }
+
+    /// The checkpoint of `sim` at this point, its sinks flushed first.
+    fn checkpoint(&mut self, sim: &Simulation) -> Result<Checkpoint, RunError> {
+        if let Some(csv) = self.csv.as_mut() {
+            csv.flush().map_err(|source| RunError::Write {
+                what: "time history",
+                source,
+            })?;
+        }
+        self.energy.flush().map_err(|source| RunError::Write {
+            what: "energy account",
+            source,
+        })?;
+        let (history, last_t) = self.csv.as_ref().map_or((0, None), HistoryWriter::written);
+        let written = Written {
+            history,
+            energy: self.energy.written(),
+            last_t,
+        };
+        Ok(Checkpoint {
+            snapshot: sim.snapshot_with(self.energy.ledger(), self.monitor, written),
+            records: self.monitor.records(),
+        })
+    }
+}
+
+/// The first grid point after `k` at or after time `pause`, or the last.
+fn grid_point_at(grid: &TimeGrid, k: u64, pause: f64) -> u64 {
+    let steps = grid.steps();
+    if !pause.is_finite() {
+        return steps;
+    }
+    let guess = ((pause - grid.time(0)) / grid.dt()).ceil();
+    let mut to = if guess >= steps as f64 {
+        steps
+    } else {
+        (guess.max(0.0) as u64).clamp(k + 1, steps)
+    };
+    while to < steps && grid.time(to) < pause {
+        to += 1;
+    }
+    while to > k + 1 && grid.time(to - 1) >= pause {
+        to -= 1;
+    }
+    to
 }

@@ -81,6 +81,7 @@ fn a_whole_run_allocates_per_impact_not_per_step() {
                 drivetrain::Outputs {
                     history: Some(&mut history),
                     energy: Some(&mut energy),
+                    ..drivetrain::Outputs::default()
                 },
                 (),
             );

@@ -776,3 +776,61 @@ proptest! {
         close(&a.v, &b.v, 1.0, tol)?;
     }
 }
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(cases() / 4))]
+
+    /// A run resumed from a checkpoint taken at a random point ends as the uninterrupted run,
+    /// to the bit: the rows after the checkpoint, the state with its regime and history, the
+    /// counters, the impact report and the energy account. Random drivetrains with every
+    /// element kind, under every scheme, located or not, on the grid or adaptive.
+    #[test]
+    fn a_run_resumed_from_any_point_ends_as_the_uninterrupted_one(
+        s in spec(true, true, true, true),
+        split in 0.02..0.98f64,
+    ) {
+        let model = s.in_order();
+        let mut whole = Simulation::new(model.clone()).expect("valid model");
+        let mut all = drivetrain::Columns::new();
+        let out = whole.run(Outputs { history: Some(&mut all), ..Outputs::default() }, ());
+        prop_assume!(!matches!(out.result, Err(RunError::Unstable { .. })), "runs away");
+        prop_assert!(out.result.is_ok(), "{:?}", out.result);
+        let mut first = None;
+        let mut save = |c: &drivetrain::Checkpoint| {
+            first.get_or_insert_with(|| c.to_bytes());
+            Ok(())
+        };
+        let mut checkpointed = Simulation::new(model.clone()).expect("valid model");
+        let every = split * model.solver.t_end;
+        let checkpoints = drivetrain::Checkpoints { every, save: &mut save };
+        checkpointed.run_with(Outputs::default(), (), Some(checkpoints)).result.unwrap();
+        let Some(bytes) = first else {
+            // The run's last step reached past the split: nothing to resume.
+            return Ok(());
+        };
+        let checkpoint = drivetrain::Checkpoint::from_bytes(&bytes).unwrap();
+        let mut resumed = Simulation::new(model).expect("valid model");
+        resumed.restore_checkpoint(&checkpoint).unwrap();
+        let mut rest = drivetrain::Columns::new();
+        resumed.run(Outputs { history: Some(&mut rest), ..Outputs::default() }, ()).result.unwrap();
+        let from = usize::try_from(checkpoint.snapshot.written.history).unwrap();
+        let bits = |x: &[f64]| x.iter().map(|v| v.to_bits()).collect::<Vec<u64>>();
+        prop_assert_eq!(all.names(), rest.names());
+        for name in all.names() {
+            prop_assert_eq!(
+                bits(&all.column(name).unwrap()[from..]),
+                bits(rest.column(name).unwrap()),
+                "column {}", name
+            );
+        }
+        let (a, b) = (whole.state(), resumed.state());
+        prop_assert_eq!(bits(a.u), bits(b.u));
+        prop_assert_eq!(bits(a.v), bits(b.v));
+        prop_assert_eq!(bits(a.a), bits(b.a));
+        prop_assert_eq!(bits(a.history), bits(b.history));
+        prop_assert_eq!(a.regime, b.regime);
+        prop_assert_eq!(whole.stats(), resumed.stats());
+        prop_assert_eq!(whole.report(), resumed.report());
+        prop_assert_eq!(whole.energy(), resumed.energy());
+    }
+}

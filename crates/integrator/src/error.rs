@@ -52,6 +52,12 @@ pub enum Error {
         /// The step given.
         dt: f64,
     },
+    /// A saved state that does not fit the system it is restored into.
+    #[error("the saved state does not fit this system: {why}")]
+    Snapshot {
+        /// What does not fit.
+        why: String,
+    },
     /// The initial state is not finite, or the initial acceleration could not be computed.
     #[error("initial state at t = {t} is not finite (DOF {dof})")]
     InitialState {

@@ -43,4 +43,6 @@ pub use residual::{At, LinearSystem, Residual, Side, classify, dense, dense_tang
 pub use spectrum::max_frequency;
 pub use statics::{Equilibrium, StaticError, equilibrium};
 pub use stats::Stats;
-pub use stepper::{Adaptive, Events, State, Stepper, TimeGrid};
+pub use stepper::{
+    Adapting, Adaptive, Events, OwnedState, State, Stepper, StepperSnapshot, TimeGrid,
+};

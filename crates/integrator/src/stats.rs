@@ -1,7 +1,7 @@
 //! Work counters of an integration.
 
 /// What an integration has cost so far. Counters only grow; tests may assert them exactly.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub struct Stats {
     /// Accepted steps, counting those that land on breakpoints and events.
     pub steps: u64,

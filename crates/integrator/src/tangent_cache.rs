@@ -129,6 +129,82 @@ impl TangentCache {
     }
 }
 
+/// What a [`TangentCache`] holds besides its factorizations: the keys of its filled entries in
+/// slot order and its replacement order. The factorizations themselves are made again from
+/// the keys ([`TangentCache::restore`]), bit for bit the same as the matrices they factor.
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct CacheKeys {
+    entries: Vec<CacheKey>,
+    next: usize,
+    recent: [usize; 2],
+}
+
+/// One filled entry's key.
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+struct CacheKey {
+    regime: Vec<bool>,
+    coeffs: [f64; 3],
+    seen: [f64; 3],
+}
+
+impl TangentCache {
+    /// The keys of the filled entries and the replacement order.
+    pub(crate) fn keys(&self) -> CacheKeys {
+        CacheKeys {
+            entries: self.entries[..self.filled]
+                .iter()
+                .map(|e| CacheKey {
+                    regime: e.regime.clone(),
+                    coeffs: e.coeffs,
+                    seen: e.seen,
+                })
+                .collect(),
+            next: self.next,
+            recent: self.recent,
+        }
+    }
+
+    /// Drops every entry.
+    pub(crate) fn clear(&mut self) {
+        self.filled = 0;
+        self.next = 0;
+        self.recent = [0; 2];
+    }
+
+    /// Fills the cache again from `keys`, factorizing each entry's matrix with `factor(regime,
+    /// coeffs, factor)`, which returns the note of the matrix or `None` when it cannot be
+    /// factorized. Returns whether the keys fit this cache (as many entries at most, regimes
+    /// of its length) and every entry was factorized; on `false` the cache is left empty.
+    pub(crate) fn restore(
+        &mut self,
+        keys: &CacheKeys,
+        mut factor: impl FnMut(&[bool], &[f64; 3], &mut Factor) -> Option<f64>,
+    ) -> bool {
+        self.clear();
+        let events = self.entries[0].regime.len();
+        let fits = keys.entries.len() <= self.entries.len()
+            && keys.entries.iter().all(|k| k.regime.len() == events)
+            && keys.next < self.entries.len()
+            && keys.recent.iter().all(|&i| i < self.entries.len());
+        if !fits {
+            return false;
+        }
+        for (e, k) in self.entries.iter_mut().zip(&keys.entries) {
+            e.regime.copy_from_slice(&k.regime);
+            e.coeffs = k.coeffs;
+            e.seen = k.seen;
+            match factor(&k.regime, &k.coeffs, &mut e.factor) {
+                Some(note) => e.note = note,
+                None => return false,
+            }
+        }
+        self.filled = keys.entries.len();
+        self.next = keys.next;
+        self.recent = keys.recent;
+        true
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

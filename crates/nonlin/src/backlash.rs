@@ -50,6 +50,20 @@ impl serde::Serialize for Contact {
     }
 }
 
+/// Read from the seed's integer contact condition (-1, 0, +1).
+impl<'de> serde::Deserialize<'de> for Contact {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        match i8::deserialize(d)? {
+            -1 => Ok(Self::Negative),
+            0 => Ok(Self::Free),
+            1 => Ok(Self::Positive),
+            k => Err(serde::de::Error::custom(format!(
+                "contact state {k}: expected -1, 0 or 1"
+            ))),
+        }
+    }
+}
+
 /// An invalid backlash parameter.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[non_exhaustive]

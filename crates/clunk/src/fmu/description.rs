@@ -106,14 +106,14 @@ pub fn description(
             "2.0",
             "guid",
             " numberOfEventIndicators=\"0\"",
-            " canNotUseMemoryManagementFunctions=\"true\" canGetAndSetFMUstate=\"false\" \
-             canSerializeFMUstate=\"false\"",
+            " canNotUseMemoryManagementFunctions=\"true\" canGetAndSetFMUstate=\"true\" \
+             canSerializeFMUstate=\"true\"",
         ),
         Version::Fmi3 => (
             "3.0",
             "instantiationToken",
             "",
-            " canGetAndSetFMUState=\"false\" canSerializeFMUState=\"false\" \
+            " canGetAndSetFMUState=\"true\" canSerializeFMUState=\"true\" \
              providesIntermediateUpdate=\"false\" hasEventMode=\"false\"",
         ),
     };

@@ -10,6 +10,26 @@ use crate::{Error, Observer, Residual, Run, RunEnd, Substep};
 /// the state's signs decide (a grazing contact that would otherwise chatter).
 const MAX_SWITCHES_AT_ONCE: u32 = 4;
 
+/// Where an adaptive run is between two steps: its options and end, the step to try next, the
+/// steps accepted, and what the controller remembers of the last ones. Part of a run's saved
+/// state: an adaptive run resumed with it takes the steps it would have taken.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Adapting {
+    adaptive: Adaptive,
+    /// The run's end time.
+    pub t_end: f64,
+    /// How close to the end counts as there (s), fixed at the run's start.
+    snap: f64,
+    /// The step to try next (s).
+    h: f64,
+    /// Accepted steps so far.
+    pub k: u64,
+    /// Regime switches at the current instant.
+    switches_here: u32,
+    /// Whether the last accepted step ended at a located event.
+    after_event: bool,
+}
+
 /// What became of a converged trial step.
 enum Accepted {
     /// It left its regime: a shorter step was committed to the crossing, costing these extra
@@ -85,8 +105,24 @@ impl<R: Residual> Stepper<R> {
         {
             return Ok(RunEnd::Stopped { step: 0 });
         }
+        self.run_grid(grid, 1..=grid.steps(), observer)
+    }
+
+    /// Steps to the grid points `steps` of `grid` in turn (the state at the point before the
+    /// first), calling `observer` at every located event and grid point but not
+    /// [`Observer::initial`]: a part of [`Stepper::run`], which a run split into parts (with a
+    /// checkpoint between them) repeats without changing a step.
+    ///
+    /// # Errors
+    /// As [`Stepper::run`].
+    pub fn run_grid<O: Observer<R>>(
+        &mut self,
+        grid: &TimeGrid,
+        steps: std::ops::RangeInclusive<u64>,
+        mut observer: O,
+    ) -> Result<RunEnd, Error> {
         self.stop = false;
-        for k in 1..=grid.steps() {
+        for k in steps {
             self.step_to(grid.time(k), &mut observer)?;
             if self.observe_step(&mut observer, k) {
                 return Ok(RunEnd::Stopped { step: k });
@@ -113,10 +149,7 @@ impl<R: Residual> Stepper<R> {
         adaptive: &Adaptive,
         mut observer: O,
     ) -> Result<RunEnd, Error> {
-        let adaptive = adaptive.validate(self.scheme)?;
-        if !(t_end.is_finite() && t_end > self.now.t && dt0.is_finite() && dt0 > 0.0) {
-            return Err(Error::TimeStep { dt: dt0 });
-        }
+        let mut controller = self.adapting(t_end, dt0, adaptive)?;
         let run = self.run_info(t_end, true);
         if observer
             .initial(&self.system, &run, &self.state())
@@ -124,15 +157,54 @@ impl<R: Residual> Stepper<R> {
         {
             return Ok(RunEnd::Stopped { step: 0 });
         }
+        let end = self.adapt(&mut controller, f64::INFINITY, observer)?;
+        Ok(end.unwrap_or(RunEnd::Finished))
+    }
+
+    /// The controller of an adaptive run from the current time to `t_end` (see
+    /// [`Stepper::run_adaptive`]), before its first step.
+    ///
+    /// # Errors
+    /// As [`Stepper::run_adaptive`].
+    pub fn adapting(&self, t_end: f64, dt0: f64, adaptive: &Adaptive) -> Result<Adapting, Error> {
+        let adaptive = adaptive.validate(self.scheme)?;
+        if !(t_end.is_finite() && t_end > self.now.t && dt0.is_finite() && dt0 > 0.0) {
+            return Err(Error::TimeStep { dt: dt0 });
+        }
+        Ok(Adapting {
+            adaptive,
+            t_end,
+            snap: 1e-12 * (t_end - self.now.t),
+            h: dt0.clamp(adaptive.dt_min, adaptive.dt_max),
+            k: 0,
+            switches_here: 0,
+            after_event: false,
+        })
+    }
+
+    /// Takes adaptive steps under `controller` (from [`Stepper::adapting`]) until its end, or
+    /// until an accepted step ends at or after `pause` (`None`: paused there, to go on with the
+    /// same controller as if never paused). [`Observer::initial`] is not called.
+    ///
+    /// # Errors
+    /// As [`Stepper::run_adaptive`].
+    pub fn adapt<O: Observer<R>>(
+        &mut self,
+        controller: &mut Adapting,
+        pause: f64,
+        mut observer: O,
+    ) -> Result<Option<RunEnd>, Error> {
         self.stop = false;
+        let Adapting {
+            adaptive,
+            t_end,
+            snap,
+            ..
+        } = *controller;
         let weight = (self.scheme.beta - 1.0 / 6.0).abs();
-        let mut h = dt0.clamp(adaptive.dt_min, adaptive.dt_max);
-        let mut k = 0u64;
-        let mut switches_here = 0;
-        let mut after_event = false;
-        let snap = 1e-12 * (t_end - self.now.t);
+        let c = controller;
         while self.now.t < t_end - snap {
-            let mut t1 = (self.now.t + h).min(t_end);
+            let mut t1 = (self.now.t + c.h).min(t_end);
             if t_end - t1 < adaptive.dt_min.min(snap.max(f64::MIN_POSITIVE)) {
                 t1 = t_end;
             }
@@ -146,11 +218,11 @@ impl<R: Residual> Stepper<R> {
             let h_try = t1 - self.now.t;
             // Whether the step may still shrink: `t1 - t` rounds, so a step asked for at
             // `dt_min` may come out an ulp longer, and testing `h_try` would reject it forever.
-            let may_shrink = h > adaptive.dt_min && h_try > adaptive.dt_min;
+            let may_shrink = c.h > adaptive.dt_min && h_try > adaptive.dt_min;
             match self.try_step(t1, side, Cache::Use) {
                 Err(e) if e.is_step_failure() && may_shrink => {
                     self.stats.retries += 1;
-                    h = (0.5 * h_try).max(adaptive.dt_min);
+                    c.h = (0.5 * h_try).max(adaptive.dt_min);
                     continue;
                 }
                 Err(e) => return Err(e),
@@ -177,30 +249,34 @@ impl<R: Residual> Stepper<R> {
             };
             if err > 1.0 && may_shrink {
                 self.stats.rejected += 1;
-                self.stats.rejected_after_event += u64::from(after_event);
-                h = (h_try * factor.min(0.9)).max(adaptive.dt_min);
+                self.stats.rejected_after_event += u64::from(c.after_event);
+                c.h = (h_try * factor.min(0.9)).max(adaptive.dt_min);
                 continue;
             }
             // A step that leaves its regime ends at the crossing instead, which the observer
             // sees as an event; the next step starts from there.
-            if let Accepted::Landed(_) = self.accept(t1, side, &mut switches_here, &mut observer)? {
+            let landed = self.accept(t1, side, &mut c.switches_here, &mut observer)?;
+            if let Accepted::Landed(_) = landed {
                 if self.stop {
-                    return Ok(RunEnd::Stopped { step: k });
+                    return Ok(Some(RunEnd::Stopped { step: c.k }));
                 }
-                after_event = true;
+                c.after_event = true;
                 continue;
             }
-            after_event = false;
+            c.after_event = false;
             if side == Side::Before {
                 self.restart()?;
             }
-            k += 1;
-            if self.observe_step(&mut observer, k) {
-                return Ok(RunEnd::Stopped { step: k });
+            c.k += 1;
+            if self.observe_step(&mut observer, c.k) {
+                return Ok(Some(RunEnd::Stopped { step: c.k }));
             }
-            h = (h_try * factor).clamp(adaptive.dt_min, adaptive.dt_max);
+            c.h = (h_try * factor).clamp(adaptive.dt_min, adaptive.dt_max);
+            if self.now.t >= pause && self.now.t < t_end - snap {
+                return Ok(None);
+            }
         }
-        Ok(RunEnd::Finished)
+        Ok(Some(RunEnd::Finished))
     }
 
     /// Shows the committed state to the observer as step `k`; whether the run should stop.

@@ -6,8 +6,11 @@ mod drive;
 mod events;
 mod newton;
 mod options;
+mod snapshot;
 
+pub use drive::Adapting;
 pub use options::{Adaptive, Events, TimeGrid};
+pub use snapshot::{OwnedState, StepperSnapshot};
 
 use crate::linear::{Factor, Matrices, SPARSE_FROM};
 use crate::residual::{At, Side, classify, dense};

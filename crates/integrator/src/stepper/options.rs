@@ -83,7 +83,7 @@ impl Default for Events {
 }
 
 /// Adaptive time stepping: the step follows a local error estimate instead of a grid.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Adaptive {
     /// Local error allowed per step, relative to the largest |u| (-).
     pub tol: f64,
