@@ -189,3 +189,117 @@ def test_bad_packaging_requests_are_refused(tmp_path):
         assert done.returncode == 2, (flags, done.stderr)
         assert needle in done.stderr, done.stderr
         assert not (tmp_path / "x.fmu").exists()
+
+
+class Slave:
+    """An FMU instance driven step by step through fmpy's low-level classes."""
+
+    def __init__(self, fmu: pathlib.Path, fmi: str, name: str = "a"):
+        from fmpy import extract, read_model_description
+        from fmpy.fmi2 import FMU2Slave
+        from fmpy.fmi3 import FMU3Slave
+
+        md = read_model_description(str(fmu))
+        self.fmi = fmi
+        # Messages are kept here, through callbacks of the instance's own: fmpy's default
+        # logger forwards to the last logger any simulate_fmu was given, gone by now.
+        self.messages = []
+        self.refs = {v.name: v.valueReference for v in md.modelVariables
+                     if v.causality == "output" and v.type in ("Real", "Float64")}
+        common = dict(unzipDirectory=extract(str(fmu)),
+                      modelIdentifier=md.coSimulation.modelIdentifier, instanceName=name)
+        if fmi == "2":
+            from fmpy import calloc, free
+            from fmpy.fmi2 import (fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
+                                   fmi2CallbackFunctions, fmi2CallbackLoggerTYPE)
+
+            self.callbacks = fmi2CallbackFunctions()
+            self.callbacks.logger = fmi2CallbackLoggerTYPE(
+                lambda env, name, status, category, message: self.messages.append(message))
+            self.callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
+            self.callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
+            self.fmu = FMU2Slave(guid=md.guid, **common)
+            self.fmu.instantiate(callbacks=self.callbacks)
+            self.fmu.setupExperiment(startTime=0.0)
+            self.fmu.enterInitializationMode()
+        else:
+            # fmpy takes the instantiation token as `guid` for every version.
+            self.fmu = FMU3Slave(guid=md.instantiationToken, **common)
+            self.fmu.instantiate(logMessage=lambda env, status, category, message:
+                                 self.messages.append(message))
+            self.fmu.enterInitializationMode(startTime=0.0)
+        self.fmu.exitInitializationMode()
+
+    def outputs(self) -> list:
+        refs = list(self.refs.values())
+        get = self.fmu.getReal if self.fmi == "2" else self.fmu.getFloat64
+        return list(get(refs))
+
+    def steps(self, k0: int, k1: int, h: float) -> list:
+        """Communication steps k0..k1 of h seconds, the outputs after each."""
+        rows = []
+        for k in range(k0, k1):
+            self.fmu.doStep(currentCommunicationPoint=k * h, communicationStepSize=h)
+            rows.append(self.outputs())
+        return rows
+
+    def close(self):
+        self.fmu.terminate()
+        self.fmu.freeInstance()
+
+
+@pytest.mark.parametrize("fmi", ["2", "3"])
+def test_a_state_set_back_or_serialised_steps_on_as_the_first_pass_to_the_bit(tmp_path, fmi):
+    """A master's rollback: the driveline (clutch hysteresis and friction carry history)
+    saved at 0.9 s, stepped through its tip-in, set back and stepped again; then its state
+    serialised and loaded into a fresh instance. Every output at every communication point is
+    the first pass's, bit for bit."""
+    model = ROOT / "fixtures" / "driveline_tip_in.json"
+    fmu = package(model, tmp_path / "driveline.fmu", "--fmi", fmi)
+    h, k_save, k_end = 1e-3, 900, 1300
+    a = Slave(fmu, fmi)
+    a.steps(0, k_save, h)
+    state = a.fmu.getFMUState()
+    first = a.steps(k_save, k_end, h)
+    assert first[-1] != first[0]
+    a.fmu.setFMUState(state)
+    assert a.outputs() != first[-1]
+    again = a.steps(k_save, k_end, h)
+    assert again == first
+    # Taking a state into the handle of an earlier one overwrites it.
+    a.fmu.setFMUState(state)
+    serialised = a.fmu.serializeFMUState(state)
+    a.fmu.freeFMUState(state)
+    a.close()
+
+    b = Slave(fmu, fmi, "b")
+    loaded = b.fmu.deserializeFMUState(serialised) if fmi == "3" \
+        else b.fmu.deSerializeFMUstate(serialised)
+    b.fmu.setFMUState(loaded)
+    moved = b.steps(k_save, k_end, h)
+    assert moved == first
+    b.fmu.freeFMUState(loaded)
+    b.close()
+
+
+@pytest.mark.parametrize("fmi", ["2", "3"])
+def test_a_foreign_state_is_refused_with_a_message(tmp_path, fmi):
+    ours = package(IP_B1MM, tmp_path / "ip.fmu", "--fmi", fmi)
+    other = package(ROOT / "fixtures" / "ip_b0.json", tmp_path / "b0.fmu", "--fmi", fmi)
+    a = Slave(other, fmi)
+    a.steps(0, 10, 1e-3)
+    serialised = a.fmu.serializeFMUState(a.fmu.getFMUState())
+    a.close()
+    b = Slave(ours, fmi, "b")
+    with pytest.raises(Exception):
+        loaded = b.fmu.deserializeFMUState(serialised) if fmi == "3" \
+            else b.fmu.deSerializeFMUstate(serialised)
+        b.fmu.setFMUState(loaded)
+    assert any(b"the state is of another FMU" in m for m in b.messages), b.messages
+    with pytest.raises(Exception):
+        b.fmu.deserializeFMUState(b"not a state") if fmi == "3" \
+            else b.fmu.deSerializeFMUstate(b"not a state")
+    assert any(b"not a saved state of a clunk FMU" in m for m in b.messages), b.messages
+    # The instance steps on from where it was.
+    b.steps(0, 5, 1e-3)
+    b.close()
