@@ -14,12 +14,15 @@ use clunk::analysis::{Base, Criterion, ParamPath};
 use clunk::settings::Overrides;
 use clunk::summary::{Status, Summary};
 use clunk::sweep::{Axis, Sweep};
-use drivetrain::{Columns, Issue, LoadError, Model, Outputs, RunError, Scheme, Simulation, Sink};
+use drivetrain::{
+    Checkpoint, Columns, Issue, LoadError, Model, Outputs, RunError, Scheme, Simulation, Sink,
+    Snapshot,
+};
 use numpy::PyArray1;
 use pyo3::create_exception;
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
-use pyo3::types::{PyDict, PyList};
+use pyo3::types::{PyBytes, PyDict, PyList, PyTuple};
 
 create_exception!(
     clunk,
@@ -549,6 +552,33 @@ impl PySimulation {
         to_python(py, &self.sim.report())
     }
 
+    /// The whole state of the run now (`Snapshot`): `restore` goes back to it, in this
+    /// simulation or another of the same model, and stepping on gives the same numbers to
+    /// the bit.
+    fn snapshot(&self) -> PySnapshot {
+        PySnapshot(self.sim.snapshot())
+    }
+
+    /// Goes back to `snapshot`. Raises `ModelError` for a snapshot of another model (or of
+    /// the same file with other numbers).
+    fn restore(&mut self, py: Python<'_>, snapshot: &PySnapshot) -> PyResult<()> {
+        self.sim
+            .restore(&snapshot.0)
+            .map_err(|e| model_error(py, format!("snapshot: {e}"), &[]))
+    }
+
+    /// Pickling: the model as instantiated and a checkpoint of the run (the snapshot and the
+    /// impact report's episodes), so that the unpickled simulation steps on to the bit.
+    fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyTuple>> {
+        let model = serde_json::to_string(self.sim.model())
+            .map_err(|e| PyRuntimeError::new_err(e.to_string()))?;
+        let checkpoint = PyBytes::new(py, &self.sim.checkpoint().to_bytes());
+        let rebuild = py
+            .import("clunk._native")?
+            .getattr("_unpickle_simulation")?;
+        (rebuild, (model, checkpoint)).into_pyobject(py)
+    }
+
     fn __repr__(&self) -> String {
         format!(
             "Simulation({:?}, t={} s of {} s)",
@@ -559,12 +589,70 @@ impl PySimulation {
     }
 }
 
+/// A `Simulation` from its pickled form ([`PySimulation::__reduce__`]).
+#[pyfunction]
+fn _unpickle_simulation(py: Python<'_>, model: &str, checkpoint: &[u8]) -> PyResult<PySimulation> {
+    let parsed = Model::from_json(model, "<pickle>").map_err(|e| load_error(py, &e))?;
+    let mut sim = Simulation::new(parsed).map_err(|e| setup_error(py, e))?;
+    let checkpoint = Checkpoint::from_bytes(checkpoint)
+        .map_err(|e| model_error(py, format!("pickle: {e}"), &[]))?;
+    sim.restore_checkpoint(&checkpoint)
+        .map_err(|e| model_error(py, format!("pickle: {e}"), &[]))?;
+    Ok(PySimulation { sim })
+}
+
+/// A run's whole state at one point, from `Simulation.snapshot()`: bytes with
+/// `bytes(snapshot)` and `Snapshot.from_bytes(data)`, pickled as those bytes.
+#[pyclass(name = "Snapshot", module = "clunk", frozen)]
+struct PySnapshot(Snapshot);
+
+#[pymethods]
+impl PySnapshot {
+    /// The snapshot of `data` (from `bytes(snapshot)`). Raises `ModelError` for bytes that
+    /// are not a snapshot of this version of clunk.
+    #[staticmethod]
+    fn from_bytes(py: Python<'_>, data: &[u8]) -> PyResult<Self> {
+        Snapshot::from_bytes(data)
+            .map(Self)
+            .map_err(|e| model_error(py, format!("snapshot: {e}"), &[]))
+    }
+
+    /// The model time of the snapshot (s).
+    #[getter]
+    fn t(&self) -> f64 {
+        self.0.time()
+    }
+
+    /// The name of the model it was taken from.
+    #[getter]
+    fn model(&self) -> &str {
+        self.0.model_name()
+    }
+
+    fn __bytes__<'py>(&self, py: Python<'py>) -> Bound<'py, PyBytes> {
+        PyBytes::new(py, &self.0.to_bytes())
+    }
+
+    fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyTuple>> {
+        let rebuild = py
+            .import("clunk._native")?
+            .getattr("Snapshot")?
+            .getattr("from_bytes")?;
+        (rebuild, (self.__bytes__(py),)).into_pyobject(py)
+    }
+
+    fn __repr__(&self) -> String {
+        format!("Snapshot({:?}, t={} s)", self.0.model_name(), self.0.time())
+    }
+}
+
 /// clunk's extension module: simulations, threshold searches and sweeps of drivetrains with
 /// backlash.
 #[pymodule]
 mod _native {
     #[pymodule_export]
     use super::{
-        ModelError, PySimulation, SimulationError, frf, modes, simulate, sweep, threshold,
+        _unpickle_simulation, ModelError, PySimulation, PySnapshot, SimulationError, frf, modes,
+        simulate, sweep, threshold,
     };
 }

@@ -231,6 +231,55 @@ def test_stepping_in_pieces_reproduces_a_whole_run():
     assert sim.report == whole.meshes
 
 
+def _stepped(sim, times):
+    for t in times:
+        sim.advance_to(t)
+    return sim
+
+
+def _same_run(a, b):
+    """Two simulations at the same point with the same numbers, to the bit."""
+    sa, sb = a.state, b.state
+    assert sa["t"] == sb["t"]
+    for q in ("u", "v", "a"):
+        assert np.array_equal(sa[q], sb[q]), q
+    assert a.values() == b.values()
+    assert a.report == b.report
+
+
+def test_a_snapshot_restored_and_a_pickled_simulation_step_on_to_the_bit():
+    """The driveline, whose clutch and friction carry history: saved at 1.0 s into its
+    tip-in, stepped on, set back and stepped again; pickled and unpickled; its snapshot
+    pickled and restored into a fresh simulation. Every copy ends where stepping on without a
+    stop ends."""
+    import pickle
+
+    times = [0.25 * k for k in range(1, 10)]
+    straight = _stepped(clunk.Simulation(DRIVELINE), times)
+    sim = _stepped(clunk.Simulation(DRIVELINE), times[:4])
+    saved = sim.snapshot()
+    assert saved.t == times[3] and saved.model == "driveline_tip_in"
+    copied = pickle.loads(pickle.dumps(sim))
+    _stepped(sim, times[4:7])
+    sim.set_load("engine", 500.0)
+    sim.restore(saved)
+    _same_run(_stepped(sim, times[4:]), straight)
+    _same_run(_stepped(copied, times[4:]), straight)
+    fresh = clunk.Simulation(DRIVELINE)
+    fresh.restore(pickle.loads(pickle.dumps(saved)))
+    _stepped(fresh, times[4:])
+    assert np.array_equal(fresh.state["u"], straight.state["u"])
+    assert clunk.Snapshot.from_bytes(bytes(saved)).t == saved.t
+
+
+def test_a_foreign_snapshot_raises_model_error():
+    saved = _stepped(clunk.Simulation(IP_B1MM), [0.1]).snapshot()
+    with pytest.raises(clunk.ModelError, match="ip_b1mm"):
+        clunk.Simulation(IP_TIP).restore(saved)
+    with pytest.raises(clunk.ModelError, match="not a clunk snapshot"):
+        clunk.Snapshot.from_bytes(b"not a snapshot")
+
+
 def test_a_load_set_from_python_equals_the_same_load_in_the_file():
     model = load(IP_B1MM)
     (in_file,) = [l for l in model["loads"] if l["dof"] == "gear_in"]

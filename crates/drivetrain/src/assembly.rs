@@ -6,7 +6,7 @@ use std::collections::HashMap;
 use integrator::{At, Residual, Side, State, dense, dense_tangent};
 use nonlin::Contact;
 
-use crate::elements::{Element, Elements, MeshReading, each_kind};
+use crate::elements::{Element, Elements, MeshReading, each_kind, each_kind_pair};
 use crate::{Issue, Model, Signal};
 
 /// Applies `$body` to every element `$e` of every kind with its coordinate `$c` and its local
@@ -193,6 +193,39 @@ impl Drivetrain {
     pub fn set_input(&mut self, dof: usize, value: f64) {
         let n = self.inertia.len();
         self.inputs.get_or_insert_with(|| vec![0.0; n])[dof] = value;
+    }
+
+    /// Carries `history`, committed by `from` (the same model's drivetrain with other numbers:
+    /// the last point of a continuation) at the displacements and velocities `u`, `v`, into
+    /// this system's: every element re-anchors what depends on its numbers
+    /// ([`Element::carry_history`]), so that forces are continuous where the step changed.
+    ///
+    /// # Errors
+    /// A system of another structure (other element counts or history lengths).
+    pub fn carry_history(
+        &self,
+        from: &Drivetrain,
+        u: &[f64],
+        history: &mut [f64],
+    ) -> Result<(), String> {
+        let mut same = self.history_len == from.history_len
+            && history.len() == self.history_len
+            && u.len() == self.inertia.len();
+        each_kind_pair!(self.elements, from.elements, |mine, theirs| {
+            same &= mine.items.len() == theirs.items.len();
+        });
+        if !same {
+            return Err("the state is of a drivetrain of another structure".to_owned());
+        }
+        each_kind_pair!(self.elements, from.elements, |mine, theirs| {
+            for (k, (e, f)) in mine.items.iter().zip(&theirs.items).enumerate() {
+                let r = mine.history(k);
+                if !r.is_empty() {
+                    e.carry_history(f, e.coordinate().of(u), &mut history[r]);
+                }
+            }
+        });
+        Ok(())
     }
 
     /// The loads set from outside so far ([`Drivetrain::set_input`],

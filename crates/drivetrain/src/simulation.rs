@@ -585,6 +585,42 @@ impl Simulation {
         }
     }
 
+    /// Starts this simulation, not yet run, from the state `from` has reached (the last point
+    /// of a continuation: the same model at another frequency, speed or parameter value,
+    /// perhaps with another step): its displacements, velocities, regime and every element's
+    /// history, re-anchored where this model's numbers differ so that forces are continuous
+    /// ([`Drivetrain::carry_history`]); the acceleration is made consistent with this model's
+    /// forces at its start time.
+    ///
+    /// # Errors
+    /// [`SnapshotError::Mismatch`] for a drivetrain of another structure, or a state this one
+    /// cannot start from.
+    ///
+    /// # Panics
+    /// If this simulation has already been run or advanced.
+    pub fn continue_from(&mut self, from: &Simulation) -> Result<(), SnapshotError> {
+        assert_eq!(
+            self.progress,
+            Progress::Fresh,
+            "a continuation starts a simulation"
+        );
+        let mismatch = |why: String| SnapshotError::Mismatch { why };
+        let s = from.state();
+        let mut history = s.history.to_vec();
+        self.stepper
+            .system()
+            .carry_history(from.system(), s.u, &mut history)
+            .map_err(mismatch)?;
+        let t = self.stepper.state().t;
+        let carried = State {
+            history: &history,
+            ..s
+        };
+        self.stepper
+            .set_state(t, &carried)
+            .map_err(|e| mismatch(e.to_string()))
+    }
+
     /// Sets an external load on the DOF `dof` (N m or N), added to the model's loads and held
     /// from now on until set again; the acceleration restarts from it.
     ///

@@ -142,6 +142,20 @@ impl Slider {
         }
     }
 
+    /// The anchor that gives this slider, at `x`, the bond force that `from` had with the
+    /// anchor `z`: `z' = x - k_from (x - z) / k`. The same slider keeps its anchor; a bond
+    /// whose stiffness changed with the step (its default, [`Slider::default_stiffness`])
+    /// holds the same force, so that a continuation with another step does not jolt it.
+    #[inline]
+    #[must_use]
+    pub fn reanchored(&self, from: &Self, x: f64, z: f64) -> f64 {
+        if from.stiffness == self.stiffness {
+            z
+        } else {
+            x - from.stiffness * (x - z) / self.stiffness
+        }
+    }
+
     /// The anchor after a step that reached `x` on `phase` from the anchor `z`.
     #[inline]
     #[must_use]

@@ -24,7 +24,7 @@ from typing import Any, Dict, Iterator, List, Mapping, Optional, Sequence, Union
 import numpy as np
 
 from . import _native
-from ._native import ModelError, Simulation, SimulationError
+from ._native import ModelError, Simulation, SimulationError, Snapshot
 
 __all__ = [
     "Frf",
@@ -32,6 +32,7 @@ __all__ = [
     "Result",
     "Simulation",
     "SimulationError",
+    "Snapshot",
     "frf",
     "modes",
     "simulate",

@@ -97,3 +97,22 @@ class Simulation:
     @property
     def report(self) -> List[Dict[str, Any]]:
         """The impact report so far, one dict per mesh."""
+    def snapshot(self) -> "Snapshot":
+        """The whole state of the run now: ``restore`` goes back to it, here or in another
+        ``Simulation`` of the same model, and stepping on gives the same numbers to the bit."""
+    def restore(self, snapshot: "Snapshot") -> None:
+        """Goes back to ``snapshot``; ``ModelError`` for one of another model."""
+
+class Snapshot:
+    """A run's whole state at one point; ``bytes(snapshot)`` and ``Snapshot.from_bytes``,
+    pickled as those bytes."""
+
+    @staticmethod
+    def from_bytes(data: bytes) -> "Snapshot": ...
+    @property
+    def t(self) -> float:
+        """The model time of the snapshot (s)."""
+    @property
+    def model(self) -> str:
+        """The name of the model it was taken from."""
+    def __bytes__(self) -> bytes: ...

@@ -378,12 +378,17 @@ fn sweep(
         order.reverse();
     }
     let mut points = Vec::with_capacity(order.len());
-    let mut state = mean_equilibrium(model, spec.load);
+    let equilibrium = mean_equilibrium(model, spec.load);
+    let mut last: Option<Simulation> = None;
     for f in order {
-        match settle(model, source, spec, direction, f, state.as_ref()) {
+        let start = match &last {
+            Some(sim) => Start::After(sim),
+            None => Start::At(equilibrium.as_ref()),
+        };
+        match settle(model, source, spec, direction, f, start) {
             Ok((point, end)) => {
                 points.push(point);
-                state = Some(end);
+                last = Some(end);
             }
             Err(why) => {
                 return (
@@ -398,6 +403,17 @@ fn sweep(
         progress();
     }
     (points, None)
+}
+
+/// Where a frequency of a sweep starts.
+#[derive(Clone, Copy)]
+enum Start<'a> {
+    /// The first: at this state (the mean load's equilibrium), or at the model's initial one.
+    At(Option<&'a Section>),
+    /// Any other: from where the previous frequency's run ended, its whole state carried
+    /// (regime, and every element's history: a friction's anchor, a clutch slider's),
+    /// re-anchored where the step changed.
+    After(&'a Simulation),
 }
 
 /// The static equilibrium under the loads with the swept one at its mean (`offset`), at rest:
@@ -418,7 +434,7 @@ fn mean_equilibrium(model: &Model, load: usize) -> Option<Section> {
 
 /// The model at frequency `f` (Hz): the load's frequency set, a grid that divides the period
 /// (at most `solver.dt`, at least `min_steps` per period), the period limit as its end time,
-/// and `start` as its initial state.
+/// and `start`, if given, as its initial state.
 fn at_frequency(model: &Model, spec: &Spec, f: f64, start: Option<&Section>) -> (Model, u64) {
     let mut m = model.clone();
     if let Signal::Harmonic { omega, .. } = &mut m.loads[spec.load].signal {
@@ -454,13 +470,20 @@ fn settle(
     spec: &Spec,
     direction: Direction,
     f: f64,
-    start: Option<&Section>,
-) -> Result<(Point, Section), String> {
-    let (m, steps) = at_frequency(model, spec, f, start);
+    start: Start<'_>,
+) -> Result<(Point, Simulation), String> {
+    let section = match start {
+        Start::At(s) => s,
+        Start::After(_) => None,
+    };
+    let (m, steps) = at_frequency(model, spec, f, section);
     let Signal::Harmonic { phase, .. } = m.loads[spec.load].signal else {
         unreachable!("checked harmonic");
     };
     let mut sim = Simulation::with_source(m, source).map_err(|e| e.to_string())?;
+    if let Start::After(previous) = start {
+        sim.continue_from(previous).map_err(|e| e.to_string())?;
+    }
     let mut watch = Watch::new(
         sim.system(),
         steps,
@@ -469,11 +492,6 @@ fn settle(
         phase,
     );
     sim.integrate(&mut watch).map_err(|e| e.to_string())?;
-    let state = sim.state();
-    let end = Section {
-        u: state.u.to_vec(),
-        v: state.v.to_vec(),
-    };
     let point = watch.point(sim.system(), direction, f, spec.max_periods);
-    Ok((point, end))
+    Ok((point, sim))
 }

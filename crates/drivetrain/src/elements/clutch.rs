@@ -226,6 +226,17 @@ impl Element for ClutchElement {
         }
     }
 
+    /// The slider of the region `x` is in holds the force it had (its default bond follows
+    /// the step).
+    fn carry_history(&self, from: &Self, x: f64, h: &mut [f64]) {
+        if let (Some(z), Some(mine), Some(theirs)) = (h.first_mut(), &self.sliders, &from.sliders) {
+            let region = self.curve.region(x);
+            if let (Some(a), Some(b)) = (mine.get(region), theirs.get(region)) {
+                *z = a.reanchored(b, x, *z);
+            }
+        }
+    }
+
     fn quantities(&self) -> &'static [Quantity] {
         &CLUTCH
     }

@@ -104,6 +104,11 @@ impl Element for FrictionElement {
         h[0] = self.slider.anchor(Phase::of(at.regime), x, h[0]);
     }
 
+    /// The bond holds the force it had (its default stiffness follows the step).
+    fn carry_history(&self, from: &Self, x: f64, h: &mut [f64]) {
+        h[0] = self.slider.reanchored(&from.slider, x, h[0]);
+    }
+
     fn quantities(&self) -> &'static [Quantity] {
         &FRICTION
     }

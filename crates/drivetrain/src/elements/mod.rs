@@ -195,6 +195,17 @@ pub trait Element {
         let _ = (at, x, xd, h);
     }
 
+    /// Carries the history `h` that `from` (this element in a system of the same model with
+    /// other numbers: the next frequency or parameter value of a continuation) committed at
+    /// `x` into this element's, re-anchoring what depends on the numbers so that the force is
+    /// continuous. Defaults to keeping it.
+    fn carry_history(&self, from: &Self, x: f64, h: &mut [f64])
+    where
+        Self: Sized,
+    {
+        let _ = (from, x, h);
+    }
+
     /// Whether the force reads [`Local::angle`] and [`Local::angle_rate`] (a law periodic in the
     /// driver's angle); only then are they loaded. Defaults to no.
     fn reads_angle(&self) -> bool {
@@ -250,6 +261,30 @@ macro_rules! each_kind {
     }};
 }
 pub(crate) use each_kind;
+
+/// Runs `$body` on the same kind of two element families in turn (`$a` the first's, `$b`
+/// the second's): the one list of kinds, as [`each_kind`] is, for passes over two systems.
+macro_rules! each_kind_pair {
+    ($first:expr, $second:expr, |$a:ident, $b:ident| $body:expr) => {{
+        {
+            let ($a, $b) = (&$first.springs, &$second.springs);
+            $body
+        }
+        {
+            let ($a, $b) = (&$first.meshes, &$second.meshes);
+            $body
+        }
+        {
+            let ($a, $b) = (&$first.clutches, &$second.clutches);
+            $body
+        }
+        {
+            let ($a, $b) = (&$first.frictions, &$second.frictions);
+            $body
+        }
+    }};
+}
+pub(crate) use each_kind_pair;
 
 /// The elements of one kind, with the ranges of their events and history variables in the
 /// system's.
