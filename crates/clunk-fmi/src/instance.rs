@@ -6,7 +6,7 @@ use std::path::Path;
 
 use crate::resource_path;
 
-use clunk::fmu::{Causality, Interface, Source, Unit, Variable};
+use analysis::fmu::{Causality, Interface, Source, Unit, Variable};
 use drivetrain::{Model, Simulation, Snapshot};
 use serde_json::Value;
 
@@ -235,7 +235,7 @@ impl Instance {
             Source::Dof { dof, q } => [state.u, state.v, state.a][*q][*dof],
             Source::Element(column) => self.values[*column],
             // The impact report starts with the first step.
-            Source::Impacts(mesh) => sim.report().get(*mesh).map_or(0.0, |m| m.impacts as f64),
+            Source::Report { mesh, total } => sim.report().get(*mesh).map_or(0.0, |m| total.of(m)),
             Source::Input(_) | Source::Parameter(_) => self.set[k],
         })
     }

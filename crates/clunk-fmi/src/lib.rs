@@ -2,7 +2,7 @@
 //! `clunk fmu` packages under `binaries/` of each FMU, exporting the FMI 2.0 ([`fmi2`]) and
 //! FMI 3.0 ([`fmi3`]) functions over one version-independent [`Instance`] that runs a
 //! [`drivetrain::Simulation`]. The model and the FMU's interface travel in `resources/`;
-//! the variables are [`clunk::fmu::variables`] of them, the same table the packager wrote into
+//! the variables are [`analysis::fmu::variables`] of them, the same table the packager wrote into
 //! the model description.
 
 mod ffi;

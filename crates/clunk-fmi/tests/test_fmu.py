@@ -303,3 +303,48 @@ def test_a_foreign_state_is_refused_with_a_message(tmp_path, fmi):
     # The instance steps on from where it was.
     b.steps(0, 5, 1e-3)
     b.close()
+
+
+@pytest.mark.parametrize("fmi", ["2", "3"])
+def test_every_element_kinds_numbers_are_parameters_and_the_report_totals_outputs(tmp_path, fmi):
+    """The driveline's clutch stages and hysteresis, its rolling resistance, its tip-in's level
+    and its initial state are parameters by path; set at initialisation, they give the run of
+    the file with those numbers, and the report's totals at the end are its summary's."""
+    model = ROOT / "fixtures" / "driveline_tip_in.json"
+    fmu = package(model, tmp_path / "driveline.fmu", "--fmi", fmi)
+    description = fmpy.read_model_description(str(fmu))
+    names = {v.name: v for v in description.modelVariables}
+    for name, unit in [("clutches[0].stages[1].stiffness", "N.m/rad"),
+                       ("clutches[0].coast_stages[0].until", "rad"),
+                       ("clutches[0].hysteresis", "N.m"), ("frictions[0].torque", "N.m"),
+                       ("frictions[0].viscous", "N.m.s/rad"),
+                       ("loads[0].signal.values[2]", "N.m"), ("loads[0].signal.times[2]", "s"),
+                       ("initial[0].v", "rad/s")]:
+        assert names[name].causality == "parameter", name
+        assert names[name].unit == unit, name
+    for mesh in ("gear2", "final_drive"):
+        assert names[f"{mesh}.back_impacts"].type.startswith("Int")
+        assert names[f"{mesh}.impact_energy"].unit == "J"
+        assert names[f"{mesh}.last_impact_velocity"].unit == "m/s"
+    changed = {"clutches[0].hysteresis": 4.0, "frictions[0].torque": 70.0,
+               "loads[0].signal.values[2]": 120.0, "loads[0].signal.values[3]": 120.0}
+    result = simulate_fmu(str(fmu), output_interval=1e-2, stop_time=2.0, start_values=changed)
+    variant = json.loads(model.read_text())
+    variant["clutches"][0]["hysteresis"] = 4.0
+    variant["frictions"][0]["torque"] = 70.0
+    variant["loads"][0]["signal"]["values"][2:] = [120.0, 120.0]
+    variant["solver"]["t_end"] = 2.0
+    source = write(tmp_path, "variant", variant)
+    done = cli("simulate", source, "--out", tmp_path / "v.csv", "--summary", tmp_path / "v.json")
+    assert done.returncode == 0, done.stderr
+    summary = json.loads((tmp_path / "v.json").read_text())
+    history = simulated(source, tmp_path)
+    expected = at_points(history, "final_drive.delta", result["time"])
+    assert np.abs(result["final_drive.delta"] - expected).max() <= TOL
+    for m in summary["meshes"]:
+        assert result[f"{m['name']}.back_impacts"][-1] == m["back_impacts"]
+        assert result[f"{m['name']}.impacts"][-1] == m["impacts"]
+        assert result[f"{m['name']}.impact_energy"][-1] == pytest.approx(m["impact_energy"], rel=1e-12)
+        assert result[f"{m['name']}.last_impact_velocity"][-1] == pytest.approx(
+            m["last_impact_velocity"], rel=1e-12)
+    assert summary["meshes"][1]["back_impacts"] > 0

@@ -9,11 +9,11 @@
 use std::path::PathBuf;
 use std::time::Instant;
 
-use clunk::Failure;
-use clunk::analysis::{Base, Criterion, ParamPath};
-use clunk::settings::Overrides;
-use clunk::summary::{Status, Summary};
-use clunk::sweep::{Axis, Sweep};
+use analysis::Failure;
+use analysis::study::{Base, Criterion, ParamPath};
+use analysis::settings::Overrides;
+use analysis::summary::{Status, Summary};
+use analysis::sweep::{Axis, Sweep};
 use drivetrain::{
     Checkpoint, Columns, Issue, LoadError, Model, Outputs, RunError, Scheme, Simulation, Sink,
     Snapshot,
@@ -271,7 +271,7 @@ fn threshold<'py>(
     let base = Base::new(&parsed, &source).map_err(|f| failure(py, f))?;
     let param: ParamPath = param.parse().map_err(|m| model_error(py, m, &[]))?;
     let criterion: Criterion = criterion.parse().map_err(|m| model_error(py, m, &[]))?;
-    let search = clunk::threshold::Search {
+    let search = analysis::threshold::Search {
         param,
         range: (lo, hi),
         criterion,
@@ -279,7 +279,7 @@ fn threshold<'py>(
         tol,
     };
     let found = py
-        .detach(|| clunk::threshold::search(&base, &search))
+        .detach(|| analysis::threshold::search(&base, &search))
         .map_err(|f| failure(py, f))?;
     to_python(py, &found)
 }
@@ -325,7 +325,7 @@ fn sweep<'py>(
         mesh,
     };
     let table = py
-        .detach(|| clunk::sweep::run(&base, &sweep, &|| {}))
+        .detach(|| analysis::sweep::run(&base, &sweep, &|| {}))
         .map_err(|f| failure(py, f))?;
     Ok((table.header, table.rows))
 }
@@ -347,12 +347,12 @@ fn modes<'py>(
         .iter()
         .map(|r| {
             let text: Vec<String> = r.iter().map(|(m, c)| format!("{m}={c}")).collect();
-            clunk::modes::parse_regime(&text.join(","), &meshes)
+            analysis::modes::parse_regime(&text.join(","), &meshes)
         })
         .collect::<Result<Vec<_>, _>>()
         .map_err(|f| failure(py, f))?;
     let report = py
-        .detach(|| clunk::modes::analyse(&parsed, &source, &given))
+        .detach(|| analysis::modes::analyse(&parsed, &source, &given))
         .map_err(|f| failure(py, f))?;
     to_python(py, &report)
 }
@@ -376,7 +376,7 @@ fn frf<'py>(
     max_periods: u32,
     min_steps: u32,
 ) -> PyResult<Table<'py>> {
-    use clunk::frf::{Direction, Spec};
+    use analysis::frf::{Direction, Spec};
     let py = model.py();
     let (parsed, source) = read_model(model)?;
     let bad = |path: &str, expected: &str, found: String| {
@@ -419,7 +419,7 @@ fn frf<'py>(
         min_steps,
     };
     let result = py
-        .detach(|| clunk::frf::run(&parsed, &source, &spec, &|| {}))
+        .detach(|| analysis::frf::run(&parsed, &source, &spec, &|| {}))
         .map_err(|f| failure(py, f))?;
     let out = (result.header(), result.rows(), to_python(py, &result)?);
     match &result.failure {

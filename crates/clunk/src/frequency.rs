@@ -1,9 +1,11 @@
-//! `clunk modes` and `clunk frf`: arguments and printing over `clunk::modes` and `clunk::frf`.
+//! `clunk modes` and `clunk frf`: arguments and printing over `analysis::modes` and `analysis::frf`.
 
 use std::path::PathBuf;
 
+use analysis::{Failure, frf, modes, sweep};
 use clap::ValueEnum;
-use clunk::{Failure, files, frf, modes, sweep};
+
+use crate::files;
 use drivetrain::Model;
 
 use crate::print_out;
@@ -166,7 +168,7 @@ pub fn run_frf(args: &FrfArgs) -> Result<(), Failure> {
     };
     progress.finish_and_clear();
     match &args.out {
-        Some(out) => sweep::write_csv(out, &header, &rows)?,
+        Some(out) => crate::tables::write_csv(out, &header, &rows)?,
         None => {
             let mut w = csv::Writer::from_writer(Vec::new());
             for r in std::iter::once(&header).chain(&rows) {

@@ -2,16 +2,19 @@
 //!
 //! Exit codes: 0 success, 1 the simulation (or writing its output) failed, 2 bad input or usage.
 
+mod files;
 mod frequency;
+mod package;
 mod plot;
 mod progress;
 mod simulate;
+mod tables;
 
 use std::path::PathBuf;
 use std::process::ExitCode;
 
+use analysis::{Failure, study, sweep, threshold};
 use clap::{Parser, Subcommand, ValueEnum};
-use clunk::{Failure, analysis, sweep, threshold};
 
 /// Simulate geared drivetrains with backlash: clunk and rattle.
 #[derive(Parser, Debug)]
@@ -142,7 +145,7 @@ struct ThresholdArgs {
     model: PathBuf,
     /// The number varied, by its path in the model file (e.g. `loads[0].signal.values[1]`).
     #[arg(long)]
-    param: analysis::ParamPath,
+    param: study::ParamPath,
     /// The interval searched: the criterion must differ at its ends.
     #[arg(long, required = true, num_args = 2, value_names = ["LO", "HI"], allow_hyphen_values = true)]
     range: Vec<f64>,
@@ -150,7 +153,7 @@ struct ThresholdArgs {
     /// separations, max_impact_velocity (m/s), max_force (N), impact_energy (J), e.g.
     /// `back_impacts>=1`.
     #[arg(long)]
-    criterion: analysis::Criterion,
+    criterion: study::Criterion,
     /// The mesh looked at (default: all, counts summed and maxima over meshes).
     #[arg(long)]
     mesh: Option<String>,
@@ -301,7 +304,7 @@ fn main() -> ExitCode {
 
 /// `clunk threshold`: the search, printed as a sentence or as JSON.
 fn run_threshold(args: &ThresholdArgs) -> Result<(), Failure> {
-    let base = analysis::Base::read(&args.model)?;
+    let base = study::Base::read(&args.model)?;
     let search = threshold::Search {
         param: args.param.clone(),
         range: (args.range[0], args.range[1]),
@@ -331,7 +334,7 @@ fn run_threshold(args: &ThresholdArgs) -> Result<(), Failure> {
 
 /// `clunk sweep`: the grid (or a shard) run with a progress bar, written as CSV.
 fn run_sweep(args: &SweepArgs) -> Result<(), Failure> {
-    let base = analysis::Base::read(&args.model)?;
+    let base = study::Base::read(&args.model)?;
     let spec = sweep::Sweep {
         axes: args.params.clone(),
         jobs: args.jobs,
@@ -349,7 +352,7 @@ fn run_sweep(args: &SweepArgs) -> Result<(), Failure> {
     let table = sweep::run(&base, &spec, &|| progress.inc(1))?;
     progress.finish_and_clear();
     let wall = started.elapsed().as_secs_f64();
-    sweep::write_csv(&args.out, &table.header, &table.rows)?;
+    tables::write_csv(&args.out, &table.header, &table.rows)?;
     eprintln!(
         "{}: {} of {} runs (shard {}/{}) in {wall:.2} s on {} threads, {} failed; wrote {}",
         base.source,
@@ -366,8 +369,8 @@ fn run_sweep(args: &SweepArgs) -> Result<(), Failure> {
 
 /// `clunk merge`: the shards joined and written.
 fn run_merge(args: &MergeArgs) -> Result<(), Failure> {
-    let (header, rows) = sweep::merge(&args.shards)?;
-    sweep::write_csv(&args.out, &header, &rows)?;
+    let (header, rows) = tables::merge(&args.shards)?;
+    tables::write_csv(&args.out, &header, &rows)?;
     eprintln!(
         "merged {} shards, {} runs, into {}",
         args.shards.len(),
@@ -379,7 +382,7 @@ fn run_merge(args: &MergeArgs) -> Result<(), Failure> {
 
 /// `clunk fmu`: the model packaged with the shared library found next to this program.
 fn run_fmu(args: &FmuArgs) -> Result<(), Failure> {
-    use clunk::fmu;
+    use analysis::fmu;
     let model =
         drivetrain::Model::from_path(&args.model).map_err(|e| Failure::Input(e.to_string()))?;
     let library = match &args.library {
@@ -397,7 +400,7 @@ fn run_fmu(args: &FmuArgs) -> Result<(), Failure> {
         inputs: args.inputs.clone(),
         outputs: args.outputs.clone(),
     };
-    let packaged = fmu::package(&model, &interface, version, &library, &args.out)?;
+    let packaged = package::package(&model, &interface, version, &library, &args.out)?;
     let count = |c: fmu::Causality| {
         packaged
             .variables

@@ -11,9 +11,9 @@ use drivetrain::{
 };
 use serde::Serialize;
 
-use clunk::files::{check_output, partial_path};
-use clunk::settings::Overrides;
-use clunk::summary::{Status, Summary};
+use crate::files::{check_output, partial_path};
+use analysis::settings::Overrides;
+use analysis::summary::{Status, Summary};
 
 use crate::progress::Progress;
 use crate::{Failure, SchemeArg, SimulateArgs};
@@ -374,8 +374,10 @@ fn conclude(
     eprintln!("{}", summary_line(sim, wall));
     match args.report.as_deref() {
         None => {}
-        Some(path) if path == Path::new("-") => eprint!("{}", clunk::report::table(sim.report())),
-        Some(path) => std::fs::write(path, clunk::report::table(sim.report())).map_err(|e| {
+        Some(path) if path == Path::new("-") => {
+            eprint!("{}", analysis::report::table(sim.report()))
+        }
+        Some(path) => std::fs::write(path, analysis::report::table(sim.report())).map_err(|e| {
             Failure::Input(format!(
                 "--report {}: cannot write the report: {e}",
                 path.display()

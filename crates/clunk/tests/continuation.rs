@@ -4,7 +4,7 @@
 //! history, and differs from a sweep that resets the history at each frequency (carrying only
 //! the angles and speeds, as a restart from a model file does).
 
-use clunk::frf::{self, Direction, Spec};
+use analysis::frf::{self, Direction, Spec};
 use drivetrain::{Initial, Model, Signal, Simulation};
 use serde_json::json;
 

@@ -5,8 +5,8 @@
 use std::f64::consts::TAU;
 use std::path::PathBuf;
 
-use clunk::frf::{self, Direction, Regime, Spec};
-use clunk::modes;
+use analysis::frf::{self, Direction, Regime, Spec};
+use analysis::modes;
 use drivetrain::{Initial, Model, Signal};
 
 fn fixture(name: &str) -> Model {

@@ -56,8 +56,8 @@ pub use error::{Error, Issue, LoadError, RunError, closest};
 pub use linearise::Linearised;
 pub use model::{
     AdaptiveOptions, Clutch, ContactLaw, DEFAULT_PRESLIP, Dof, Friction, GROUND, Harmonic, Initial,
-    Load, MAX_MODEL_BYTES, Mesh, Model, NewtonUpdate, Output, Periodic, Scheme, Solver, Spring,
-    Stage,
+    Load, MAX_MODEL_BYTES, Mesh, Model, NewtonUpdate, Output, Parameter, Periodic, Scheme, Solver,
+    Spring, Stage,
 };
 pub use monitor::{
     ContactChange, Episode, MeshMonitor, MeshRecord, MeshSummary, MonitorState, StateTimes,

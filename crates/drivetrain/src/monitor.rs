@@ -90,6 +90,8 @@ pub struct MeshSummary {
     pub max_impact_velocity: f64,
     /// When that impact happened (s).
     pub max_impact_time: Option<f64>,
+    /// `delta'` at the latest impact (m/s), 0 before the first.
+    pub last_impact_velocity: f64,
     /// The mesh's effective mass along the line of action (kg),
     /// `1 / (r_driver^2 / J_driver + r_driven^2 / J_driven)`.
     pub effective_mass: f64,
@@ -293,6 +295,7 @@ impl MeshMonitor {
                     summary.back_impacts += 1;
                 }
                 summary.impact_energy += 0.5 * summary.effective_mass * r.delta_dot * r.delta_dot;
+                summary.last_impact_velocity = r.delta_dot;
                 if r.delta_dot.abs() > summary.max_impact_velocity {
                     summary.max_impact_velocity = r.delta_dot.abs();
                     summary.max_impact_time = Some(state.t);
@@ -325,6 +328,7 @@ impl MeshSummary {
             max_force: self.max_force,
             max_impact_velocity: self.max_impact_velocity,
             max_impact_time: self.max_impact_time,
+            last_impact_velocity: self.last_impact_velocity,
             effective_mass: self.effective_mass,
             impact_energy: self.impact_energy,
             time_in_state: self.time_in_state,
@@ -370,6 +374,7 @@ impl Observer<Drivetrain> for MeshMonitor {
                 max_force: r.force.abs(),
                 max_impact_velocity: 0.0,
                 max_impact_time: None,
+                last_impact_velocity: 0.0,
                 effective_mass: system.effective_mass(m),
                 impact_energy: 0.0,
                 time_in_state: StateTimes::default(),

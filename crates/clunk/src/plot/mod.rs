@@ -7,7 +7,7 @@ use std::path::Path;
 
 use plot::{Band, Curve, PALETTE, Panel, thin};
 
-use clunk::analysis::Metric;
+use analysis::study::Metric;
 use drivetrain::columns;
 
 use crate::{Failure, PlotArgs, PlotKind};

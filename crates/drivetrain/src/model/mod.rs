@@ -3,6 +3,7 @@
 //! `docs/model-format.md` documents every field with its unit and default.
 
 mod driveline;
+mod parameters;
 
 use std::collections::HashMap;
 use std::path::Path;
@@ -13,6 +14,7 @@ use serde::{Deserialize, Serialize};
 use crate::{LoadError, Signal};
 
 pub use driveline::{Clutch, ContactLaw, DEFAULT_PRESLIP, Friction, Harmonic, Periodic, Stage};
+pub use parameters::Parameter;
 
 /// A model file is a few kB; anything past this (64 MiB) is not one, and is refused before it
 /// is read.

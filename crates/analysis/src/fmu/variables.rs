@@ -5,7 +5,7 @@ use drivetrain::columns::{self, Quantity};
 use drivetrain::{Drivetrain, Model};
 
 use super::Interface;
-use crate::analysis::ParamPath;
+use crate::study::ParamPath;
 
 /// Who a variable is to the importer.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -30,12 +30,77 @@ pub enum Source {
     },
     /// Element column `column` of [`Drivetrain::element_values`].
     Element(usize),
-    /// The impact count of mesh `mesh`.
-    Impacts(usize),
+    /// A running total of mesh `mesh`'s impact report.
+    Report {
+        /// The mesh's index.
+        mesh: usize,
+        /// Which total.
+        total: Total,
+    },
     /// The input load on DOF `dof`.
     Input(usize),
     /// The model number at this path.
     Parameter(ParamPath),
+}
+
+/// A running total of a mesh's impact report, as an FMU output.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Total {
+    /// Entries into contact so far.
+    Impacts,
+    /// Impacts onto the back flank so far: the clunks of tip-outs.
+    BackImpacts,
+    /// `delta'` at the latest impact (m/s).
+    LastImpactVelocity,
+    /// `sum 1/2 m_eff delta'^2` over the impacts so far (J).
+    ImpactEnergy,
+}
+
+impl Total {
+    /// Every total, in the order of the outputs.
+    pub const ALL: [Self; 4] = [
+        Self::Impacts,
+        Self::BackImpacts,
+        Self::LastImpactVelocity,
+        Self::ImpactEnergy,
+    ];
+
+    /// The output's name after the mesh's, its unit, whether it counts, and what it is.
+    #[must_use]
+    pub fn describe(self) -> (&'static str, Option<&'static str>, bool, &'static str) {
+        match self {
+            Self::Impacts => ("impacts", None, true, "entries into contact so far"),
+            Self::BackImpacts => (
+                "back_impacts",
+                None,
+                true,
+                "impacts onto the back flank so far",
+            ),
+            Self::LastImpactVelocity => (
+                "last_impact_velocity",
+                Some("m/s"),
+                false,
+                "relative velocity at the latest impact",
+            ),
+            Self::ImpactEnergy => (
+                "impact_energy",
+                Some("J"),
+                false,
+                "relative kinetic energy brought into contact so far",
+            ),
+        }
+    }
+
+    /// Its value in `summary`.
+    #[must_use]
+    pub fn of(self, summary: &drivetrain::MeshSummary) -> f64 {
+        match self {
+            Self::Impacts => summary.impacts as f64,
+            Self::BackImpacts => summary.back_impacts as f64,
+            Self::LastImpactVelocity => summary.last_impact_velocity,
+            Self::ImpactEnergy => summary.impact_energy,
+        }
+    }
 }
 
 /// One variable of the FMU.
@@ -111,16 +176,19 @@ pub fn variables(
         });
     }
     for (m, mesh) in model.meshes.iter().enumerate() {
-        outputs.push(Variable {
-            name: format!("{}.impacts", mesh.name),
-            reference: 0,
-            causality: Causality::Output,
-            integer: true,
-            unit: None,
-            description: "entries into contact so far".to_owned(),
-            start: None,
-            source: Source::Impacts(m),
-        });
+        for total in Total::ALL {
+            let (name, unit, integer, what) = total.describe();
+            outputs.push(Variable {
+                name: format!("{}.{name}", mesh.name),
+                reference: 0,
+                causality: Causality::Output,
+                integer,
+                unit,
+                description: what.to_owned(),
+                start: None,
+                source: Source::Report { mesh: m, total },
+            });
+        }
     }
     if !interface.outputs.is_empty() {
         for name in &interface.outputs {
@@ -156,79 +224,18 @@ pub fn variables(
             source: Source::Input(i),
         });
     }
-    let mut parameter = |path: String, value: f64, unit: &'static str, what: &str| {
-        let parsed: ParamPath = path.parse().expect("the parameter paths are well formed");
+    for p in model.parameters() {
+        let parsed: ParamPath = p.path.parse().expect("the parameter paths are well formed");
         all.push(Variable {
-            name: path,
+            name: p.path,
             reference: 0,
             causality: Causality::Parameter,
             integer: false,
-            unit: Some(unit),
-            description: what.to_owned(),
-            start: Some(value),
+            unit: Some(p.unit),
+            description: p.description.to_owned(),
+            start: Some(p.value),
             source: Source::Parameter(parsed),
         });
-    };
-    for (i, d) in model.dofs.iter().enumerate() {
-        parameter(format!("dofs[{i}].inertia"), d.inertia, "kg.m2", "inertia");
-    }
-    for (i, s) in model.springs.iter().enumerate() {
-        parameter(
-            format!("springs[{i}].stiffness"),
-            s.stiffness,
-            "N.m/rad",
-            "stiffness",
-        );
-        parameter(
-            format!("springs[{i}].damping"),
-            s.damping,
-            "N.m.s/rad",
-            "viscous damping",
-        );
-        parameter(
-            format!("springs[{i}].cubic"),
-            s.cubic,
-            "N.m/rad3",
-            "cubic stiffness",
-        );
-    }
-    for (i, m) in model.meshes.iter().enumerate() {
-        parameter(
-            format!("meshes[{i}].driver_radius"),
-            m.driver_radius,
-            "m",
-            "driver's base radius",
-        );
-        parameter(
-            format!("meshes[{i}].driven_radius"),
-            m.driven_radius,
-            "m",
-            "driven gear's base radius",
-        );
-        parameter(
-            format!("meshes[{i}].stiffness"),
-            m.stiffness,
-            "N/m",
-            "mesh stiffness",
-        );
-        parameter(
-            format!("meshes[{i}].damping"),
-            m.damping,
-            "N.s/m",
-            "mesh damping",
-        );
-        parameter(
-            format!("meshes[{i}].backlash"),
-            m.backlash,
-            "m",
-            "backlash (full clearance 2b)",
-        );
-        parameter(
-            format!("meshes[{i}].alpha"),
-            m.alpha,
-            "1",
-            "stiffness ratio inside the clearance",
-        );
     }
     for (k, v) in all.iter_mut().enumerate() {
         v.reference = u32::try_from(k + 1).map_err(|_| "too many variables".to_owned())?;
@@ -262,8 +269,9 @@ mod tests {
             .iter()
             .filter(|v| v.causality == Causality::Output)
             .count();
-        // u, v, a per DOF, the element columns and an impact count per mesh
-        let expected = 3 * 2 + system.element_columns().len() + model.meshes.len();
+        // u, v, a per DOF, the element columns and the report's totals per mesh
+        let expected =
+            3 * 2 + system.element_columns().len() + Total::ALL.len() * model.meshes.len();
         assert_eq!(outputs, expected);
         let bad = Interface {
             inputs: vec!["flywheel".into()],

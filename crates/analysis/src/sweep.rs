@@ -1,14 +1,13 @@
 //! The impact-report totals over a grid of parameter values, run in parallel, optionally one
-//! deterministic shard of the grid (`clunk sweep`); the shards joined (`clunk merge`).
+//! deterministic shard of the grid (`clunk sweep`); the program writes the table and joins the
+//! shards' files (`clunk merge`).
 
-use std::collections::BTreeMap;
-use std::path::{Path, PathBuf};
 use std::str::FromStr;
 
 use rayon::prelude::*;
 
-use crate::analysis::{Base, Metric, ParamPath, Totals, evaluate, select};
-use crate::{Failure, files};
+use crate::Failure;
+use crate::study::{Base, Metric, ParamPath, Totals, evaluate, select};
 
 /// `PATH=LO:HI:N`: `N` values from `LO` to `HI`, evenly spaced (`N = 1`: `LO` alone).
 #[derive(Clone, Debug, PartialEq)]
@@ -142,32 +141,6 @@ pub fn header(axes: &[Axis]) -> Vec<String> {
     h
 }
 
-/// Writes `header` and `rows` to `out` through `out.partial`, renamed when complete.
-///
-/// # Errors
-/// [`Failure::Input`] for a directory, [`Failure::Run`] when writing fails.
-pub fn write_csv(out: &Path, header: &[String], rows: &[Vec<String>]) -> Result<(), Failure> {
-    files::check_output("--out", out)?;
-    let partial = files::partial_path(out);
-    let fail = |e: &dyn std::fmt::Display| {
-        Failure::Run(format!("cannot write {}: {e}", partial.display()))
-    };
-    let mut w = csv::Writer::from_path(&partial).map_err(|e| fail(&e))?;
-    w.write_record(header).map_err(|e| fail(&e))?;
-    for r in rows {
-        w.write_record(r).map_err(|e| fail(&e))?;
-    }
-    w.flush().map_err(|e| fail(&e))?;
-    drop(w);
-    std::fs::rename(&partial, out).map_err(|e| {
-        Failure::Run(format!(
-            "cannot move {} to {}: {e}",
-            partial.display(),
-            out.display()
-        ))
-    })
-}
-
 /// A sweep: every point of the grid of `axes` (the first varying slowest), or one shard of it,
 /// on `jobs` threads (default: the cores available), reporting `mesh` (default: all).
 #[derive(Clone, Debug)]
@@ -267,83 +240,6 @@ pub fn run(base: &Base, sweep: &Sweep, on_run: &(dyn Fn() + Sync)) -> Result<Tab
         failed,
         jobs,
     })
-}
-
-/// Joins the shards of a sweep into one table in run order, checking that no run is
-/// missing or duplicated and that all shards have the same columns.
-///
-/// # Errors
-/// [`Failure::Input`] naming the shard and what was found.
-pub fn merge(shards: &[PathBuf]) -> Result<(Vec<String>, Vec<Vec<String>>), Failure> {
-    let mut header: Option<(csv::StringRecord, &Path)> = None;
-    let mut runs: Option<usize> = None;
-    let mut rows: BTreeMap<usize, (csv::StringRecord, &Path)> = BTreeMap::new();
-    for path in shards {
-        let bad = |why: String| Failure::Input(format!("{}: {why}", path.display()));
-        let mut r =
-            csv::Reader::from_path(path).map_err(|e| bad(format!("cannot read it: {e}")))?;
-        let h = r.headers().map_err(|e| bad(e.to_string()))?.clone();
-        if h.get(0) != Some("run") || h.get(1) != Some("runs") {
-            return Err(bad(
-                "expected a sweep file, whose columns begin run,runs".into()
-            ));
-        }
-        match &header {
-            Some((first, from)) if *first != h => {
-                return Err(bad(format!(
-                    "expected the columns of {} ({}), found {}",
-                    from.display(),
-                    first.iter().collect::<Vec<_>>().join(","),
-                    h.iter().collect::<Vec<_>>().join(",")
-                )));
-            }
-            Some(_) => {}
-            None => header = Some((h, path)),
-        }
-        for (line, record) in r.records().enumerate() {
-            let record = record.map_err(|e| bad(e.to_string()))?;
-            let field = |i: usize| -> Result<usize, Failure> {
-                record.get(i).and_then(|x| x.parse().ok()).ok_or_else(|| {
-                    bad(format!(
-                        "row {}: expected run and runs as integers",
-                        line + 1
-                    ))
-                })
-            };
-            let (k, n) = (field(0)?, field(1)?);
-            if *runs.get_or_insert(n) != n {
-                return Err(bad(format!(
-                    "row {}: expected runs = {} as in the other shards, found {n}",
-                    line + 1,
-                    runs.unwrap_or(n)
-                )));
-            }
-            if let Some((_, other)) = rows.insert(k, (record, path)) {
-                return Err(bad(format!("run {k} is also in {}", other.display())));
-            }
-        }
-    }
-    let Some((header, _)) = header else {
-        return Err(Failure::Input("merge: expected at least one shard".into()));
-    };
-    let runs = runs.unwrap_or(0);
-    let missing: Vec<usize> = (0..runs).filter(|k| !rows.contains_key(k)).collect();
-    if !missing.is_empty() || rows.keys().any(|&k| k >= runs) {
-        let shown: Vec<String> = missing.iter().take(10).map(ToString::to_string).collect();
-        return Err(Failure::Input(format!(
-            "merge: expected runs 0 to {} once each, found {} missing (runs {}{})",
-            runs.saturating_sub(1),
-            missing.len(),
-            shown.join(", "),
-            if missing.len() > 10 { ", ..." } else { "" }
-        )));
-    }
-    let header: Vec<String> = header.iter().map(str::to_owned).collect();
-    let rows: Vec<Vec<String>> = rows
-        .into_values()
-        .map(|(r, _)| r.iter().map(str::to_owned).collect())
-        .collect();
-    Ok((header, rows))
 }
 
 #[cfg(test)]

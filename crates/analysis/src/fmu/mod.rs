@@ -13,7 +13,6 @@
 //!   (set before or during initialisation).
 
 mod description;
-mod package;
 mod variables;
 
 use drivetrain::{Drivetrain, Model};
@@ -21,8 +20,7 @@ use serde::{Deserialize, Serialize};
 use serde_json::Value;
 
 pub use description::description;
-pub use package::{Packaged, package};
-pub use variables::{Causality, Source, Variable, variables};
+pub use variables::{Causality, Source, Total, Variable, variables};
 
 /// The FMI version of an FMU.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]

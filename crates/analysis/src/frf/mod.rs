@@ -340,7 +340,7 @@ pub fn map(
     progress: &(dyn Fn() + Sync),
 ) -> Result<Map, Failure> {
     use rayon::prelude::*;
-    let base = crate::analysis::Base::new(model, source)?;
+    let base = crate::study::Base::new(model, source)?;
     let variants = axis
         .values
         .iter()

@@ -4,7 +4,7 @@
 use serde::Serialize;
 
 use crate::Failure;
-use crate::analysis::{Base, Criterion, ParamPath, Totals, evaluate, select};
+use crate::study::{Base, Criterion, ParamPath, Totals, evaluate, select};
 
 /// One run of the search.
 #[derive(Clone, Copy, Debug, Serialize)]

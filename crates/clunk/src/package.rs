@@ -5,8 +5,8 @@ use std::path::Path;
 
 use drivetrain::Model;
 
-use super::{Interface, Unit, Variable, Version, description, identifier};
-use crate::Failure;
+use analysis::Failure;
+use analysis::fmu::{Interface, Unit, Variable, Version, description, identifier};
 
 /// What [`package`] wrote.
 #[derive(Clone, Debug)]

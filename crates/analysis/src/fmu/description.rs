@@ -8,7 +8,7 @@ use super::{Causality, Variable, Version};
 
 /// Every unit a variable may name, for the model description's unit definitions: the name
 /// and its SI base-unit exponents (kg, m, s, rad).
-const UNITS: [(&str, [i32; 4]); 14] = [
+const UNITS: [(&str, [i32; 4]); 17] = [
     ("s", [0, 0, 1, 0]),
     ("rad", [0, 0, 0, 1]),
     ("rad/s", [0, 0, -1, 1]),
@@ -22,6 +22,9 @@ const UNITS: [(&str, [i32; 4]); 14] = [
     ("N.m/rad3", [1, 2, -2, -3]),
     ("N/m", [1, 0, -2, 0]),
     ("N.s/m", [1, 0, -1, 0]),
+    ("m/s", [0, 1, -1, 0]),
+    ("J", [1, 2, -2, 0]),
+    ("Hz", [0, 0, -1, 0]),
     ("1", [0, 0, 0, 0]),
 ];
 

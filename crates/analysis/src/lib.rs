@@ -1,0 +1,23 @@
+//! The analyses that every front end of clunk shares (the command line, the Python package,
+//! the FMU): a run's settings over its file and its summary, numbers of a model addressed by
+//! path, runs reduced to their impact report and criteria over it (`study`), threshold
+//! searches, parameter sweeps, natural frequencies per contact regime (`modes`), frequency
+//! responses with continuation (`frf`), the impact report as a table, and an FMU's variables
+//! and model description (`fmu`).
+//!
+//! Every run goes through [`drivetrain::Simulation`]; this crate adds the studies made of many
+//! runs, never numerics of the integration's own. It writes no file: the front ends do (the
+//! program's arguments, CSV and FMU files, plots and progress bars are in `crates/clunk`).
+
+mod failure;
+pub mod fmu;
+pub mod frf;
+pub mod modes;
+pub mod report;
+pub mod settings;
+pub mod study;
+pub mod summary;
+pub mod sweep;
+pub mod threshold;
+
+pub use failure::Failure;
