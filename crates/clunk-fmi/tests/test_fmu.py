@@ -328,12 +328,13 @@ def test_every_element_kinds_numbers_are_parameters_and_the_report_totals_output
         assert names[f"{mesh}.last_impact_velocity"].unit == "m/s"
     changed = {"clutches[0].hysteresis": 4.0, "frictions[0].torque": 70.0,
                "loads[0].signal.values[2]": 120.0, "loads[0].signal.values[3]": 120.0}
-    result = simulate_fmu(str(fmu), output_interval=1e-2, stop_time=2.0, start_values=changed)
+    # Communication points every 200 steps of 15 us, where the history has rows (every 20th).
+    result = simulate_fmu(str(fmu), output_interval=3e-3, stop_time=2.1, start_values=changed)
     variant = json.loads(model.read_text())
     variant["clutches"][0]["hysteresis"] = 4.0
     variant["frictions"][0]["torque"] = 70.0
     variant["loads"][0]["signal"]["values"][2:] = [120.0, 120.0]
-    variant["solver"]["t_end"] = 2.0
+    variant["solver"]["t_end"] = 2.1
     source = write(tmp_path, "variant", variant)
     done = cli("simulate", source, "--out", tmp_path / "v.csv", "--summary", tmp_path / "v.json")
     assert done.returncode == 0, done.stderr
