@@ -306,23 +306,13 @@ fn conclude(
     partials: &[Option<PathBuf>; 2],
     wall: f64,
 ) -> Result<(), Failure> {
-    let (rows, last_row_t) = (outcome.rows, outcome.last_row_t);
+    let rows = outcome.rows;
     // The highest frequency is worth an eigenproblem only for the summary.
     let omega_max = args
         .summary
         .is_some()
         .then(|| sim.stability().map(|s| s.omega_max))
         .flatten();
-    let name = sim.model().name.clone();
-    let where_kept = |partial: &Option<PathBuf>| match (partial, last_row_t) {
-        (Some(p), Some(t)) => format!(
-            "; the time history up to t = {t} s ({rows} rows) is kept in {}",
-            p.display()
-        ),
-        (Some(p), None) => format!("; no row was written ({} is empty)", p.display()),
-        (None, Some(t)) => format!("; the time history up to t = {t} s ({rows} rows) was written"),
-        (None, None) => String::new(),
-    };
     // The time history on standard output whose reader closed the pipe (`| head`): the
     // reader has what it asked for, and the command ends quietly.
     let reader_left = args.out.is_none()
@@ -333,15 +323,7 @@ fn conclude(
         .as_ref()
         .err()
         .filter(|_| !reader_left)
-        .map(|e| match e {
-            RunError::Write { .. } => format!(
-                "{name}: {e} at t = {} s{}",
-                sim.state().t,
-                where_kept(&partials[0])
-            ),
-            RunError::Stopped { .. } => format!("{name}: {e}"),
-            _ => format!("{name}: {e}{}", where_kept(&partials[0])),
-        });
+        .map(|e| failure_message(sim, e, outcome, partials[0].as_deref()));
     let status = if failure.is_some() {
         Status::Failed
     } else if reader_left {
@@ -385,6 +367,31 @@ fn conclude(
         })?,
     }
     Ok(())
+}
+
+/// What a failed run says: the error, with where the time history up to it is kept.
+fn failure_message(
+    sim: &Simulation,
+    e: &RunError,
+    outcome: &Outcome,
+    partial: Option<&Path>,
+) -> String {
+    let name = &sim.model().name;
+    let (rows, last_row_t) = (outcome.rows, outcome.last_row_t);
+    let kept = match (partial, last_row_t) {
+        (Some(p), Some(t)) => format!(
+            "; the time history up to t = {t} s ({rows} rows) is kept in {}",
+            p.display()
+        ),
+        (Some(p), None) => format!("; no row was written ({} is empty)", p.display()),
+        (None, Some(t)) => format!("; the time history up to t = {t} s ({rows} rows) was written"),
+        (None, None) => String::new(),
+    };
+    match e {
+        RunError::Write { .. } => format!("{name}: {e} at t = {} s{kept}", sim.state().t),
+        RunError::Stopped { .. } => format!("{name}: {e}"),
+        _ => format!("{name}: {e}{kept}"),
+    }
 }
 
 /// The line a completed run prints: its steps, time, Newton iterations and each mesh's first

@@ -10,7 +10,8 @@ use criterion::{BatchSize, Criterion, criterion_group, criterion_main};
 use drivetrain::{Checkpoint, Checkpoints, Model, Outputs, Simulation, Snapshot};
 
 fn fixture(name: &str) -> Model {
-    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join(format!("../../fixtures/{name}.json"));
+    let path =
+        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join(format!("../../fixtures/{name}.json"));
     Model::from_path(&path).expect("fixture")
 }
 

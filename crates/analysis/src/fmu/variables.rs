@@ -148,61 +148,7 @@ pub fn variables(
     system: &Drivetrain,
     interface: &Interface,
 ) -> Result<Vec<Variable>, String> {
-    let mut outputs = Vec::new();
-    for (i, dof) in system.dof_names().iter().enumerate() {
-        for (q, quantity) in columns::DOF.iter().enumerate() {
-            outputs.push(Variable {
-                name: columns::header(dof, quantity),
-                reference: 0,
-                causality: Causality::Output,
-                integer: false,
-                unit: unit_of(quantity),
-                description: format!("{} of {dof}", ["angle", "speed", "acceleration"][q]),
-                start: None,
-                source: Source::Dof { dof: i, q },
-            });
-        }
-    }
-    for (column, (name, quantity)) in system.element_columns().into_iter().enumerate() {
-        outputs.push(Variable {
-            description: format!("{} ({})", quantity.name, quantity.unit),
-            name,
-            reference: 0,
-            causality: Causality::Output,
-            integer: quantity.integer,
-            unit: unit_of(&quantity),
-            start: None,
-            source: Source::Element(column),
-        });
-    }
-    for (m, mesh) in model.meshes.iter().enumerate() {
-        for total in Total::ALL {
-            let (name, unit, integer, what) = total.describe();
-            outputs.push(Variable {
-                name: format!("{}.{name}", mesh.name),
-                reference: 0,
-                causality: Causality::Output,
-                integer,
-                unit,
-                description: what.to_owned(),
-                start: None,
-                source: Source::Report { mesh: m, total },
-            });
-        }
-    }
-    if !interface.outputs.is_empty() {
-        for name in &interface.outputs {
-            if !outputs.iter().any(|v| &v.name == name) {
-                let names: Vec<&str> = outputs.iter().map(|v| v.name.as_str()).collect();
-                return Err(format!(
-                    "--output {name}: expected one of the model's outputs ({})",
-                    names.join(", ")
-                ));
-            }
-        }
-        outputs.retain(|v| interface.outputs.contains(&v.name));
-    }
-    let mut all = outputs;
+    let mut all = outputs(model, system, &interface.outputs)?;
     for dof in &interface.inputs {
         let Some(i) = system.dof_names().iter().position(|d| d == dof) else {
             return Err(format!(
@@ -241,6 +187,73 @@ pub fn variables(
         v.reference = u32::try_from(k + 1).map_err(|_| "too many variables".to_owned())?;
     }
     Ok(all)
+}
+
+/// The outputs: every DOF's `u`, `v`, `a`, every element's columns and every mesh's report
+/// totals; only those named in `chosen`, when it names any.
+fn outputs(model: &Model, system: &Drivetrain, chosen: &[String]) -> Result<Vec<Variable>, String> {
+    let output = |name: String, integer, unit, description, source| Variable {
+        name,
+        reference: 0,
+        causality: Causality::Output,
+        integer,
+        unit,
+        description,
+        start: None,
+        source,
+    };
+    let mut outputs = Vec::new();
+    for (i, dof) in system.dof_names().iter().enumerate() {
+        for (q, quantity) in columns::DOF.iter().enumerate() {
+            let what = format!("{} of {dof}", ["angle", "speed", "acceleration"][q]);
+            let name = columns::header(dof, quantity);
+            outputs.push(output(
+                name,
+                false,
+                unit_of(quantity),
+                what,
+                Source::Dof { dof: i, q },
+            ));
+        }
+    }
+    for (column, (name, quantity)) in system.element_columns().into_iter().enumerate() {
+        let what = format!("{} ({})", quantity.name, quantity.unit);
+        let source = Source::Element(column);
+        outputs.push(output(
+            name,
+            quantity.integer,
+            unit_of(&quantity),
+            what,
+            source,
+        ));
+    }
+    for (m, mesh) in model.meshes.iter().enumerate() {
+        for total in Total::ALL {
+            let (name, unit, integer, what) = total.describe();
+            let source = Source::Report { mesh: m, total };
+            outputs.push(output(
+                format!("{}.{name}", mesh.name),
+                integer,
+                unit,
+                what.to_owned(),
+                source,
+            ));
+        }
+    }
+    if let Some(name) = chosen
+        .iter()
+        .find(|n| !outputs.iter().any(|v| &v.name == *n))
+    {
+        let names: Vec<&str> = outputs.iter().map(|v| v.name.as_str()).collect();
+        return Err(format!(
+            "--output {name}: expected one of the model's outputs ({})",
+            names.join(", ")
+        ));
+    }
+    if !chosen.is_empty() {
+        outputs.retain(|v| chosen.contains(&v.name));
+    }
+    Ok(outputs)
 }
 
 #[cfg(test)]

@@ -228,20 +228,7 @@ impl<R: Residual> Stepper<R> {
                 Err(e) => return Err(e),
                 Ok(_) => {}
             }
-            // Local error estimate against the displacement scale.
-            let scale = norm_inf(&self.now.u)
-                .max(norm_inf(&self.trial.u))
-                .max(f64::MIN_POSITIVE);
-            let estimate = self
-                .trial
-                .a
-                .iter()
-                .zip(&self.now.a)
-                .fold(0.0f64, |m, (a1, a0)| m.max((a1 - a0).abs()))
-                * weight
-                * h_try
-                * h_try;
-            let err = estimate / (adaptive.tol * scale);
+            let err = self.local_error(weight, h_try, adaptive.tol);
             let factor = if err == 0.0 {
                 5.0
             } else {
@@ -277,6 +264,23 @@ impl<R: Residual> Stepper<R> {
             }
         }
         Ok(Some(RunEnd::Finished))
+    }
+
+    /// The local error estimate of the trial step of length `h` (Zienkiewicz & Xie 1991,
+    /// `|weight dt^2 (a_{n+1} - a_n)|_inf`, `weight = |beta - 1/6|`) against `tol` times the
+    /// displacement scale `max(|u_n|_inf, |u_{n+1}|_inf)`: accepted at most 1.
+    #[inline]
+    fn local_error(&self, weight: f64, h: f64, tol: f64) -> f64 {
+        let scale = norm_inf(&self.now.u)
+            .max(norm_inf(&self.trial.u))
+            .max(f64::MIN_POSITIVE);
+        let change = self
+            .trial
+            .a
+            .iter()
+            .zip(&self.now.a)
+            .fold(0.0f64, |m, (a1, a0)| m.max((a1 - a0).abs()));
+        change * weight * h * h / (tol * scale)
     }
 
     /// Shows the committed state to the observer as step `k`; whether the run should stop.
