@@ -364,17 +364,19 @@ impl Instance {
                         && self.stop == saved.stop
                         && s.model().name == snapshot.model_name()
                 });
-                let mut sim = match (same, self.sim.take()) {
-                    (true, Some(sim)) => sim,
-                    (_, kept) => {
-                        self.sim = kept;
-                        self.build(&saved.set, saved.start, saved.stop)?
-                    }
+                let restored = if same {
+                    // The running simulation goes back; on a refusal it is left as it was.
+                    let sim = self.sim.as_mut().expect("checked above");
+                    sim.restore(&snapshot).map(|()| None)
+                } else {
+                    let mut sim = self.build(&saved.set, saved.start, saved.stop)?;
+                    sim.restore(&snapshot).map(|()| Some(sim))
                 };
-                if let Err(e) = sim.restore(&snapshot) {
-                    return Err(format!("{}: the state cannot be set: {e}", self.name));
+                match restored {
+                    Ok(Some(built)) => Some(built),
+                    Ok(None) => self.sim.take(),
+                    Err(e) => return Err(format!("{}: the state cannot be set: {e}", self.name)),
                 }
-                Some(sim)
             }
         };
         self.sim = sim;

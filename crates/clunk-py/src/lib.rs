@@ -10,8 +10,8 @@ use std::path::PathBuf;
 use std::time::Instant;
 
 use analysis::Failure;
-use analysis::study::{Base, Criterion, ParamPath};
 use analysis::settings::Overrides;
+use analysis::study::{Base, Criterion, ParamPath};
 use analysis::summary::{Status, Summary};
 use analysis::sweep::{Axis, Sweep};
 use drivetrain::{

@@ -698,7 +698,7 @@ impl<S: Sink, E: Sink> RunParts<'_, S, E> {
 /// The first grid point after `k` at or after time `pause`, or the last.
 fn grid_point_at(grid: &TimeGrid, k: u64, pause: f64) -> u64 {
     let steps = grid.steps();
-    if !pause.is_finite() {
+    if !pause.is_finite() || k + 1 >= steps {
         return steps;
     }
     let guess = ((pause - grid.time(0)) / grid.dt()).ceil();

@@ -344,3 +344,19 @@ fn a_sparse_system_resumes_to_the_bit() {
     assert_rows_from(&cols, &rest, from, "rattling chain");
     assert_same_end(&end, &sim, "rattling chain");
 }
+
+/// A simulation advanced to its end and restored there has nothing left to run: `run` ends at
+/// once with what the advances recorded.
+#[test]
+fn a_snapshot_at_the_end_runs_no_further() {
+    let mut m = fixture("ip_b1mm");
+    m.solver.t_end = 0.05;
+    let mut sim = Simulation::new(m.clone()).unwrap();
+    sim.advance_to(0.05).unwrap();
+    let saved = sim.snapshot();
+    let mut again = Simulation::new(m).unwrap();
+    again.restore(&saved).unwrap();
+    again.run(Outputs::default(), ()).result.unwrap();
+    assert_eq!(again.state().t, 0.05);
+    assert_eq!(again.stats(), sim.stats());
+}
