@@ -10,7 +10,7 @@ use std::panic::{AssertUnwindSafe, catch_unwind};
 
 use crate::ffi::{slice, slice_mut, text};
 use crate::instance::Instance;
-use crate::state;
+use crate::{Error, state};
 
 type Fmi2Status = c_int;
 const OK: Fmi2Status = 0;
@@ -68,11 +68,11 @@ impl Component {
     }
 
     /// Reports `result`'s error, if any, as `status`.
-    fn report(&self, result: Result<(), String>, status: Fmi2Status) -> Fmi2Status {
+    fn report(&self, result: Result<(), Error>, status: Fmi2Status) -> Fmi2Status {
         match result {
             Ok(()) => OK,
-            Err(message) => {
-                self.log(status, "logStatusError", &message);
+            Err(e) => {
+                self.log(status, "logStatusError", &e.to_string());
                 status
             }
         }
@@ -164,7 +164,8 @@ pub unsafe extern "C" fn fmi2Instantiate(
     let (logger, environment) =
         callbacks.map_or((None, std::ptr::null_mut()), |f| (f.logger, f.environment));
     let cname = CString::new(name.clone()).unwrap_or_default();
-    let fail = |message: String| {
+    let fail = |e: Error| {
+        let message = e.to_string();
         log_to(
             logger,
             environment,
@@ -175,11 +176,12 @@ pub unsafe extern "C" fn fmi2Instantiate(
         );
         std::ptr::null_mut()
     };
-    let made = catch_unwind(|| -> Result<Instance, String> {
+    let made = catch_unwind(|| -> Result<Instance, Error> {
         if fmu_type != CO_SIMULATION {
-            return Err(format!(
-                "{name}: this FMU is for co-simulation only (fmuType {fmu_type})"
-            ));
+            return Err(Error::CoSimulationOnly {
+                name: name.clone(),
+                kind: fmu_type,
+            });
         }
         Instance::open(&text(resource_location), &text(guid), "GUID")
     });
@@ -193,7 +195,10 @@ pub unsafe extern "C" fn fmi2Instantiate(
         }))
         .cast(),
         Ok(Err(message)) => fail(message),
-        Err(_) => fail(format!("{name}: instantiation panicked")),
+        Err(_) => fail(Error::Panicked {
+            name,
+            what: "instantiation",
+        }),
     }
 }
 
@@ -259,13 +264,13 @@ fn get_values<T>(
     vr: *const c_uint,
     n: usize,
     value: *mut T,
-    get: impl Fn(&Instance, u32) -> Result<T, String>,
+    get: impl Fn(&Instance, u32) -> Result<T, Error>,
 ) -> Fmi2Status {
     with(c, |comp| {
         // SAFETY: the importer's arrays of n elements.
         let (Some(vr), Some(value)) = (unsafe { slice(vr, n) }, unsafe { slice_mut(value, n) })
         else {
-            return comp.report(Err("a null array of values".into()), ERROR);
+            return comp.report(Err(NULL_VALUES), ERROR);
         };
         for (r, out) in vr.iter().zip(value.iter_mut()) {
             match get(&comp.instance, *r) {
@@ -283,12 +288,12 @@ fn set_values<T: Copy>(
     vr: *const c_uint,
     n: usize,
     value: *const T,
-    set: impl Fn(&mut Instance, u32, T) -> Result<(), String>,
+    set: impl Fn(&mut Instance, u32, T) -> Result<(), Error>,
 ) -> Fmi2Status {
     with(c, |comp| {
         // SAFETY: the importer's arrays of n elements.
         let (Some(vr), Some(value)) = (unsafe { slice(vr, n) }, unsafe { slice(value, n) }) else {
-            return comp.report(Err("a null array of values".into()), ERROR);
+            return comp.report(Err(NULL_VALUES), ERROR);
         };
         for (r, x) in vr.iter().zip(value) {
             if let Err(e) = set(&mut comp.instance, *r, *x) {
@@ -299,16 +304,35 @@ fn set_values<T: Copy>(
     })
 }
 
-fn real(instance: &Instance, r: u32) -> Result<f64, String> {
+/// What a null array of values is.
+const NULL_VALUES: Error = Error::Null {
+    what: "an array of values",
+};
+
+/// Variable `reference`, an Integer, asked for as a Real, or the other way round.
+fn mistyped(reference: u32, integer: bool) -> Error {
+    let (found, expected) = if integer {
+        ("an Integer", "a Real")
+    } else {
+        ("a Real", "an Integer")
+    };
+    Error::Type {
+        reference,
+        found,
+        expected,
+    }
+}
+
+fn real(instance: &Instance, r: u32) -> Result<f64, Error> {
     if instance.is_integer(r)? {
-        return Err(format!("the variable {r} is an Integer, not a Real"));
+        return Err(mistyped(r, true));
     }
     instance.get(r)
 }
 
-fn integer(instance: &Instance, r: u32) -> Result<c_int, String> {
+fn integer(instance: &Instance, r: u32) -> Result<c_int, Error> {
     if !instance.is_integer(r)? {
-        return Err(format!("the variable {r} is a Real, not an Integer"));
+        return Err(mistyped(r, false));
     }
     Ok(instance.get(r)? as c_int)
 }
@@ -340,10 +364,11 @@ pub unsafe extern "C" fn fmi2GetBoolean(
     n: usize,
     value: *mut c_int,
 ) -> Fmi2Status {
-    get_values(c, vr, n, value, |_, r| {
-        Err(format!(
-            "the variable {r} is not a Boolean: this FMU has none"
-        ))
+    get_values(c, vr, n, value, |_, reference| {
+        Err::<c_int, _>(Error::NoneOfType {
+            reference,
+            kind: "Boolean",
+        })
     })
 }
 
@@ -354,10 +379,11 @@ pub unsafe extern "C" fn fmi2GetString(
     n: usize,
     value: *mut *const c_char,
 ) -> Fmi2Status {
-    get_values(c, vr, n, value, |_, r| {
-        Err(format!(
-            "the variable {r} is not a String: this FMU has none"
-        ))
+    get_values(c, vr, n, value, |_, reference| {
+        Err::<*const c_char, _>(Error::NoneOfType {
+            reference,
+            kind: "String",
+        })
     })
 }
 
@@ -370,7 +396,7 @@ pub unsafe extern "C" fn fmi2SetReal(
 ) -> Fmi2Status {
     set_values(c, vr, n, value, |i, r, x| {
         if i.is_integer(r)? {
-            return Err(format!("the variable {r} is an Integer, not a Real"));
+            return Err(mistyped(r, true));
         }
         i.set(r, x)
     })
@@ -385,7 +411,9 @@ pub unsafe extern "C" fn fmi2SetInteger(
 ) -> Fmi2Status {
     set_values(c, vr, n, value, |i, r, _: c_int| {
         i.is_integer(r)?;
-        Err(format!("the variable {r} is an output: it cannot be set"))
+        Err(Error::Output {
+            name: format!("the variable {r}"),
+        })
     })
 }
 
@@ -396,10 +424,11 @@ pub unsafe extern "C" fn fmi2SetBoolean(
     n: usize,
     value: *const c_int,
 ) -> Fmi2Status {
-    set_values(c, vr, n, value, |_, r, _: c_int| {
-        Err(format!(
-            "the variable {r} is not a Boolean: this FMU has none"
-        ))
+    set_values(c, vr, n, value, |_, reference, _: c_int| {
+        Err(Error::NoneOfType {
+            reference,
+            kind: "Boolean",
+        })
     })
 }
 
@@ -410,33 +439,30 @@ pub unsafe extern "C" fn fmi2SetString(
     n: usize,
     value: *const *const c_char,
 ) -> Fmi2Status {
-    set_values(c, vr, n, value, |_, r, _: *const c_char| {
-        Err(format!(
-            "the variable {r} is not a String: this FMU has none"
-        ))
+    set_values(c, vr, n, value, |_, reference, _: *const c_char| {
+        Err(Error::NoneOfType {
+            reference,
+            kind: "String",
+        })
     })
 }
 
 /// A capability the model description declares absent.
-fn unsupported(c: *mut c_void, what: &str) -> Fmi2Status {
+fn unsupported(c: *mut c_void, function: &'static str) -> Fmi2Status {
     with(c, |comp| {
-        comp.report(
-            Err(format!(
-                "{what} is not supported by this FMU (see its model description)"
-            )),
-            ERROR,
-        )
+        let why = "not supported by this FMU";
+        comp.report(Err(Error::Unsupported { function, why }), ERROR)
     })
 }
 
 /// Runs a state function `f` on the component behind `c`, its error reported under `what`.
 fn with_state(
     c: *mut c_void,
-    what: &str,
-    f: impl FnOnce(&mut Instance) -> Result<(), String>,
+    what: &'static str,
+    f: impl FnOnce(&mut Instance) -> Result<(), Error>,
 ) -> Fmi2Status {
     with(c, |comp| {
-        let result = f(&mut comp.instance).map_err(|e| format!("{what}: {e}"));
+        let result = f(&mut comp.instance).map_err(|e| e.in_function(what));
         comp.report(result, ERROR)
     })
 }

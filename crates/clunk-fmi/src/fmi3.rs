@@ -13,7 +13,7 @@ use std::panic::{AssertUnwindSafe, catch_unwind};
 
 use crate::ffi::{slice, slice_mut, text};
 use crate::instance::Instance;
-use crate::state;
+use crate::{Error, state};
 
 type Fmi3Status = i32;
 const OK: Fmi3Status = 0;
@@ -53,11 +53,11 @@ fn log_to(log: LogMessage, environment: *mut c_void, status: Fmi3Status, message
 }
 
 impl Component {
-    fn report(&self, result: Result<(), String>) -> Fmi3Status {
+    fn report(&self, result: Result<(), Error>) -> Fmi3Status {
         match result {
             Ok(()) => OK,
-            Err(message) => {
-                log_to(self.log, self.environment, ERROR, &message);
+            Err(e) => {
+                log_to(self.log, self.environment, ERROR, &e.to_string());
                 ERROR
             }
         }
@@ -107,7 +107,7 @@ pub unsafe extern "C" fn fmi3InstantiateCoSimulation(
     _intermediate_update: *mut c_void,
 ) -> *mut c_void {
     let name = text(instance_name);
-    let made = catch_unwind(|| -> Result<Instance, String> {
+    let made = catch_unwind(|| -> Result<Instance, Error> {
         Instance::open(&text(resource_path), &text(token), "instantiation token")
     });
     match made {
@@ -118,8 +118,8 @@ pub unsafe extern "C" fn fmi3InstantiateCoSimulation(
             logging: logging_on,
         }))
         .cast(),
-        Ok(Err(message)) => {
-            log_to(log, environment, ERROR, &message);
+        Ok(Err(e)) => {
+            log_to(log, environment, ERROR, &e.to_string());
             std::ptr::null_mut()
         }
         Err(_) => {
@@ -225,33 +225,37 @@ pub unsafe extern "C" fn fmi3Reset(instance: *mut c_void) -> Fmi3Status {
 }
 
 /// The value of `reference`: 0 is the independent variable `time`.
-fn value(instance: &Instance, reference: u32, integer: bool) -> Result<f64, String> {
+fn value(instance: &Instance, reference: u32, integer: bool) -> Result<f64, Error> {
     if reference == 0 {
         return if integer {
-            Err("time (value reference 0) is a Float64, not an Int32".to_owned())
+            Err(Error::Time {
+                why: "is a Float64, not an Int32",
+            })
         } else {
             Ok(instance.time())
         };
     }
-    match (instance.is_integer(reference)?, integer) {
-        (true, false) => Err(format!(
-            "the variable {reference} is an Int32, not a Float64"
-        )),
-        (false, true) => Err(format!(
-            "the variable {reference} is a Float64, not an Int32"
-        )),
-        _ => instance.get(reference),
-    }
+    let (found, expected) = match (instance.is_integer(reference)?, integer) {
+        (true, false) => ("an Int32", "a Float64"),
+        (false, true) => ("a Float64", "an Int32"),
+        _ => return instance.get(reference),
+    };
+    Err(Error::Type {
+        reference,
+        found,
+        expected,
+    })
 }
 
 /// Every variable is a scalar: as many values as value references.
-fn scalars(n_refs: usize, n_values: usize) -> Result<(), String> {
+fn scalars(n_refs: usize, n_values: usize) -> Result<(), Error> {
     if n_values == n_refs {
         Ok(())
     } else {
-        Err(format!(
-            "{n_values} values for {n_refs} value references: every variable is a scalar"
-        ))
+        Err(Error::Lengths {
+            references: n_refs,
+            values: n_values,
+        })
     }
 }
 
@@ -273,7 +277,9 @@ fn get_values<T>(
         let (Some(refs), Some(values)) = (unsafe { slice(refs, n_refs) }, unsafe {
             slice_mut(values, n_values)
         }) else {
-            return comp.report(Err("a null array of values".into()));
+            return comp.report(Err(Error::Null {
+                what: "an array of values",
+            }));
         };
         for (r, out) in refs.iter().zip(values.iter_mut()) {
             match value(&comp.instance, *r, integer) {
@@ -323,11 +329,15 @@ pub unsafe extern "C" fn fmi3SetFloat64(
         let (Some(refs), Some(values)) = (unsafe { slice(refs, n_refs) }, unsafe {
             slice(values, n_values)
         }) else {
-            return comp.report(Err("a null array of values".into()));
+            return comp.report(Err(Error::Null {
+                what: "an array of values",
+            }));
         };
         for (r, x) in refs.iter().zip(values) {
             let set = if *r == 0 {
-                Err("time (value reference 0) cannot be set".to_owned())
+                Err(Error::Time {
+                    why: "cannot be set",
+                })
             } else {
                 comp.instance.set(*r, *x)
             };
@@ -380,11 +390,10 @@ macro_rules! refused {
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn $name(instance: *mut c_void, $(_: $ty),*) -> Fmi3Status {
                 with(instance, |comp| {
-                    comp.report(Err(format!(
-                        "{}: {} (see the model description)",
-                        stringify!($name),
-                        $why
-                    )))
+                    comp.report(Err(Error::Unsupported {
+                        function: stringify!($name),
+                        why: $why,
+                    }))
                 })
             }
         )*
@@ -394,11 +403,11 @@ macro_rules! refused {
 /// Runs a state function `f` on the instance behind `instance`, its error reported under `what`.
 fn with_state(
     instance: *mut c_void,
-    what: &str,
-    f: impl FnOnce(&mut Instance) -> Result<(), String>,
+    what: &'static str,
+    f: impl FnOnce(&mut Instance) -> Result<(), Error>,
 ) -> Fmi3Status {
     with(instance, |comp| {
-        let result = f(&mut comp.instance).map_err(|e| format!("{what}: {e}"));
+        let result = f(&mut comp.instance).map_err(|e| e.in_function(what));
         comp.report(result)
     })
 }

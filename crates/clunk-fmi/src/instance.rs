@@ -4,7 +4,7 @@
 
 use std::path::Path;
 
-use crate::resource_path;
+use crate::{Error, resource_path};
 
 use analysis::fmu::{Causality, Interface, Source, Unit, Variable};
 use drivetrain::{Model, Simulation, Snapshot};
@@ -52,9 +52,8 @@ impl Saved {
     ///
     /// # Errors
     /// Bytes that are not a saved state of a clunk FMU.
-    pub fn from_bytes(bytes: &[u8]) -> Result<Self, String> {
-        postcard::from_bytes(bytes)
-            .map_err(|e| format!("the bytes are not a saved state of a clunk FMU ({e})"))
+    pub fn from_bytes(bytes: &[u8]) -> Result<Self, Error> {
+        postcard::from_bytes(bytes).map_err(|e| Error::NotAState { why: e.to_string() })
     }
 }
 
@@ -89,14 +88,15 @@ impl Instance {
     ///
     /// # Errors
     /// What is missing or wrong, naming the file; a token that is not this model's.
-    pub fn open(location: &str, token: &str, what: &str) -> Result<Self, String> {
+    pub fn open(location: &str, token: &str, what: &'static str) -> Result<Self, Error> {
         let instance = Self::new(&resource_path(location)?)?;
         if token != instance.token {
-            return Err(format!(
-                "{}: the {what} {token} is not this FMU's ({}): the model description and the \
-                 resources are of different models",
-                instance.name, instance.token
-            ));
+            return Err(Error::Token {
+                model: instance.name,
+                what,
+                found: token.to_owned(),
+                expected: instance.token,
+            });
         }
         Ok(instance)
     }
@@ -105,22 +105,24 @@ impl Instance {
     ///
     /// # Errors
     /// What is missing or wrong, naming the file.
-    pub fn new(resources: &Path) -> Result<Self, String> {
+    pub fn new(resources: &Path) -> Result<Self, Error> {
         let read = |file: &str| {
             let path = resources.join(file);
-            std::fs::read_to_string(&path)
-                .map_err(|e| format!("cannot read {}: {e}", path.display()))
+            std::fs::read_to_string(&path).map_err(|source| Error::Read { path, source })
         };
         let text = read("model.json")?;
         let source = resources.join("model.json").display().to_string();
-        let model = Model::from_json(&text, &source).map_err(|e| e.to_string())?;
-        let interface: Interface = serde_json::from_str(&read("fmu.json")?)
-            .map_err(|e| format!("{}: {e}", resources.join("fmu.json").display()))?;
+        let model = Model::from_json(&text, &source).map_err(drivetrain::Error::from)?;
+        let interface: Interface =
+            serde_json::from_str(&read("fmu.json")?).map_err(|source| Error::Interface {
+                path: resources.join("fmu.json"),
+                source,
+            })?;
         let Unit {
             variables: vars,
             json: base,
             token,
-        } = Unit::new(&model, &interface)?;
+        } = Unit::new(&model, &interface).map_err(Error::Variables)?;
         let set = vars.iter().map(|v| v.start.unwrap_or(0.0)).collect();
         let applied = vec![None; vars.len()];
         Ok(Self {
@@ -154,7 +156,7 @@ impl Instance {
     ///
     /// # Errors
     /// The model's issues with the parameters set (each with its path), or why it cannot start.
-    pub fn exit_initialization(&mut self) -> Result<(), String> {
+    pub fn exit_initialization(&mut self) -> Result<(), Error> {
         let sim = self.build(&self.set, self.start, self.stop)?;
         self.sim = Some(sim);
         self.apply_inputs()?;
@@ -165,26 +167,27 @@ impl Instance {
 
     /// The simulation of the model with the parameters `set` over the experiment from `start`
     /// to `stop` (FMU time, s), at its initial state.
-    fn build(&self, set: &[f64], start: f64, stop: Option<f64>) -> Result<Simulation, String> {
+    fn build(&self, set: &[f64], start: f64, stop: Option<f64>) -> Result<Simulation, Error> {
         let mut json = self.base.clone();
         for (v, &x) in self.vars.iter().zip(set) {
             if let Source::Parameter(path) = &v.source {
                 path.set(&mut json, x)
-                    .map_err(|e| e.replace("--param ", ""))?;
+                    .map_err(|e| Error::Parameter(e.replace("--param ", "")))?;
             }
         }
         let source = format!("{} (FMU)", self.name);
-        let mut model = Model::from_json(&json.to_string(), &source).map_err(|e| e.to_string())?;
+        let mut model =
+            Model::from_json(&json.to_string(), &source).map_err(drivetrain::Error::from)?;
         if let Some(stop) = stop {
             model.solver.t_end = stop - start;
         }
-        Simulation::with_source(model, &source).map_err(|e| e.to_string())
+        Ok(Simulation::with_source(model, &source)?)
     }
 
     /// Hands the inputs that changed since the last step to the simulation (the acceleration
     /// restarts from them; an unchanged input is left alone, so that a run with constant
     /// inputs is the run of the same loads in the file).
-    fn apply_inputs(&mut self) -> Result<(), String> {
+    fn apply_inputs(&mut self) -> Result<(), Error> {
         let Some(sim) = self.sim.as_mut() else {
             return Ok(());
         };
@@ -194,8 +197,11 @@ impl Instance {
                 // An input at zero before any was applied is the file's loads alone.
                 let before = self.applied[k].unwrap_or(0.0);
                 if before != x {
-                    sim.set_input(dof, x)
-                        .map_err(|e| format!("{}: {e}", self.name))?;
+                    sim.set_input(dof, x).map_err(|source| Error::Run {
+                        model: self.name.clone(),
+                        at: None,
+                        source,
+                    })?;
                 }
                 self.applied[k] = Some(x);
             }
@@ -212,19 +218,19 @@ impl Instance {
         }
     }
 
-    fn variable(&self, reference: u32) -> Result<(usize, &Variable), String> {
+    fn variable(&self, reference: u32) -> Result<(usize, &Variable), Error> {
         let k = (reference as usize).wrapping_sub(1);
         self.vars
             .get(k)
             .map(|v| (k, v))
-            .ok_or_else(|| format!("no variable has the value reference {reference}"))
+            .ok_or(Error::Reference { reference })
     }
 
     /// The value of variable `reference`.
     ///
     /// # Errors
     /// An unknown reference.
-    pub fn get(&self, reference: u32) -> Result<f64, String> {
+    pub fn get(&self, reference: u32) -> Result<f64, Error> {
         let (k, v) = self.variable(reference)?;
         let Some(sim) = &self.sim else {
             // Before initialisation ends, what was set (or the file's) and zero outputs.
@@ -244,7 +250,7 @@ impl Instance {
     ///
     /// # Errors
     /// An unknown reference.
-    pub fn is_integer(&self, reference: u32) -> Result<bool, String> {
+    pub fn is_integer(&self, reference: u32) -> Result<bool, Error> {
         Ok(self.variable(reference)?.1.integer)
     }
 
@@ -253,19 +259,17 @@ impl Instance {
     ///
     /// # Errors
     /// An unknown reference, an output, a parameter once running, a value that is not finite.
-    pub fn set(&mut self, reference: u32, x: f64) -> Result<(), String> {
+    pub fn set(&mut self, reference: u32, x: f64) -> Result<(), Error> {
         let phase = self.phase;
         let (k, v) = self.variable(reference)?;
-        let name = &v.name;
+        let name = v.name.clone();
         if !x.is_finite() {
-            return Err(format!("{name}: expected a finite value, found {x}"));
+            return Err(Error::NotFinite { name, value: x });
         }
         match v.causality {
-            Causality::Output => return Err(format!("{name} is an output: it cannot be set")),
+            Causality::Output => return Err(Error::Output { name }),
             Causality::Parameter if !matches!(phase, Phase::Instantiated | Phase::Initializing) => {
-                return Err(format!(
-                    "{name} is a fixed parameter: it can be set only before initialisation ends"
-                ));
+                return Err(Error::Fixed { name });
             }
             _ => {}
         }
@@ -285,20 +289,15 @@ impl Instance {
     /// # Errors
     /// A step asked for out of order or past the end, or a failed run (the instance is then
     /// failed).
-    pub fn step(&mut self, t: f64, h: f64) -> Result<(), String> {
+    pub fn step(&mut self, t: f64, h: f64) -> Result<(), Error> {
+        let model = self.name.clone();
         if self.phase != Phase::Stepping {
-            return Err(format!(
-                "{}: a step needs an initialised, running instance",
-                self.name
-            ));
+            return Err(Error::NotRunning { model });
         }
         let now = self.time();
         if !(h > 0.0 && h.is_finite()) || (t - now).abs() > 1e-9 * h.max(1e-300) + 1e-12 * now.abs()
         {
-            return Err(format!(
-                "{}: a step of {h} s from t = {t} s, where the state is at t = {now} s",
-                self.name
-            ));
+            return Err(Error::StepOrder { model, t, h, now });
         }
         if let Err(e) = self.apply_inputs() {
             self.phase = Phase::Failed;
@@ -315,12 +314,13 @@ impl Instance {
         };
         let done = sim.advance_to(target);
         self.refresh();
-        done.map_err(|e| {
+        done.map_err(|source| {
             self.phase = Phase::Failed;
-            match e {
-                drivetrain::RunError::Time { .. } => format!("{}: {e}", self.name),
-                _ => format!("{}: {e} at t = {} s", self.name, self.time()),
-            }
+            let at = match source {
+                drivetrain::RunError::Time { .. } => None,
+                _ => Some(self.time()),
+            };
+            Error::Run { model, at, source }
         })
     }
 
@@ -346,18 +346,22 @@ impl Instance {
     /// # Errors
     /// A state of another FMU, or one whose simulation cannot be restored (the message says
     /// why); the instance is then unchanged.
-    pub fn load(&mut self, saved: &Saved) -> Result<(), String> {
+    pub fn load(&mut self, saved: &Saved) -> Result<(), Error> {
+        let model = || self.name.clone();
         if saved.token != self.token {
-            return Err(format!(
-                "{}: the state is of another FMU (token {}, this FMU's {})",
-                self.name, saved.token, self.token
-            ));
+            return Err(Error::ForeignState {
+                model: model(),
+                found: saved.token.clone(),
+                expected: self.token.clone(),
+            });
         }
         let sim = match &saved.snapshot {
             None => None,
             Some(bytes) => {
-                let snapshot =
-                    Snapshot::from_bytes(bytes).map_err(|e| format!("{}: {e}", self.name))?;
+                let snapshot = Snapshot::from_bytes(bytes).map_err(|source| Error::Restore {
+                    model: model(),
+                    source,
+                })?;
                 let same = self.sim.as_ref().is_some_and(|s| {
                     self.set == saved.set
                         && self.start == saved.start
@@ -375,7 +379,12 @@ impl Instance {
                 match restored {
                     Ok(Some(built)) => Some(built),
                     Ok(None) => self.sim.take(),
-                    Err(e) => return Err(format!("{}: the state cannot be set: {e}", self.name)),
+                    Err(source) => {
+                        return Err(Error::Restore {
+                            model: self.name.clone(),
+                            source,
+                        });
+                    }
                 }
             }
         };

@@ -5,12 +5,14 @@
 //! the variables are [`analysis::fmu::variables`] of them, the same table the packager wrote into
 //! the model description.
 
+mod error;
 mod ffi;
 pub mod fmi2;
 pub mod fmi3;
 mod instance;
 mod state;
 
+pub use error::Error;
 pub use instance::Instance;
 
 use std::path::PathBuf;
@@ -21,9 +23,9 @@ use std::path::PathBuf;
 ///
 /// # Errors
 /// A location that is empty or not a local file URI.
-pub fn resource_path(location: &str) -> Result<PathBuf, String> {
+pub fn resource_path(location: &str) -> Result<PathBuf, Error> {
     if location.is_empty() {
-        return Err("no resource location was given".to_owned());
+        return Err(Error::NoLocation);
     }
     let Some(rest) = location.strip_prefix("file:") else {
         return Ok(PathBuf::from(location));
@@ -33,7 +35,12 @@ pub fn resource_path(location: &str) -> Result<PathBuf, String> {
         Some(after) => match after.find('/') {
             Some(0) => after,
             Some(i) if &after[..i] == "localhost" => &after[i..],
-            _ => return Err(format!("{location}: expected a local file URI")),
+            _ => {
+                return Err(Error::Location {
+                    location: location.to_owned(),
+                    expected: "a local file URI",
+                });
+            }
         },
         None => rest,
     };
@@ -54,7 +61,10 @@ pub fn resource_path(location: &str) -> Result<PathBuf, String> {
     }
     String::from_utf8(out)
         .map(PathBuf::from)
-        .map_err(|_| format!("{location}: expected a UTF-8 path"))
+        .map_err(|_| Error::Location {
+            location: location.to_owned(),
+            expected: "a UTF-8 path",
+        })
 }
 
 #[cfg(test)]

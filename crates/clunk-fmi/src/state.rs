@@ -7,6 +7,7 @@
 
 use std::ffi::c_void;
 
+use crate::Error;
 use crate::ffi::{slice, slice_mut};
 use crate::instance::{Instance, Saved};
 
@@ -15,9 +16,11 @@ use crate::instance::{Instance, Saved};
 ///
 /// # Safety
 /// `state` is null or points to null or to a handle this FMU returned and has not freed.
-unsafe fn store(state: *mut *mut c_void, saved: Saved) -> Result<(), String> {
+unsafe fn store(state: *mut *mut c_void, saved: Saved) -> Result<(), Error> {
     // SAFETY: as the caller guarantees; null is refused.
-    let slot = unsafe { state.as_mut() }.ok_or("the FMU state pointer is null")?;
+    let slot = unsafe { state.as_mut() }.ok_or(Error::Null {
+        what: "the FMU state pointer",
+    })?;
     // SAFETY: as the caller guarantees.
     match unsafe { slot.cast::<Saved>().as_mut() } {
         Some(old) => *old = saved,
@@ -30,16 +33,18 @@ unsafe fn store(state: *mut *mut c_void, saved: Saved) -> Result<(), String> {
 ///
 /// # Safety
 /// `state` is null or a handle this FMU returned and has not freed.
-unsafe fn saved<'a>(state: *mut c_void) -> Result<&'a Saved, String> {
+unsafe fn saved<'a>(state: *mut c_void) -> Result<&'a Saved, Error> {
     // SAFETY: as the caller guarantees; null is refused.
-    unsafe { state.cast::<Saved>().as_ref() }.ok_or_else(|| "the FMU state is null".to_owned())
+    unsafe { state.cast::<Saved>().as_ref() }.ok_or(Error::Null {
+        what: "the FMU state",
+    })
 }
 
 /// `fmiXGetFMUstate`.
 ///
 /// # Safety
 /// As [`store`].
-pub(crate) unsafe fn get(instance: &Instance, state: *mut *mut c_void) -> Result<(), String> {
+pub(crate) unsafe fn get(instance: &Instance, state: *mut *mut c_void) -> Result<(), Error> {
     // SAFETY: as the caller guarantees.
     unsafe { store(state, instance.save()) }
 }
@@ -48,7 +53,7 @@ pub(crate) unsafe fn get(instance: &Instance, state: *mut *mut c_void) -> Result
 ///
 /// # Safety
 /// As [`saved`].
-pub(crate) unsafe fn set(instance: &mut Instance, state: *mut c_void) -> Result<(), String> {
+pub(crate) unsafe fn set(instance: &mut Instance, state: *mut c_void) -> Result<(), Error> {
     // SAFETY: as the caller guarantees.
     instance.load(unsafe { saved(state) }?)
 }
@@ -72,11 +77,13 @@ pub(crate) unsafe fn free(state: *mut *mut c_void) {
 ///
 /// # Safety
 /// As [`saved`]; `size` is null or points to a `size_t`.
-pub(crate) unsafe fn size(state: *mut c_void, size: *mut usize) -> Result<(), String> {
+pub(crate) unsafe fn size(state: *mut c_void, size: *mut usize) -> Result<(), Error> {
     // SAFETY: as the caller guarantees.
     let n = unsafe { saved(state) }?.to_bytes().len();
     // SAFETY: as the caller guarantees; null is refused.
-    *unsafe { size.as_mut() }.ok_or("the size pointer is null")? = n;
+    *unsafe { size.as_mut() }.ok_or(Error::Null {
+        what: "the size pointer",
+    })? = n;
     Ok(())
 }
 
@@ -88,16 +95,16 @@ pub(crate) unsafe fn serialize(
     state: *mut c_void,
     bytes: *mut u8,
     size: usize,
-) -> Result<(), String> {
+) -> Result<(), Error> {
     // SAFETY: as the caller guarantees.
     let encoded = unsafe { saved(state) }?.to_bytes();
     // SAFETY: as the caller guarantees; null is refused.
-    let out = unsafe { slice_mut(bytes, size) }.ok_or("the buffer is null")?;
+    let out = unsafe { slice_mut(bytes, size) }.ok_or(Error::Null { what: "the buffer" })?;
     if out.len() != encoded.len() {
-        return Err(format!(
-            "a buffer of {size} bytes for a state of {} (as the size function says)",
-            encoded.len()
-        ));
+        return Err(Error::Buffer {
+            size,
+            needed: encoded.len(),
+        });
     }
     out.copy_from_slice(&encoded);
     Ok(())
@@ -111,9 +118,9 @@ pub(crate) unsafe fn deserialize(
     bytes: *const u8,
     size: usize,
     state: *mut *mut c_void,
-) -> Result<(), String> {
+) -> Result<(), Error> {
     // SAFETY: as the caller guarantees; null is refused.
-    let bytes = unsafe { slice(bytes, size) }.ok_or("the buffer is null")?;
+    let bytes = unsafe { slice(bytes, size) }.ok_or(Error::Null { what: "the buffer" })?;
     let saved = Saved::from_bytes(bytes)?;
     // SAFETY: as the caller guarantees.
     unsafe { store(state, saved) }

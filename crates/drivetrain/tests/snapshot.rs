@@ -132,6 +132,22 @@ fn assert_rows_from(a: &Columns, b: &Columns, from: usize, what: &str) {
     }
 }
 
+/// A fresh simulation of `m` restored from `c` and run to the end writes the rows of the
+/// uninterrupted run `whole` (its history and its end) after the checkpoint's, and ends as it.
+fn assert_resumes_as(m: &Model, c: &Checkpoint, whole: (&Columns, &Simulation), what: &str) {
+    let mut sim = Simulation::new(m.clone()).unwrap();
+    sim.restore_checkpoint(c).unwrap();
+    let mut rest = Columns::new();
+    let outputs = Outputs {
+        history: Some(&mut rest),
+        ..Outputs::default()
+    };
+    sim.run(outputs, ()).result.unwrap();
+    let from = usize::try_from(c.snapshot.written.history).unwrap();
+    assert_rows_from(whole.0, &rest, from, what);
+    assert_same_end(whole.1, &sim, what);
+}
+
 /// A run killed at any of its checkpoints and resumed from the file's bytes ends as the
 /// uninterrupted run does, its new rows the uninterrupted run's after the checkpoint; the
 /// checkpoints change no step of the run that writes them.
@@ -165,21 +181,7 @@ fn a_resumed_run_ends_as_the_uninterrupted_one_to_the_bit() {
                 t >= (k + 1) as f64 * m.solver.t_end / 7.3,
                 "{what}: at {t} s"
             );
-            let mut sim = Simulation::new(m.clone()).unwrap();
-            sim.restore_checkpoint(&c).unwrap();
-            let mut rest = Columns::new();
-            sim.run(
-                Outputs {
-                    history: Some(&mut rest),
-                    ..Outputs::default()
-                },
-                (),
-            )
-            .result
-            .unwrap();
-            let from = usize::try_from(c.snapshot.written.history).unwrap();
-            assert_rows_from(&cols, &rest, from, &what);
-            assert_same_end(&end, &sim, &what);
+            assert_resumes_as(m, &c, (&cols, &end), &what);
         }
     }
 }
@@ -328,21 +330,7 @@ fn a_sparse_system_resumes_to_the_bit() {
     let (_, saved) = checkpointed(&m, 0.017);
     assert!(saved.len() >= 2);
     let c = Checkpoint::from_bytes(&saved[1]).unwrap();
-    let mut sim = Simulation::new(m).unwrap();
-    sim.restore_checkpoint(&c).unwrap();
-    let mut rest = Columns::new();
-    sim.run(
-        Outputs {
-            history: Some(&mut rest),
-            ..Outputs::default()
-        },
-        (),
-    )
-    .result
-    .unwrap();
-    let from = usize::try_from(c.snapshot.written.history).unwrap();
-    assert_rows_from(&cols, &rest, from, "rattling chain");
-    assert_same_end(&end, &sim, "rattling chain");
+    assert_resumes_as(&m, &c, (&cols, &end), "rattling chain");
 }
 
 /// A simulation advanced to its end and restored there has nothing left to run: `run` ends at
