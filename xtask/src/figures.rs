@@ -8,6 +8,7 @@ use drivetrain::{Model, Scheme, Simulation};
 use integrator::History;
 use plotters::prelude::*;
 
+use crate::error::{Error, io};
 use crate::study::{self, CaseResult};
 use plot::{Curve, PALETTE, loglog, panel, thin};
 
@@ -57,8 +58,10 @@ fn accel(h: &History, dof: usize) -> Vec<f64> {
     h.a.iter().skip(dof).step_by(h.dim()).copied().collect()
 }
 
-fn load(root: &Path, name: &str) -> Result<Model, String> {
-    Model::from_path(&root.join("fixtures").join(format!("{name}.json"))).map_err(|e| e.to_string())
+fn load(root: &Path, name: &str) -> Result<Model, Error> {
+    Ok(Model::from_path(
+        &root.join("fixtures").join(format!("{name}.json")),
+    )?)
 }
 
 fn svg_area(path: &Path, size: (u32, u32)) -> DrawingArea<SVGBackend<'_>, plotters::coord::Shift> {
@@ -71,9 +74,9 @@ fn svg_area(path: &Path, size: (u32, u32)) -> DrawingArea<SVGBackend<'_>, plotte
 fn present<DB: DrawingBackend>(
     area: &DrawingArea<DB, plotters::coord::Shift>,
     path: &Path,
-) -> Result<(), String> {
+) -> Result<(), Error> {
     area.present()
-        .map_err(|e| format!("{}: {e}", path.display()))
+        .map_err(|e| Error::Plot(format!("{}: {e}", path.display())))
 }
 
 /// Writes every figure into `dir`; returns each file name with its caption.
@@ -81,8 +84,8 @@ pub fn write_all(
     root: &Path,
     dir: &Path,
     results: &[CaseResult],
-) -> Result<Vec<(String, String)>, String> {
-    std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+) -> Result<Vec<(String, String)>, Error> {
+    std::fs::create_dir_all(dir).map_err(io(dir))?;
     let mut out = Vec::new();
     let alphas = [("neg", "-0.1"), ("lin", "0"), ("pos", "+0.1")];
     let forces = [
@@ -131,7 +134,8 @@ pub fn write_all(
             "t (s)",
             "u (m)",
             &curves,
-        )?;
+        )
+        .map_err(Error::Plot)?;
         present(&area, &path)?;
         out.push((
             file,
@@ -174,7 +178,8 @@ pub fn write_all(
             "t (s)",
             "k_t (N/m)",
             &curves,
-        )?;
+        )
+        .map_err(Error::Plot)?;
     }
     present(&area, &path)?;
     out.push((
@@ -209,7 +214,8 @@ pub fn write_all(
             "u (m)",
             "v (m/s)",
             &curves,
-        )?;
+        )
+        .map_err(Error::Plot)?;
     }
     present(&area, &path)?;
     out.push((
@@ -221,10 +227,7 @@ pub fn write_all(
     let mut ip = Vec::new();
     for name in ["ip_b0", "ip_b1mm"] {
         let model = load(root, name)?;
-        let system = Simulation::new(model.clone())
-            .map_err(|e| e.to_string())?
-            .system()
-            .clone();
+        let system = Simulation::new(model.clone())?.system().clone();
         let (nm, _, _) = study::newmark(&model, Scheme::LinearAcceleration, true, IP_DT)?;
         let rf = study::reference(&model, IP_REF_DT)?.history;
         ip.push((name, system, nm, rf));
@@ -279,7 +282,7 @@ pub fn write_all(
                     get(nm, i).into_iter(),
                 ));
             }
-            panel(sub, &format!("{name}: {what}"), "t (s)", unit, &curves)?;
+            panel(sub, &format!("{name}: {what}"), "t (s)", unit, &curves).map_err(Error::Plot)?;
         }
         let mesh_rows: [(&str, &str, &MeshQuantity); 2] = [
             ("mesh deflection", "delta (m)", &|r| r.delta),
@@ -309,7 +312,8 @@ pub fn write_all(
                         mesh(nm, read).into_iter(),
                     ),
                 ],
-            )?;
+            )
+            .map_err(Error::Plot)?;
         }
         present(&area, &path)?;
         let b = if *name == "ip_b0" {
@@ -348,7 +352,8 @@ pub fn write_all(
                     series(nm, i, true).into_iter(),
                 ),
             ],
-        )?;
+        )
+        .map_err(Error::Plot)?;
     }
     present(&area, &path)?;
     out.push((
@@ -407,7 +412,8 @@ pub fn write_all(
             &format!("{title}: largest u error, average acceleration"),
             "max |u - u_ref| (m or rad)",
             &curves,
-        )?;
+        )
+        .map_err(Error::Plot)?;
     }
     present(&area, &path)?;
     out.push((

@@ -3,6 +3,7 @@
 //! Tasks call the workspace crates as libraries and write under the workspace root, found from
 //! this crate's manifest directory.
 
+mod error;
 mod figures;
 mod report;
 mod study;
@@ -13,6 +14,8 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::Instant;
 
 use indicatif::{ProgressBar, ProgressStyle};
+
+use error::{Error, io};
 
 /// The workspace root.
 fn root() -> PathBuf {
@@ -87,7 +90,7 @@ fn check_fixtures() -> ExitCode {
 }
 
 /// Runs the study over every fixture and writes its report, figures and data.
-fn convergence() -> Result<(), String> {
+fn convergence() -> Result<(), Error> {
     let root = root();
     let started = Instant::now();
     let plan = study::full_plan(&root)?;
@@ -104,9 +107,9 @@ fn convergence() -> Result<(), String> {
     // in the plan) first; the results keep the plan's order.
     let next = AtomicUsize::new(0);
     let workers = std::thread::available_parallelism().map_or(1, |n| n.get());
-    let mut slots: Vec<Option<Result<study::CaseResult, String>>> =
+    let mut slots: Vec<Option<Result<study::CaseResult, Error>>> =
         (0..plan.len()).map(|_| None).collect();
-    let done: Vec<(usize, Result<study::CaseResult, String>)> = std::thread::scope(|scope| {
+    let done: Vec<(usize, Result<study::CaseResult, Error>)> = std::thread::scope(|scope| {
         let handles: Vec<_> = (0..workers)
             .map(|_| {
                 scope.spawn(|| {
@@ -134,24 +137,30 @@ fn convergence() -> Result<(), String> {
     let results = slots
         .into_iter()
         .enumerate()
-        .map(|(i, r)| r.unwrap_or_else(|| Err(format!("{}: not run", plan[i].name))))
+        .map(|(i, r)| {
+            r.unwrap_or_else(|| {
+                Err(Error::NotRun {
+                    case: plan[i].name.clone(),
+                })
+            })
+        })
         .collect::<Result<Vec<_>, _>>()?;
     let ip = plan
         .iter()
         .find(|c| c.name == "ip_b1mm")
-        .ok_or("fixture ip_b1mm is missing")?;
+        .ok_or(Error::Missing { name: "ip_b1mm" })?;
     let effort = study::effort(&ip.model)?;
     let json_path = root.join("target").join("convergence.json");
-    std::fs::create_dir_all(root.join("target")).map_err(|e| e.to_string())?;
+    std::fs::create_dir_all(root.join("target")).map_err(io(root.join("target")))?;
     let json = serde_json::to_string_pretty(
         &serde_json::json!({ "cases": results, "effort_ip_b1mm": effort }),
     )
-    .map_err(|e| e.to_string())?;
-    std::fs::write(&json_path, json).map_err(|e| format!("{}: {e}", json_path.display()))?;
+    .map_err(|source| Error::Json { path: None, source })?;
+    std::fs::write(&json_path, json).map_err(io(&json_path))?;
     let figures = figures::write_all(&root, &root.join("docs").join("figures"), &results)?;
     let md_path = root.join("docs").join("convergence.md");
     std::fs::write(&md_path, report::markdown(&results, &effort, &figures))
-        .map_err(|e| format!("{}: {e}", md_path.display()))?;
+        .map_err(io(&md_path))?;
     eprintln!(
         "convergence: {total} runs in {:.1} s; wrote {}, {} figures in docs/figures and {}",
         started.elapsed().as_secs_f64(),
@@ -167,7 +176,7 @@ const CHAIN_SIZES: [usize; 5] = [10, 100, 1_000, 10_000, 100_000];
 const CHAIN_STEPS: f64 = 200.0;
 
 /// Reads criterion's medians for `chain/N` and plots the cost per DOF-step against N.
-fn scaling() -> Result<(), String> {
+fn scaling() -> Result<(), Error> {
     let root = root();
     let mut points = Vec::new();
     for n in CHAIN_SIZES {
@@ -175,16 +184,18 @@ fn scaling() -> Result<(), String> {
             .join("target/criterion/chain")
             .join(n.to_string())
             .join("new/estimates.json");
-        let text = std::fs::read_to_string(&path).map_err(|e| {
-            format!(
-                "{}: {e} (run cargo bench -p drivetrain --bench chain first)",
-                path.display()
-            )
+        let text = std::fs::read_to_string(&path).map_err(|source| Error::Io {
+            path: path.clone(),
+            source,
+            hint: " (run cargo bench -p drivetrain --bench chain first)",
         })?;
-        let v: serde_json::Value = serde_json::from_str(&text).map_err(|e| e.to_string())?;
+        let v: serde_json::Value = serde_json::from_str(&text).map_err(|source| Error::Json {
+            path: Some(path.clone()),
+            source,
+        })?;
         let median_ns = v["median"]["point_estimate"]
             .as_f64()
-            .ok_or_else(|| format!("{}: no median", path.display()))?;
+            .ok_or_else(|| Error::NoMedian { path: path.clone() })?;
         let per = median_ns / (n as f64 * CHAIN_STEPS);
         println!(
             "chain/{n}: {:.3} ms a run, {per:.1} ns per DOF-step",
@@ -213,9 +224,9 @@ fn scaling() -> Result<(), String> {
         ..plot::Panel::default()
     };
     let dir = root.join("docs/perf");
-    std::fs::create_dir_all(&dir).map_err(|e| e.to_string())?;
+    std::fs::create_dir_all(&dir).map_err(io(&dir))?;
     let out = dir.join("chain_scaling.svg");
-    plot::write_svg(&out, 900, 420, &[panel])?;
+    plot::write_svg(&out, 900, 420, &[panel]).map_err(Error::Plot)?;
     println!("wrote {}", out.display());
     Ok(())
 }

@@ -1,6 +1,7 @@
 //! A Newmark run against the reference on the same grid: the errors of every displacement and
 //! mesh deflection, and the contact events.
 
+use crate::error::Error;
 use drivetrain::{Drivetrain, MeshSummary, columns};
 use integrator::{History, Residual};
 use metrics::ContactEvents;
@@ -62,10 +63,10 @@ pub(super) fn compare(
     nm: &History,
     report: &[MeshSummary],
     sol: &Solution,
-) -> Result<Comparison, String> {
+) -> Result<Comparison, Error> {
     let r = &sol.history;
     if r.len() != nm.len() || r.t.iter().zip(&nm.t).any(|(a, b)| a != b) {
-        return Err("reference and Newmark grids differ".into());
+        return Err(Error::Grids);
     }
     let mut u = Vec::new();
     for (i, name) in system.dof_names().iter().enumerate() {

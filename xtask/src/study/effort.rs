@@ -1,6 +1,7 @@
 //! Accuracy for cost: plain, located and adaptive runs of one model, each against the
 //! reference on its own time points.
 
+use crate::error::Error;
 use drivetrain::{Model, Outputs, Scheme, Simulation};
 use integrator::History;
 use metrics::max_abs;
@@ -33,28 +34,22 @@ pub const DELTA_TARGET: f64 = 5e-7;
 
 /// Runs a model with average acceleration plain, located and adaptive over a range of steps
 /// and tolerances, each compared with the reference on its own time points.
-pub fn effort(model: &Model) -> Result<Vec<Effort>, String> {
+pub fn effort(model: &Model) -> Result<Vec<Effort>, Error> {
     let system = assemble(model)?;
-    let eq = Equations::new(model)?;
+    let eq = Equations::new(model).map_err(Error::Equations)?;
     let (u0, v0) = eq.initial();
     let mut out = Vec::new();
-    let mut measure = |method: &'static str, parameter: f64, m: &Model| -> Result<(), String> {
-        let mut sim = Simulation::new(m.clone()).map_err(|e| e.to_string())?;
+    let mut measure = |method: &'static str, parameter: f64, m: &Model| -> Result<(), Error> {
+        let mut sim = Simulation::new(m.clone())?;
         let mut history = History::new();
-        sim.run(Outputs::default(), &mut history)
-            .result
-            .map_err(|e| e.to_string())?;
-        let sol = reference::solve(&eq, 0.0, u0, v0, &history.t, &REFERENCE)
-            .map_err(|e| format!("reference: {e}"))?;
+        sim.run(Outputs::default(), &mut history).result?;
+        let sol = reference::solve(&eq, 0.0, u0, v0, &history.t, &REFERENCE)?;
         let mut worst = 0.0f64;
         for mesh in 0..system.mesh_names().len() {
-            worst = worst.max(
-                max_abs(
-                    &reference_deltas(&eq, &sol.history, mesh),
-                    &deltas(&system, &history, mesh),
-                )
-                .map_err(|e| e.to_string())?,
-            );
+            worst = worst.max(max_abs(
+                &reference_deltas(&eq, &sol.history, mesh),
+                &deltas(&system, &history, mesh),
+            )?);
         }
         let stats = sim.stats();
         out.push(Effort {

@@ -9,6 +9,8 @@ use reference::closed_form::Oscillator;
 use reference::{Equations, Options, Solution};
 use serde::Serialize;
 
+use crate::error::Error;
+
 mod compare;
 mod effort;
 
@@ -68,7 +70,7 @@ pub struct CasePlan {
 }
 
 /// The study's cases: the 12 fixtures at the issue's steps.
-pub fn full_plan(root: &Path) -> Result<Vec<CasePlan>, String> {
+pub fn full_plan(root: &Path) -> Result<Vec<CasePlan>, Error> {
     let mut plan = Vec::new();
     for force in ["force1", "force2", "force3"] {
         for alpha in ["neg", "lin", "pos"] {
@@ -79,7 +81,7 @@ pub fn full_plan(root: &Path) -> Result<Vec<CasePlan>, String> {
     plan.into_iter()
         .map(|name| {
             let path = root.join("fixtures").join(format!("{name}.json"));
-            let model = Model::from_path(&path).map_err(|e| e.to_string())?;
+            let model = Model::from_path(&path)?;
             let dts = if name.starts_with("sdof") {
                 vec![0.1, 0.01, 0.001, 0.0001]
             } else {
@@ -112,18 +114,22 @@ pub struct SeriesErrors {
 }
 
 impl SeriesErrors {
-    fn new(name: String, reference: &[f64], simulated: &[f64]) -> Result<Self, String> {
-        let e = |r: Result<f64, metrics::MetricsError>| r.map_err(|e| format!("{name}: {e}"));
+    fn new(name: String, reference: &[f64], simulated: &[f64]) -> Result<Self, Error> {
+        let e = |r: Result<f64, metrics::MetricsError>| {
+            r.map_err(|source| Error::Metric {
+                name: Some(name.clone()),
+                source,
+            })
+        };
         let scale = reference.iter().fold(0.0f64, |m, x| m.max(x.abs()));
-        let mpe =
-            metrics::mpe(reference, simulated, MPE_FLOOR * scale).map_err(|e| e.to_string())?;
+        let mpe = metrics::mpe(reference, simulated, MPE_FLOOR * scale)?;
         Ok(Self {
             mae: e(metrics::mae(reference, simulated))?,
             mpe: mpe.percent,
             mpe_skipped: mpe.skipped,
             rmse: e(metrics::rmse(reference, simulated))?,
             max: e(max_abs(reference, simulated))?,
-            nrmse: metrics::nrmse(reference, simulated).map_err(|e| e.to_string())?,
+            nrmse: metrics::nrmse(reference, simulated)?,
             scale,
             name,
         })
@@ -253,41 +259,44 @@ pub fn newmark(
     scheme: Scheme,
     locate: bool,
     dt: f64,
-) -> Result<(History, Vec<MeshSummary>, Stats), String> {
+) -> Result<(History, Vec<MeshSummary>, Stats), Error> {
     let mut model = model.clone();
     model.solver.dt = dt;
     model.solver.scheme = scheme;
     model.solver.locate_events = locate;
-    let mut sim = Simulation::new(model).map_err(|e| e.to_string())?;
+    let mut sim = Simulation::new(model)?;
     let mut history = History::new();
-    sim.run(Outputs::default(), &mut history)
-        .result
-        .map_err(|e| e.to_string())?;
+    sim.run(Outputs::default(), &mut history).result?;
     Ok((history, sim.report().to_vec(), sim.stats()))
 }
 
 /// The grid of a model at step `dt`, as Newmark steps it.
-pub fn grid_times(model: &Model, dt: f64) -> Result<Vec<f64>, String> {
-    let grid = TimeGrid::new(0.0, model.solver.t_end, dt).map_err(|e| e.to_string())?;
+pub fn grid_times(model: &Model, dt: f64) -> Result<Vec<f64>, Error> {
+    let grid = TimeGrid::new(0.0, model.solver.t_end, dt)?;
     Ok((0..=grid.steps()).map(|k| grid.time(k)).collect())
 }
 
 /// The reference on the grid of step `dt`.
-pub fn reference(model: &Model, dt: f64) -> Result<Solution, String> {
-    let eq = Equations::new(model)?;
+pub fn reference(model: &Model, dt: f64) -> Result<Solution, Error> {
+    let eq = Equations::new(model).map_err(Error::Equations)?;
     let (u0, v0) = eq.initial();
-    reference::solve(&eq, 0.0, u0, v0, &grid_times(model, dt)?, &REFERENCE)
-        .map_err(|e| format!("reference: {e}"))
+    Ok(reference::solve(
+        &eq,
+        0.0,
+        u0,
+        v0,
+        &grid_times(model, dt)?,
+        &REFERENCE,
+    )?)
 }
 
 /// The model assembled, or its validation issues as a message.
-fn assemble(model: &Model) -> Result<Drivetrain, String> {
+fn assemble(model: &Model) -> Result<Drivetrain, Error> {
     Drivetrain::new(model).map_err(|issues| {
-        drivetrain::LoadError::Invalid {
+        Error::Load(drivetrain::LoadError::Invalid {
             source_name: model.name.clone(),
             issues,
-        }
-        .to_string()
+        })
     })
 }
 
@@ -347,9 +356,9 @@ fn closed_form(model: &Model) -> Option<impl Fn(f64) -> f64> {
 
 /// Runs one case: the reference at each step, both schemes at each step, their comparison.
 /// `tick` is called after each Newmark run.
-pub fn run_case(plan: &CasePlan, mut tick: impl FnMut()) -> Result<CaseResult, String> {
+pub fn run_case(plan: &CasePlan, mut tick: impl FnMut()) -> Result<CaseResult, Error> {
     let system = assemble(&plan.model)?;
-    let eq = Equations::new(&plan.model)?;
+    let eq = Equations::new(&plan.model).map_err(Error::Equations)?;
     let variants = variants(&plan.model);
     let mut runs: Vec<Vec<RunResult>> = vec![Vec::new(); variants.len()];
     let mut reference_checks = Vec::new();
@@ -382,14 +391,13 @@ pub fn run_case(plan: &CasePlan, mut tick: impl FnMut()) -> Result<CaseResult, S
             };
             let (u0, v0) = eq.initial();
             let every_second: Vec<f64> = sol.history.t.iter().step_by(2).copied().collect();
-            let other = reference::solve(&eq, 0.0, u0, v0, &every_second, &loose)
-                .map_err(|e| format!("reference: {e}"))?;
+            let other = reference::solve(&eq, 0.0, u0, v0, &every_second, &loose)?;
             let scale = sol.history.u.iter().fold(0.0f64, |m, x| m.max(x.abs()));
             let tight: Vec<f64> = (0..sol.history.len())
                 .step_by(2)
                 .flat_map(|k| sol.history.state(k).u.to_vec())
                 .collect();
-            let diff = max_abs(&tight, &other.history.u).map_err(|e| e.to_string())?;
+            let diff = max_abs(&tight, &other.history.u)?;
             reference_checks.push(ReferenceCheck {
                 what: format!(
                     "max |u_ref - u_ref(100 x tolerance, {LOOSE_H_MAX} x step cap, every second point)| / max |u_ref| on the dt = {dt} grid"
@@ -431,7 +439,7 @@ pub fn run_case(plan: &CasePlan, mut tick: impl FnMut()) -> Result<CaseResult, S
                     steps: 0,
                     newton_iterations: 0,
                     retries: 0,
-                    failure: Some(failure),
+                    failure: Some(failure.to_string()),
                     u: Vec::new(),
                     delta: Vec::new(),
                     events: Vec::new(),
