@@ -6,7 +6,7 @@ use std::collections::HashMap;
 use integrator::{At, Residual, Side, State, dense, dense_tangent};
 use nonlin::Contact;
 
-use crate::elements::{Element, Elements, MeshReading, each_kind, each_kind_pair};
+use crate::elements::{Element, Elements, MeshReading, Traits, each_kind, each_kind_pair};
 use crate::{Issue, Model, Signal};
 
 /// Applies `$body` to every element `$e` of every kind with its coordinate `$c` and its local
@@ -226,6 +226,17 @@ impl Drivetrain {
             }
         });
         Ok(())
+    }
+
+    /// Every element's name and what its law is beyond its equations ([`Element::traits`]), in
+    /// the kinds' order.
+    #[must_use]
+    pub fn element_traits(&self) -> Vec<(&str, Traits)> {
+        let mut out = Vec::new();
+        each_kind!(self.elements, |set| {
+            out.extend(set.items.iter().map(|e| (e.name(), e.traits())));
+        });
+        out
     }
 
     /// The loads set from outside so far ([`Drivetrain::set_input`],

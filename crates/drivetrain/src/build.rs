@@ -88,6 +88,9 @@ pub(crate) fn elements(
         mesh.no_tension = m.contact_law != ContactLaw::Gated;
         mesh.variation = m.stiffness_variation.as_ref().map(Periodic::new);
         mesh.error = m.transmission_error.as_ref().map(Periodic::new);
+        mesh.restitution = m
+            .restitution
+            .filter(|_| m.contact_law == ContactLaw::Restitution);
         meshes.push(mesh);
     }
     let clutches = model

@@ -50,7 +50,7 @@ pub mod stability;
 mod validate;
 
 pub use assembly::{Drivetrain, EXACT_FREQUENCY_DOFS, Inputs};
-pub use elements::MeshReading;
+pub use elements::{MeshReading, Traits};
 pub use energy::{BALANCE_EVERY, Energy, EnergyBalance, EnergyLedger, RUNAWAY_FACTOR, Runaway};
 pub use error::{Error, Issue, LoadError, RunError, closest};
 pub use linearise::Linearised;

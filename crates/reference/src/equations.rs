@@ -200,29 +200,32 @@ impl Equations {
     /// # Errors
     /// The model's validation issues, as a message.
     pub fn new(model: &Model) -> Result<Self, String> {
-        model.validate().map_err(|issues| {
+        let system = drivetrain::Drivetrain::new(model).map_err(|issues| {
             let issues: Vec<String> = issues.iter().map(ToString::to_string).collect();
             format!("{}: invalid model: {}", model.name, issues.join("; "))
         })?;
-        // Memoryless laws only: a slider's stick and slip, and the restitution law's damping
-        // (set through its inverse formula), are not written out here.
-        let unsupported = !model.frictions.is_empty()
-            || model.clutches.iter().any(|c| {
-                c.hysteresis > 0.0
-                    || c.stages
-                        .iter()
-                        .chain(c.coast_stages.iter().flatten())
-                        .any(|s| s.hysteresis.is_some_and(|h| h > 0.0))
+        // Memoryless laws only: what the elements declare of themselves decides (a slider's
+        // stick and slip or hysteresis is memory; the restitution law's damping is set
+        // through its inverse formula). Nothing else of the assembly is used.
+        let refused: Vec<String> = system
+            .element_traits()
+            .into_iter()
+            .filter_map(|(name, t)| {
+                let why = if t.memory {
+                    "a law with memory"
+                } else if t.restitution {
+                    "the restitution law"
+                } else {
+                    return None;
+                };
+                Some(format!("{name} ({why})"))
             })
-            || model
-                .meshes
-                .iter()
-                .any(|m| m.contact_law == drivetrain::ContactLaw::Restitution);
-        if unsupported {
+            .collect();
+        if !refused.is_empty() {
             return Err(format!(
-                "{}: the reference has no equations for friction, clutch hysteresis or the \
-                 restitution law",
-                model.name
+                "{}: the reference has no equations for {}",
+                model.name,
+                refused.join(", ")
             ));
         }
         let index: HashMap<&str, usize> = model

@@ -190,3 +190,32 @@ fn the_initial_state_and_event_owners_are_read_alike() {
         }
     }
 }
+
+/// The reference refuses the laws it has no equations for by what the elements declare of
+/// themselves (memory, a derived damping), naming each.
+#[test]
+fn laws_with_memory_and_the_restitution_law_are_refused_by_name() {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../fixtures/driveline_tip_in.json");
+    let model = drivetrain::Model::read(&path).unwrap();
+    let e = Equations::new(&model).err().expect("refused");
+    assert!(e.contains("clutch_damper (a law with memory)"), "{e}");
+    assert!(e.contains("rolling_resistance (a law with memory)"), "{e}");
+    let mut memoryless = model.clone();
+    memoryless.frictions.clear();
+    let clutch = &mut memoryless.clutches[0];
+    clutch.hysteresis = 0.0;
+    for s in clutch.stages.iter_mut() {
+        s.hysteresis = None;
+    }
+    for s in clutch.coast_stages.iter_mut().flatten() {
+        s.hysteresis = None;
+    }
+    Equations::new(&memoryless).expect("memoryless: written out");
+    let mut bouncing = memoryless.clone();
+    bouncing.meshes[0].contact_law = drivetrain::ContactLaw::Restitution;
+    bouncing.meshes[0].restitution = Some(0.6);
+    bouncing.meshes[0].damping = 0.0;
+    let e = Equations::new(&bouncing).err().expect("refused");
+    assert!(e.contains("gear2 (the restitution law)"), "{e}");
+}

@@ -5,7 +5,7 @@
 use nonlin::{Backlash, Contact};
 
 use super::periodic::Periodic;
-use super::{Coordinate, Element, Local};
+use super::{Coordinate, Element, Local, Traits};
 use crate::columns::{MESH, MESH_TE, Quantity};
 
 /// A gear mesh between two DOFs: deflection along the line of action
@@ -30,6 +30,8 @@ pub struct MeshElement {
     pub(crate) variation: Option<Periodic>,
     /// The transmission error `e` (m).
     pub(crate) error: Option<Periodic>,
+    /// The coefficient of restitution its damping was derived from (the `restitution` law).
+    pub(crate) restitution: Option<f64>,
 }
 
 /// The state of one mesh at one instant.
@@ -69,6 +71,7 @@ impl MeshElement {
             no_tension: false,
             variation: None,
             error: None,
+            restitution: None,
         }
     }
 
@@ -174,6 +177,14 @@ impl MeshElement {
 }
 
 impl Element for MeshElement {
+    /// Memoryless; with the `restitution` law, its damping derived from the coefficient.
+    fn traits(&self) -> Traits {
+        Traits {
+            memory: false,
+            restitution: self.restitution.is_some(),
+        }
+    }
+
     fn name(&self) -> &str {
         &self.name
     }

@@ -195,6 +195,15 @@ pub trait Element {
         let _ = (at, x, xd, h);
     }
 
+    /// What the law is beyond its equations of motion, for an independent solver deciding what
+    /// it can write out: memory by default when it has history variables.
+    fn traits(&self) -> Traits {
+        Traits {
+            memory: self.history_len() > 0,
+            restitution: false,
+        }
+    }
+
     /// Carries the history `h` that `from` (this element in a system of the same model with
     /// other numbers: the next frequency or parameter value of a continuation) committed at
     /// `x` into this element's, re-anchoring what depends on the numbers so that the force is
@@ -285,6 +294,17 @@ macro_rules! each_kind_pair {
     }};
 }
 pub(crate) use each_kind_pair;
+
+/// What an element's law is beyond its equations of motion ([`Element::traits`]).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Traits {
+    /// It has history variables: a law with memory (a slider's anchor: stick and slip,
+    /// hysteresis).
+    pub memory: bool,
+    /// Its damping is derived from a coefficient of restitution (the `restitution` contact
+    /// law), not given.
+    pub restitution: bool,
+}
 
 /// The elements of one kind, with the ranges of their events and history variables in the
 /// system's.
