@@ -54,7 +54,7 @@ fn load(args: &SimulateArgs) -> Result<Simulation, Failure> {
     Ok(Simulation::with_source(model, &source)?)
 }
 
-fn write_json(path: &Path, value: &impl Serialize) -> Result<(), String> {
+fn write_json(path: &Path, value: &impl Serialize) -> Result<(), Failure> {
     let tmp = partial_path(path);
     let write = || -> std::io::Result<()> {
         let mut f = BufWriter::new(File::create(&tmp)?);
@@ -63,7 +63,7 @@ fn write_json(path: &Path, value: &impl Serialize) -> Result<(), String> {
         f.into_inner().map_err(|e| e.into_error())?.sync_all()?;
         std::fs::rename(&tmp, path)
     };
-    write().map_err(|e| format!("cannot write {}: {e}", path.display()))
+    write().map_err(|e| Failure::Run(format!("cannot write {}: {e}", path.display())))
 }
 
 /// Opens the file `out` (named by the option `flag` in messages) for a run's output: a regular
@@ -333,7 +333,7 @@ fn conclude(
     };
     let summary = Summary::of(sim, status, failure.clone(), wall, rows, omega_max);
     if let Some(path) = &args.summary {
-        write_json(path, &summary).map_err(Failure::Run)?;
+        write_json(path, &summary)?;
     }
     if let Some(msg) = failure {
         return Err(Failure::Run(msg));

@@ -7,7 +7,7 @@ use integrator::{At, Residual, Side, State, dense, dense_tangent};
 use nonlin::Contact;
 
 use crate::elements::{Element, Elements, MeshReading, Traits, each_kind, each_kind_pair};
-use crate::{Issue, Model, Signal};
+use crate::{Issue, Model, Signal, SnapshotError};
 
 /// Applies `$body` to every element `$e` of every kind with its coordinate `$c` and its local
 /// context `$local` at `$at`.
@@ -207,7 +207,7 @@ impl Drivetrain {
         from: &Drivetrain,
         u: &[f64],
         history: &mut [f64],
-    ) -> Result<(), String> {
+    ) -> Result<(), SnapshotError> {
         let mut same = self.history_len == from.history_len
             && history.len() == self.history_len
             && u.len() == self.inertia.len();
@@ -215,7 +215,9 @@ impl Drivetrain {
             same &= mine.items.len() == theirs.items.len();
         });
         if !same {
-            return Err("the state is of a drivetrain of another structure".to_owned());
+            return Err(SnapshotError::Mismatch {
+                why: "the state is of a drivetrain of another structure".to_owned(),
+            });
         }
         each_kind_pair!(self.elements, from.elements, |mine, theirs| {
             for (k, (e, f)) in mine.items.iter().zip(&theirs.items).enumerate() {
@@ -254,14 +256,14 @@ impl Drivetrain {
     ///
     /// # Errors
     /// Inputs of another number of DOFs.
-    pub fn set_inputs(&mut self, inputs: &Inputs) -> Result<(), String> {
+    pub fn set_inputs(&mut self, inputs: &Inputs) -> Result<(), SnapshotError> {
         let n = self.inertia.len();
         let fits = inputs.values.as_ref().is_none_or(|v| v.len() == n)
             && (inputs.replaced.is_empty() || inputs.replaced.len() == n);
         if !fits {
-            return Err(format!(
-                "its inputs are for other than this model's {n} DOFs"
-            ));
+            return Err(SnapshotError::Mismatch {
+                why: format!("its inputs are for other than this model's {n} DOFs"),
+            });
         }
         self.inputs.clone_from(&inputs.values);
         self.replaced.clone_from(&inputs.replaced);

@@ -6,9 +6,9 @@ use integrator::{Event, Observer, Run, State, Substep};
 use nonlin::Contact;
 use serde::{Deserialize, Serialize};
 
-use crate::Drivetrain;
 use crate::elements::MeshReading;
 use crate::last_step::LastStep;
+use crate::{Drivetrain, SnapshotError};
 
 /// A change of a mesh's contact state: at the located crossing when the integrator locates
 /// events, else at the first grid point in the new state.
@@ -224,7 +224,7 @@ impl MeshMonitor {
         &mut self,
         state: &MonitorState,
         records: Option<&[MeshRecord]>,
-    ) -> Result<(), String> {
+    ) -> Result<(), SnapshotError> {
         if let Some(records) = records
             && (records.len() != state.summaries.len()
                 || records
@@ -232,11 +232,14 @@ impl MeshMonitor {
                     .zip(&state.counts)
                     .any(|(r, &(e, c))| r.episodes.len() < e || r.contact_changes.len() < c))
         {
-            return Err(format!(
-                "the impact record holds {} meshes' lists, shorter than the {} its state counts",
-                records.len(),
-                state.summaries.len()
-            ));
+            return Err(SnapshotError::Mismatch {
+                why: format!(
+                    "its impact record holds {} meshes' lists, or fewer entries than its state \
+                     counts for {} meshes",
+                    records.len(),
+                    state.summaries.len()
+                ),
+            });
         }
         let mut own = std::mem::take(&mut self.summaries);
         self.summaries = state

@@ -485,14 +485,11 @@ impl Simulation {
             _ => {}
         }
         let mut monitor = self.monitor.clone();
-        monitor.restore(&s.monitor, records).map_err(mismatch)?;
+        monitor.restore(&s.monitor, records)?;
         // The inputs go through the system first: the stepper's restore then sets what it
         // knows of the state, untouched by anything after it.
         let inputs = self.stepper.system().inputs();
-        self.stepper
-            .system_mut()
-            .set_inputs(&s.inputs)
-            .map_err(mismatch)?;
+        self.stepper.system_mut().set_inputs(&s.inputs)?;
         if let Err(e) = self.stepper.restore(&s.stepper) {
             let _ = self.stepper.system_mut().set_inputs(&inputs);
             return Err(mismatch(e.to_string()));
@@ -609,8 +606,7 @@ impl Simulation {
         let mut history = s.history.to_vec();
         self.stepper
             .system()
-            .carry_history(from.system(), s.u, &mut history)
-            .map_err(mismatch)?;
+            .carry_history(from.system(), s.u, &mut history)?;
         let t = self.stepper.state().t;
         let carried = State {
             history: &history,

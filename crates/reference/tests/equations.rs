@@ -198,7 +198,9 @@ fn laws_with_memory_and_the_restitution_law_are_refused_by_name() {
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("../../fixtures/driveline_tip_in.json");
     let model = drivetrain::Model::read(&path).unwrap();
-    let e = Equations::new(&model).err().expect("refused");
+    let Err(e) = Equations::new(&model) else {
+        panic!("the driveline is refused")
+    };
     assert!(e.contains("clutch_damper (a law with memory)"), "{e}");
     assert!(e.contains("rolling_resistance (a law with memory)"), "{e}");
     let mut memoryless = model.clone();
@@ -216,6 +218,8 @@ fn laws_with_memory_and_the_restitution_law_are_refused_by_name() {
     bouncing.meshes[0].contact_law = drivetrain::ContactLaw::Restitution;
     bouncing.meshes[0].restitution = Some(0.6);
     bouncing.meshes[0].damping = 0.0;
-    let e = Equations::new(&bouncing).err().expect("refused");
+    let Err(e) = Equations::new(&bouncing) else {
+        panic!("the restitution law is refused")
+    };
     assert!(e.contains("gear2 (the restitution law)"), "{e}");
 }
