@@ -119,7 +119,15 @@ impl Output {
         };
         check_output(flag, out)?;
         let partial = partial_path(out);
-        if !partial.is_file() && out.is_file() {
+        let found = [&partial, out].into_iter().find(|p| p.is_file());
+        let Some(found) = found else {
+            let (w, partial) = open_output(out, flag)?;
+            return Ok(Self::new(w, partial, false));
+        };
+        // Checked before anything moves: a file that is not the checkpointed run's output is
+        // left as it was.
+        let kept = kept_bytes(found, flag, rows, last_t)?;
+        if found == out {
             std::fs::rename(out, &partial).map_err(|e| {
                 Failure::Run(format!(
                     "cannot move {} to {}: {e}",
@@ -128,15 +136,12 @@ impl Output {
                 ))
             })?;
         }
-        if !partial.is_file() {
-            let (w, partial) = open_output(out, flag)?;
-            return Ok(Self::new(w, partial, false));
-        }
-        cut_back(&partial, flag, rows, last_t)?;
         let file = std::fs::OpenOptions::new()
             .append(true)
             .open(&partial)
             .map_err(|e| Failure::Run(format!("cannot open {}: {e}", partial.display())))?;
+        file.set_len(kept)
+            .map_err(|e| Failure::Run(format!("cannot cut {} back: {e}", partial.display())))?;
         Ok(Self::new(Box::new(file), Some(partial), true))
     }
 
@@ -145,9 +150,10 @@ impl Output {
     }
 }
 
-/// Cuts the CSV file `path` back to its header and `rows` rows, checking that the last one
-/// kept is at `last_t` (s) when that is known: the rows a checkpoint counts.
-fn cut_back(path: &Path, flag: &str, rows: u64, last_t: Option<f64>) -> Result<(), Failure> {
+/// The length in bytes of the CSV file `path`'s header and first `rows` rows, checking that it
+/// has them and that the last is at `last_t` (s) when that is known: the rows a checkpoint
+/// counts, which the resumed run keeps.
+fn kept_bytes(path: &Path, flag: &str, rows: u64, last_t: Option<f64>) -> Result<u64, Failure> {
     let shown = path.display();
     let unreadable = |e: std::io::Error| Failure::Run(format!("cannot read {shown}: {e}"));
     let mut reader = BufReader::new(File::open(path).map_err(unreadable)?);
@@ -181,12 +187,7 @@ fn cut_back(path: &Path, flag: &str, rows: u64, last_t: Option<f64>) -> Result<(
             )));
         }
     }
-    let file = std::fs::OpenOptions::new()
-        .write(true)
-        .open(path)
-        .map_err(|e| Failure::Run(format!("cannot open {shown}: {e}")))?;
-    file.set_len(kept)
-        .map_err(|e| Failure::Run(format!("cannot cut {shown} back: {e}")))
+    Ok(kept)
 }
 
 /// Writes a checkpoint atomically: to `FILE.partial`, synced, then renamed over `FILE`, so that

@@ -257,4 +257,10 @@ fn foreign_checkpoints_and_bad_flags_exit_2_saying_what_is_wrong() {
             "not the output of the run checkpointed",
         ],
     );
+    // Refused before anything moved: the earlier file is as it was.
+    assert_eq!(
+        std::fs::read_to_string(&short).unwrap(),
+        "t,gear_in.u\n0,0\n"
+    );
+    assert!(!dir.join("short.csv.partial").exists());
 }
