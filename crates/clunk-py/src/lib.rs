@@ -14,15 +14,16 @@ use analysis::settings::Overrides;
 use analysis::study::{Base, Criterion, ParamPath};
 use analysis::summary::{Status, Summary};
 use analysis::sweep::{Axis, Sweep};
-use drivetrain::{
-    Checkpoint, Columns, Issue, LoadError, Model, Outputs, RunError, Scheme, Simulation, Sink,
-    Snapshot,
-};
+use drivetrain::{Columns, Issue, LoadError, Model, Outputs, Scheme, Simulation, Sink};
 use numpy::PyArray1;
 use pyo3::create_exception;
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
-use pyo3::types::{PyBytes, PyDict, PyList, PyTuple};
+use pyo3::types::{PyDict, PyList};
+
+mod simulation;
+
+use simulation::{_unpickle_simulation, PySimulation, PySnapshot};
 
 create_exception!(
     clunk,
@@ -41,7 +42,7 @@ create_exception!(
 );
 
 /// A `ModelError` carrying `issues`, the first one's fields as `path`, `expected`, `found`.
-fn model_error(py: Python<'_>, message: String, issues: &[Issue]) -> PyErr {
+pub(crate) fn model_error(py: Python<'_>, message: String, issues: &[Issue]) -> PyErr {
     let err = ModelError::new_err(message);
     let value = err.value(py);
     let first = issues.first();
@@ -67,7 +68,7 @@ fn model_error(py: Python<'_>, message: String, issues: &[Issue]) -> PyErr {
 }
 
 /// A model that cannot be read, parsed or validated, as a `ModelError` with its field path.
-fn load_error(py: Python<'_>, e: &LoadError) -> PyErr {
+pub(crate) fn load_error(py: Python<'_>, e: &LoadError) -> PyErr {
     let issues = match e {
         LoadError::Invalid { issues, .. } => issues.clone(),
         LoadError::Parse {
@@ -91,7 +92,7 @@ fn load_error(py: Python<'_>, e: &LoadError) -> PyErr {
     model_error(py, e.to_string(), &issues)
 }
 
-fn setup_error(py: Python<'_>, e: drivetrain::Error) -> PyErr {
+pub(crate) fn setup_error(py: Python<'_>, e: drivetrain::Error) -> PyErr {
     match &e {
         drivetrain::Error::Load(load) => load_error(py, load),
         _ => SimulationError::new_err(e.to_string()),
@@ -137,7 +138,7 @@ fn read_model(model: &Bound<'_, PyAny>) -> PyResult<(Model, String)> {
 }
 
 /// The keyword settings over the file's, checked and named as Python spells them.
-fn overrides(
+pub(crate) fn overrides(
     py: Python<'_>,
     dt: Option<f64>,
     t_end: Option<f64>,
@@ -169,7 +170,10 @@ fn overrides(
 }
 
 /// The model of `model` with the keyword settings, validated and assembled.
-fn simulation(model: &Bound<'_, PyAny>, settings: &Overrides) -> PyResult<(Simulation, String)> {
+pub(crate) fn simulation(
+    model: &Bound<'_, PyAny>,
+    settings: &Overrides,
+) -> PyResult<(Simulation, String)> {
     let py = model.py();
     let (mut parsed, source) = read_model(model)?;
     settings
@@ -180,7 +184,10 @@ fn simulation(model: &Bound<'_, PyAny>, settings: &Overrides) -> PyResult<(Simul
 }
 
 /// A JSON-serializable value as the Python object `json.loads` makes of it.
-fn to_python<'py>(py: Python<'py>, value: &impl serde::Serialize) -> PyResult<Bound<'py, PyAny>> {
+pub(crate) fn to_python<'py>(
+    py: Python<'py>,
+    value: &impl serde::Serialize,
+) -> PyResult<Bound<'py, PyAny>> {
     let text = serde_json::to_string(value).map_err(|e| PyRuntimeError::new_err(e.to_string()))?;
     py.import("json")?.call_method1("loads", (text,))
 }
@@ -429,220 +436,6 @@ fn frf<'py>(
             err.value(py).setattr("partial", out)?;
             Err(err)
         }
-    }
-}
-
-/// A model being simulated piece by piece, for a controller in Python closing a loop around
-/// the drivetrain: advance to a time, read the state, set a load, advance again.
-#[pyclass(name = "Simulation", module = "clunk")]
-struct PySimulation {
-    sim: Simulation,
-}
-
-#[pymethods]
-impl PySimulation {
-    #[new]
-    #[pyo3(signature = (model, *, dt=None, t_end=None, scheme=None, locate=None))]
-    fn new(
-        model: &Bound<'_, PyAny>,
-        dt: Option<f64>,
-        t_end: Option<f64>,
-        scheme: Option<&str>,
-        locate: Option<bool>,
-    ) -> PyResult<Self> {
-        let settings = overrides(model.py(), dt, t_end, scheme, locate, None)?;
-        let (sim, _) = simulation(model, &settings)?;
-        Ok(Self { sim })
-    }
-
-    /// Advances to time `t` (s) with the model's own steps inside (located events included).
-    fn advance_to(&mut self, py: Python<'_>, t: f64) -> PyResult<()> {
-        let sim = &mut self.sim;
-        py.detach(|| sim.advance_to(t)).map_err(|e| match e {
-            RunError::Time { .. } => {
-                let issue = Issue {
-                    path: "t".to_owned(),
-                    expected: format!(
-                        "a time after the state's ({} s), within the model's end ({} s)",
-                        self.sim.state().t,
-                        self.sim.model().solver.t_end
-                    ),
-                    found: t.to_string(),
-                };
-                model_error(py, e.to_string(), &[issue])
-            }
-            _ => SimulationError::new_err(format!(
-                "{}: {e} at t = {} s",
-                self.sim.model().name,
-                self.sim.state().t
-            )),
-        })
-    }
-
-    /// Sets the external load on DOF `dof` (N m or N), held until set again: added to the
-    /// file's loads on it, or with `replace` in their place (they are dropped for good).
-    #[pyo3(signature = (dof, value, *, replace=false))]
-    fn set_load(&mut self, py: Python<'_>, dof: &str, value: f64, replace: bool) -> PyResult<()> {
-        let Some(index) = self.sim.system().dof_names().iter().position(|d| d == dof) else {
-            let issue = Issue {
-                path: "dof".to_owned(),
-                expected: format!(
-                    "one of the model's DOFs ({})",
-                    self.sim.system().dof_names().join(", ")
-                ),
-                found: format!("{dof:?}"),
-            };
-            return Err(model_error(py, issue.to_string(), &[issue]));
-        };
-        if !value.is_finite() {
-            let issue = Issue {
-                path: "value".to_owned(),
-                expected: "a finite load (N m or N)".to_owned(),
-                found: value.to_string(),
-            };
-            return Err(model_error(py, issue.to_string(), &[issue]));
-        }
-        let set = if replace {
-            self.sim.replace_loads(index, value)
-        } else {
-            self.sim.set_input(index, value)
-        };
-        set.map_err(|e| SimulationError::new_err(e.to_string()))
-    }
-
-    /// The time of the state (s).
-    #[getter]
-    fn t(&self) -> f64 {
-        self.sim.state().t
-    }
-
-    /// The DOF names, in the order of the state's arrays.
-    #[getter]
-    fn dofs(&self) -> Vec<String> {
-        self.sim.system().dof_names().to_vec()
-    }
-
-    /// The state: `{"t": s, "u": array, "v": array, "a": array}` in DOF order.
-    #[getter]
-    fn state<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
-        let s = self.sim.state();
-        let out = PyDict::new(py);
-        out.set_item("t", s.t)?;
-        out.set_item("u", PyArray1::from_slice(py, s.u))?;
-        out.set_item("v", PyArray1::from_slice(py, s.v))?;
-        out.set_item("a", PyArray1::from_slice(py, s.a))?;
-        Ok(out)
-    }
-
-    /// Every element's time-history quantity now, by column name (`mesh.delta`, ...).
-    fn values<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
-        let system = self.sim.system();
-        let mut values = Vec::new();
-        system.element_values(&self.sim.state(), &mut |x| values.push(x));
-        let out = PyDict::new(py);
-        for ((name, _), x) in system.element_columns().into_iter().zip(values) {
-            out.set_item(name, x)?;
-        }
-        Ok(out)
-    }
-
-    /// The impact report so far, one dict per mesh (as the summary's `meshes`).
-    #[getter]
-    fn report<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        to_python(py, &self.sim.report())
-    }
-
-    /// The whole state of the run now (`Snapshot`): `restore` goes back to it, in this
-    /// simulation or another of the same model, and stepping on gives the same numbers to
-    /// the bit.
-    fn snapshot(&self) -> PySnapshot {
-        PySnapshot(self.sim.snapshot())
-    }
-
-    /// Goes back to `snapshot`. Raises `ModelError` for a snapshot of another model (or of
-    /// the same file with other numbers).
-    fn restore(&mut self, py: Python<'_>, snapshot: &PySnapshot) -> PyResult<()> {
-        self.sim
-            .restore(&snapshot.0)
-            .map_err(|e| model_error(py, format!("snapshot: {e}"), &[]))
-    }
-
-    /// Pickling: the model as instantiated and a checkpoint of the run (the snapshot and the
-    /// impact report's episodes), so that the unpickled simulation steps on to the bit.
-    fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyTuple>> {
-        let model = serde_json::to_string(self.sim.model())
-            .map_err(|e| PyRuntimeError::new_err(e.to_string()))?;
-        let checkpoint = PyBytes::new(py, &self.sim.checkpoint().to_bytes());
-        let rebuild = py
-            .import("clunk._native")?
-            .getattr("_unpickle_simulation")?;
-        (rebuild, (model, checkpoint)).into_pyobject(py)
-    }
-
-    fn __repr__(&self) -> String {
-        format!(
-            "Simulation({:?}, t={} s of {} s)",
-            self.sim.model().name,
-            self.sim.state().t,
-            self.sim.model().solver.t_end
-        )
-    }
-}
-
-/// A `Simulation` from its pickled form ([`PySimulation::__reduce__`]).
-#[pyfunction]
-fn _unpickle_simulation(py: Python<'_>, model: &str, checkpoint: &[u8]) -> PyResult<PySimulation> {
-    let parsed = Model::from_json(model, "<pickle>").map_err(|e| load_error(py, &e))?;
-    let mut sim = Simulation::new(parsed).map_err(|e| setup_error(py, e))?;
-    let checkpoint = Checkpoint::from_bytes(checkpoint)
-        .map_err(|e| model_error(py, format!("pickle: {e}"), &[]))?;
-    sim.restore_checkpoint(&checkpoint)
-        .map_err(|e| model_error(py, format!("pickle: {e}"), &[]))?;
-    Ok(PySimulation { sim })
-}
-
-/// A run's whole state at one point, from `Simulation.snapshot()`: bytes with
-/// `bytes(snapshot)` and `Snapshot.from_bytes(data)`, pickled as those bytes.
-#[pyclass(name = "Snapshot", module = "clunk", frozen)]
-struct PySnapshot(Snapshot);
-
-#[pymethods]
-impl PySnapshot {
-    /// The snapshot of `data` (from `bytes(snapshot)`). Raises `ModelError` for bytes that
-    /// are not a snapshot of this version of clunk.
-    #[staticmethod]
-    fn from_bytes(py: Python<'_>, data: &[u8]) -> PyResult<Self> {
-        Snapshot::from_bytes(data)
-            .map(Self)
-            .map_err(|e| model_error(py, format!("snapshot: {e}"), &[]))
-    }
-
-    /// The model time of the snapshot (s).
-    #[getter]
-    fn t(&self) -> f64 {
-        self.0.time()
-    }
-
-    /// The name of the model it was taken from.
-    #[getter]
-    fn model(&self) -> &str {
-        self.0.model_name()
-    }
-
-    fn __bytes__<'py>(&self, py: Python<'py>) -> Bound<'py, PyBytes> {
-        PyBytes::new(py, &self.0.to_bytes())
-    }
-
-    fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyTuple>> {
-        let rebuild = py
-            .import("clunk._native")?
-            .getattr("Snapshot")?
-            .getattr("from_bytes")?;
-        (rebuild, (self.__bytes__(py),)).into_pyobject(py)
-    }
-
-    fn __repr__(&self) -> String {
-        format!("Snapshot({:?}, t={} s)", self.0.model_name(), self.0.time())
     }
 }
 

@@ -9,6 +9,8 @@ use nonlin::Contact;
 use crate::elements::{Element, Elements, MeshReading, Traits, each_kind, each_kind_pair};
 use crate::{Issue, Model, Signal, SnapshotError};
 
+pub use crate::inputs::Inputs;
+
 /// Applies `$body` to every element `$e` of every kind with its coordinate `$c` and its local
 /// context `$local` at `$at`.
 macro_rules! each_element {
@@ -60,14 +62,6 @@ fn zero(p: &mut [f64]) {
 /// bounds the frequency.
 pub const EXACT_FREQUENCY_DOFS: usize = 500;
 
-/// The loads a front end set on a drivetrain between steps: the value per DOF (`None` until
-/// one is set) and, per DOF, whether it replaces the model's loads there.
-#[derive(Clone, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
-pub struct Inputs {
-    values: Option<Vec<f64>>,
-    replaced: Vec<bool>,
-}
-
 /// A drivetrain ready to integrate: diagonal inertias, the elements (spring-dampers, backlash
 /// meshes) and the loads.
 ///
@@ -79,7 +73,7 @@ pub struct Inputs {
 pub struct Drivetrain {
     dof_names: Vec<String>,
     dof_index: HashMap<String, usize>,
-    inertia: Vec<f64>,
+    pub(crate) inertia: Vec<f64>,
     elements: Elements,
     mesh_names: Vec<String>,
     event_count: usize,
@@ -87,10 +81,10 @@ pub struct Drivetrain {
     loads: Vec<(usize, Signal)>,
     /// Loads set from outside between steps (a co-simulation's inputs), per DOF; `None` until
     /// one is set.
-    inputs: Option<Vec<f64>>,
+    pub(crate) inputs: Option<Vec<f64>>,
     /// Per DOF, whether its input replaces the model's loads on it instead of adding to them;
     /// empty until one does.
-    replaced: Vec<bool>,
+    pub(crate) replaced: Vec<bool>,
     /// Whether the system declares its sparsity pattern (large systems then take the sparse
     /// path).
     declares_pattern: bool,
@@ -98,7 +92,7 @@ pub struct Drivetrain {
     excited: bool,
     /// The model's loads per DOF when every one is constant, summed once (the step then copies
     /// them instead of evaluating each signal).
-    steady: Option<Vec<f64>>,
+    pub(crate) steady: Option<Vec<f64>>,
 }
 
 impl Drivetrain {
@@ -140,7 +134,7 @@ impl Drivetrain {
     }
 
     /// The model's loads summed per DOF, when none of them varies in time.
-    fn steady_loads(&self) -> Option<Vec<f64>> {
+    pub(crate) fn steady_loads(&self) -> Option<Vec<f64>> {
         let constant = |s: &Signal| matches!(s, Signal::Constant { .. });
         self.loads.iter().all(|(_, s)| constant(s)).then(|| {
             let mut f = vec![0.0; self.inertia.len()];
@@ -183,16 +177,6 @@ impl Drivetrain {
     /// take the sparse path; off, every size takes the dense one (for comparisons).
     pub fn declare_pattern(&mut self, on: bool) {
         self.declares_pattern = on;
-    }
-
-    /// Sets an external load on `dof` (N m or N), added to the model's loads from the next
-    /// step on and held until set again (a co-simulation input).
-    ///
-    /// # Panics
-    /// If `dof` is not a DOF index.
-    pub fn set_input(&mut self, dof: usize, value: f64) {
-        let n = self.inertia.len();
-        self.inputs.get_or_insert_with(|| vec![0.0; n])[dof] = value;
     }
 
     /// Carries `history`, committed by `from` (the same model's drivetrain with other numbers:
@@ -239,49 +223,6 @@ impl Drivetrain {
             out.extend(set.items.iter().map(|e| (e.name(), e.traits())));
         });
         out
-    }
-
-    /// The loads set from outside so far ([`Drivetrain::set_input`],
-    /// [`Drivetrain::replace_loads`]): part of a run's saved state.
-    #[must_use]
-    pub fn inputs(&self) -> Inputs {
-        Inputs {
-            values: self.inputs.clone(),
-            replaced: self.replaced.clone(),
-        }
-    }
-
-    /// Sets the loads from outside back to `inputs` (of [`Drivetrain::inputs`] on a system of
-    /// the same DOFs).
-    ///
-    /// # Errors
-    /// Inputs of another number of DOFs.
-    pub fn set_inputs(&mut self, inputs: &Inputs) -> Result<(), SnapshotError> {
-        let n = self.inertia.len();
-        let fits = inputs.values.as_ref().is_none_or(|v| v.len() == n)
-            && (inputs.replaced.is_empty() || inputs.replaced.len() == n);
-        if !fits {
-            return Err(SnapshotError::Mismatch {
-                why: format!("its inputs are for other than this model's {n} DOFs"),
-            });
-        }
-        self.inputs.clone_from(&inputs.values);
-        self.replaced.clone_from(&inputs.replaced);
-        self.steady = self.steady_loads();
-        Ok(())
-    }
-
-    /// Sets the whole external load on `dof` (N m or N) from the next step on: the model's
-    /// loads on that DOF are dropped for good, and `value` is held until set again.
-    ///
-    /// # Panics
-    /// If `dof` is not a DOF index.
-    pub fn replace_loads(&mut self, dof: usize, value: f64) {
-        self.set_input(dof, value);
-        let n = self.inertia.len();
-        self.replaced.resize(n, false);
-        self.replaced[dof] = true;
-        self.steady = self.steady_loads();
     }
 
     /// The state of mesh `m` at `state`, on its regime: at a located event the contact state

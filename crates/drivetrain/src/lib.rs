@@ -37,6 +37,7 @@ pub mod elements;
 mod energy;
 mod error;
 pub mod examples;
+mod inputs;
 mod last_step;
 mod linearise;
 mod model;

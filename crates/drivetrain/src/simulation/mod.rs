@@ -7,12 +7,16 @@ use std::sync::OnceLock;
 
 use integrator::{Observer, RunEnd, State, Stats, Stepper, TimeGrid};
 
-use crate::snapshot::{Parts, Progress, model_hash};
+mod parts;
+mod saved;
+
+use crate::snapshot::Progress;
 use crate::stability::{Stability, instability_cause};
 use crate::{
     Checkpoint, Drivetrain, EnergyLedger, EnergyWriter, Error, HistoryWriter, LoadError,
-    MeshMonitor, MeshRecord, MeshSummary, Model, RunError, Sink, Snapshot, SnapshotError, Written,
+    MeshMonitor, MeshSummary, Model, RunError, Sink, Written,
 };
+use parts::{RunParts, grid_point_at};
 
 /// Where a whole run records, besides what it keeps for its report: a time history and an
 /// energy account, each into any [`Sink`] the front end chose (CSV to a file or standard
@@ -406,101 +410,6 @@ impl Simulation {
         self.progress == Progress::Ended
     }
 
-    /// The model's hash as instantiated, which snapshots carry.
-    fn hash(&self) -> u64 {
-        model_hash(&self.model, &self.hash)
-    }
-
-    /// The whole state of the run at this point (see [`Snapshot`]): between two calls of
-    /// [`Simulation::advance_to`], before a run, or after it.
-    #[must_use]
-    pub fn snapshot(&self) -> Snapshot {
-        self.snapshot_with(&self.ledger, &self.monitor, self.written)
-    }
-
-    fn snapshot_with(&self, ledger: &EnergyLedger, monitor: &MeshMonitor, w: Written) -> Snapshot {
-        let parts = Parts {
-            stepper: self.stepper.snapshot(),
-            progress: self.progress,
-            ledger: ledger.clone(),
-            monitor: monitor.state(),
-            inputs: self.stepper.system().inputs(),
-            written: w,
-        };
-        Snapshot::new(&self.model, self.hash(), parts)
-    }
-
-    /// The snapshot and the impact report's lists up to it: what a checkpoint file holds.
-    #[must_use]
-    pub fn checkpoint(&self) -> Checkpoint {
-        Checkpoint {
-            snapshot: self.snapshot(),
-            records: self.monitor.records(),
-        }
-    }
-
-    /// Goes back to `snapshot`, taken from this simulation or another of the same model:
-    /// advancing or running on from here gives the same numbers, to the bit, as the run it
-    /// was taken from. The impact report's lists of episodes and contact changes keep what
-    /// this simulation recorded before the snapshot's point (all of them when the snapshot is
-    /// of its own past; [`Simulation::restore_checkpoint`] brings another run's).
-    ///
-    /// # Errors
-    /// [`SnapshotError::Model`] for a snapshot of another model (or the same file with other
-    /// numbers), [`SnapshotError::Mismatch`] when it does not fit the system; the simulation
-    /// is then unchanged.
-    pub fn restore(&mut self, snapshot: &Snapshot) -> Result<(), SnapshotError> {
-        self.restore_parts(snapshot, None)
-    }
-
-    /// As [`Simulation::restore`], with the impact report's lists from the checkpoint: the
-    /// report then covers the whole run from t = 0.
-    ///
-    /// # Errors
-    /// As [`Simulation::restore`].
-    pub fn restore_checkpoint(&mut self, checkpoint: &Checkpoint) -> Result<(), SnapshotError> {
-        self.restore_parts(&checkpoint.snapshot, Some(&checkpoint.records))
-    }
-
-    fn restore_parts(
-        &mut self,
-        s: &Snapshot,
-        records: Option<&[MeshRecord]>,
-    ) -> Result<(), SnapshotError> {
-        s.check_model(&self.model.name, self.hash())?;
-        let mismatch = |why: String| SnapshotError::Mismatch { why };
-        match (s.progress, self.grid) {
-            (Progress::Grid(k), Some(grid)) if k > grid.steps() => {
-                return Err(mismatch(format!(
-                    "it is past grid point {k} of {}",
-                    grid.steps()
-                )));
-            }
-            (Progress::Grid(_), None) => {
-                return Err(mismatch("it is of a fixed-step run".to_owned()));
-            }
-            (Progress::Adaptive(_), Some(_)) => {
-                return Err(mismatch("it is of an adaptive run".to_owned()));
-            }
-            _ => {}
-        }
-        let mut monitor = self.monitor.clone();
-        monitor.restore(&s.monitor, records)?;
-        // The inputs go through the system first: the stepper's restore then sets what it
-        // knows of the state, untouched by anything after it.
-        let inputs = self.stepper.system().inputs();
-        self.stepper.system_mut().set_inputs(&s.inputs)?;
-        if let Err(e) = self.stepper.restore(&s.stepper) {
-            let _ = self.stepper.system_mut().set_inputs(&inputs);
-            return Err(mismatch(e.to_string()));
-        }
-        self.monitor = monitor;
-        self.ledger = s.ledger.clone();
-        self.progress = s.progress;
-        self.written = s.written;
-        Ok(())
-    }
-
     /// Why a run that returned `end` did not finish, if it did not.
     fn ending(&mut self, end: RunEnd) -> Result<(), RunError> {
         match end {
@@ -582,41 +491,6 @@ impl Simulation {
         }
     }
 
-    /// Starts this simulation, not yet run, from the state `from` has reached (the last point
-    /// of a continuation: the same model at another frequency, speed or parameter value,
-    /// perhaps with another step): its displacements, velocities, regime and every element's
-    /// history, re-anchored where this model's numbers differ so that forces are continuous
-    /// ([`Drivetrain::carry_history`]); the acceleration is made consistent with this model's
-    /// forces at its start time.
-    ///
-    /// # Errors
-    /// [`SnapshotError::Mismatch`] for a drivetrain of another structure, or a state this one
-    /// cannot start from.
-    ///
-    /// # Panics
-    /// If this simulation has already been run or advanced.
-    pub fn continue_from(&mut self, from: &Simulation) -> Result<(), SnapshotError> {
-        assert_eq!(
-            self.progress,
-            Progress::Fresh,
-            "a continuation starts a simulation"
-        );
-        let mismatch = |why: String| SnapshotError::Mismatch { why };
-        let s = from.state();
-        let mut history = s.history.to_vec();
-        self.stepper
-            .system()
-            .carry_history(from.system(), s.u, &mut history)?;
-        let t = self.stepper.state().t;
-        let carried = State {
-            history: &history,
-            ..s
-        };
-        self.stepper
-            .set_state(t, &carried)
-            .map_err(|e| mismatch(e.to_string()))
-    }
-
     /// Sets an external load on the DOF `dof` (N m or N), added to the model's loads and held
     /// from now on until set again; the acceleration restarts from it.
     ///
@@ -650,64 +524,4 @@ impl Simulation {
         self.ledger.loads_changed();
         Ok(())
     }
-}
-
-/// The standard observers of a whole run, which a checkpoint reads between its parts.
-struct RunParts<'r, S: Sink, E: Sink> {
-    energy: &'r mut EnergyWriter<E>,
-    monitor: &'r mut MeshMonitor,
-    csv: &'r mut Option<HistoryWriter<S>>,
-}
-
-impl<S: Sink, E: Sink> RunParts<'_, S, E> {
-    /// The observers, in the order they see every call: the energy account, the impact
-    /// monitor, the time history.
-    fn observers(&mut self) -> impl Observer<Drivetrain> + '_ {
-        (&mut *self.energy, (&mut *self.monitor, &mut *self.csv))
-    }
-
-    /// The checkpoint of `sim` at this point, its sinks flushed first.
-    fn checkpoint(&mut self, sim: &Simulation) -> Result<Checkpoint, RunError> {
-        if let Some(csv) = self.csv.as_mut() {
-            csv.flush().map_err(|source| RunError::Write {
-                what: "time history",
-                source,
-            })?;
-        }
-        self.energy.flush().map_err(|source| RunError::Write {
-            what: "energy account",
-            source,
-        })?;
-        let (history, last_t) = self.csv.as_ref().map_or((0, None), HistoryWriter::written);
-        let written = Written {
-            history,
-            energy: self.energy.written(),
-            last_t,
-        };
-        Ok(Checkpoint {
-            snapshot: sim.snapshot_with(self.energy.ledger(), self.monitor, written),
-            records: self.monitor.records(),
-        })
-    }
-}
-
-/// The first grid point after `k` at or after time `pause`, or the last.
-fn grid_point_at(grid: &TimeGrid, k: u64, pause: f64) -> u64 {
-    let steps = grid.steps();
-    if !pause.is_finite() || k + 1 >= steps {
-        return steps;
-    }
-    let guess = ((pause - grid.time(0)) / grid.dt()).ceil();
-    let mut to = if guess >= steps as f64 {
-        steps
-    } else {
-        (guess.max(0.0) as u64).clamp(k + 1, steps)
-    };
-    while to < steps && grid.time(to) < pause {
-        to += 1;
-    }
-    while to > k + 1 && grid.time(to - 1) >= pause {
-        to -= 1;
-    }
-    to
 }
