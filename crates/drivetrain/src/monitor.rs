@@ -120,6 +120,35 @@ pub struct MonitorState {
     force: Vec<f64>,
 }
 
+impl MonitorState {
+    /// Whether `records` (when given) hold the lists this state counts: one per mesh, each
+    /// at least as long as the state's counts.
+    ///
+    /// # Errors
+    /// [`SnapshotError::Mismatch`] for records of other meshes or shorter lists.
+    pub(crate) fn check(&self, records: Option<&[MeshRecord]>) -> Result<(), SnapshotError> {
+        let Some(records) = records else {
+            return Ok(());
+        };
+        let fits = records.len() == self.summaries.len()
+            && records
+                .iter()
+                .zip(&self.counts)
+                .all(|(r, &(e, c))| r.episodes.len() >= e && r.contact_changes.len() >= c);
+        if fits {
+            return Ok(());
+        }
+        Err(SnapshotError::Mismatch {
+            why: format!(
+                "its impact record holds {} meshes' lists, or fewer entries than its state \
+                 counts for {} meshes",
+                records.len(),
+                self.summaries.len()
+            ),
+        })
+    }
+}
+
 /// The lists of one mesh's report that grow with the run: its completed episodes and its
 /// contact changes, up to a point.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
@@ -225,22 +254,7 @@ impl MeshMonitor {
         state: &MonitorState,
         records: Option<&[MeshRecord]>,
     ) -> Result<(), SnapshotError> {
-        if let Some(records) = records
-            && (records.len() != state.summaries.len()
-                || records
-                    .iter()
-                    .zip(&state.counts)
-                    .any(|(r, &(e, c))| r.episodes.len() < e || r.contact_changes.len() < c))
-        {
-            return Err(SnapshotError::Mismatch {
-                why: format!(
-                    "its impact record holds {} meshes' lists, or fewer entries than its state \
-                     counts for {} meshes",
-                    records.len(),
-                    state.summaries.len()
-                ),
-            });
-        }
+        state.check(records)?;
         let mut own = std::mem::take(&mut self.summaries);
         self.summaries = state
             .summaries

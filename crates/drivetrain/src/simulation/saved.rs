@@ -91,8 +91,9 @@ impl Simulation {
             }
             _ => {}
         }
-        let mut monitor = self.monitor.clone();
-        monitor.restore(&s.monitor, records)?;
+        // Everything that can refuse is checked before anything changes; the monitor's own
+        // lists are then cut in place, not copied.
+        s.monitor.check(records)?;
         // The inputs go through the system first: the stepper's restore then sets what it
         // knows of the state, untouched by anything after it.
         let inputs = self.stepper.system().inputs();
@@ -101,7 +102,7 @@ impl Simulation {
             let _ = self.stepper.system_mut().set_inputs(&inputs);
             return Err(mismatch(e.to_string()));
         }
-        self.monitor = monitor;
+        self.monitor.restore(&s.monitor, records)?;
         self.ledger = s.ledger.clone();
         self.progress = s.progress;
         self.written = s.written;
