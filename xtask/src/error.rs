@@ -28,9 +28,6 @@ pub enum Error {
     /// A time grid that cannot be made.
     #[error(transparent)]
     Integrator(#[from] integrator::Error),
-    /// The reference's equations of a model it does not cover.
-    #[error("{0}")]
-    Equations(String),
     /// A reference run that failed.
     #[error("reference: {0}")]
     Reference(#[from] reference::ReferenceError),
@@ -74,8 +71,8 @@ pub enum Error {
         path: PathBuf,
     },
     /// A figure that cannot be drawn.
-    #[error("{0}")]
-    Plot(String),
+    #[error(transparent)]
+    Plot(#[from] plot::Error),
 }
 
 impl From<metrics::MetricsError> for Error {

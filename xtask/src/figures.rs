@@ -76,30 +76,50 @@ fn present<DB: DrawingBackend>(
     path: &Path,
 ) -> Result<(), Error> {
     area.present()
-        .map_err(|e| Error::Plot(format!("{}: {e}", path.display())))
+        .map_err(|e| Error::Plot(plot::Error::file(path, e)))
 }
 
+/// The three cubic coefficients of the SDOF figures: file tag and value (N/m^3).
+const ALPHAS: [(&str, &str); 3] = [("neg", "-0.1"), ("lin", "0"), ("pos", "+0.1")];
+/// The three forces of the SDOF figures: file tag and description.
+const FORCES: [(&str, &str); 3] = [
+    ("force1", "80 N"),
+    ("force2", "80 sin(2t) N"),
+    ("force3", "80 N on [0, 10) s"),
+];
+
+/// One SDOF case: its cubic coefficient (N/m^3), the Newmark history and the reference's.
+type SdofRun = (f64, History, History);
+/// One impact-pair case: its fixture, its assembled system, the Newmark and reference histories.
+type IpRun = (&'static str, drivetrain::Drivetrain, History, History);
+/// A figure's file name and caption.
+type Written = (String, String);
+
 /// Writes every figure into `dir`; returns each file name with its caption.
-pub fn write_all(
-    root: &Path,
-    dir: &Path,
-    results: &[CaseResult],
-) -> Result<Vec<(String, String)>, Error> {
+pub fn write_all(root: &Path, dir: &Path, results: &[CaseResult]) -> Result<Vec<Written>, Error> {
     std::fs::create_dir_all(dir).map_err(io(dir))?;
     let mut out = Vec::new();
-    let alphas = [("neg", "-0.1"), ("lin", "0"), ("pos", "+0.1")];
-    let forces = [
-        ("force1", "80 N"),
-        ("force2", "80 sin(2t) N"),
-        ("force3", "80 N on [0, 10) s"),
-    ];
+    let sdof = sdof_runs(root)?;
+    for (f, runs) in sdof.iter().enumerate() {
+        out.push(sdof_history(dir, FORCES[f], runs)?);
+    }
+    out.push(sdof_stiffness(dir, &sdof)?);
+    out.push(sdof_phase(dir, &sdof)?);
+    let ip = ip_runs(root)?;
+    for run in &ip {
+        out.push(ip_history(dir, run)?);
+    }
+    out.push(ip_phase(dir, &ip)?);
+    out.push(convergence(dir, results)?);
+    Ok(out)
+}
 
-    // Figs. 4-5: u(t) of the three cubic coefficients under each force; Fig. 8-9 phase
-    // portraits; Fig. 7 tangent stiffness.
+/// Figs. 4-9: every SDOF fixture, by force then cubic coefficient, at the figures' steps.
+fn sdof_runs(root: &Path) -> Result<Vec<Vec<SdofRun>>, Error> {
     let mut runs = Vec::new();
-    for (force, _) in forces {
+    for (force, _) in FORCES {
         let mut per_alpha = Vec::new();
-        for (tag, _) in alphas {
+        for (tag, _) in ALPHAS {
             let model = load(root, &format!("sdof_{force}_{tag}"))?;
             let (nm, _, _) = study::newmark(&model, Scheme::LinearAcceleration, true, SDOF_DT)?;
             let rf = study::reference(&model, SDOF_REF_DT)?.history;
@@ -107,44 +127,52 @@ pub fn write_all(
         }
         runs.push(per_alpha);
     }
-    for (f, (force, desc)) in forces.iter().enumerate() {
-        let file = format!("sdof_{force}.svg");
-        let path = dir.join(&file);
-        let area = svg_area(&path, (900, 420));
-        let mut curves = Vec::new();
-        for (i, ((_, alpha), (_, nm, rf))) in alphas.iter().zip(&runs[f]).enumerate() {
-            curves.push(curve(
-                format!("alpha = {alpha}: reference"),
-                PALETTE[i],
-                false,
-                rf.t.iter().copied(),
-                series(rf, 0, false).into_iter(),
-            ));
-            curves.push(curve(
-                format!("alpha = {alpha}: Newmark LA, dt = {SDOF_DT} s"),
-                PALETTE[i],
-                true,
-                nm.t.iter().copied(),
-                series(nm, 0, false).into_iter(),
-            ));
-        }
-        panel(
-            &area,
-            &format!("SDOF cubic spring under {desc}: displacement"),
-            "t (s)",
-            "u (m)",
-            &curves,
-        )
-        .map_err(Error::Plot)?;
-        present(&area, &path)?;
-        out.push((
-            file,
-            format!(
-                "SDOF displacement under {force} for alpha = -0.1, 0, +0.1 N/m^3 (seed Figs. 4-5)"
-            ),
+    Ok(runs)
+}
+
+/// Figs. 4-5: u(t) of the three cubic coefficients under one force.
+fn sdof_history(
+    dir: &Path,
+    (force, desc): (&str, &str),
+    runs: &[SdofRun],
+) -> Result<Written, Error> {
+    let file = format!("sdof_{force}.svg");
+    let path = dir.join(&file);
+    let area = svg_area(&path, (900, 420));
+    let mut curves = Vec::new();
+    for (i, ((_, alpha), (_, nm, rf))) in ALPHAS.iter().zip(runs).enumerate() {
+        curves.push(curve(
+            format!("alpha = {alpha}: reference"),
+            PALETTE[i],
+            false,
+            rf.t.iter().copied(),
+            series(rf, 0, false).into_iter(),
+        ));
+        curves.push(curve(
+            format!("alpha = {alpha}: Newmark LA, dt = {SDOF_DT} s"),
+            PALETTE[i],
+            true,
+            nm.t.iter().copied(),
+            series(nm, 0, false).into_iter(),
         ));
     }
+    panel(
+        &area,
+        &format!("SDOF cubic spring under {desc}: displacement"),
+        "t (s)",
+        "u (m)",
+        &curves,
+    )
+    .map_err(Error::Plot)?;
+    present(&area, &path)?;
+    Ok((
+        file,
+        format!("SDOF displacement under {force} for alpha = -0.1, 0, +0.1 N/m^3 (seed Figs. 4-5)"),
+    ))
+}
 
+/// Fig. 7: the tangent stiffness k + 3 alpha u^2 of the nonlinear springs under each force.
+fn sdof_stiffness(dir: &Path, runs: &[Vec<SdofRun>]) -> Result<Written, Error> {
     let file = "sdof_stiffness.svg".to_string();
     let path = dir.join(&file);
     let area = svg_area(&path, (900, 900));
@@ -174,7 +202,7 @@ pub fn write_all(
         }
         panel(
             sub,
-            &format!("Tangent stiffness k + 3 alpha u^2 under {}", forces[f].1),
+            &format!("Tangent stiffness k + 3 alpha u^2 under {}", FORCES[f].1),
             "t (s)",
             "k_t (N/m)",
             &curves,
@@ -182,17 +210,20 @@ pub fn write_all(
         .map_err(Error::Plot)?;
     }
     present(&area, &path)?;
-    out.push((
+    Ok((
         file,
         "SDOF tangent stiffness k + 3 alpha u^2 against time (seed Fig. 7)".into(),
-    ));
+    ))
+}
 
+/// Figs. 8-9: the SDOF phase portraits under each force.
+fn sdof_phase(dir: &Path, runs: &[Vec<SdofRun>]) -> Result<Written, Error> {
     let file = "sdof_phase.svg".to_string();
     let path = dir.join(&file);
     let area = svg_area(&path, (1350, 450));
     for (f, sub) in area.split_evenly((1, 3)).iter().enumerate() {
         let mut curves = Vec::new();
-        for (i, ((_, alpha), (_, nm, rf))) in alphas.iter().zip(&runs[f]).enumerate() {
+        for (i, ((_, alpha), (_, nm, rf))) in ALPHAS.iter().zip(&runs[f]).enumerate() {
             curves.push(curve(
                 format!("alpha = {alpha}: reference"),
                 PALETTE[i],
@@ -210,7 +241,7 @@ pub fn write_all(
         }
         panel(
             sub,
-            &format!("Phase portrait under {}", forces[f].1),
+            &format!("Phase portrait under {}", FORCES[f].1),
             "u (m)",
             "v (m/s)",
             &curves,
@@ -218,12 +249,14 @@ pub fn write_all(
         .map_err(Error::Plot)?;
     }
     present(&area, &path)?;
-    out.push((
+    Ok((
         file,
         "SDOF phase portraits of the three cubic coefficients (seed Figs. 8-9)".into(),
-    ));
+    ))
+}
 
-    // Figs. 13-15: the impact pair.
+/// Figs. 13-15: the impact pair without and with backlash.
+fn ip_runs(root: &Path) -> Result<Vec<IpRun>, Error> {
     let mut ip = Vec::new();
     for name in ["ip_b0", "ip_b1mm"] {
         let model = load(root, name)?;
@@ -232,98 +265,124 @@ pub fn write_all(
         let rf = study::reference(&model, IP_REF_DT)?.history;
         ip.push((name, system, nm, rf));
     }
-    for (name, system, nm, rf) in &ip {
-        let file = format!("{name}_history.svg");
-        let path = dir.join(&file);
-        let area = svg_area(&path, (900, 1300));
-        let subs = area.split_evenly((5, 1));
-        let mesh = |h: &History, f: &MeshQuantity| -> Vec<f64> {
-            (0..h.len())
-                .map(|k| {
-                    let s = h.state(k);
-                    f(system.mesh_by_delta(0, s.t, s.u, s.v))
-                })
-                .collect()
-        };
-        let dofs = system.dof_names();
-        type Getter<'g> = Box<dyn Fn(&History, usize) -> Vec<f64> + 'g>;
-        let rows: [(&str, &str, Getter); 3] = [
-            (
-                "angle",
-                "u (rad)",
-                Box::new(|h: &History, i| series(h, i, false)),
-            ),
-            (
-                "angular velocity",
-                "v (rad/s)",
-                Box::new(|h: &History, i| series(h, i, true)),
-            ),
-            (
-                "angular acceleration",
-                "a (rad/s^2)",
-                Box::new(|h: &History, i| accel(h, i)),
-            ),
-        ];
-        for (sub, (what, unit, get)) in subs.iter().zip(rows.iter()) {
-            let mut curves = Vec::new();
-            for (i, dof) in dofs.iter().enumerate() {
-                curves.push(curve(
-                    format!("{dof}: reference"),
-                    PALETTE[i],
+    Ok(ip)
+}
+
+/// A DOF quantity of a history: the DOF's angle, velocity or acceleration.
+type Getter<'g> = Box<dyn Fn(&History, usize) -> Vec<f64> + 'g>;
+
+/// Figs. 13-14: one impact pair's angles, velocities, accelerations, mesh deflection and
+/// contact state.
+fn ip_history(dir: &Path, (name, system, nm, rf): &IpRun) -> Result<Written, Error> {
+    let file = format!("{name}_history.svg");
+    let path = dir.join(&file);
+    let area = svg_area(&path, (900, 1300));
+    let subs = area.split_evenly((5, 1));
+    let dofs = system.dof_names();
+    let rows: [(&str, &str, Getter); 3] = [
+        (
+            "angle",
+            "u (rad)",
+            Box::new(|h: &History, i| series(h, i, false)),
+        ),
+        (
+            "angular velocity",
+            "v (rad/s)",
+            Box::new(|h: &History, i| series(h, i, true)),
+        ),
+        (
+            "angular acceleration",
+            "a (rad/s^2)",
+            Box::new(|h: &History, i| accel(h, i)),
+        ),
+    ];
+    for (sub, (what, unit, get)) in subs.iter().zip(rows.iter()) {
+        let mut curves = Vec::new();
+        for (i, dof) in dofs.iter().enumerate() {
+            curves.push(curve(
+                format!("{dof}: reference"),
+                PALETTE[i],
+                false,
+                rf.t.iter().copied(),
+                get(rf, i).into_iter(),
+            ));
+            curves.push(curve(
+                format!("{dof}: Newmark LA+ev, dt = {IP_DT} s"),
+                PALETTE[i],
+                true,
+                nm.t.iter().copied(),
+                get(nm, i).into_iter(),
+            ));
+        }
+        panel(sub, &format!("{name}: {what}"), "t (s)", unit, &curves).map_err(Error::Plot)?;
+    }
+    ip_mesh_rows(&subs[3..], name, system, nm, rf)?;
+    present(&area, &path)?;
+    let b = if *name == "ip_b0" {
+        "no backlash"
+    } else {
+        "1 mm backlash"
+    };
+    Ok((
+        file,
+        format!(
+            "Impact pair, {b}: angles, velocities, accelerations, mesh deflection, contact state (seed Figs. 13-14)"
+        ),
+    ))
+}
+
+/// The mesh rows of Figs. 13-14: the deflection and the contact state against time.
+fn ip_mesh_rows<DB: DrawingBackend>(
+    subs: &[DrawingArea<DB, plotters::coord::Shift>],
+    name: &str,
+    system: &drivetrain::Drivetrain,
+    nm: &History,
+    rf: &History,
+) -> Result<(), Error> {
+    let mesh = |h: &History, f: &MeshQuantity| -> Vec<f64> {
+        (0..h.len())
+            .map(|k| {
+                let s = h.state(k);
+                f(system.mesh_by_delta(0, s.t, s.u, s.v))
+            })
+            .collect()
+    };
+    let mesh_rows: [(&str, &str, &MeshQuantity); 2] = [
+        ("mesh deflection", "delta (m)", &|r| r.delta),
+        ("contact state", "contact (-1, 0, +1)", &|r| {
+            f64::from(r.contact.as_i8())
+        }),
+    ];
+    for (sub, (what, unit, read)) in subs.iter().zip(mesh_rows) {
+        panel(
+            sub,
+            &format!("{name}: {what}"),
+            "t (s)",
+            unit,
+            &[
+                curve(
+                    "reference".into(),
+                    PALETTE[0],
                     false,
                     rf.t.iter().copied(),
-                    get(rf, i).into_iter(),
-                ));
-                curves.push(curve(
-                    format!("{dof}: Newmark LA+ev, dt = {IP_DT} s"),
-                    PALETTE[i],
+                    mesh(rf, read).into_iter(),
+                ),
+                curve(
+                    format!("Newmark LA+ev, dt = {IP_DT} s"),
+                    PALETTE[1],
                     true,
                     nm.t.iter().copied(),
-                    get(nm, i).into_iter(),
-                ));
-            }
-            panel(sub, &format!("{name}: {what}"), "t (s)", unit, &curves).map_err(Error::Plot)?;
-        }
-        let mesh_rows: [(&str, &str, &MeshQuantity); 2] = [
-            ("mesh deflection", "delta (m)", &|r| r.delta),
-            ("contact state", "contact (-1, 0, +1)", &|r| {
-                f64::from(r.contact.as_i8())
-            }),
-        ];
-        for (sub, (what, unit, read)) in subs[3..].iter().zip(mesh_rows) {
-            panel(
-                sub,
-                &format!("{name}: {what}"),
-                "t (s)",
-                unit,
-                &[
-                    curve(
-                        "reference".into(),
-                        PALETTE[0],
-                        false,
-                        rf.t.iter().copied(),
-                        mesh(rf, read).into_iter(),
-                    ),
-                    curve(
-                        format!("Newmark LA+ev, dt = {IP_DT} s"),
-                        PALETTE[1],
-                        true,
-                        nm.t.iter().copied(),
-                        mesh(nm, read).into_iter(),
-                    ),
-                ],
-            )
-            .map_err(Error::Plot)?;
-        }
-        present(&area, &path)?;
-        let b = if *name == "ip_b0" {
-            "no backlash"
-        } else {
-            "1 mm backlash"
-        };
-        out.push((file, format!("Impact pair, {b}: angles, velocities, accelerations, mesh deflection, contact state (seed Figs. 13-14)")));
+                    mesh(nm, read).into_iter(),
+                ),
+            ],
+        )
+        .map_err(Error::Plot)?;
     }
+    Ok(())
+}
 
+/// Fig. 15: the impact pair's phase portraits, each DOF of each backlash.
+fn ip_phase(dir: &Path, ip: &[IpRun]) -> Result<Written, Error> {
     let file = "ip_phase.svg".to_string();
     let path = dir.join(&file);
     let area = svg_area(&path, (1100, 850));
@@ -356,12 +415,27 @@ pub fn write_all(
         .map_err(Error::Plot)?;
     }
     present(&area, &path)?;
-    out.push((
+    Ok((
         file,
         "Impact pair phase portraits, backlash 0 and 1 mm (seed Fig. 15)".into(),
-    ));
+    ))
+}
 
-    // Error against step.
+/// Colours of the convergence figure's curves, one per case and location.
+const CONVERGENCE_PALETTE: [RGBColor; 9] = [
+    PALETTE[0],
+    PALETTE[1],
+    PALETTE[2],
+    PALETTE[3],
+    RGBColor(200, 140, 0),
+    RGBColor(0, 160, 170),
+    RGBColor(90, 90, 90),
+    RGBColor(170, 0, 120),
+    RGBColor(100, 160, 0),
+];
+
+/// The largest displacement error against the step, average acceleration, per family.
+fn convergence(dir: &Path, results: &[CaseResult]) -> Result<Written, Error> {
     let file = "convergence.svg".to_string();
     let path = dir.join(&file);
     let area = svg_area(&path, (1300, 520));
@@ -370,17 +444,6 @@ pub fn write_all(
         .iter()
         .zip([("sdof", "SDOF cases"), ("ip", "Impact pair")])
     {
-        let palette: [RGBColor; 9] = [
-            PALETTE[0],
-            PALETTE[1],
-            PALETTE[2],
-            PALETTE[3],
-            RGBColor(200, 140, 0),
-            RGBColor(0, 160, 170),
-            RGBColor(90, 90, 90),
-            RGBColor(170, 0, 120),
-            RGBColor(100, 160, 0),
-        ];
         let mut curves = Vec::new();
         for c in results.iter().filter(|c| c.name.starts_with(family)) {
             for located in [false, true] {
@@ -401,7 +464,7 @@ pub fn write_all(
                     } else {
                         c.name.clone()
                     },
-                    color: palette[curves.len() % palette.len()],
+                    color: CONVERGENCE_PALETTE[curves.len() % CONVERGENCE_PALETTE.len()],
                     dashed: false,
                     points: pts,
                 });
@@ -416,9 +479,8 @@ pub fn write_all(
         .map_err(Error::Plot)?;
     }
     present(&area, &path)?;
-    out.push((
+    Ok((
         file,
         "Largest displacement error against the step, average acceleration".into(),
-    ));
-    Ok(out)
+    ))
 }

@@ -120,6 +120,20 @@ pub fn markdown(results: &[CaseResult], effort: &[Effort], figures: &[(String, S
     let aa = (SCHEMES[1].name(), false);
     let la_ev = (SCHEMES[0].name(), true);
     let aa_ev = (SCHEMES[1].name(), true);
+    method(w);
+    reference_checks(w, results);
+    sdof_table(w, results, la, aa);
+    impact_pair_table(w, results, la, aa, aa_ev);
+    order_tables(w, results, [la, aa, la_ev, aa_ev]);
+    every_run(w, results);
+    reading(w, results, [la, aa, la_ev, aa_ev]);
+    accuracy_for_cost(w, effort);
+    figure_list(w, figures);
+    md
+}
+
+/// The report's title, what its variants are and how each run is measured.
+fn method(w: &mut String) {
     let _ = writeln!(w, "# Convergence study\n");
     let _ = writeln!(
         w,
@@ -155,6 +169,10 @@ pub fn markdown(results: &[CaseResult], effort: &[Effort], figures: &[(String, S
          - observed order p = ln(e1/e2) / ln(dt1/dt2) from the largest u error of consecutive steps, \
          not computed where the finer error is below 1e-11 of the scale (round-off).\n"
     );
+}
+
+/// The reference's own checks against closed forms and its own tolerance.
+fn reference_checks(w: &mut String, results: &[CaseResult]) {
     let _ = writeln!(w, "### The reference itself\n");
     let _ = writeln!(w, "| case | check | value |\n|---|---|---|");
     for c in results {
@@ -178,8 +196,10 @@ pub fn markdown(results: &[CaseResult], effort: &[Effort], figures: &[(String, S
          difference bounds the error of the looser of the two; every Newmark error below is far \
          larger.\n"
     );
+}
 
-    // Table 1: SDOF at the fixture step.
+/// Table 1: the SDOF cases at the fixture step.
+fn sdof_table(w: &mut String, results: &[CaseResult], la: Variant<'_>, aa: Variant<'_>) {
     let _ = writeln!(w, "## Table 1: single-DOF cubic spring, dt = 1e-3 s\n");
     let _ = writeln!(
         w,
@@ -207,8 +227,16 @@ pub fn markdown(results: &[CaseResult], effort: &[Effort], figures: &[(String, S
             );
         }
     }
+}
 
-    // Table 2: impact pair at the fixture step.
+/// Table 2: the impact pair at the fixture step.
+fn impact_pair_table(
+    w: &mut String,
+    results: &[CaseResult],
+    la: Variant<'_>,
+    aa: Variant<'_>,
+    aa_ev: Variant<'_>,
+) {
     let _ = writeln!(w, "\n## Table 2: impact pair, dt = 1e-4 s\n");
     let _ = writeln!(
         w,
@@ -239,8 +267,10 @@ pub fn markdown(results: &[CaseResult], effort: &[Effort], figures: &[(String, S
             );
         }
     }
+}
 
-    // Orders.
+/// The observed orders of convergence, one table per family.
+fn order_tables(w: &mut String, results: &[CaseResult], variants: [Variant<'_>; 4]) {
     let _ = writeln!(w, "\n## Observed order of convergence\n");
     let _ = writeln!(
         w,
@@ -257,7 +287,7 @@ pub fn markdown(results: &[CaseResult], effort: &[Effort], figures: &[(String, S
         }
         let _ = writeln!(w, "\n|---|---|{}", "---|".repeat(pairs.len()));
         for c in results.iter().filter(|c| c.name.starts_with(family)) {
-            for variant in [la, aa, la_ev, aa_ev] {
+            for variant in variants {
                 if !c
                     .orders
                     .iter()
@@ -286,8 +316,10 @@ pub fn markdown(results: &[CaseResult], effort: &[Effort], figures: &[(String, S
         }
         let _ = writeln!(w);
     }
+}
 
-    // Every run.
+/// Every run of the study, one row each.
+fn every_run(w: &mut String, results: &[CaseResult]) {
     let _ = writeln!(w, "## Every run\n");
     let _ = writeln!(
         w,
@@ -331,10 +363,10 @@ pub fn markdown(results: &[CaseResult], effort: &[Effort], figures: &[(String, S
             );
         }
     }
+}
 
-    reading(w, results, [la, aa, la_ev, aa_ev]);
-    accuracy_for_cost(w, effort);
-
+/// The figures, each with its caption.
+fn figure_list(w: &mut String, figures: &[(String, String)]) {
     let _ = writeln!(w, "## Figures\n");
     let _ = writeln!(
         w,
@@ -343,7 +375,6 @@ pub fn markdown(results: &[CaseResult], effort: &[Effort], figures: &[(String, S
     for (file, caption) in figures {
         let _ = writeln!(w, "### {caption}\n\n![{caption}](figures/{file})\n");
     }
-    md
 }
 
 /// What the tables say, with the figures that say it taken from the results.
@@ -370,25 +401,7 @@ fn reading(w: &mut String, results: &[CaseResult], [la, aa, la_ev, aa_ev]: [Vari
     let tip_mid = tip.and_then(|c| order_at(c, aa_ev, 1e-4));
     let tip_fine = tip.and_then(|c| order_at(c, aa_ev, 1e-5));
     let tip_coarse = tip.and_then(|c| order_at(c, aa_ev, 1e-3));
-    // The tip-out's slowest impact against its first, from the finest located run.
-    let tip_impacts = tip
-        .and_then(|c| {
-            c.runs
-                .iter()
-                .filter(|r| r.located && r.scheme == aa_ev.0 && r.failure.is_none())
-                .min_by(|x, y| x.dt.total_cmp(&y.dt))
-        })
-        .and_then(|r| r.events.first())
-        .and_then(|e| e.first_impact.zip(e.slowest_impact));
-    let grazing = tip_impacts.map_or_else(String::new, |((_, v_first), (t_slow, v_slow))| {
-        format!(
-            " Its slowest impact, at t = {t_slow:.2} s, arrives at {:.1e} m/s, {:.0} times slower than \
-             the first: an impact's time moves by (velocity error) / delta', so near such grazing \
-             impacts the timing, and the phase of all that follows, is ill-conditioned.",
-            v_slow.abs(),
-            v_first.abs() / v_slow.abs()
-        )
-    });
+    let grazing = grazing(tip, aa_ev);
     let (dt_f, e_b1) = finest(results, "ip_b1mm", aa);
     let (_, e_tip) = finest(results, "ip_tip", aa);
     let (_, e_b1_ev) = finest(results, "ip_b1mm", aa_ev);
@@ -400,14 +413,7 @@ fn reading(w: &mut String, results: &[CaseResult], [la, aa, la_ev, aa_ev]: [Vari
             .filter(|r| r.located)
             .filter_map(|r| Some(r.events.first()?.first_contact_error?.abs()))
     }));
-    let coarse = case(results, "ip_b1mm").and_then(|c| run(c, aa, 1e-2));
-    let retries = coarse.map_or(0, |r| r.retries);
-    let impacts_coarse = coarse
-        .and_then(|r| r.events.first())
-        .map_or(0, |e| e.impacts);
-    let impacts_ref = coarse
-        .and_then(|r| r.events.first())
-        .map_or(0, |e| e.impacts_reference);
+    let (retries, impacts_coarse, impacts_ref) = coarsest(results, aa);
     let _ = writeln!(w, "\n## Reading\n");
     let _ = writeln!(
         w,
@@ -450,6 +456,39 @@ fn reading(w: &mut String, results: &[CaseResult], [la, aa, la_ev, aa_ev]: [Vari
     );
 }
 
+/// The tip-out's slowest impact against its first, from the finest located run: a sentence.
+fn grazing(tip: Option<&CaseResult>, aa_ev: Variant<'_>) -> String {
+    let tip_impacts = tip
+        .and_then(|c| {
+            c.runs
+                .iter()
+                .filter(|r| r.located && r.scheme == aa_ev.0 && r.failure.is_none())
+                .min_by(|x, y| x.dt.total_cmp(&y.dt))
+        })
+        .and_then(|r| r.events.first())
+        .and_then(|e| e.first_impact.zip(e.slowest_impact));
+    tip_impacts.map_or_else(String::new, |((_, v_first), (t_slow, v_slow))| {
+        format!(
+            " Its slowest impact, at t = {t_slow:.2} s, arrives at {:.1e} m/s, {:.0} times slower than \
+             the first: an impact's time moves by (velocity error) / delta', so near such grazing \
+             impacts the timing, and the phase of all that follows, is ill-conditioned.",
+            v_slow.abs(),
+            v_first.abs() / v_slow.abs()
+        )
+    })
+}
+
+/// ip_b1mm at dt = 1e-2 s: its halved steps, its impacts and the reference's.
+fn coarsest(results: &[CaseResult], aa: Variant<'_>) -> (u64, u64, u64) {
+    let coarse = case(results, "ip_b1mm").and_then(|c| run(c, aa, 1e-2));
+    let events = coarse.and_then(|r| r.events.first());
+    (
+        coarse.map_or(0, |r| r.retries),
+        events.map_or(0, |e| e.impacts),
+        events.map_or(0, |e| e.impacts_reference),
+    )
+}
+
 /// The accuracy-for-cost table of ip_b1mm and what it says.
 fn accuracy_for_cost(w: &mut String, effort: &[Effort]) {
     let _ = writeln!(w, "## Accuracy for cost: ip_b1mm\n");
@@ -483,6 +522,12 @@ fn accuracy_for_cost(w: &mut String, effort: &[Effort]) {
             }
         );
     }
+    cost_reading(w, effort);
+}
+
+/// What the accuracy-for-cost table says: the cheapest run of each method that meets the
+/// target, and the step from which every plain run does.
+fn cost_reading(w: &mut String, effort: &[Effort]) {
     let cheapest = |method: &str| {
         effort
             .iter()

@@ -20,4 +20,4 @@ pub mod summary;
 pub mod sweep;
 pub mod threshold;
 
-pub use failure::Failure;
+pub use failure::{Failure, NoSignChange};

@@ -5,7 +5,7 @@
 
 use std::fmt::Write as _;
 
-use drivetrain::{Drivetrain, Model};
+use drivetrain::{Drivetrain, Valid};
 use nonlin::Contact;
 use serde::Serialize;
 use serde::ser::{SerializeMap, Serializer};
@@ -86,27 +86,23 @@ pub struct Report {
 /// flank.
 ///
 /// # Errors
-/// [`Failure::Input`] naming the mesh or value that is not recognised.
+/// [`Failure::Flag`] naming the mesh or value that is not recognised.
 pub fn parse_regime(text: &str, meshes: &[String]) -> Result<Vec<Contact>, Failure> {
     let mut contacts = vec![Contact::Positive; meshes.len()];
     for part in text.split(',').filter(|p| !p.trim().is_empty()) {
-        let bad = |why: String| Failure::Input(format!("--regime {text}: {why}"));
+        let bad = |expected: String| Failure::flag("--regime", text, expected);
         let (name, value) = part
             .split_once('=')
-            .ok_or_else(|| bad(format!("expected mesh=STATE, found {part:?}")))?;
+            .ok_or_else(|| bad(format!("mesh=STATE, found {part:?}")))?;
         let m = meshes
             .iter()
             .position(|n| n == name.trim())
-            .ok_or_else(|| {
-                bad(format!(
-                    "expected a mesh of the model ({meshes:?}), found {name:?}"
-                ))
-            })?;
+            .ok_or_else(|| bad(format!("a mesh of the model ({meshes:?}), found {name:?}")))?;
         contacts[m] = match value.trim() {
             "1" | "+1" => Contact::Positive,
             "0" => Contact::Free,
             "-1" => Contact::Negative,
-            v => return Err(bad(format!("expected +1, 0 or -1 for {name}, found {v:?}"))),
+            v => return Err(bad(format!("+1, 0 or -1 for {name}, found {v:?}"))),
         };
     }
     Ok(contacts)
@@ -119,17 +115,12 @@ pub fn parse_regime(text: &str, meshes: &[String]) -> Result<Vec<Contact>, Failu
 /// displacements.
 ///
 /// # Errors
-/// [`Failure::Input`] for a model that does not validate; [`Failure::Run`] when an
+/// [`Failure::Model`] for a model that does not validate; [`Failure::Eigen`] when an
 /// eigen-solver fails.
-pub fn analyse(model: &Model, source: &str, given: &[Vec<Contact>]) -> Result<Report, Failure> {
-    let system = Drivetrain::new(model).map_err(|issues| {
-        Failure::Input(
-            drivetrain::LoadError::Invalid {
-                source_name: source.to_owned(),
-                issues,
-            }
-            .to_string(),
-        )
+pub fn analyse(model: &Valid, source: &str, given: &[Vec<Contact>]) -> Result<Report, Failure> {
+    let system = Drivetrain::of(model).map_err(|issues| drivetrain::LoadError::Invalid {
+        source_name: source.to_owned(),
+        issues,
     })?;
     let (u0, v0) = model.initial_state(system.dof_map());
     let meshes = system.mesh_names().len();
@@ -200,8 +191,12 @@ fn regime(
     flags: &[bool],
 ) -> Result<Regime, Failure> {
     let lin = system.linearise(0.0, u, flags);
-    let found = integrator::modes(lin.m.as_ref(), lin.c.as_ref(), lin.k.as_ref())
-        .ok_or_else(|| Failure::Run(format!("the eigen-solver failed in the {kind} regime")))?;
+    let found =
+        integrator::modes(lin.m.as_ref(), lin.c.as_ref(), lin.k.as_ref()).ok_or_else(|| {
+            Failure::Eigen {
+                regime: kind.to_owned(),
+            }
+        })?;
     let dofs = system.dof_names();
     let shape = |x: &[f64]| Named(dofs.iter().cloned().zip(x.iter().copied()).collect());
     let tau = std::f64::consts::TAU;

@@ -36,9 +36,9 @@ impl fmt::Display for ParamPath {
 }
 
 impl std::str::FromStr for ParamPath {
-    type Err = String;
+    type Err = Failure;
 
-    fn from_str(text: &str) -> Result<Self, String> {
+    fn from_str(text: &str) -> Result<Self, Failure> {
         let paths = text
             .split(',')
             .map(|one| segments(one, text))
@@ -51,9 +51,10 @@ impl std::str::FromStr for ParamPath {
 }
 
 /// The segments of one path `text` of the parameter `whole`.
-fn segments(text: &str, whole: &str) -> Result<Vec<Segment>, String> {
-    let bad = |why: &str| {
-        format!("--param {whole}: expected a path such as loads[0].signal.values[1] ({why})")
+fn segments(text: &str, whole: &str) -> Result<Vec<Segment>, Failure> {
+    let bad = |why: &str| Failure::Path {
+        param: whole.to_owned(),
+        why: format!("expected a path such as loads[0].signal.values[1] ({why})"),
     };
     let mut segments = Vec::new();
     for part in text.split('.') {
@@ -104,14 +105,34 @@ impl ParamPath {
     /// # Errors
     /// A message naming the path and what was found where it leads, when it does not lead to
     /// a number.
-    pub fn set(&self, model: &mut Value, x: f64) -> Result<(), String> {
+    pub fn set(&self, model: &mut Value, x: f64) -> Result<(), Failure> {
         for path in &self.paths {
             self.set_one(path, model, x)?;
         }
         Ok(())
     }
 
-    fn set_one(&self, path: &[Segment], model: &mut Value, x: f64) -> Result<(), String> {
+    fn set_one(&self, path: &[Segment], model: &mut Value, x: f64) -> Result<(), Failure> {
+        let node = self.walk(path, model)?;
+        if !node.is_number() {
+            return Err(self.astray(format!("expected a number there, found {}", kind(node))));
+        }
+        *node = serde_json::Number::from_f64(x)
+            .map(Value::Number)
+            .ok_or_else(|| self.astray(format!("expected a finite value, found {x}")))?;
+        Ok(())
+    }
+
+    /// This path's failure: where it goes astray and what was expected there.
+    fn astray(&self, why: String) -> Failure {
+        Failure::Path {
+            param: self.text.clone(),
+            why,
+        }
+    }
+
+    /// The node that `path` leads to in `model`.
+    fn walk<'v>(&self, path: &[Segment], model: &'v mut Value) -> Result<&'v mut Value, Failure> {
         let mut node = model;
         let mut walked = String::new();
         for seg in path {
@@ -127,17 +148,16 @@ impl ParamPath {
                                 .map(|c| format!(" (did you mean `{c}`?)"))
                                 .unwrap_or_default();
                             map.get_mut(name).ok_or_else(|| {
-                                format!(
-                                    "--param {self}: expected a field of the model at {walked}, \
-                                     found none{hint}"
-                                )
+                                self.astray(format!(
+                                    "expected a field of the model at {walked}, found none{hint}"
+                                ))
                             })?
                         }
                         _ => {
-                            return Err(format!(
-                                "--param {self}: expected an object before .{name}, found {}",
+                            return Err(self.astray(format!(
+                                "expected an object before .{name}, found {}",
                                 kind(node)
-                            ));
+                            )));
                         }
                     }
                 }
@@ -147,24 +167,24 @@ impl ParamPath {
                         Value::Array(items) => {
                             let len = items.len();
                             items.get_mut(*i).ok_or_else(|| {
-                                format!("--param {self}: expected an index below {len} at {walked}")
+                                self.astray(format!("expected an index below {len} at {walked}"))
                             })?
                         }
                         _ => {
-                            return Err(format!(
-                                "--param {self}: expected an array before [{i}], found {}",
+                            return Err(self.astray(format!(
+                                "expected an array before [{i}], found {}",
                                 kind(node)
-                            ));
+                            )));
                         }
                     }
                 }
                 Segment::Name(name) => {
                     walked.push_str(&format!("[{name}]"));
                     let Value::Array(items) = node else {
-                        return Err(format!(
-                            "--param {self}: expected an array before [{name}], found {}",
+                        return Err(self.astray(format!(
+                            "expected an array before [{name}], found {}",
                             kind(node)
-                        ));
+                        )));
                     };
                     let names: Vec<String> = items
                         .iter()
@@ -174,25 +194,15 @@ impl ParamPath {
                         let hint = drivetrain::closest(name, names.iter().map(String::as_str))
                             .map(|c| format!(" (did you mean `{c}`?)"))
                             .unwrap_or_default();
-                        format!(
-                            "--param {self}: expected the name of an element at {walked}, one of \
-                             {names:?}{hint}"
-                        )
+                        self.astray(format!(
+                            "expected the name of an element at {walked}, one of {names:?}{hint}"
+                        ))
                     })?;
                     &mut items[at]
                 }
             };
         }
-        if !node.is_number() {
-            return Err(format!(
-                "--param {self}: expected a number there, found {}",
-                kind(node)
-            ));
-        }
-        *node = serde_json::Number::from_f64(x)
-            .map(Value::Number)
-            .ok_or_else(|| format!("--param {self}: expected a finite value, found {x}"))?;
-        Ok(())
+        Ok(node)
     }
 }
 
@@ -218,29 +228,27 @@ impl Base {
     /// Reads and checks the model file: it must load and validate as it is.
     ///
     /// # Errors
-    /// [`Failure::Input`] naming the file, as `clunk simulate` would.
+    /// [`Failure::Model`] naming the file, as `clunk simulate` would.
     pub fn read(path: &Path) -> Result<Self, Failure> {
-        let model = Model::from_path(path).map_err(|e| Failure::Input(e.to_string()))?;
-        Self::new(&model, &path.display().to_string())
+        let model = drivetrain::Valid::read(path)?;
+        Ok(Self::new(&model, &path.display().to_string()))
     }
 
     /// The base of a model already read and validated, named `source` in messages.
-    ///
-    /// # Errors
-    /// [`Failure::Input`] if the model cannot be written as JSON.
-    pub fn new(model: &Model, source: &str) -> Result<Self, Failure> {
-        let json = serde_json::to_value(model).map_err(|e| Failure::Input(e.to_string()))?;
-        Ok(Self {
+    #[must_use]
+    pub fn new(model: &Model, source: &str) -> Self {
+        let json = serde_json::to_value(model).expect("a model is always JSON");
+        Self {
             source: source.to_owned(),
             json,
-        })
+        }
     }
 
     /// The model's JSON with the numbers at `params` set to `values`.
     ///
     /// # Errors
     /// A message naming the first path that does not lead to a number.
-    pub fn with(&self, params: &[ParamPath], values: &[f64]) -> Result<Value, String> {
+    pub fn with(&self, params: &[ParamPath], values: &[f64]) -> Result<Value, Failure> {
         let mut json = self.json.clone();
         for (p, &x) in params.iter().zip(values) {
             p.set(&mut json, x)?;
@@ -253,7 +261,7 @@ impl Base {
     ///
     /// # Errors
     /// A message naming the path, or the validation issues of the variant.
-    pub fn variant(&self, params: &[ParamPath], values: &[f64]) -> Result<Simulation, String> {
+    pub fn variant(&self, params: &[ParamPath], values: &[f64]) -> Result<Simulation, Failure> {
         let json = self.with(params, values)?;
         let settings: Vec<String> = params
             .iter()
@@ -261,8 +269,8 @@ impl Base {
             .map(|(p, x)| format!("{p} = {x}"))
             .collect();
         let source = format!("{} with {}", self.source, settings.join(", "));
-        let model = Model::from_json(&json.to_string(), &source).map_err(|e| e.to_string())?;
-        Simulation::with_source(model, &source).map_err(|e| e.to_string())
+        let model = Model::from_json(&json.to_string(), &source)?;
+        Ok(Simulation::with_source(model, &source)?)
     }
 }
 
@@ -270,11 +278,9 @@ impl Base {
 /// mesh.
 ///
 /// # Errors
-/// The run's failure, or its instability ([`drivetrain::Runaway`]), as a message with the time.
-pub fn evaluate(mut sim: Simulation) -> Result<Vec<MeshSummary>, String> {
-    sim.run(Outputs::default(), ())
-        .result
-        .map_err(|e| e.to_string())?;
+/// The run's failure, or its instability ([`drivetrain::Runaway`]).
+pub fn evaluate(mut sim: Simulation) -> Result<Vec<MeshSummary>, drivetrain::RunError> {
+    sim.run(Outputs::default(), ()).result?;
     Ok(sim.report().to_vec())
 }
 
@@ -365,7 +371,7 @@ impl Metric {
 pub fn select<'a>(
     meshes: &'a [MeshSummary],
     name: Option<&str>,
-) -> Result<Vec<&'a MeshSummary>, String> {
+) -> Result<Vec<&'a MeshSummary>, Failure> {
     match name {
         None => Ok(meshes.iter().collect()),
         Some(n) => meshes
@@ -374,7 +380,7 @@ pub fn select<'a>(
             .map(|m| vec![m])
             .ok_or_else(|| {
                 let names: Vec<&str> = meshes.iter().map(|m| m.name.as_str()).collect();
-                format!("--mesh {n}: expected one of the meshes {names:?}")
+                Failure::flag("--mesh", n, format!("one of the meshes {names:?}"))
             }),
     }
 }
@@ -415,14 +421,18 @@ impl fmt::Display for Criterion {
 }
 
 impl std::str::FromStr for Criterion {
-    type Err = String;
+    type Err = Failure;
 
-    fn from_str(text: &str) -> Result<Self, String> {
+    fn from_str(text: &str) -> Result<Self, Failure> {
         let names: Vec<&str> = Metric::ALL.iter().map(|m| m.name()).collect();
         let bad = || {
-            format!(
-                "--criterion {text}: expected METRIC OP VALUE with METRIC one of {names:?} and \
-                 OP one of >=, >, <=, < (for example impacts>=1)"
+            Failure::flag(
+                "--criterion",
+                text,
+                format!(
+                    "METRIC OP VALUE with METRIC one of {names:?} and OP one of >=, >, <=, < \
+                     (for example impacts>=1)"
+                ),
             )
         };
         let at = text.find(['>', '<']).ok_or_else(bad)?;
@@ -540,7 +550,8 @@ mod tests {
             .parse::<ParamPath>()
             .unwrap()
             .set(&mut meshes, 1.0)
-            .unwrap_err();
+            .unwrap_err()
+            .to_string();
         assert!(
             e.contains(r#"one of ["first", "second"] (did you mean `second`?)"#),
             "{e}"
@@ -549,19 +560,22 @@ mod tests {
             .parse::<ParamPath>()
             .unwrap()
             .set(&mut meshes, 1.0)
-            .unwrap_err();
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("found none (did you mean `meshes`?)"), "{e}");
         let e = "loads[3].signal"
             .parse::<ParamPath>()
             .unwrap()
             .set(&mut v, 1.0)
-            .unwrap_err();
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("expected an index below 1 at loads[3]"), "{e}");
         let e = "loads[0].signal"
             .parse::<ParamPath>()
             .unwrap()
             .set(&mut v, 1.0)
-            .unwrap_err();
+            .unwrap_err()
+            .to_string();
         assert!(
             e.contains("expected a number there, found an object"),
             "{e}"
@@ -570,7 +584,8 @@ mod tests {
             .parse::<ParamPath>()
             .unwrap()
             .set(&mut v, 1.0)
-            .unwrap_err();
+            .unwrap_err()
+            .to_string();
         assert!(
             e.contains("expected a field of the model at loads[0].sgnal"),
             "{e}"

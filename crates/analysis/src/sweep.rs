@@ -19,12 +19,14 @@ pub struct Axis {
 }
 
 impl FromStr for Axis {
-    type Err = String;
+    type Err = Failure;
 
-    fn from_str(text: &str) -> Result<Self, String> {
+    fn from_str(text: &str) -> Result<Self, Failure> {
         let bad = || {
-            format!(
-                "--param {text}: expected PATH=LO:HI:N, for example meshes[0].backlash=1e-4:2e-3:20"
+            Failure::flag(
+                "--param",
+                text,
+                "PATH=LO:HI:N, for example meshes[0].backlash=1e-4:2e-3:20",
             )
         };
         let (path, range) = text.split_once('=').ok_or_else(bad)?;
@@ -66,10 +68,10 @@ pub struct Shard {
 }
 
 impl FromStr for Shard {
-    type Err = String;
+    type Err = Failure;
 
-    fn from_str(text: &str) -> Result<Self, String> {
-        let bad = || format!("--shard {text}: expected I/N with 0 <= I < N, for example 0/4");
+    fn from_str(text: &str) -> Result<Self, Failure> {
+        let bad = || Failure::flag("--shard", text, "I/N with 0 <= I < N, for example 0/4");
         let (i, n) = text.split_once('/').ok_or_else(bad)?;
         let (index, count): (usize, usize) =
             (i.parse().map_err(|_| bad())?, n.parse().map_err(|_| bad())?);
@@ -101,10 +103,16 @@ fn row(base: &Base, axes: &[Axis], runs: usize, k: usize, mesh: Option<&str>) ->
     let params: Vec<ParamPath> = axes.iter().map(|a| a.path.clone()).collect();
     let mut fields = vec![k.to_string(), runs.to_string()];
     fields.extend(values.iter().map(|&x| number(x)));
+    // A failed run is a row whose last cell says why.
     let outcome = base
         .variant(&params, &values)
-        .and_then(evaluate)
-        .and_then(|meshes| select(&meshes, mesh).map(|m| Totals::of(&m)));
+        .map_err(|e| e.to_string())
+        .and_then(|sim| evaluate(sim).map_err(|e| e.to_string()))
+        .and_then(|meshes| {
+            select(&meshes, mesh)
+                .map(|m| Totals::of(&m))
+                .map_err(|e| e.to_string())
+        });
     match outcome {
         Ok(t) => {
             fields.push("completed".into());
@@ -159,13 +167,20 @@ impl Sweep {
     /// Runs in the whole grid.
     ///
     /// # Errors
-    /// [`Failure::Input`] for a grid of more than 1e8 runs.
+    /// [`Failure::Flag`] for a grid of more than 1e8 runs.
     pub fn runs(&self) -> Result<usize, Failure> {
         self.axes
             .iter()
             .try_fold(1usize, |n, a| n.checked_mul(a.values.len()))
             .filter(|&n| n <= 100_000_000)
-            .ok_or_else(|| Failure::Input("--param: expected a grid of at most 1e8 runs".into()))
+            .ok_or_else(|| {
+                let sizes: Vec<String> = self
+                    .axes
+                    .iter()
+                    .map(|a| a.values.len().to_string())
+                    .collect();
+                Failure::flag("--param", sizes.join(" x "), "a grid of at most 1e8 runs")
+            })
     }
 
     /// The shard run: all of the grid by default.
@@ -202,8 +217,8 @@ pub struct Table {
 /// Runs `sweep` over variants of `base`, calling `on_run` after each run (a progress bar).
 ///
 /// # Errors
-/// [`Failure::Input`] for a grid too large or a path that leads to no number;
-/// [`Failure::Run`] when the threads cannot start. A failed run is a row, not an error.
+/// [`Failure::Flag`] for a grid too large, [`Failure::Path`] for a path that leads to no
+/// number; [`Failure::Threads`] when the threads cannot start. A failed run is a row, not an error.
 pub fn run(base: &Base, sweep: &Sweep, on_run: &(dyn Fn() + Sync)) -> Result<Table, Failure> {
     let axes = &sweep.axes;
     let runs = sweep.runs()?;
@@ -211,7 +226,7 @@ pub fn run(base: &Base, sweep: &Sweep, on_run: &(dyn Fn() + Sync)) -> Result<Tab
     // Every path must lead to a number of the model before any run is spent.
     let first: Vec<f64> = axes.iter().map(|a| a.values[0]).collect();
     let params: Vec<ParamPath> = axes.iter().map(|a| a.path.clone()).collect();
-    base.with(&params, &first).map_err(Failure::Input)?;
+    base.with(&params, &first)?;
     let jobs = sweep
         .jobs
         .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()))
@@ -219,7 +234,10 @@ pub fn run(base: &Base, sweep: &Sweep, on_run: &(dyn Fn() + Sync)) -> Result<Tab
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(jobs)
         .build()
-        .map_err(|e| Failure::Run(format!("cannot start {jobs} threads: {e}")))?;
+        .map_err(|e| Failure::Threads {
+            jobs,
+            why: e.to_string(),
+        })?;
     let rows: Vec<Vec<String>> = pool.install(|| {
         mine.par_iter()
             .map(|&k| {

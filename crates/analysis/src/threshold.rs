@@ -4,6 +4,7 @@
 use serde::Serialize;
 
 use crate::Failure;
+use crate::failure::NoSignChange;
 use crate::study::{Base, Criterion, ParamPath, Totals, evaluate, select};
 
 /// One run of the search.
@@ -59,34 +60,35 @@ pub struct Search {
 /// Bisects `search` over variants of `base`.
 ///
 /// # Errors
-/// [`Failure::Input`] for a bad range, tolerance, path or mesh; [`Failure::Run`] when a run
-/// fails or the criterion is the same at both ends.
+/// [`Failure::Flag`] for a bad range, tolerance or mesh, [`Failure::Path`] for a bad path;
+/// [`Failure::Undecided`] when a run fails; [`Failure::NoSignChange`] when the criterion is the
+/// same at both ends.
 pub fn search(base: &Base, search: &Search) -> Result<Found, Failure> {
     let args = search;
     let (lo, hi) = search.range;
     if !(lo.is_finite() && hi.is_finite() && lo < hi) {
-        return Err(Failure::Input(format!(
-            "--range {lo} {hi}: expected two finite numbers LO < HI"
-        )));
+        return Err(Failure::flag(
+            "--range",
+            format!("{lo} {hi}"),
+            "two finite numbers LO < HI",
+        ));
     }
     let tol = args.tol.unwrap_or(1e-3 * (hi - lo));
     if !(tol.is_finite() && tol > 0.0) {
-        return Err(Failure::Input(format!(
-            "--tol {tol}: expected a finite number > 0"
-        )));
+        return Err(Failure::flag("--tol", tol, "a finite number > 0"));
     }
     let params = [args.param.clone()];
     let criterion = args.criterion;
     let mut probes = Vec::new();
     let mut probe = |x: f64| -> Result<bool, Failure> {
-        let sim = base.variant(&params, &[x]).map_err(Failure::Input)?;
-        let meshes = evaluate(sim).map_err(|e| {
-            Failure::Run(format!(
-                "{}: the run at {} = {x} failed ({e}), so the criterion cannot be decided there",
-                base.source, args.param
-            ))
+        let sim = base.variant(&params, &[x])?;
+        let meshes = evaluate(sim).map_err(|source| Failure::Undecided {
+            model: base.source.clone(),
+            param: args.param.to_string(),
+            value: x,
+            source: Box::new(source),
         })?;
-        let chosen = select(&meshes, args.mesh.as_deref()).map_err(Failure::Input)?;
+        let chosen = select(&meshes, args.mesh.as_deref())?;
         let metric = Totals::of(&chosen).get(criterion.metric);
         let holds = criterion.holds(metric);
         probes.push(Probe {
@@ -99,14 +101,17 @@ pub fn search(base: &Base, search: &Search) -> Result<Found, Failure> {
     let (at_lo, at_hi) = (probe(lo)?, probe(hi)?);
     if at_lo == at_hi {
         let (m_lo, m_hi) = (probes[0].metric, probes[1].metric);
-        return Err(Failure::Input(format!(
-            "{}: {criterion} is {at_lo} at both ends of --range ({} = {lo}: {name} = {m_lo}; \
-             {hi}: {name} = {m_hi}), so there is no threshold to bisect in it: widen the range \
-             or change the criterion",
-            base.source,
-            args.param,
-            name = criterion.metric.name()
-        )));
+        return Err(Failure::NoSignChange(Box::new(NoSignChange {
+            model: base.source.clone(),
+            criterion: criterion.to_string(),
+            holds: at_lo,
+            param: args.param.to_string(),
+            lo,
+            hi,
+            metric: criterion.metric.name(),
+            at_lo: m_lo,
+            at_hi: m_hi,
+        })));
     }
     let (mut a, mut b) = (lo, hi);
     while b - a > tol {

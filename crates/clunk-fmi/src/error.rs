@@ -42,11 +42,16 @@ pub enum Error {
     #[error(transparent)]
     Model(#[from] drivetrain::Error),
     /// The model's variables as the FMU's interface asks for them.
-    #[error("{0}")]
-    Variables(String),
+    #[error(transparent)]
+    Variables(analysis::Failure),
     /// A parameter's path that does not lead to a number of the model.
-    #[error("{0}")]
-    Parameter(String),
+    #[error("{param}: {why}")]
+    Parameter {
+        /// The parameter, by its model path.
+        param: String,
+        /// Where the path goes astray.
+        why: String,
+    },
     /// The GUID or instantiation token of another model.
     #[error(
         "{model}: the {what} {found} is not this FMU's ({expected}): the model description and \

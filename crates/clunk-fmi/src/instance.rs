@@ -7,7 +7,7 @@ use std::path::Path;
 use crate::{Error, resource_path};
 
 use analysis::fmu::{Causality, Interface, Source, Unit, Variable};
-use drivetrain::{Model, Simulation, Snapshot};
+use drivetrain::{Model, Simulation, Snapshot, Valid};
 use serde_json::Value;
 
 /// Where an instance is in the FMI life cycle.
@@ -61,6 +61,9 @@ impl Saved {
 pub struct Instance {
     /// The model file's JSON, as the FMU carries it.
     base: Value,
+    /// The model file's model, validated once: the experiment's model when no parameter
+    /// changes it.
+    valid: Valid,
     /// The token of its model description ([`fmu::token`]).
     token: String,
     /// Its variables, in value-reference order from 1.
@@ -113,6 +116,7 @@ impl Instance {
         let text = read("model.json")?;
         let source = resources.join("model.json").display().to_string();
         let model = Model::from_json(&text, &source).map_err(drivetrain::Error::from)?;
+        let valid = Valid::new(model, &source).map_err(drivetrain::Error::from)?;
         let interface: Interface =
             serde_json::from_str(&read("fmu.json")?).map_err(|source| Error::Interface {
                 path: resources.join("fmu.json"),
@@ -122,10 +126,12 @@ impl Instance {
             variables: vars,
             json: base,
             token,
-        } = Unit::new(&model, &interface).map_err(Error::Variables)?;
+        } = Unit::new(&valid, &interface).map_err(Error::Variables)?;
         let set = vars.iter().map(|v| v.start.unwrap_or(0.0)).collect();
         let applied = vec![None; vars.len()];
         Ok(Self {
+            name: valid.name.clone(),
+            valid,
             base,
             token,
             vars,
@@ -136,7 +142,6 @@ impl Instance {
             sim: None,
             values: Vec::new(),
             phase: Phase::Instantiated,
-            name: model.name,
         })
     }
 
@@ -168,14 +173,24 @@ impl Instance {
     /// The simulation of the model with the parameters `set` over the experiment from `start`
     /// to `stop` (FMU time, s), at its initial state.
     fn build(&self, set: &[f64], start: f64, stop: Option<f64>) -> Result<Simulation, Error> {
+        let source = format!("{} (FMU)", self.name);
+        let unchanged = self.vars.iter().zip(set).all(|(v, &x)| {
+            !matches!(v.source, Source::Parameter(_))
+                || v.start.is_some_and(|s| s.to_bits() == x.to_bits())
+        });
+        if unchanged && stop.is_none_or(|stop| stop - start == self.valid.solver.t_end) {
+            // The file's model as it is: validated when the instance was made.
+            return Ok(Simulation::of(self.valid.clone(), &source)?);
+        }
         let mut json = self.base.clone();
         for (v, &x) in self.vars.iter().zip(set) {
             if let Source::Parameter(path) = &v.source {
-                path.set(&mut json, x)
-                    .map_err(|e| Error::Parameter(e.replace("--param ", "")))?;
+                path.set(&mut json, x).map_err(|e| match e {
+                    analysis::Failure::Path { param, why } => Error::Parameter { param, why },
+                    other => Error::Variables(other),
+                })?;
             }
         }
-        let source = format!("{} (FMU)", self.name);
         let mut model =
             Model::from_json(&json.to_string(), &source).map_err(drivetrain::Error::from)?;
         if let Some(stop) = stop {

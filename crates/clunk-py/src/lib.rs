@@ -9,19 +9,21 @@
 use std::path::PathBuf;
 use std::time::Instant;
 
-use analysis::Failure;
 use analysis::settings::Overrides;
 use analysis::study::{Base, Criterion, ParamPath};
 use analysis::summary::{Status, Summary};
 use analysis::sweep::{Axis, Sweep};
-use drivetrain::{Columns, Issue, LoadError, Model, Outputs, Scheme, Simulation, Sink};
+use drivetrain::{Columns, Model, Outputs, Scheme, Simulation, Sink};
 use numpy::PyArray1;
 use pyo3::create_exception;
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 
+mod error;
 mod simulation;
+
+use error::Error;
 
 use simulation::{_unpickle_simulation, PySimulation, PySnapshot};
 
@@ -41,71 +43,6 @@ create_exception!(
      recorded up to there (the package's `simulate` attaches it as `result`)."
 );
 
-/// A `ModelError` carrying `issues`, the first one's fields as `path`, `expected`, `found`.
-pub(crate) fn model_error(py: Python<'_>, message: String, issues: &[Issue]) -> PyErr {
-    let err = ModelError::new_err(message);
-    let value = err.value(py);
-    let first = issues.first();
-    let fields = [
-        ("path", first.map(|i| i.path.clone())),
-        ("expected", first.map(|i| i.expected.clone())),
-        ("found", first.map(|i| i.found.clone())),
-    ];
-    let set = || -> PyResult<()> {
-        for (name, x) in fields {
-            value.setattr(name, x)?;
-        }
-        let list: Vec<(String, String, String)> = issues
-            .iter()
-            .map(|i| (i.path.clone(), i.expected.clone(), i.found.clone()))
-            .collect();
-        value.setattr("issues", list)
-    };
-    match set() {
-        Ok(()) => err,
-        Err(e) => e,
-    }
-}
-
-/// A model that cannot be read, parsed or validated, as a `ModelError` with its field path.
-pub(crate) fn load_error(py: Python<'_>, e: &LoadError) -> PyErr {
-    let issues = match e {
-        LoadError::Invalid { issues, .. } => issues.clone(),
-        LoadError::Parse {
-            path,
-            line,
-            column,
-            message,
-            ..
-        } => vec![Issue {
-            path: path.clone(),
-            expected: "a model of the format (docs/model-format.md)".to_owned(),
-            found: format!("{message} (line {line}, column {column})"),
-        }],
-        LoadError::Io { message, .. } => vec![Issue {
-            path: String::new(),
-            expected: "a readable model file".to_owned(),
-            found: message.clone(),
-        }],
-        _ => Vec::new(),
-    };
-    model_error(py, e.to_string(), &issues)
-}
-
-pub(crate) fn setup_error(py: Python<'_>, e: drivetrain::Error) -> PyErr {
-    match &e {
-        drivetrain::Error::Load(load) => load_error(py, load),
-        _ => SimulationError::new_err(e.to_string()),
-    }
-}
-
-fn failure(py: Python<'_>, f: Failure) -> PyErr {
-    match f {
-        Failure::Input(m) => model_error(py, m, &[]),
-        Failure::Run(m) => SimulationError::new_err(m),
-    }
-}
-
 /// The model of `model`: a path (str or `os.PathLike`) to a model file, or a dict in the
 /// model format; with the name its errors give it.
 fn read_model(model: &Bound<'_, PyAny>) -> PyResult<(Model, String)> {
@@ -116,30 +53,25 @@ fn read_model(model: &Bound<'_, PyAny>) -> PyResult<(Model, String)> {
             .call_method1("dumps", (dict,))?
             .extract()?;
         let source = "<dict>".to_owned();
-        let parsed = Model::from_json(&text, &source).map_err(|e| load_error(py, &e))?;
+        let parsed = Model::from_json(&text, &source).map_err(Error::Load)?;
         return Ok((parsed, source));
     }
     let path: PathBuf = model.extract().map_err(|_| {
-        model_error(
-            py,
-            "model: expected a path to a model file or a dict in the model format".to_owned(),
-            &[Issue {
-                path: "model".to_owned(),
-                expected: "a path (str, os.PathLike) or a dict".to_owned(),
-                found: model
-                    .get_type()
-                    .name()
-                    .map_or_else(|_| "?".to_owned(), |n| n.to_string()),
-            }],
+        Error::argument(
+            "model",
+            "a path to a model file (str, os.PathLike) or a dict in the model format",
+            model
+                .get_type()
+                .name()
+                .map_or_else(|_| "?".to_owned(), |n| n.to_string()),
         )
     })?;
-    let parsed = Model::read(&path).map_err(|e| load_error(py, &e))?;
+    let parsed = Model::read(&path).map_err(Error::Load)?;
     Ok((parsed, path.display().to_string()))
 }
 
 /// The keyword settings over the file's, checked and named as Python spells them.
 pub(crate) fn overrides(
-    py: Python<'_>,
     dt: Option<f64>,
     t_end: Option<f64>,
     scheme: Option<&str>,
@@ -150,12 +82,11 @@ pub(crate) fn overrides(
         .map(|name| {
             Scheme::from_name(name).ok_or_else(|| {
                 let names: Vec<&str> = Scheme::ALL.iter().map(|s| s.name()).collect();
-                let issue = Issue {
-                    path: "scheme".to_owned(),
-                    expected: format!("one of {}", names.join(", ")),
-                    found: format!("{name:?}"),
-                };
-                model_error(py, issue.to_string(), std::slice::from_ref(&issue))
+                Error::argument(
+                    "scheme",
+                    format!("one of {}", names.join(", ")),
+                    format!("{name:?}"),
+                )
             })
         })
         .transpose()?;
@@ -174,12 +105,11 @@ pub(crate) fn simulation(
     model: &Bound<'_, PyAny>,
     settings: &Overrides,
 ) -> PyResult<(Simulation, String)> {
-    let py = model.py();
     let (mut parsed, source) = read_model(model)?;
     settings
         .apply(&mut parsed, str::to_owned)
-        .map_err(|i| model_error(py, i.to_string(), std::slice::from_ref(&i)))?;
-    let sim = Simulation::with_source(parsed, &source).map_err(|e| setup_error(py, e))?;
+        .map_err(Error::Argument)?;
+    let sim = Simulation::with_source(parsed, &source).map_err(Error::Setup)?;
     Ok((sim, source))
 }
 
@@ -188,7 +118,7 @@ pub(crate) fn to_python<'py>(
     py: Python<'py>,
     value: &impl serde::Serialize,
 ) -> PyResult<Bound<'py, PyAny>> {
-    let text = serde_json::to_string(value).map_err(|e| PyRuntimeError::new_err(e.to_string()))?;
+    let text = serde_json::to_string(value).expect("results are plain JSON");
     py.import("json")?.call_method1("loads", (text,))
 }
 
@@ -221,7 +151,7 @@ fn simulate<'py>(
     energy: bool,
 ) -> PyResult<Bound<'py, PyDict>> {
     let py = model.py();
-    let settings = overrides(py, dt, t_end, scheme, locate, every)?;
+    let settings = overrides(dt, t_end, scheme, locate, every)?;
     let (mut sim, _) = simulation(model, &settings)?;
     let (mut history, mut account) = (Columns::new(), energy.then(Columns::new));
     let (outcome, wall, omega_max) = py.detach(|| {
@@ -275,9 +205,9 @@ fn threshold<'py>(
 ) -> PyResult<Bound<'py, PyAny>> {
     let py = model.py();
     let (parsed, source) = read_model(model)?;
-    let base = Base::new(&parsed, &source).map_err(|f| failure(py, f))?;
-    let param: ParamPath = param.parse().map_err(|m| model_error(py, m, &[]))?;
-    let criterion: Criterion = criterion.parse().map_err(|m| model_error(py, m, &[]))?;
+    let base = Base::new(&parsed, &source);
+    let param: ParamPath = param.parse().map_err(Error::Analysis)?;
+    let criterion: Criterion = criterion.parse().map_err(Error::Analysis)?;
     let search = analysis::threshold::Search {
         param,
         range: (lo, hi),
@@ -287,7 +217,7 @@ fn threshold<'py>(
     };
     let found = py
         .detach(|| analysis::threshold::search(&base, &search))
-        .map_err(|f| failure(py, f))?;
+        .map_err(Error::Analysis)?;
     to_python(py, &found)
 }
 
@@ -304,26 +234,27 @@ fn sweep<'py>(
 ) -> PyResult<(Vec<String>, Vec<Vec<String>>)> {
     let py = model.py();
     let (parsed, source) = read_model(model)?;
-    let base = Base::new(&parsed, &source).map_err(|f| failure(py, f))?;
+    let base = Base::new(&parsed, &source);
     let mut axes = Vec::with_capacity(params.len());
     for (path, values) in params {
         if values.is_empty() || values.iter().any(|x| !x.is_finite()) {
-            let issue = Issue {
-                path: format!("params[{path:?}]"),
-                expected: "one or more finite values".to_owned(),
-                found: format!("{values:?}"),
-            };
-            return Err(model_error(py, issue.to_string(), &[issue]));
+            return Err(Error::argument(
+                &format!("params[{path:?}]"),
+                "one or more finite values",
+                format!("{values:?}"),
+            )
+            .into());
         }
-        let path: ParamPath = path.parse().map_err(|m| model_error(py, m, &[]))?;
+        let path: ParamPath = path.parse().map_err(Error::Analysis)?;
         axes.push(Axis { path, values });
     }
     if axes.is_empty() {
-        return Err(model_error(
-            py,
-            "params: expected at least one parameter path with its values".to_owned(),
-            &[],
-        ));
+        return Err(Error::argument(
+            "params",
+            "at least one parameter path with its values",
+            "none",
+        )
+        .into());
     }
     let sweep = Sweep {
         axes,
@@ -333,7 +264,7 @@ fn sweep<'py>(
     };
     let table = py
         .detach(|| analysis::sweep::run(&base, &sweep, &|| {}))
-        .map_err(|f| failure(py, f))?;
+        .map_err(Error::Analysis)?;
     Ok((table.header, table.rows))
 }
 
@@ -357,10 +288,11 @@ fn modes<'py>(
             analysis::modes::parse_regime(&text.join(","), &meshes)
         })
         .collect::<Result<Vec<_>, _>>()
-        .map_err(|f| failure(py, f))?;
+        .map_err(Error::Analysis)?;
+    let valid = drivetrain::Valid::new(parsed, &source).map_err(Error::Load)?;
     let report = py
-        .detach(|| analysis::modes::analyse(&parsed, &source, &given))
-        .map_err(|f| failure(py, f))?;
+        .detach(|| analysis::modes::analyse(&valid, &source, &given))
+        .map_err(Error::Analysis)?;
     to_python(py, &report)
 }
 
@@ -387,12 +319,7 @@ fn frf<'py>(
     let py = model.py();
     let (parsed, source) = read_model(model)?;
     let bad = |path: &str, expected: &str, found: String| {
-        let issue = Issue {
-            path: path.to_owned(),
-            expected: expected.to_owned(),
-            found,
-        };
-        model_error(py, issue.to_string(), &[issue])
+        PyErr::from(Error::argument(path, expected, found))
     };
     let directions = match directions {
         "up" => vec![Direction::Up],
@@ -425,9 +352,10 @@ fn frf<'py>(
         max_periods,
         min_steps,
     };
+    let valid = drivetrain::Valid::new(parsed, &source).map_err(Error::Load)?;
     let result = py
-        .detach(|| analysis::frf::run(&parsed, &source, &spec, &|| {}))
-        .map_err(|f| failure(py, f))?;
+        .detach(|| analysis::frf::run(&valid, &source, &spec, &|| {}))
+        .map_err(Error::Analysis)?;
     let out = (result.header(), result.rows(), to_python(py, &result)?);
     match &result.failure {
         None => Ok(out),

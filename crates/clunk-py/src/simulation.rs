@@ -1,15 +1,13 @@
 //! `clunk.Simulation`, a model stepped from Python, and `clunk.Snapshot`, its saved state:
 //! advancing, loads set between steps, snapshots restored, pickling.
 
-use drivetrain::{Checkpoint, Issue, Model, RunError, Simulation, Snapshot};
+use drivetrain::{Checkpoint, Model, RunError, Simulation, Snapshot};
 use numpy::PyArray1;
-use pyo3::exceptions::PyRuntimeError;
 use pyo3::prelude::*;
 use pyo3::types::{PyBytes, PyDict, PyTuple};
 
-use crate::{
-    SimulationError, load_error, model_error, overrides, setup_error, simulation, to_python,
-};
+use crate::error::Error;
+use crate::{overrides, simulation, to_python};
 
 /// A model being simulated piece by piece, for a controller in Python closing a loop around
 /// the drivetrain: advance to a time, read the state, set a load, advance again.
@@ -29,7 +27,7 @@ impl PySimulation {
         scheme: Option<&str>,
         locate: Option<bool>,
     ) -> PyResult<Self> {
-        let settings = overrides(model.py(), dt, t_end, scheme, locate, None)?;
+        let settings = overrides(dt, t_end, scheme, locate, None)?;
         let (sim, _) = simulation(model, &settings)?;
         Ok(Self { sim })
     }
@@ -37,56 +35,50 @@ impl PySimulation {
     /// Advances to time `t` (s) with the model's own steps inside (located events included).
     fn advance_to(&mut self, py: Python<'_>, t: f64) -> PyResult<()> {
         let sim = &mut self.sim;
-        py.detach(|| sim.advance_to(t)).map_err(|e| match e {
-            RunError::Time { .. } => {
-                let issue = Issue {
-                    path: "t".to_owned(),
-                    expected: format!(
-                        "a time after the state's ({} s), within the model's end ({} s)",
-                        self.sim.state().t,
-                        self.sim.model().solver.t_end
-                    ),
-                    found: t.to_string(),
-                };
-                model_error(py, e.to_string(), &[issue])
-            }
-            _ => SimulationError::new_err(format!(
-                "{}: {e} at t = {} s",
-                self.sim.model().name,
-                self.sim.state().t
-            )),
-        })
+        let done = py.detach(|| sim.advance_to(t));
+        done.map_err(|e| match e {
+            RunError::Time { .. } => Error::argument(
+                "t",
+                format!(
+                    "a time after the state's ({} s), within the model's end ({} s)",
+                    self.sim.state().t,
+                    self.sim.model().solver.t_end
+                ),
+                t.to_string(),
+            ),
+            source => Error::Run {
+                model: self.sim.model().name.clone(),
+                t: self.sim.state().t,
+                source,
+            },
+        })?;
+        Ok(())
     }
 
     /// Sets the external load on DOF `dof` (N m or N), held until set again: added to the
     /// file's loads on it, or with `replace` in their place (they are dropped for good).
     #[pyo3(signature = (dof, value, *, replace=false))]
-    fn set_load(&mut self, py: Python<'_>, dof: &str, value: f64, replace: bool) -> PyResult<()> {
+    fn set_load(&mut self, dof: &str, value: f64, replace: bool) -> PyResult<()> {
         let Some(index) = self.sim.system().dof_names().iter().position(|d| d == dof) else {
-            let issue = Issue {
-                path: "dof".to_owned(),
-                expected: format!(
-                    "one of the model's DOFs ({})",
-                    self.sim.system().dof_names().join(", ")
-                ),
-                found: format!("{dof:?}"),
-            };
-            return Err(model_error(py, issue.to_string(), &[issue]));
+            let names = self.sim.system().dof_names().join(", ");
+            return Err(Error::argument(
+                "dof",
+                format!("one of the model's DOFs ({names})"),
+                format!("{dof:?}"),
+            )
+            .into());
         };
         if !value.is_finite() {
-            let issue = Issue {
-                path: "value".to_owned(),
-                expected: "a finite load (N m or N)".to_owned(),
-                found: value.to_string(),
-            };
-            return Err(model_error(py, issue.to_string(), &[issue]));
+            return Err(
+                Error::argument("value", "a finite load (N m or N)", value.to_string()).into(),
+            );
         }
         let set = if replace {
             self.sim.replace_loads(index, value)
         } else {
             self.sim.set_input(index, value)
         };
-        set.map_err(|e| SimulationError::new_err(e.to_string()))
+        Ok(set.map_err(Error::Input)?)
     }
 
     /// The time of the state (s).
@@ -140,17 +132,20 @@ impl PySimulation {
 
     /// Goes back to `snapshot`. Raises `ModelError` for a snapshot of another model (or of
     /// the same file with other numbers).
-    fn restore(&mut self, py: Python<'_>, snapshot: &PySnapshot) -> PyResult<()> {
+    fn restore(&mut self, snapshot: &PySnapshot) -> PyResult<()> {
         self.sim
             .restore(&snapshot.0)
-            .map_err(|e| model_error(py, format!("snapshot: {e}"), &[]))
+            .map_err(|source| Error::Saved {
+                what: "snapshot",
+                source,
+            })?;
+        Ok(())
     }
 
     /// Pickling: the model as instantiated and a checkpoint of the run (the snapshot and the
     /// impact report's episodes), so that the unpickled simulation steps on to the bit.
     fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyTuple>> {
-        let model = serde_json::to_string(self.sim.model())
-            .map_err(|e| PyRuntimeError::new_err(e.to_string()))?;
+        let model = serde_json::to_string(self.sim.model()).expect("a model is always JSON");
         let checkpoint = PyBytes::new(py, &self.sim.checkpoint().to_bytes());
         let rebuild = py
             .import("clunk._native")?
@@ -170,17 +165,15 @@ impl PySimulation {
 
 /// A `Simulation` from its pickled form ([`PySimulation::__reduce__`]).
 #[pyfunction]
-pub(crate) fn _unpickle_simulation(
-    py: Python<'_>,
-    model: &str,
-    checkpoint: &[u8],
-) -> PyResult<PySimulation> {
-    let parsed = Model::from_json(model, "<pickle>").map_err(|e| load_error(py, &e))?;
-    let mut sim = Simulation::new(parsed).map_err(|e| setup_error(py, e))?;
-    let checkpoint = Checkpoint::from_bytes(checkpoint)
-        .map_err(|e| model_error(py, format!("pickle: {e}"), &[]))?;
-    sim.restore_checkpoint(&checkpoint)
-        .map_err(|e| model_error(py, format!("pickle: {e}"), &[]))?;
+pub(crate) fn _unpickle_simulation(model: &str, checkpoint: &[u8]) -> PyResult<PySimulation> {
+    let parsed = Model::from_json(model, "<pickle>").map_err(Error::Load)?;
+    let mut sim = Simulation::new(parsed).map_err(Error::Setup)?;
+    let pickle = |source| Error::Saved {
+        what: "pickle",
+        source,
+    };
+    let checkpoint = Checkpoint::from_bytes(checkpoint).map_err(pickle)?;
+    sim.restore_checkpoint(&checkpoint).map_err(pickle)?;
     Ok(PySimulation { sim })
 }
 
@@ -194,10 +187,14 @@ impl PySnapshot {
     /// The snapshot of `data` (from `bytes(snapshot)`). Raises `ModelError` for bytes that
     /// are not a snapshot of this version of clunk.
     #[staticmethod]
-    fn from_bytes(py: Python<'_>, data: &[u8]) -> PyResult<Self> {
-        Snapshot::from_bytes(data)
-            .map(Self)
-            .map_err(|e| model_error(py, format!("snapshot: {e}"), &[]))
+    fn from_bytes(data: &[u8]) -> PyResult<Self> {
+        Snapshot::from_bytes(data).map(Self).map_err(|source| {
+            Error::Saved {
+                what: "snapshot",
+                source,
+            }
+            .into()
+        })
     }
 
     /// The model time of the snapshot (s).

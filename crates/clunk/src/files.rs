@@ -3,7 +3,7 @@
 
 use std::path::{Path, PathBuf};
 
-use crate::Failure;
+use crate::Error;
 
 /// `FILE` -> `FILE.partial`: where a file is written until it is complete.
 #[must_use]
@@ -17,22 +17,26 @@ pub fn partial_path(out: &Path) -> PathBuf {
 /// and it is not itself a folder.
 ///
 /// # Errors
-/// [`Failure::Input`] naming the option, the path and what was found.
-pub fn check_output(flag: &str, out: &Path) -> Result<(), Failure> {
+/// [`Error::Output`] naming the option, the path and what was found.
+pub fn check_output(flag: &'static str, out: &Path) -> Result<(), Error> {
     if let Some(folder) = out.parent().filter(|p| !p.as_os_str().is_empty())
         && !folder.is_dir()
     {
-        return Err(Failure::Input(format!(
-            "{flag} {}: expected a file in an existing folder, found no folder {}",
-            out.display(),
-            folder.display()
-        )));
+        return Err(Error::Output {
+            flag,
+            path: out.to_path_buf(),
+            expected: format!(
+                "a file in an existing folder, found no folder {}",
+                folder.display()
+            ),
+        });
     }
     if out.is_dir() {
-        return Err(Failure::Input(format!(
-            "{flag} {}: expected the path of a CSV file, found a directory",
-            out.display()
-        )));
+        return Err(Error::Output {
+            flag,
+            path: out.to_path_buf(),
+            expected: "the path of a file, found a directory".into(),
+        });
     }
     Ok(())
 }
@@ -40,16 +44,9 @@ pub fn check_output(flag: &str, out: &Path) -> Result<(), Failure> {
 /// Writes `bytes` to `out` through `out.partial`, renamed when complete.
 ///
 /// # Errors
-/// [`Failure::Run`] naming the file that could not be written or moved.
-pub fn write_atomic(out: &Path, bytes: &[u8]) -> Result<(), Failure> {
+/// [`Error::Io`] or [`Error::Move`] naming the file that could not be written or moved.
+pub fn write_atomic(out: &Path, bytes: &[u8]) -> Result<(), Error> {
     let partial = partial_path(out);
-    std::fs::write(&partial, bytes)
-        .map_err(|e| Failure::Run(format!("cannot write {}: {e}", partial.display())))?;
-    std::fs::rename(&partial, out).map_err(|e| {
-        Failure::Run(format!(
-            "cannot move {} to {}: {e}",
-            partial.display(),
-            out.display()
-        ))
-    })
+    std::fs::write(&partial, bytes).map_err(Error::io("write", &partial))?;
+    std::fs::rename(&partial, out).map_err(Error::moving(&partial, out))
 }

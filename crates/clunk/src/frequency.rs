@@ -3,10 +3,12 @@
 use std::path::PathBuf;
 
 use analysis::{Failure, frf, modes, sweep};
+
+use crate::Error;
 use clap::ValueEnum;
 
 use crate::files;
-use drivetrain::Model;
+use drivetrain::Valid;
 
 use crate::print_out;
 
@@ -77,8 +79,8 @@ enum DirectionArg {
 }
 
 /// `clunk modes`: the modal report as a table or JSON.
-pub fn run_modes(args: &ModesArgs) -> Result<(), Failure> {
-    let model = Model::from_path(&args.model).map_err(|e| Failure::Input(e.to_string()))?;
+pub fn run_modes(args: &ModesArgs) -> Result<(), Error> {
+    let model = Valid::read(&args.model)?;
     let source = args.model.display().to_string();
     let meshes: Vec<String> = model.meshes.iter().map(|m| m.name.clone()).collect();
     let given = args
@@ -88,29 +90,97 @@ pub fn run_modes(args: &ModesArgs) -> Result<(), Failure> {
         .collect::<Result<Vec<_>, _>>()?;
     let report = modes::analyse(&model, &source, &given)?;
     if args.json {
-        let text =
-            serde_json::to_string_pretty(&report).map_err(|e| Failure::Run(e.to_string()))?;
+        let text = serde_json::to_string_pretty(&report).expect("a modal report is plain JSON");
         print_out(&format!("{text}\n"))
     } else {
         print_out(&report.table())
     }
 }
 
+/// The frequency responses of a run of `clunk frf`, each labelled by its parameter value
+/// where there is one, with their table and their JSON.
+struct Responses {
+    labelled: Vec<(Option<String>, frf::Frf)>,
+    header: Vec<String>,
+    rows: Vec<Vec<String>>,
+    json: String,
+}
+
 /// `clunk frf`: the sweeps with a progress bar, the CSV (and JSON), and a summary of the
 /// hysteresis bands on standard error. A sweep that failed keeps its points and fails the
 /// command after writing them.
-pub fn run_frf(args: &FrfArgs) -> Result<(), Failure> {
-    let model = Model::from_path(&args.model).map_err(|e| Failure::Input(e.to_string()))?;
+pub fn run_frf(args: &FrfArgs) -> Result<(), Error> {
+    let model = Valid::read(&args.model)?;
     let source = args.model.display().to_string();
+    let spec = spec(args)?;
+    for (flag, path) in [("--out", &args.out), ("--json", &args.json)] {
+        if let Some(p) = path {
+            files::check_output(flag, p)?;
+        }
+    }
+    frf::check(&model, &source, &spec)?;
+    let total = spec.frequencies.len()
+        * spec.directions.len()
+        * args.param.as_ref().map_or(1, |a| a.values.len());
+    let progress = indicatif::ProgressBar::new(total as u64).with_style(
+        indicatif::ProgressStyle::with_template(
+            "{bar:40} {pos}/{len} frequencies, {elapsed} elapsed, ETA {eta}",
+        )
+        .expect("a valid template"),
+    );
+    let started = std::time::Instant::now();
+    let tick = || progress.inc(1);
+    let responses = match &args.param {
+        None => {
+            let result = frf::run(&model, &source, &spec, &tick)?;
+            Responses {
+                json: serde_json::to_string_pretty(&result).expect("a response is plain JSON"),
+                header: result.header(),
+                rows: result.rows(),
+                labelled: vec![(None, result)],
+            }
+        }
+        Some(axis) => {
+            let map = frf::map(&model, &source, &spec, axis, &tick)?;
+            Responses {
+                json: serde_json::to_string_pretty(&map).expect("a map is plain JSON"),
+                header: map.header(),
+                rows: map.rows(),
+                labelled: map
+                    .values
+                    .iter()
+                    .map(|x| Some(format!("{} = {x}", map.param)))
+                    .zip(map.responses)
+                    .collect(),
+            }
+        }
+    };
+    progress.finish_and_clear();
+    write_responses(args, &responses)?;
+    let Responses { labelled, .. } = responses;
+    let points: usize = labelled.iter().map(|(_, r)| r.points.len()).sum();
+    let aperiodic: usize = labelled
+        .iter()
+        .map(|(_, r)| r.points.iter().filter(|p| p.period.is_none()).count())
+        .sum();
+    eprintln!(
+        "{source}: {points} points in {:.2} s, {aperiodic} aperiodic (limit {} periods)",
+        started.elapsed().as_secs_f64(),
+        spec.max_periods
+    );
+    hysteresis(&labelled)
+}
+
+/// The sweep's settings from the command line.
+fn spec(args: &FrfArgs) -> Result<frf::Spec, Error> {
     let parts: Vec<&str> = args.freq.split(':').collect();
-    let bad = || {
-        Failure::Input(format!(
-            "--freq {}: expected LO:HI:N, frequencies in Hz and a count",
-            args.freq
-        ))
+    let bad = || Failure::Flag {
+        flag: "--freq".into(),
+        value: args.freq.clone(),
+        expected: "LO:HI:N, frequencies in Hz and a count".into(),
     };
     let [lo, hi, n] = parts[..] else {
-        return Err(bad());
+        return Err(bad().into());
     };
     let (lo, hi, n) = (
         lo.parse::<f64>().map_err(|_| bad())?,
@@ -122,78 +192,39 @@ pub fn run_frf(args: &FrfArgs) -> Result<(), Failure> {
         DirectionArg::Down => vec![frf::Direction::Down],
         DirectionArg::Both => vec![frf::Direction::Up, frf::Direction::Down],
     };
-    let spec = frf::Spec {
+    Ok(frf::Spec {
         load: args.load,
         frequencies: frf::frequencies(lo, hi, n, args.log)?,
         directions,
         tol: args.tol,
         max_periods: args.max_periods,
         min_steps: args.min_steps,
-    };
-    for (flag, path) in [("--out", &args.out), ("--json", &args.json)] {
-        if let Some(p) = path {
-            files::check_output(flag, p)?;
-        }
-    }
-    frf::check(&model, &source, &spec)?;
-    let total = spec.frequencies.len() * spec.directions.len();
-    let progress = indicatif::ProgressBar::new(total as u64).with_style(
-        indicatif::ProgressStyle::with_template(
-            "{bar:40} {pos}/{len} frequencies, {elapsed} elapsed, ETA {eta}",
-        )
-        .expect("a valid template"),
-    );
-    let started = std::time::Instant::now();
-    let total = total * args.param.as_ref().map_or(1, |a| a.values.len());
-    progress.set_length(total as u64);
-    let (responses, header, rows, json) = match &args.param {
-        None => {
-            let result = frf::run(&model, &source, &spec, &|| progress.inc(1))?;
-            let json = serde_json::to_string_pretty(&result);
-            let (header, rows) = (result.header(), result.rows());
-            (vec![(None, result)], header, rows, json)
-        }
-        Some(axis) => {
-            let map = frf::map(&model, &source, &spec, axis, &|| progress.inc(1))?;
-            let json = serde_json::to_string_pretty(&map);
-            let (header, rows) = (map.header(), map.rows());
-            let labelled = map
-                .values
-                .iter()
-                .map(|x| Some(format!("{} = {x}", map.param)))
-                .zip(map.responses)
-                .collect();
-            (labelled, header, rows, json)
-        }
-    };
-    progress.finish_and_clear();
+    })
+}
+
+/// The table to `--out` (or standard output) and the JSON to `--json`.
+fn write_responses(args: &FrfArgs, r: &Responses) -> Result<(), Error> {
     match &args.out {
-        Some(out) => crate::tables::write_csv(out, &header, &rows)?,
+        Some(out) => crate::tables::write_csv(out, &r.header, &r.rows)?,
         None => {
             let mut w = csv::Writer::from_writer(Vec::new());
-            for r in std::iter::once(&header).chain(&rows) {
-                w.write_record(r).map_err(|e| Failure::Run(e.to_string()))?;
+            for row in std::iter::once(&r.header).chain(&r.rows) {
+                w.write_record(row).expect("a table in memory is written");
             }
-            let bytes = w.into_inner().map_err(|e| Failure::Run(e.to_string()))?;
+            let bytes = w.into_inner().expect("a table in memory is flushed");
             print_out(&String::from_utf8_lossy(&bytes))?;
         }
     }
     if let Some(path) = &args.json {
-        let text = json.map_err(|e| Failure::Run(e.to_string()))?;
-        files::write_atomic(path, format!("{text}\n").as_bytes())?;
+        files::write_atomic(path, format!("{}\n", r.json).as_bytes())?;
     }
-    let points: usize = responses.iter().map(|(_, r)| r.points.len()).sum();
-    let aperiodic: usize = responses
-        .iter()
-        .map(|(_, r)| r.points.iter().filter(|p| p.period.is_none()).count())
-        .sum();
-    eprintln!(
-        "{source}: {points} points in {:.2} s, {aperiodic} aperiodic (limit {} periods)",
-        started.elapsed().as_secs_f64(),
-        spec.max_periods
-    );
+    Ok(())
+}
+
+/// Each hysteresis band on standard error; the first sweep that stopped fails the command.
+fn hysteresis(labelled: &[(Option<String>, frf::Frf)]) -> Result<(), Error> {
     let mut failure = None;
-    for (label, result) in &responses {
+    for (label, result) in labelled {
         let at = label.as_ref().map_or(String::new(), |l| format!(" at {l}"));
         for b in &result.hysteresis {
             eprintln!(
@@ -207,10 +238,12 @@ pub fn run_frf(args: &FrfArgs) -> Result<(), Failure> {
                 b.down_jump_hz[1]
             );
         }
-        failure = failure.or(result.failure.as_ref().map(|f| format!("{f}{at}")));
+        failure = failure.or_else(|| {
+            result.failure.as_ref().map(|why| Error::Sweep {
+                why: why.clone(),
+                at: label.clone(),
+            })
+        });
     }
-    match failure {
-        Some(why) => Err(Failure::Run(why)),
-        None => Ok(()),
-    }
+    failure.map_or(Ok(()), Err)
 }

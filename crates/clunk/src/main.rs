@@ -2,6 +2,7 @@
 //!
 //! Exit codes: 0 success, 1 the simulation (or writing its output) failed, 2 bad input or usage.
 
+mod error;
 mod files;
 mod frequency;
 mod package;
@@ -13,8 +14,10 @@ mod tables;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
-use analysis::{Failure, study, sweep, threshold};
+use analysis::{study, sweep, threshold};
+
 use clap::{Parser, Subcommand, ValueEnum};
+pub use error::Error;
 
 /// Simulate geared drivetrains with backlash: clunk and rattle.
 #[derive(Parser, Debug)]
@@ -270,13 +273,11 @@ enum SchemeArg {
 
 /// Writes `text` to standard output; a reader that closed the pipe (`| head`) ends the
 /// command quietly instead of failing it.
-fn print_out(text: &str) -> Result<(), Failure> {
+fn print_out(text: &str) -> Result<(), Error> {
     use std::io::Write;
     let mut out = std::io::stdout().lock();
     match out.write_all(text.as_bytes()).and_then(|()| out.flush()) {
-        Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => Err(Failure::Run(format!(
-            "cannot write to standard output: {e}"
-        ))),
+        Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => Err(Error::Stdout(e)),
         _ => Ok(()),
     }
 }
@@ -303,7 +304,7 @@ fn main() -> ExitCode {
 }
 
 /// `clunk threshold`: the search, printed as a sentence or as JSON.
-fn run_threshold(args: &ThresholdArgs) -> Result<(), Failure> {
+fn run_threshold(args: &ThresholdArgs) -> Result<(), Error> {
     let base = study::Base::read(&args.model)?;
     let search = threshold::Search {
         param: args.param.clone(),
@@ -314,7 +315,7 @@ fn run_threshold(args: &ThresholdArgs) -> Result<(), Failure> {
     };
     let found = threshold::search(&base, &search)?;
     if args.json {
-        let text = serde_json::to_string_pretty(&found).map_err(|e| Failure::Run(e.to_string()))?;
+        let text = serde_json::to_string_pretty(&found).expect("a search is plain JSON");
         print_out(&format!("{text}\n"))
     } else {
         let side = |holds: bool| if holds { "holds" } else { "does not hold" };
@@ -333,7 +334,7 @@ fn run_threshold(args: &ThresholdArgs) -> Result<(), Failure> {
 }
 
 /// `clunk sweep`: the grid (or a shard) run with a progress bar, written as CSV.
-fn run_sweep(args: &SweepArgs) -> Result<(), Failure> {
+fn run_sweep(args: &SweepArgs) -> Result<(), Error> {
     let base = study::Base::read(&args.model)?;
     let spec = sweep::Sweep {
         axes: args.params.clone(),
@@ -368,7 +369,7 @@ fn run_sweep(args: &SweepArgs) -> Result<(), Failure> {
 }
 
 /// `clunk merge`: the shards joined and written.
-fn run_merge(args: &MergeArgs) -> Result<(), Failure> {
+fn run_merge(args: &MergeArgs) -> Result<(), Error> {
     let (header, rows) = tables::merge(&args.shards)?;
     tables::write_csv(&args.out, &header, &rows)?;
     eprintln!(
@@ -381,14 +382,13 @@ fn run_merge(args: &MergeArgs) -> Result<(), Failure> {
 }
 
 /// `clunk fmu`: the model packaged with the shared library found next to this program.
-fn run_fmu(args: &FmuArgs) -> Result<(), Failure> {
+fn run_fmu(args: &FmuArgs) -> Result<(), Error> {
     use analysis::fmu;
-    let model =
-        drivetrain::Model::from_path(&args.model).map_err(|e| Failure::Input(e.to_string()))?;
+    let model = drivetrain::Valid::read(&args.model)?;
     let library = match &args.library {
         Some(path) => path.clone(),
         None => std::env::current_exe()
-            .map_err(|e| Failure::Run(format!("cannot locate this program: {e}")))?
+            .map_err(Error::Locate)?
             .with_file_name("libclunk_fmi.so"),
     };
     let version = if args.fmi == "3" {

@@ -3,9 +3,10 @@
 use std::io::Write;
 use std::path::Path;
 
-use drivetrain::Model;
+use drivetrain::Valid;
 
-use analysis::Failure;
+use crate::Error;
+
 use analysis::fmu::{Interface, Unit, Variable, Version, description, identifier};
 
 /// What [`package`] wrote.
@@ -23,36 +24,36 @@ pub struct Packaged {
 /// when complete.
 ///
 /// # Errors
-/// [`Failure::Input`] for an interface the model does not have, adaptive steps (an FMU steps
-/// on the model's grid) or a library that cannot be read, [`Failure::Run`] when writing fails.
+/// The analysis's failure for an interface the model does not have or adaptive steps (an FMU
+/// steps on the model's grid), [`Error::Library`] for a library that cannot be read,
+/// [`Error::Zip`] or [`Error::Io`] when writing fails.
 pub fn package(
-    model: &Model,
+    model: &Valid,
     interface: &Interface,
     version: Version,
     library: &Path,
     out: &Path,
-) -> Result<Packaged, Failure> {
-    let unit = Unit::new(model, interface).map_err(Failure::Input)?;
+) -> Result<Packaged, Error> {
+    let unit = Unit::new(model, interface)?;
     let id = identifier(&model.name);
     let xml = description(model, &unit.variables, version, &unit.token, &id);
-    let binary = std::fs::read(library).map_err(|e| {
-        Failure::Input(format!(
-            "cannot read the FMU library {}: {e} (build it with `cargo build --release -p \
-             clunk-fmi`, or give --library)",
-            library.display()
-        ))
+    let binary = std::fs::read(library).map_err(|source| Error::Library {
+        path: library.to_path_buf(),
+        source,
     })?;
     crate::files::check_output("--out", out)?;
     let partial = crate::files::partial_path(out);
-    let fail = |e: &dyn std::fmt::Display| {
-        Failure::Run(format!("cannot write {}: {e}", partial.display()))
+    let fail = |source| Error::Zip {
+        path: partial.clone(),
+        source,
     };
-    let file = std::fs::File::create(&partial).map_err(|e| fail(&e))?;
+    let file = std::fs::File::create(&partial).map_err(Error::io("create", &partial))?;
     let mut zip = zip::ZipWriter::new(file);
     let options = zip::write::SimpleFileOptions::default()
         .compression_method(zip::CompressionMethod::Deflated);
-    let model_text = serde_json::to_string_pretty(model).map_err(|e| fail(&e))?;
-    let interface_text = serde_json::to_string_pretty(interface).map_err(|e| fail(&e))?;
+    let model_text = serde_json::to_string_pretty(model.model()).expect("a model is always JSON");
+    let interface_text =
+        serde_json::to_string_pretty(interface).expect("an interface is always JSON");
     let entries: [(String, &[u8]); 4] = [
         ("modelDescription.xml".to_owned(), xml.as_bytes()),
         (format!("binaries/{}/{id}.so", version.platform()), &binary),
@@ -60,17 +61,11 @@ pub fn package(
         ("resources/fmu.json".to_owned(), interface_text.as_bytes()),
     ];
     for (name, bytes) in entries {
-        zip.start_file(name, options).map_err(|e| fail(&e))?;
-        zip.write_all(bytes).map_err(|e| fail(&e))?;
+        zip.start_file(name, options).map_err(fail)?;
+        zip.write_all(bytes).map_err(Error::io("write", &partial))?;
     }
-    zip.finish().map_err(|e| fail(&e))?;
-    std::fs::rename(&partial, out).map_err(|e| {
-        Failure::Run(format!(
-            "cannot move {} to {}: {e}",
-            partial.display(),
-            out.display()
-        ))
-    })?;
+    zip.finish().map_err(fail)?;
+    std::fs::rename(&partial, out).map_err(Error::moving(&partial, out))?;
     Ok(Packaged {
         identifier: id,
         variables: unit.variables,

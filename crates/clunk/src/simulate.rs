@@ -16,7 +16,7 @@ use analysis::settings::Overrides;
 use analysis::summary::{Status, Summary};
 
 use crate::progress::Progress;
-use crate::{Failure, SchemeArg, SimulateArgs};
+use crate::{Error, SchemeArg, SimulateArgs};
 
 /// The command line's scheme as the file names it.
 impl From<SchemeArg> for Scheme {
@@ -32,9 +32,9 @@ impl From<SchemeArg> for Scheme {
 }
 
 /// The model file with the command line's overrides, validated and assembled once.
-fn load(args: &SimulateArgs) -> Result<Simulation, Failure> {
+fn load(args: &SimulateArgs) -> Result<Simulation, Error> {
     let source = args.model.display().to_string();
-    let mut model = Model::read(&args.model).map_err(|e| Failure::Input(e.to_string()))?;
+    let mut model = Model::read(&args.model)?;
     let overrides = Overrides {
         dt: args.dt,
         t_end: args.t_end,
@@ -50,11 +50,15 @@ fn load(args: &SimulateArgs) -> Result<Simulation, Failure> {
     // A flag is checked as a flag: its error names it, not the file's field it replaces.
     overrides
         .apply(&mut model, |key| format!("--{}", key.replace('_', "-")))
-        .map_err(|i| Failure::Input(format!("{} {}: expected {}", i.path, i.found, i.expected)))?;
+        .map_err(|i| analysis::Failure::Flag {
+            flag: i.path,
+            value: i.found,
+            expected: i.expected,
+        })?;
     Ok(Simulation::with_source(model, &source)?)
 }
 
-fn write_json(path: &Path, value: &impl Serialize) -> Result<(), Failure> {
+fn write_json(path: &Path, value: &impl Serialize) -> Result<(), Error> {
     let tmp = partial_path(path);
     let write = || -> std::io::Result<()> {
         let mut f = BufWriter::new(File::create(&tmp)?);
@@ -63,24 +67,23 @@ fn write_json(path: &Path, value: &impl Serialize) -> Result<(), Failure> {
         f.into_inner().map_err(|e| e.into_error())?.sync_all()?;
         std::fs::rename(&tmp, path)
     };
-    write().map_err(|e| Failure::Run(format!("cannot write {}: {e}", path.display())))
+    write().map_err(Error::io("write", path))
 }
 
 /// Opens the file `out` (named by the option `flag` in messages) for a run's output: a regular
 /// file is written as `FILE.partial`, renamed when the run completes; a device or a pipe
 /// (`/dev/null`, a FIFO) is written to as it is, there being no earlier file to protect.
-fn open_output(out: &Path, flag: &str) -> Result<(Box<dyn Write>, Option<PathBuf>), Failure> {
+fn open_output(out: &Path, flag: &'static str) -> Result<(Box<dyn Write>, Option<PathBuf>), Error> {
     check_output(flag, out)?;
     if std::fs::metadata(out).is_ok_and(|m| !m.is_file()) {
         let file = std::fs::OpenOptions::new()
             .write(true)
             .open(out)
-            .map_err(|e| Failure::Run(format!("cannot open {}: {e}", out.display())))?;
+            .map_err(Error::io("open", out))?;
         return Ok((Box::new(file), None));
     }
     let partial = partial_path(out);
-    let file = File::create(&partial)
-        .map_err(|e| Failure::Run(format!("cannot create {}: {e}", partial.display())))?;
+    let file = File::create(&partial).map_err(Error::io("create", &partial))?;
     Ok((Box::new(file), Some(partial)))
 }
 
@@ -112,7 +115,11 @@ impl Output {
     /// The output to `out` (`flag` names it): a new file, or, for a run resumed with `rows`
     /// rows already written (the last at `last_t`), the interrupted run's file (`OUT.partial`,
     /// else `OUT`) cut back to those rows and appended to.
-    fn open(out: &Path, flag: &str, resumed: Option<(u64, Option<f64>)>) -> Result<Self, Failure> {
+    fn open(
+        out: &Path,
+        flag: &'static str,
+        resumed: Option<(u64, Option<f64>)>,
+    ) -> Result<Self, Error> {
         let Some((rows, last_t)) = resumed else {
             let (w, partial) = open_output(out, flag)?;
             return Ok(Self::new(w, partial, false));
@@ -128,20 +135,14 @@ impl Output {
         // left as it was.
         let kept = kept_bytes(found, flag, rows, last_t)?;
         if found == out {
-            std::fs::rename(out, &partial).map_err(|e| {
-                Failure::Run(format!(
-                    "cannot move {} to {}: {e}",
-                    out.display(),
-                    partial.display()
-                ))
-            })?;
+            std::fs::rename(out, &partial).map_err(Error::moving(out, &partial))?;
         }
         let file = std::fs::OpenOptions::new()
             .append(true)
             .open(&partial)
-            .map_err(|e| Failure::Run(format!("cannot open {}: {e}", partial.display())))?;
+            .map_err(Error::io("open", &partial))?;
         file.set_len(kept)
-            .map_err(|e| Failure::Run(format!("cannot cut {} back: {e}", partial.display())))?;
+            .map_err(Error::io("cut back", &partial))?;
         Ok(Self::new(Box::new(file), Some(partial), true))
     }
 
@@ -153,9 +154,18 @@ impl Output {
 /// The length in bytes of the CSV file `path`'s header and first `rows` rows, checking that it
 /// has them and that the last is at `last_t` (s) when that is known: the rows a checkpoint
 /// counts, which the resumed run keeps.
-fn kept_bytes(path: &Path, flag: &str, rows: u64, last_t: Option<f64>) -> Result<u64, Failure> {
-    let shown = path.display();
-    let unreadable = |e: std::io::Error| Failure::Run(format!("cannot read {shown}: {e}"));
+fn kept_bytes(
+    path: &Path,
+    flag: &'static str,
+    rows: u64,
+    last_t: Option<f64>,
+) -> Result<u64, Error> {
+    let unreadable = |e| Error::io("read", path)(e);
+    let mismatch = |why: String| Error::Content {
+        flag: Some(flag),
+        path: path.to_path_buf(),
+        why,
+    };
     let mut reader = BufReader::new(File::open(path).map_err(unreadable)?);
     let mut line = Vec::new();
     let mut kept = 0u64;
@@ -163,10 +173,9 @@ fn kept_bytes(path: &Path, flag: &str, rows: u64, last_t: Option<f64>) -> Result
         line.clear();
         let n = reader.read_until(b'\n', &mut line).map_err(unreadable)?;
         if n == 0 || line.last() != Some(&b'\n') {
-            return Err(Failure::Input(format!(
-                "{flag}: {shown} holds {} complete rows, fewer than the {rows} the checkpoint \
-                 counts: it is not the output of the run checkpointed (name a new file, or \
-                 remove it)",
+            return Err(mismatch(format!(
+                "holds {} complete rows, fewer than the {rows} the checkpoint counts: it is not \
+                 the output of the run checkpointed (name a new file, or remove it)",
                 i.saturating_sub(1)
             )));
         }
@@ -179,10 +188,9 @@ fn kept_bytes(path: &Path, flag: &str, rows: u64, last_t: Option<f64>) -> Result
             .next()
             .and_then(|x| x.trim().parse::<f64>().ok());
         if found != Some(t) {
-            return Err(Failure::Input(format!(
-                "{flag}: row {rows} of {shown} is at t = {} s where the checkpoint's last row is \
-                 at t = {t} s: it is not the output of the run checkpointed (name a new file, or \
-                 remove it)",
+            return Err(mismatch(format!(
+                "row {rows} is at t = {} s where the checkpoint's last row is at t = {t} s: it \
+                 is not the output of the run checkpointed (name a new file, or remove it)",
                 found.map_or_else(|| "?".to_owned(), |x| x.to_string())
             )));
         }
@@ -201,32 +209,39 @@ fn write_checkpoint(path: &Path, checkpoint: &Checkpoint) -> std::io::Result<()>
 }
 
 /// The checkpoint file and the model time between two checkpoints (s), checked.
-fn checkpoint_plan(args: &SimulateArgs) -> Result<Option<(&Path, f64)>, Failure> {
+fn checkpoint_plan(args: &SimulateArgs) -> Result<Option<(&Path, f64)>, Error> {
     let (Some(path), Some(every)) = (args.checkpoint.as_deref(), args.checkpoint_every) else {
         return Ok(None);
     };
     if !(every.is_finite() && every > 0.0) {
-        return Err(Failure::Input(format!(
-            "--checkpoint-every {every}: expected a positive, finite time in s"
-        )));
+        return Err(analysis::Failure::Flag {
+            flag: "--checkpoint-every".to_owned(),
+            value: every.to_string(),
+            expected: "a positive, finite time in s".into(),
+        }
+        .into());
     }
     check_output("--checkpoint", path)?;
     Ok(Some((path, every)))
 }
 
 /// Restores `sim` from the checkpoint file `path`.
-fn resume(sim: &mut Simulation, path: &Path) -> Result<Checkpoint, Failure> {
-    let shown = path.display();
-    let bytes = std::fs::read(path)
-        .map_err(|e| Failure::Input(format!("--resume {shown}: cannot read it: {e}")))?;
-    let checkpoint = Checkpoint::from_bytes(&bytes)
-        .map_err(|e| Failure::Input(format!("--resume {shown}: {e}")))?;
-    sim.restore_checkpoint(&checkpoint)
-        .map_err(|e| Failure::Input(format!("--resume {shown}: {e}")))?;
+fn resume(sim: &mut Simulation, path: &Path) -> Result<Checkpoint, Error> {
+    let refused = |source| Error::Resume {
+        path: path.to_path_buf(),
+        source,
+    };
+    let bytes = std::fs::read(path).map_err(|source| Error::Unreadable {
+        flag: "--resume",
+        path: path.to_path_buf(),
+        source,
+    })?;
+    let checkpoint = Checkpoint::from_bytes(&bytes).map_err(refused)?;
+    sim.restore_checkpoint(&checkpoint).map_err(refused)?;
     if sim.ended() {
-        return Err(Failure::Input(format!(
-            "--resume {shown}: the checkpoint is of a run at its end, with nothing left to run"
-        )));
+        return Err(Error::Ended {
+            path: path.to_path_buf(),
+        });
     }
     Ok(checkpoint)
 }
@@ -251,7 +266,7 @@ fn open_outputs(
     args: &SimulateArgs,
     sim: &Simulation,
     written: Option<Written>,
-) -> Result<(Output, Output), Failure> {
+) -> Result<(Output, Output), Error> {
     let history = if sim.model().output.every == 0 {
         Output::none()
     } else {
@@ -267,7 +282,7 @@ fn open_outputs(
     Ok((history, energy))
 }
 
-pub fn run(args: &SimulateArgs) -> Result<(), Failure> {
+pub fn run(args: &SimulateArgs) -> Result<(), Error> {
     let mut sim = load(args)?;
     let plan = checkpoint_plan(args)?;
     warn(&mut sim, args);
@@ -306,7 +321,7 @@ fn conclude(
     outcome: &Outcome,
     partials: &[Option<PathBuf>; 2],
     wall: f64,
-) -> Result<(), Failure> {
+) -> Result<(), Error> {
     let rows = outcome.rows;
     // The highest frequency is worth an eigenproblem only for the summary.
     let omega_max = args
@@ -337,7 +352,7 @@ fn conclude(
         write_json(path, &summary)?;
     }
     if let Some(msg) = failure {
-        return Err(Failure::Run(msg));
+        return Err(Error::Stopped(msg));
     }
     if reader_left {
         return Ok(());
@@ -345,13 +360,7 @@ fn conclude(
     // Only now do the complete files replace any earlier ones of the same names.
     for (partial, out) in partials.iter().zip([&args.out, &args.energy]) {
         if let (Some(partial), Some(out)) = (partial, out) {
-            std::fs::rename(partial, out).map_err(|e| {
-                Failure::Run(format!(
-                    "cannot move {} to {}: {e}",
-                    partial.display(),
-                    out.display()
-                ))
-            })?;
+            std::fs::rename(partial, out).map_err(Error::moving(partial, out))?;
         }
     }
     eprintln!("{}", summary_line(sim, wall));
@@ -360,12 +369,8 @@ fn conclude(
         Some(path) if path == Path::new("-") => {
             eprint!("{}", analysis::report::table(sim.report()))
         }
-        Some(path) => std::fs::write(path, analysis::report::table(sim.report())).map_err(|e| {
-            Failure::Input(format!(
-                "--report {}: cannot write the report: {e}",
-                path.display()
-            ))
-        })?,
+        Some(path) => std::fs::write(path, analysis::report::table(sim.report()))
+            .map_err(Error::io("write the report to", path))?,
     }
     Ok(())
 }

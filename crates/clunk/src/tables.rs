@@ -4,47 +4,45 @@
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
-use analysis::Failure;
-
-use crate::files;
+use crate::{Error, files};
 
 /// Writes `header` and `rows` to `out` through `out.partial`, renamed when complete.
 ///
 /// # Errors
-/// [`Failure::Input`] for a directory, [`Failure::Run`] when writing fails.
-pub fn write_csv(out: &Path, header: &[String], rows: &[Vec<String>]) -> Result<(), Failure> {
+/// [`Error::Output`] for a directory, [`Error::Io`] when writing fails.
+pub fn write_csv(out: &Path, header: &[String], rows: &[Vec<String>]) -> Result<(), Error> {
     files::check_output("--out", out)?;
     let partial = files::partial_path(out);
-    let fail = |e: &dyn std::fmt::Display| {
-        Failure::Run(format!("cannot write {}: {e}", partial.display()))
+    let fail = |source| Error::Csv {
+        path: partial.clone(),
+        source,
     };
-    let mut w = csv::Writer::from_path(&partial).map_err(|e| fail(&e))?;
-    w.write_record(header).map_err(|e| fail(&e))?;
+    let mut w = csv::Writer::from_path(&partial).map_err(fail)?;
+    w.write_record(header).map_err(fail)?;
     for r in rows {
-        w.write_record(r).map_err(|e| fail(&e))?;
+        w.write_record(r).map_err(fail)?;
     }
-    w.flush().map_err(|e| fail(&e))?;
+    w.flush().map_err(Error::io("write", &partial))?;
     drop(w);
-    std::fs::rename(&partial, out).map_err(|e| {
-        Failure::Run(format!(
-            "cannot move {} to {}: {e}",
-            partial.display(),
-            out.display()
-        ))
-    })
+    std::fs::rename(&partial, out).map_err(Error::moving(&partial, out))
 }
 
 /// Joins the shards of a sweep into one table in run order, checking that no run is
 /// missing or duplicated and that all shards have the same columns.
 ///
 /// # Errors
-/// [`Failure::Input`] naming the shard and what was found.
-pub fn merge(shards: &[PathBuf]) -> Result<(Vec<String>, Vec<Vec<String>>), Failure> {
+/// [`Error::Content`] naming the shard and what was found, [`Error::Merge`] for shards that
+/// do not make one sweep.
+pub fn merge(shards: &[PathBuf]) -> Result<(Vec<String>, Vec<Vec<String>>), Error> {
     let mut header: Option<(csv::StringRecord, &Path)> = None;
     let mut runs: Option<usize> = None;
     let mut rows: BTreeMap<usize, (csv::StringRecord, &Path)> = BTreeMap::new();
     for path in shards {
-        let bad = |why: String| Failure::Input(format!("{}: {why}", path.display()));
+        let bad = |why: String| Error::Content {
+            flag: None,
+            path: path.clone(),
+            why,
+        };
         let mut r =
             csv::Reader::from_path(path).map_err(|e| bad(format!("cannot read it: {e}")))?;
         let h = r.headers().map_err(|e| bad(e.to_string()))?.clone();
@@ -67,7 +65,7 @@ pub fn merge(shards: &[PathBuf]) -> Result<(Vec<String>, Vec<Vec<String>>), Fail
         }
         for (line, record) in r.records().enumerate() {
             let record = record.map_err(|e| bad(e.to_string()))?;
-            let field = |i: usize| -> Result<usize, Failure> {
+            let field = |i: usize| -> Result<usize, Error> {
                 record.get(i).and_then(|x| x.parse().ok()).ok_or_else(|| {
                     bad(format!(
                         "row {}: expected run and runs as integers",
@@ -89,19 +87,23 @@ pub fn merge(shards: &[PathBuf]) -> Result<(Vec<String>, Vec<Vec<String>>), Fail
         }
     }
     let Some((header, _)) = header else {
-        return Err(Failure::Input("merge: expected at least one shard".into()));
+        return Err(Error::Merge {
+            expected: "at least one shard".into(),
+        });
     };
     let runs = runs.unwrap_or(0);
     let missing: Vec<usize> = (0..runs).filter(|k| !rows.contains_key(k)).collect();
     if !missing.is_empty() || rows.keys().any(|&k| k >= runs) {
         let shown: Vec<String> = missing.iter().take(10).map(ToString::to_string).collect();
-        return Err(Failure::Input(format!(
-            "merge: expected runs 0 to {} once each, found {} missing (runs {}{})",
-            runs.saturating_sub(1),
-            missing.len(),
-            shown.join(", "),
-            if missing.len() > 10 { ", ..." } else { "" }
-        )));
+        return Err(Error::Merge {
+            expected: format!(
+                "runs 0 to {} once each, found {} missing (runs {}{})",
+                runs.saturating_sub(1),
+                missing.len(),
+                shown.join(", "),
+                if missing.len() > 10 { ", ..." } else { "" }
+            ),
+        });
     }
     let header: Vec<String> = header.iter().map(str::to_owned).collect();
     let rows: Vec<Vec<String>> = rows

@@ -157,11 +157,9 @@ fn checkpoints_change_no_row_of_the_run() {
     );
 }
 
-#[test]
-fn foreign_checkpoints_and_bad_flags_exit_2_saying_what_is_wrong() {
-    let dir = scratch("checkpoint", "foreign");
-    let checkpoint = dir.join("b1mm.ckpt");
-    let c = checkpoint.display().to_string();
+/// A checkpoint of ip_b1mm at 1 s in `dir`, by its path.
+fn b1mm_checkpoint(dir: &Path) -> String {
+    let c = dir.join("b1mm.ckpt").display().to_string();
     let o = clunk(&[
         "simulate",
         "fixtures/ip_b1mm.json",
@@ -173,13 +171,22 @@ fn foreign_checkpoints_and_bad_flags_exit_2_saying_what_is_wrong() {
         "1",
     ]);
     assert!(o.status.success(), "{}", stderr(&o));
-    let refused = |args: &[&str], says: &[&str]| {
-        let o = clunk(args);
-        assert_eq!(o.status.code(), Some(2), "{args:?}: {}", stderr(&o));
-        for s in says {
-            assert!(stderr(&o).contains(s), "{args:?}: {}", stderr(&o));
-        }
-    };
+    c
+}
+
+/// Runs `args`, which must exit 2 with each of `says` in the message.
+fn refused(args: &[&str], says: &[&str]) {
+    let o = clunk(args);
+    assert_eq!(o.status.code(), Some(2), "{args:?}: {}", stderr(&o));
+    for s in says {
+        assert!(stderr(&o).contains(s), "{args:?}: {}", stderr(&o));
+    }
+}
+
+#[test]
+fn foreign_checkpoints_exit_2_saying_what_is_wrong() {
+    let dir = scratch("checkpoint", "foreign");
+    let c = b1mm_checkpoint(&dir);
     refused(
         &[
             "simulate",
@@ -224,6 +231,12 @@ fn foreign_checkpoints_and_bad_flags_exit_2_saying_what_is_wrong() {
         ],
         &["--resume", "cannot read it"],
     );
+}
+
+#[test]
+fn bad_checkpoint_flags_and_outputs_exit_2_saying_what_is_wrong() {
+    let dir = scratch("checkpoint", "flags");
+    let c = b1mm_checkpoint(&dir);
     refused(
         &[
             "simulate",

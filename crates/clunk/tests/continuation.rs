@@ -48,7 +48,13 @@ fn sweep_start(model: &Model) -> f64 {
 fn a_stepped_sine_carries_the_frictions_history_as_one_long_run_does() {
     let model = oscillator();
     let frequencies = vec![8.0, 14.0, 20.0, 30.0, 45.0];
-    let sweep = frf::run(&model, "stick_slip", &spec(frequencies.clone()), &|| {}).unwrap();
+    let sweep = frf::run(
+        &valid(model.clone()),
+        "stick_slip",
+        &spec(frequencies.clone()),
+        &|| {},
+    )
+    .unwrap();
     assert!(sweep.failure.is_none(), "{:?}", sweep.failure);
     let u_sweep: Vec<f64> = sweep.points.iter().map(|p| p.poincare[0].u[0]).collect();
 
@@ -65,7 +71,7 @@ fn a_stepped_sine_carries_the_frictions_history_as_one_long_run_does() {
                 v,
             }];
         }
-        let one = frf::run(&m, "stick_slip", &spec(vec![f]), &|| {}).unwrap();
+        let one = frf::run(&valid(m), "stick_slip", &spec(vec![f]), &|| {}).unwrap();
         let p = &one.points[0];
         start = Some((p.poincare[0].u[0], p.poincare[0].v[0]));
         u_reset.push(p.poincare[0].u[0]);
@@ -132,4 +138,9 @@ fn a_stepped_sine_carries_the_frictions_history_as_one_long_run_does() {
             u_reset[k]
         );
     }
+}
+
+/// A model validated, as the analyses take it.
+fn valid(model: drivetrain::Model) -> drivetrain::Valid {
+    drivetrain::Valid::new(model, "test").unwrap_or_else(|e| panic!("{e}"))
 }

@@ -59,7 +59,7 @@ fn polish(coef: &[f64], mut x: C) -> C {
 #[test]
 fn modes_of_the_impact_pair_are_the_closed_form_ones_in_contact_and_in_free_flight() {
     let model = fixture("ip_b1mm");
-    let report = modes::analyse(&model, "ip_b1mm", &[]).unwrap();
+    let report = modes::analyse(&valid(model.clone()), "ip_b1mm", &[]).unwrap();
     // J = 0.5 each, r = 0.01 m, mesh k = 1e8 N/m and c = 5e4 N s/m (a = k r^2, cm = c r^2 on
     // the angles), output shaft s = 10 N m/rad to ground. In contact,
     // det(lambda^2 M + lambda C + K) = 0 reduces (with p = J lambda^2 + cm lambda + a) to
@@ -116,7 +116,7 @@ fn modes_of_the_impact_pair_are_the_closed_form_ones_in_contact_and_in_free_flig
 fn a_regime_can_be_asked_for_by_name_and_a_bad_one_is_refused() {
     let meshes = vec!["mesh".to_owned()];
     let given = modes::parse_regime("mesh=0", &meshes).unwrap();
-    let report = modes::analyse(&fixture("ip_b1mm"), "ip_b1mm", &[given]).unwrap();
+    let report = modes::analyse(&valid(fixture("ip_b1mm")), "ip_b1mm", &[given]).unwrap();
     assert_eq!(report.regimes.len(), 1);
     assert_eq!(report.regimes[0].kind, "given");
     assert_eq!(report.regimes[0].modes[0].frequency_hz, 0.0);
@@ -155,7 +155,7 @@ fn the_frf_of_a_linear_pair_is_its_receptance_in_both_directions() {
     model.solver.dt = 2e-5;
     let freqs = frf::frequencies(2.0, 60.0, 12, true).unwrap();
     let result = frf::run(
-        &model,
+        &valid(model.clone()),
         "linear",
         &spec(freqs.clone(), vec![Direction::Up, Direction::Down], 1e-8),
         &|| {},
@@ -221,7 +221,7 @@ fn quasi_static_regime(t_a: f64) -> Regime {
     let mut model = with_amplitude(fixture("ip_frf"), t_a);
     model.solver.dt = 1e-3;
     let result = frf::run(
-        &model,
+        &valid(model.clone()),
         "quasi-static",
         &spec(vec![0.05], vec![Direction::Up], 1e-6),
         &|| {},
@@ -265,7 +265,7 @@ fn a_softening_pair_has_two_steady_branches_over_a_band() {
     let model = fixture("ip_frf");
     let freqs = frf::frequencies(20.0, 40.0, 21, false).unwrap();
     let result = frf::run(
-        &model,
+        &valid(model.clone()),
         "ip_frf",
         &spec(freqs, vec![Direction::Up, Direction::Down], 1e-4),
         &|| {},
@@ -379,7 +379,7 @@ fn the_free_ringing_of_a_linear_pair_peaks_at_its_natural_frequencies() {
         v: 1.0,
     }];
     model.solver.t_end = 20.0;
-    let report = modes::analyse(&model, "ringing", &[]).unwrap();
+    let report = modes::analyse(&valid(model.clone()), "ringing", &[]).unwrap();
     let f: Vec<f64> = report.regimes[0]
         .modes
         .iter()
@@ -418,7 +418,7 @@ fn clunk(args: &[&str]) -> std::process::Output {
 }
 
 #[test]
-fn the_commands_write_their_tables_and_figures_and_refuse_bad_input() {
+fn the_commands_write_their_tables_and_figures() {
     let dir = std::env::temp_dir().join(format!("clunk-frequency-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let path = |name: &str| dir.join(name).display().to_string();
@@ -490,7 +490,12 @@ fn the_commands_write_their_tables_and_figures_and_refuse_bad_input() {
     );
     let svg = std::fs::read_to_string(path("spectrum.svg")).unwrap();
     assert!(svg.contains("31.835 Hz"), "the mesh mode is marked");
-    // Bad input: exit 2 with the flag or field named.
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn frf_and_modes_refuse_bad_input_naming_the_flag_or_field() {
+    // Exit 2 with the flag or field named.
     for (args, expected) in [
         (
             vec![
@@ -535,5 +540,9 @@ fn the_commands_write_their_tables_and_figures_and_refuse_bad_input() {
         let err = String::from_utf8_lossy(&out.stderr);
         assert!(err.contains(expected), "{args:?}: {err}");
     }
-    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// A model validated, as the analyses take it.
+fn valid(model: drivetrain::Model) -> drivetrain::Valid {
+    drivetrain::Valid::new(model, "test").unwrap_or_else(|e| panic!("{e}"))
 }

@@ -180,7 +180,7 @@ fn bad_input_exits_2_naming_file_field_and_expectation() {
     let o = clunk(&["simulate", "fixtures/ip_b0.json", "--out", "fixtures"]);
     assert_eq!(o.status.code(), Some(2));
     assert!(
-        stderr(&o).contains("--out fixtures: expected the path of a CSV file, found a directory"),
+        stderr(&o).contains("--out fixtures: expected the path of a file, found a directory"),
         "{}",
         stderr(&o)
     );

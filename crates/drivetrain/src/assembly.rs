@@ -7,7 +7,7 @@ use integrator::{At, Residual, Side, State, dense, dense_tangent};
 use nonlin::Contact;
 
 use crate::elements::{Element, Elements, MeshReading, Traits, each_kind, each_kind_pair};
-use crate::{Issue, Model, Signal, SnapshotError};
+use crate::{Issue, Model, Signal, SnapshotError, Valid};
 
 pub use crate::inputs::Inputs;
 
@@ -103,7 +103,22 @@ impl Drivetrain {
     pub fn new(model: &Model) -> Result<Self, Vec<Issue>> {
         let dof_index = model.dof_map();
         model.validate_with(&dof_index)?;
-        let (elements, events, history) = crate::build::elements(model, &dof_index)?;
+        Self::assemble(model, &dof_index)
+    }
+
+    /// Assembles a validated model, without validating it again.
+    ///
+    /// # Errors
+    /// An issue that only an element's own law finds (a backlash law `nonlin` refuses).
+    pub fn of(valid: &Valid) -> Result<Self, Vec<Issue>> {
+        Self::assemble(valid.model(), valid.dof_index())
+    }
+
+    /// The system of `model` (validated, its DOFs resolved in `dof_index`).
+    fn assemble(model: &Model, dof_index: &HashMap<String, usize>) -> Result<Self, Vec<Issue>> {
+        let (mut events, mut history) = (0, 0);
+        let at = crate::elements::Assembly { model, dof_index };
+        let elements = Elements::assemble(model, &at, &mut events, &mut history)?;
         // Validation has resolved every DOF reference.
         let dof = |name: &str| dof_index.get(name).copied().unwrap_or(usize::MAX);
         let mut excited = false;
@@ -127,7 +142,7 @@ impl Drivetrain {
             inputs: None,
             replaced: Vec::new(),
             declares_pattern: true,
-            dof_index,
+            dof_index: dof_index.clone(),
         };
         system.steady = system.steady_loads();
         Ok(system)

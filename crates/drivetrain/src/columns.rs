@@ -44,39 +44,7 @@ pub const DOF: [Quantity; 3] = [
     Quantity::real("a", "rad/s^2 or m/s^2"),
 ];
 
-/// The mesh's columns (`elements::MeshElement`): deflection, contact state, force.
-pub const MESH: [Quantity; 3] = [
-    Quantity::real("delta", "m"),
-    Quantity::integer("contact", "-1 / 0 / +1"),
-    Quantity::real("force", "N"),
-];
-
-/// The columns of a mesh with a transmission error: the mesh's, then the error `e` (m) that
-/// its flanks act against (`delta - e` is what eq. 9 sees).
-pub const MESH_TE: [Quantity; 4] = [
-    MESH[0],
-    MESH[1],
-    MESH[2],
-    Quantity::real("transmission_error", "m"),
-];
-
-/// A spring-damper's column (`elements::SpringElement`): the torque (or force) it transmits,
-/// positive when it twists `from` ahead of `to`.
-pub const SPRING: [Quantity; 1] = [Quantity::real("torque", "N m or N")];
-
-/// A friction element's columns (`elements::FrictionElement`): the torque it transmits and its
-/// phase, `+1` sliding forward (`from` ahead), `0` stuck, `-1` sliding backward.
-pub const FRICTION: [Quantity; 2] = [SPRING[0], Quantity::integer("slip", "-1 / 0 / +1")];
-
-/// A clutch damper's columns (`elements::ClutchElement`): its wind-up angle, the torque it
-/// transmits, its stage (`+k` on drive stage `k`, counted from 1, `-k` on coast stage `k`) and
-/// its hysteresis slider's phase.
-pub const CLUTCH: [Quantity; 4] = [
-    Quantity::real("angle", "rad"),
-    SPRING[0],
-    Quantity::integer("stage", "stage number"),
-    FRICTION[1],
-];
+pub use crate::elements::{CLUTCH, FRICTION, MESH, MESH_TE, SPRING};
 
 /// A DOF's displacement column (`<dof>.u`).
 pub const DISPLACEMENT: Quantity = DOF[0];

@@ -31,7 +31,6 @@
 //! ```
 
 mod assembly;
-mod build;
 pub mod columns;
 pub mod elements;
 mod energy;
@@ -58,7 +57,7 @@ pub use linearise::Linearised;
 pub use model::{
     AdaptiveOptions, Clutch, ContactLaw, DEFAULT_PRESLIP, Dof, Friction, GROUND, Harmonic, Initial,
     Load, MAX_MODEL_BYTES, Mesh, Model, NewtonUpdate, Output, Parameter, Periodic, Scheme, Solver,
-    Spring, Stage,
+    Spring, Stage, Valid,
 };
 pub use monitor::{
     ContactChange, Episode, MeshMonitor, MeshRecord, MeshSummary, MonitorState, StateTimes,

@@ -39,6 +39,27 @@ enum Load {
     },
 }
 
+impl Load {
+    /// The signal as the model file writes it.
+    fn json(&self) -> Value {
+        match *self {
+            Load::Constant(value) => json!({"kind": "constant", "value": value}),
+            Load::Harmonic {
+                amplitude,
+                omega,
+                phase,
+            } => json!({"kind": "harmonic", "amplitude": amplitude, "omega": omega,
+                "phase": phase}),
+            Load::Steps { t, v1, v2 } => {
+                json!({"kind": "steps", "times": [0.0, t], "values": [v1, v2]})
+            }
+            Load::Table { t, v } => {
+                json!({"kind": "table", "times": [0.0, t, 0.2], "values": v})
+            }
+        }
+    }
+}
+
 /// How a random model is integrated: each scheme of the family, with events located or not,
 /// at fixed or adaptive steps.
 #[derive(Clone, Debug)]
@@ -207,24 +228,7 @@ impl Spec {
         let mut loads: Vec<Value> = self
             .loads
             .iter()
-            .map(|(dof, l)| {
-                let signal = match *l {
-                    Load::Constant(value) => json!({"kind": "constant", "value": value}),
-                    Load::Harmonic {
-                        amplitude,
-                        omega,
-                        phase,
-                    } => json!({"kind": "harmonic", "amplitude": amplitude, "omega": omega,
-                        "phase": phase}),
-                    Load::Steps { t, v1, v2 } => {
-                        json!({"kind": "steps", "times": [0.0, t], "values": [v1, v2]})
-                    }
-                    Load::Table { t, v } => {
-                        json!({"kind": "table", "times": [0.0, t, 0.2], "values": v})
-                    }
-                };
-                json!({"dof": name(*dof), "signal": signal})
-            })
+            .map(|(dof, l)| json!({"dof": name(*dof), "signal": l.json()}))
             .collect();
         if reverse {
             springs.reverse();
@@ -315,6 +319,54 @@ fn load() -> impl Strategy<Value = Load> {
     ]
 }
 
+/// A mesh between two distinct of `n` DOFs, damped or not, with or without backlash.
+fn mesh(n: usize, damped: bool, c_lo: f64) -> impl Strategy<Value = Mesh> {
+    (
+        0..n,
+        1..n,
+        0.02..0.1f64,
+        0.02..0.1f64,
+        1e4..1e6f64,
+        c_lo * 100.0..20.0f64,
+        prop_oneof![Just(0.0), 1e-4..2e-3f64],
+        prop_oneof![Just(0.0), 0.0..1.0f64],
+        any::<bool>(),
+    )
+        .prop_map(
+            move |(driver, shift, r1, r2, k, c, backlash, alpha, no_tension)| Mesh {
+                driver,
+                driven: (driver + shift) % n,
+                r1,
+                r2,
+                k,
+                c: if damped { c } else { 0.0 },
+                backlash,
+                alpha,
+                no_tension,
+            },
+        )
+}
+
+/// A two-stage clutch damper from one of `n` DOFs to another or to ground, with or without
+/// hysteresis.
+fn clutch(n: usize) -> impl Strategy<Value = Clutch> {
+    (
+        0..n,
+        0..=n,
+        1.0..50.0f64,
+        2.0..10.0f64,
+        1e-3..1e-2f64,
+        prop_oneof![Just(0.0), 0.01..0.3f64],
+    )
+        .prop_map(move |(from, to, k, ratio, until, h)| Clutch {
+            from,
+            to: (to != n && to != from).then_some(to),
+            k: [k, k * ratio],
+            until,
+            h,
+        })
+}
+
 /// Random drivetrains of 2 to 4 DOFs; `damped` gives every element some damping, `cubic`
 /// allows cubic springs (stiffening and softening), `loaded` adds loads, `any_solver` draws the
 /// scheme, event location and adaptive steps ([`solver`]) instead of [`Solver::exact_energy`].
@@ -332,45 +384,8 @@ fn spec(damped: bool, cubic: bool, loaded: bool, any_solver: bool) -> impl Strat
                     cubic: if cubic { cu } else { 0.0 },
                 },
             );
-            let mesh = (
-                0..n,
-                1..n,
-                0.02..0.1f64,
-                0.02..0.1f64,
-                1e4..1e6f64,
-                c_lo * 100.0..20.0f64,
-                prop_oneof![Just(0.0), 1e-4..2e-3f64],
-                prop_oneof![Just(0.0), 0.0..1.0f64],
-                any::<bool>(),
-            )
-                .prop_map(
-                    move |(driver, shift, r1, r2, k, c, backlash, alpha, no_tension)| Mesh {
-                        driver,
-                        driven: (driver + shift) % n,
-                        r1,
-                        r2,
-                        k,
-                        c: if damped { c } else { 0.0 },
-                        backlash,
-                        alpha,
-                        no_tension,
-                    },
-                );
-            let clutch = (
-                0..n,
-                0..=n,
-                1.0..50.0f64,
-                2.0..10.0f64,
-                1e-3..1e-2f64,
-                prop_oneof![Just(0.0), 0.01..0.3f64],
-            )
-                .prop_map(move |(from, to, k, ratio, until, h)| Clutch {
-                    from,
-                    to: (to != n && to != from).then_some(to),
-                    k: [k, k * ratio],
-                    until,
-                    h,
-                });
+            let mesh = mesh(n, damped, c_lo);
+            let clutch = clutch(n);
             let friction =
                 (0..n, 0..=n, 0.05..0.5f64, c_lo..0.3f64).prop_map(move |(from, to, f, c)| {
                     Friction {

@@ -129,6 +129,22 @@ pub enum Error {
 }
 
 impl Error {
+    /// A singular effective matrix at Newton iteration `iter` of step `step` to `t`.
+    pub(crate) fn singular_tangent(
+        t: f64,
+        step: u64,
+        iter: usize,
+        z: crate::lu::ZeroPivot,
+    ) -> Self {
+        Self::SingularTangent {
+            t,
+            step,
+            iter,
+            pivot: z.index,
+            value: z.value,
+        }
+    }
+
     /// Whether this is a failure of one step that a shorter step may cure (non-convergence, a
     /// non-finite state, a singular tangent), rather than of the set-up.
     #[must_use]

@@ -305,93 +305,7 @@ impl Matrices {
                 lu.factor()?;
                 Ok(ratio)
             }
-            (Storage::Sparse(sp), Factor::Sparse(l)) => {
-                let Sparse {
-                    pattern,
-                    side,
-                    fwd,
-                    inv,
-                    symbolic,
-                    mass,
-                    diagonal,
-                    positions,
-                    values,
-                    mem,
-                    ..
-                } = &mut **sp;
-                for (v, m) in values.iter_mut().zip(mass.iter()) {
-                    *v = c0 * m;
-                }
-                let mut outside = None;
-                let mut k = 0;
-                let mut repeats = positions.recorded;
-                add_terms(&mut |i, j, x| {
-                    if i < j {
-                        return;
-                    }
-                    if repeats && positions.keys.get(k) == Some(&(i, j)) {
-                        values[positions.slots[k]] += x;
-                        k += 1;
-                        return;
-                    }
-                    repeats = false;
-                    match pattern.position(inv[i], inv[j], *side) {
-                        Some(slot) => {
-                            values[slot] += x;
-                            if !positions.recorded {
-                                positions.keys.push((i, j));
-                                positions.slots.push(slot);
-                            }
-                        }
-                        None => outside = outside.or(Some(i)),
-                    }
-                    k += 1;
-                });
-                // A sequence that changed (or did not end where the recorded one did) is
-                // recorded anew at the next assembly.
-                if positions.recorded && !(repeats && k == positions.keys.len()) {
-                    *positions = Positions::default();
-                } else if outside.is_none() {
-                    positions.recorded = true;
-                }
-                if let Some(row) = outside {
-                    *positions = Positions::default();
-                    return Err(ZeroPivot {
-                        index: row,
-                        value: f64::NAN,
-                    });
-                }
-                let ratio = diagonal
-                    .iter()
-                    .map(|&k| values[k].abs() / (c0 * mass[k]).abs())
-                    .fold(0.0, f64::max);
-                let a = SparseColMatRef::new(pattern.symbolic(), values);
-                symbolic
-                    .factorize_numeric_ldlt(
-                        l,
-                        a,
-                        *side,
-                        LdltRegularization::default(),
-                        Par::Seq,
-                        MemStack::new(mem),
-                        Default::default(),
-                    )
-                    .map_err(|e| {
-                        let faer::linalg::cholesky::ldlt::factor::LdltError::ZeroPivot { index } =
-                            e;
-                        // The pivot's index in the original numbering. The simplicial
-                        // kernel counts it from one (the pivots that succeeded, plus one).
-                        let k = match symbolic.raw() {
-                            SymbolicCholeskyRaw::Simplicial(_) => index.saturating_sub(1),
-                            SymbolicCholeskyRaw::Supernodal(_) => index,
-                        };
-                        ZeroPivot {
-                            index: fwd[k.min(fwd.len() - 1)],
-                            value: 0.0,
-                        }
-                    })?;
-                Ok(ratio)
-            }
+            (Storage::Sparse(sp), Factor::Sparse(l)) => sp.factor(l, c0, add_terms),
             _ => unreachable!("a factor of the other path"),
         }
     }
@@ -425,6 +339,103 @@ impl Matrices {
             }
             _ => unreachable!("a factor of the other path"),
         }
+    }
+}
+
+impl Sparse {
+    /// [`Matrices::factor`] on the sparse path: `c0 M` and the terms' lower triangle
+    /// assembled into the pattern (by the positions recorded at the first assembly while the
+    /// sequence of terms repeats), then the numeric LDL^T of the symbolic factorization.
+    fn factor(
+        &mut self,
+        l: &mut [f64],
+        c0: f64,
+        add_terms: impl FnOnce(&mut dyn FnMut(usize, usize, f64)),
+    ) -> Result<f64, ZeroPivot> {
+        let Sparse {
+            pattern,
+            side,
+            fwd,
+            inv,
+            symbolic,
+            mass,
+            diagonal,
+            positions,
+            values,
+            mem,
+            ..
+        } = self;
+        for (v, m) in values.iter_mut().zip(mass.iter()) {
+            *v = c0 * m;
+        }
+        let mut outside = None;
+        let mut k = 0;
+        let mut repeats = positions.recorded;
+        add_terms(&mut |i, j, x| {
+            if i < j {
+                return;
+            }
+            if repeats && positions.keys.get(k) == Some(&(i, j)) {
+                values[positions.slots[k]] += x;
+                k += 1;
+                return;
+            }
+            repeats = false;
+            match pattern.position(inv[i], inv[j], *side) {
+                Some(slot) => {
+                    values[slot] += x;
+                    if !positions.recorded {
+                        positions.keys.push((i, j));
+                        positions.slots.push(slot);
+                    }
+                }
+                None => outside = outside.or(Some(i)),
+            }
+            k += 1;
+        });
+        // A sequence that changed (or did not end where the recorded one did) is
+        // recorded anew at the next assembly.
+        if positions.recorded && !(repeats && k == positions.keys.len()) {
+            *positions = Positions::default();
+        } else if outside.is_none() {
+            positions.recorded = true;
+        }
+        if let Some(row) = outside {
+            *positions = Positions::default();
+            return Err(ZeroPivot {
+                index: row,
+                value: f64::NAN,
+            });
+        }
+        let ratio = diagonal
+            .iter()
+            .map(|&k| values[k].abs() / (c0 * mass[k]).abs())
+            .fold(0.0, f64::max);
+        let a = SparseColMatRef::new(pattern.symbolic(), values);
+        symbolic
+            .factorize_numeric_ldlt(
+                l,
+                a,
+                *side,
+                LdltRegularization::default(),
+                Par::Seq,
+                MemStack::new(mem),
+                Default::default(),
+            )
+            .map_err(|e| {
+                let faer::linalg::cholesky::ldlt::factor::LdltError::ZeroPivot { index } = e;
+                // The pivot's index in the original numbering. The simplicial
+                // kernel counts it from one (the pivots that succeeded, plus one).
+                let k = match symbolic.raw() {
+                    SymbolicCholeskyRaw::Simplicial(_) => index.saturating_sub(1),
+                    SymbolicCholeskyRaw::Supernodal(_) => index,
+                };
+                ZeroPivot {
+                    index: fwd[k.min(fwd.len() - 1)],
+                    value: 0.0,
+                }
+            })?;
+        Ok(ratio)
     }
 }
 

@@ -113,26 +113,7 @@ pub fn equilibrium<R: Residual + ?Sized>(
                 break;
             }
             let k = dense_tangent(system, &at, &u, &zero, 1.0, 0.0);
-            let sym = Mat::from_fn(n, n, |i, j| 0.5 * (k[(i, j)] + k[(j, i)]));
-            let eig = sym
-                .self_adjoint_eigen(EigSide::Lower)
-                .map_err(|_| not_finite.clone())?;
-            let top = (0..n).map(|i| eig.S()[i].abs()).fold(0.0f64, f64::max);
-            let mut du = vec![0.0; n];
-            let mut free = vec![0.0; n];
-            for m in 0..n {
-                let lam = eig.S()[m];
-                let phi = eig.U().col(m);
-                let along: f64 = (0..n).map(|i| phi[i] * r[i]).sum();
-                let target = if lam.abs() <= 1e-10 * top || top == 0.0 {
-                    (&mut free, along)
-                } else {
-                    (&mut du, along / lam)
-                };
-                for i in 0..n {
-                    target.0[i] += phi[i] * target.1;
-                }
-            }
+            let (du, free) = split_solve(&k, &r).ok_or_else(|| not_finite.clone())?;
             for i in 0..n {
                 u[i] += du[i];
             }
@@ -147,20 +128,12 @@ pub fn equilibrium<R: Residual + ?Sized>(
                 break;
             }
         }
-        let mut next = vec![false; events];
         let on = At {
             t,
             regime: &regime,
             history: &history,
         };
-        system.events(&on, &u, &zero, &mut g);
-        classify(&g, &mut next);
-        let g_scale = g
-            .iter()
-            .fold(0.0f64, |m, x| m.max(x.abs()))
-            .max(f64::MIN_POSITIVE);
-        // A point on a kink (g = 0 to round-off) belongs to both branches.
-        let settled = (0..events).all(|e| next[e] == regime[e] || g[e].abs() <= 1e-12 * g_scale);
+        let (next, settled) = branches_at(system, &on, &u, &mut g);
         if !moved && settled {
             return Ok(Equilibrium {
                 u,
@@ -171,6 +144,52 @@ pub fn equilibrium<R: Residual + ?Sized>(
         regime = next;
     }
     Err(StaticError::NoConvergence { t, iterations })
+}
+
+/// The solution of the symmetric part of `K_t du = r` through its eigen-decomposition, split:
+/// `du` on the modes with stiffness, and the residual's part along the null modes (a body free
+/// within a clearance) as a free motion; `None` when the eigen-solver fails.
+fn split_solve(k: &Mat<f64>, r: &[f64]) -> Option<(Vec<f64>, Vec<f64>)> {
+    let n = r.len();
+    let sym = Mat::from_fn(n, n, |i, j| 0.5 * (k[(i, j)] + k[(j, i)]));
+    let eig = sym.self_adjoint_eigen(EigSide::Lower).ok()?;
+    let top = (0..n).map(|i| eig.S()[i].abs()).fold(0.0f64, f64::max);
+    let mut du = vec![0.0; n];
+    let mut free = vec![0.0; n];
+    for m in 0..n {
+        let lam = eig.S()[m];
+        let phi = eig.U().col(m);
+        let along: f64 = (0..n).map(|i| phi[i] * r[i]).sum();
+        let target = if lam.abs() <= 1e-10 * top || top == 0.0 {
+            (&mut free, along)
+        } else {
+            (&mut du, along / lam)
+        };
+        for i in 0..n {
+            target.0[i] += phi[i] * target.1;
+        }
+    }
+    Some((du, free))
+}
+
+/// The branches the event functions select at `u` (seen from `on`'s), and whether they are
+/// `on`'s: a point on a kink (`g = 0` to round-off) belongs to both branches.
+fn branches_at<R: Residual + ?Sized>(
+    system: &R,
+    on: &At<'_>,
+    u: &[f64],
+    g: &mut [f64],
+) -> (Vec<bool>, bool) {
+    let zero = vec![0.0; u.len()];
+    let mut next = vec![false; g.len()];
+    system.events(on, u, &zero, g);
+    classify(g, &mut next);
+    let g_scale = g
+        .iter()
+        .fold(0.0f64, |m, x| m.max(x.abs()))
+        .max(f64::MIN_POSITIVE);
+    let settled = (0..g.len()).all(|e| next[e] == on.regime[e] || g[e].abs() <= 1e-12 * g_scale);
+    (next, settled)
 }
 
 /// The smallest step `s > 0` along `d` from `u` at which an event function changes sign

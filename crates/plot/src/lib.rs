@@ -1,10 +1,50 @@
 //! SVG line charts: panels of curves with labelled, unit-bearing axes, for the convergence
 //! study's figures and `clunk plot`.
 
+use plotters::coord::types::RangedCoordf64;
 use plotters::coord::{CoordTranslate, Shift};
 use std::path::Path;
 
 use plotters::prelude::*;
+
+/// What stopped a figure.
+#[derive(Debug, thiserror::Error)]
+pub enum Error {
+    /// A panel could not be drawn.
+    #[error("the panel \"{panel}\" could not be drawn: {message}")]
+    Panel {
+        /// The panel's title.
+        panel: String,
+        /// The drawing backend's message.
+        message: String,
+    },
+    /// A figure's file could not be drawn, encoded or written.
+    #[error("{}: {message}", path.display())]
+    File {
+        /// The figure's file.
+        path: std::path::PathBuf,
+        /// What went wrong.
+        message: String,
+    },
+}
+
+impl Error {
+    /// A panel, by its title, that the backend could not draw.
+    pub fn panel(title: &str, e: impl std::fmt::Display) -> Self {
+        Self::Panel {
+            panel: title.to_string(),
+            message: e.to_string(),
+        }
+    }
+
+    /// A figure's file that could not be drawn, encoded or written.
+    pub fn file(path: &Path, e: impl std::fmt::Display) -> Self {
+        Self::File {
+            path: path.to_path_buf(),
+            message: e.to_string(),
+        }
+    }
+}
 
 /// The colours of successive curves.
 pub const PALETTE: [RGBColor; 4] = [
@@ -158,10 +198,10 @@ pub fn register_font() {
 ///
 /// # Errors
 /// A message naming the file when it cannot be written.
-pub fn write_svg(path: &Path, width: u32, height: u32, panels: &[Panel]) -> Result<(), String> {
+pub fn write_svg(path: &Path, width: u32, height: u32, panels: &[Panel]) -> Result<(), Error> {
     register_font();
     let root = SVGBackend::new(path, (width, height)).into_drawing_area();
-    let err = |e: DrawingAreaErrorKind<std::io::Error>| format!("{}: {e}", path.display());
+    let err = |e: DrawingAreaErrorKind<std::io::Error>| Error::file(path, e);
     root.fill(&WHITE).map_err(err)?;
     let areas = root.split_evenly((panels.len().max(1), 1));
     for (area, p) in areas.iter().zip(panels) {
@@ -175,12 +215,12 @@ pub fn write_svg(path: &Path, width: u32, height: u32, panels: &[Panel]) -> Resu
 ///
 /// # Errors
 /// A message naming the file when it cannot be drawn or written.
-pub fn write_png(path: &Path, width: u32, height: u32, panels: &[Panel]) -> Result<(), String> {
+pub fn write_png(path: &Path, width: u32, height: u32, panels: &[Panel]) -> Result<(), Error> {
     register_font();
     let mut pixels = vec![0u8; width as usize * height as usize * 3];
     {
         let root = BitMapBackend::with_buffer(&mut pixels, (width, height)).into_drawing_area();
-        let err = |e: DrawingAreaErrorKind<_>| format!("{}: {e}", path.display());
+        let err = |e: DrawingAreaErrorKind<_>| Error::file(path, e);
         root.fill(&WHITE).map_err(err)?;
         let areas = root.split_evenly((panels.len().max(1), 1));
         for (area, p) in areas.iter().zip(panels) {
@@ -188,7 +228,7 @@ pub fn write_png(path: &Path, width: u32, height: u32, panels: &[Panel]) -> Resu
         }
         root.present().map_err(err)?;
     }
-    let fail = |e: &dyn std::fmt::Display| format!("{}: {e}", path.display());
+    let fail = |e: &dyn std::fmt::Display| Error::file(path, e);
     let file = std::fs::File::create(path).map_err(|e| fail(&e))?;
     let mut encoder = png::Encoder::new(std::io::BufWriter::new(file), width, height);
     encoder.set_color(png::ColorType::Rgb);
@@ -205,7 +245,7 @@ pub fn panel<DB: DrawingBackend>(
     x_desc: &str,
     y_desc: &str,
     curves: &[Curve],
-) -> Result<(), String> {
+) -> Result<(), Error> {
     draw(
         area,
         &Panel {
@@ -219,10 +259,10 @@ pub fn panel<DB: DrawingBackend>(
 }
 
 /// Draws a [`Panel`] on an area.
-pub fn draw<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, p: &Panel) -> Result<(), String> {
+pub fn draw<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, p: &Panel) -> Result<(), Error> {
     register_font();
     let (title, x_desc, y_desc, curves) = (&p.title, &p.x_desc, &p.y_desc, &p.curves[..]);
-    let err = |e: DrawingAreaErrorKind<DB::ErrorType>| format!("{title}: {e}");
+    let err = |e: DrawingAreaErrorKind<DB::ErrorType>| Error::panel(title, e);
     let (mut x0, mut x1) = bounds(curves, |p| p.0);
     for b in &p.bands {
         x0 = x0.min(b.x0);
@@ -269,37 +309,43 @@ pub fn draw<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, p: &Panel) -> Res
             .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 16, y)], color));
     }
     for c in curves {
-        let color = if c.dashed { darker(c.color) } else { c.color };
-        let style = ShapeStyle::from(&color).stroke_width(if c.dashed { 2 } else { 1 });
-        let legend = move |(x, y): (i32, i32)| PathElement::new(vec![(x, y), (x + 16, y)], color);
-        if p.scatter {
-            chart
-                .draw_series(c.points.iter().map(|&q| Circle::new(q, 2, color.filled())))
-                .map_err(err)?
-                .label(c.label.clone())
-                .legend(move |(x, y)| Circle::new((x + 8, y), 3, color.filled()));
-            continue;
-        }
-        if c.dashed {
-            chart
-                .draw_series(DashedLineSeries::new(c.points.iter().copied(), 6, 4, style))
-                .map_err(err)?
-                .label(c.label.clone())
-                .legend(legend);
-        } else {
-            chart
-                .draw_series(LineSeries::new(c.points.iter().copied(), style))
-                .map_err(err)?
-                .label(c.label.clone())
-                .legend(legend);
-        }
-        if p.markers {
-            chart
-                .draw_series(c.points.iter().map(|&q| Circle::new(q, 3, color.filled())))
-                .map_err(err)?;
-        }
+        draw_curve(&mut chart, c, p).map_err(err)?;
     }
     legend(&mut chart, SeriesLabelPosition::UpperRight).map_err(err)?;
+    Ok(())
+}
+
+/// One curve of a panel: a line, dashed or solid, or points for a scatter panel, with markers
+/// where the panel asks for them.
+fn draw_curve<DB: DrawingBackend>(
+    chart: &mut ChartContext<'_, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>,
+    c: &Curve,
+    p: &Panel,
+) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
+    let color = if c.dashed { darker(c.color) } else { c.color };
+    let style = ShapeStyle::from(&color).stroke_width(if c.dashed { 2 } else { 1 });
+    let legend = move |(x, y): (i32, i32)| PathElement::new(vec![(x, y), (x + 16, y)], color);
+    if p.scatter {
+        chart
+            .draw_series(c.points.iter().map(|&q| Circle::new(q, 2, color.filled())))?
+            .label(c.label.clone())
+            .legend(move |(x, y)| Circle::new((x + 8, y), 3, color.filled()));
+        return Ok(());
+    }
+    if c.dashed {
+        chart
+            .draw_series(DashedLineSeries::new(c.points.iter().copied(), 6, 4, style))?
+            .label(c.label.clone())
+            .legend(legend);
+    } else {
+        chart
+            .draw_series(LineSeries::new(c.points.iter().copied(), style))?
+            .label(c.label.clone())
+            .legend(legend);
+    }
+    if p.markers {
+        chart.draw_series(c.points.iter().map(|&q| Circle::new(q, 3, color.filled())))?;
+    }
     Ok(())
 }
 
@@ -309,9 +355,9 @@ pub fn loglog<DB: DrawingBackend>(
     title: &str,
     y_desc: &str,
     curves: &[Curve],
-) -> Result<(), String> {
+) -> Result<(), Error> {
     register_font();
-    let err = |e: DrawingAreaErrorKind<DB::ErrorType>| format!("{title}: {e}");
+    let err = |e: DrawingAreaErrorKind<DB::ErrorType>| Error::panel(title, e);
     let positive = |c: &Curve| {
         c.points
             .iter()

@@ -12,6 +12,7 @@ use std::collections::HashMap;
 use drivetrain::{GROUND, Model, Signal};
 use integrator::{At, Residual, Side};
 
+use crate::ReferenceError;
 use crate::driveline::{Clutch, Wave};
 
 /// A shaft: `T = k x + cubic x^3 + c x'` on `x = u_from - u_to` (docs/model-format.md,
@@ -127,6 +128,26 @@ enum Load {
 }
 
 impl Load {
+    /// The reference's own form of a model file's load signal.
+    fn of(signal: &Signal) -> Self {
+        match signal {
+            Signal::Constant { value } => Self::Constant(*value),
+            Signal::Harmonic {
+                amplitude,
+                omega,
+                phase,
+                offset,
+            } => Self::Harmonic {
+                amplitude: *amplitude,
+                omega: *omega,
+                phase: *phase,
+                offset: *offset,
+            },
+            Signal::Steps { times, values } => Self::Steps(times.clone(), values.clone()),
+            Signal::Table { times, values } => Self::Table(times.clone(), values.clone()),
+        }
+    }
+
     /// `s(t)`; on `Side::Before`, the limit from the left (the value a step ending at a jump
     /// balances).
     fn at(&self, t: f64, side: Side) -> f64 {
@@ -182,6 +203,73 @@ impl Load {
     }
 }
 
+/// The meshes' gears, each numbering its two flank events from `events` on when its contact
+/// is kinked (a backlash and a force that jumps at the flanks).
+fn gears(model: &Model, index: &HashMap<&str, usize>, events: &mut usize) -> Vec<Gear> {
+    model
+        .meshes
+        .iter()
+        .map(|m| {
+            let b = 0.5 * m.backlash;
+            let kinked = b > 0.0 && m.alpha < 1.0;
+            let first = kinked.then_some(*events);
+            *events += if kinked { 2 } else { 0 };
+            Gear {
+                driver: index[m.driver.as_str()],
+                driven: index[m.driven.as_str()],
+                r1: m.driver_radius,
+                r2: m.driven_radius,
+                k: m.stiffness,
+                c: m.damping,
+                b,
+                alpha: m.alpha,
+                events: first,
+                no_tension: m.contact_law == drivetrain::ContactLaw::NoTension,
+                variation: m.stiffness_variation.as_ref().map(Wave::of),
+                error: m.transmission_error.as_ref().map(Wave::of),
+            }
+        })
+        .collect()
+}
+
+/// The clutches, each numbering its stage events from `events` on: its stages (stiffness,
+/// start, end in rad) on the drive side and on the coast side.
+fn clutches(
+    model: &Model,
+    node: &dyn Fn(&str) -> Option<usize>,
+    events: &mut usize,
+) -> Vec<Clutch> {
+    model
+        .clutches
+        .iter()
+        .map(|c| {
+            let side = |stages: &[drivetrain::Stage]| {
+                let mut start = 0.0;
+                stages
+                    .iter()
+                    .map(|st| {
+                        let end = st.until.unwrap_or(f64::INFINITY);
+                        let stage = (st.stiffness, start, end);
+                        start = end;
+                        stage
+                    })
+                    .collect::<Vec<_>>()
+            };
+            let drive = side(&c.stages);
+            let coast = side(c.coast_stages.as_deref().unwrap_or(&c.stages));
+            let clutch = Clutch {
+                from: node(&c.from),
+                to: node(&c.to),
+                sides: [drive, coast],
+                c: c.damping,
+                events: *events,
+            };
+            *events += clutch.event_count();
+            clutch
+        })
+        .collect()
+}
+
 /// A model's equations of motion `M u'' + P(u', u) = F(t)` as the reference integrates them.
 #[derive(Clone, Debug)]
 pub struct Equations {
@@ -198,16 +286,18 @@ impl Equations {
     /// The equations of a model file.
     ///
     /// # Errors
-    /// The model's validation issues, as a message.
-    pub fn new(model: &Model) -> Result<Self, String> {
-        let system = drivetrain::Drivetrain::new(model).map_err(|issues| {
-            let issues: Vec<String> = issues.iter().map(ToString::to_string).collect();
-            format!("{}: invalid model: {}", model.name, issues.join("; "))
-        })?;
+    /// [`ReferenceError::Invalid`] with the model's validation issues;
+    /// [`ReferenceError::Unsupported`] naming each element whose law has memory or restitution.
+    pub fn new(model: &Model) -> Result<Self, ReferenceError> {
+        let system =
+            drivetrain::Drivetrain::new(model).map_err(|issues| ReferenceError::Invalid {
+                model: model.name.clone(),
+                issues,
+            })?;
         // Memoryless laws only: what the elements declare of themselves decides (a slider's
         // stick and slip or hysteresis is memory; the restitution law's damping is set
         // through its inverse formula). Nothing else of the assembly is used.
-        let refused: Vec<String> = system
+        let refused: Vec<(String, &'static str)> = system
             .element_traits()
             .into_iter()
             .filter_map(|(name, t)| {
@@ -218,15 +308,14 @@ impl Equations {
                 } else {
                     return None;
                 };
-                Some(format!("{name} ({why})"))
+                Some((name.to_string(), why))
             })
             .collect();
         if !refused.is_empty() {
-            return Err(format!(
-                "{}: the reference has no equations for {}",
-                model.name,
-                refused.join(", ")
-            ));
+            return Err(ReferenceError::Unsupported {
+                model: model.name.clone(),
+                refused,
+            });
         }
         let index: HashMap<&str, usize> = model
             .dofs
@@ -247,81 +336,12 @@ impl Equations {
             })
             .collect();
         let mut events = 0;
-        let gears = model
-            .meshes
-            .iter()
-            .map(|m| {
-                let b = 0.5 * m.backlash;
-                let kinked = b > 0.0 && m.alpha < 1.0;
-                let first = kinked.then_some(events);
-                events += if kinked { 2 } else { 0 };
-                Gear {
-                    driver: index[m.driver.as_str()],
-                    driven: index[m.driven.as_str()],
-                    r1: m.driver_radius,
-                    r2: m.driven_radius,
-                    k: m.stiffness,
-                    c: m.damping,
-                    b,
-                    alpha: m.alpha,
-                    events: first,
-                    no_tension: m.contact_law == drivetrain::ContactLaw::NoTension,
-                    variation: m.stiffness_variation.as_ref().map(Wave::of),
-                    error: m.transmission_error.as_ref().map(Wave::of),
-                }
-            })
-            .collect();
-        let clutches = model
-            .clutches
-            .iter()
-            .map(|c| {
-                let side = |stages: &[drivetrain::Stage]| {
-                    let mut start = 0.0;
-                    stages
-                        .iter()
-                        .map(|st| {
-                            let end = st.until.unwrap_or(f64::INFINITY);
-                            let stage = (st.stiffness, start, end);
-                            start = end;
-                            stage
-                        })
-                        .collect::<Vec<_>>()
-                };
-                let drive = side(&c.stages);
-                let coast = side(c.coast_stages.as_deref().unwrap_or(&c.stages));
-                let clutch = Clutch {
-                    from: node(&c.from),
-                    to: node(&c.to),
-                    sides: [drive, coast],
-                    c: c.damping,
-                    events,
-                };
-                events += clutch.event_count();
-                clutch
-            })
-            .collect();
+        let gears = gears(model, &index, &mut events);
+        let clutches = clutches(model, &node, &mut events);
         let loads = model
             .loads
             .iter()
-            .map(|l| {
-                let load = match &l.signal {
-                    Signal::Constant { value } => Load::Constant(*value),
-                    Signal::Harmonic {
-                        amplitude,
-                        omega,
-                        phase,
-                        offset,
-                    } => Load::Harmonic {
-                        amplitude: *amplitude,
-                        omega: *omega,
-                        phase: *phase,
-                        offset: *offset,
-                    },
-                    Signal::Steps { times, values } => Load::Steps(times.clone(), values.clone()),
-                    Signal::Table { times, values } => Load::Table(times.clone(), values.clone()),
-                };
-                (index[l.dof.as_str()], load)
-            })
+            .map(|l| (index[l.dof.as_str()], Load::of(&l.signal)))
             .collect();
         let n = model.dofs.len();
         let (mut u0, mut v0) = (vec![0.0; n], vec![0.0; n]);

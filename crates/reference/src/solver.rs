@@ -97,6 +97,28 @@ pub enum ReferenceError {
         /// Where.
         t: f64,
     },
+    /// The model does not validate.
+    #[error("{model}: invalid model: {}", list(issues))]
+    Invalid {
+        /// The model's name.
+        model: String,
+        /// Its validation issues.
+        issues: Vec<drivetrain::Issue>,
+    },
+    /// The model has elements whose laws the reference does not write out.
+    #[error("{model}: the reference has no equations for {}", refused.iter().map(|(name, why)| format!("{name} ({why})")).collect::<Vec<_>>().join(", "))]
+    Unsupported {
+        /// The model's name.
+        model: String,
+        /// Each element refused, with the property that refuses it.
+        refused: Vec<(String, &'static str)>,
+    },
+}
+
+/// Issues joined by "; ".
+fn list(issues: &[drivetrain::Issue]) -> String {
+    let issues: Vec<String> = issues.iter().map(ToString::to_string).collect();
+    issues.join("; ")
 }
 
 /// The first-order form `y' = f(t, y)`, `y = (u, v)`, `f = (v, M^-1 (F(t) - P(v, u)))`.
@@ -226,6 +248,164 @@ fn active(g: &[f64], flags: &mut [bool]) {
     }
 }
 
+/// The step-size control with exponent 1/8 (Hairer, sec. II.4): the factor on the step for an
+/// error `err` of the tolerance, in [0.2, 10].
+fn step_factor(err: f64) -> f64 {
+    if err == 0.0 {
+        10.0
+    } else {
+        (0.9 * err.powf(-0.125)).clamp(0.2, 10.0)
+    }
+}
+
+impl Step {
+    /// The scratch of a step of a system of `n` DOFs.
+    fn new(n: usize) -> Self {
+        Self {
+            k: vec![vec![0.0; 2 * n]; STAGES],
+            stage: vec![0.0; 2 * n],
+            y_new: vec![0.0; 2 * n],
+        }
+    }
+}
+
+impl Branches {
+    /// The branches of `ne` event functions, none taken.
+    fn new(ne: usize) -> Self {
+        Self {
+            g: vec![0.0; ne],
+            flags: vec![false; ne],
+            flags_new: vec![false; ne],
+            none: vec![false; ne],
+        }
+    }
+}
+
+/// The requested times: sorted and not before `t0`.
+fn check_times(t0: f64, times: &[f64]) -> Result<(), ReferenceError> {
+    for (index, w) in std::iter::once(&[t0, times.first().copied().unwrap_or(t0)][..])
+        .chain(times.windows(2))
+        .enumerate()
+    {
+        if w[1].is_nan() || w[1] < w[0] {
+            return Err(ReferenceError::Times { t0, index, t: w[1] });
+        }
+    }
+    Ok(())
+}
+
+impl<'a, R: Residual + ?Sized> FirstOrder<'a, R> {
+    /// Appends the state `y = (u, v)` at `t` to `history`, with its acceleration (into `a`).
+    fn record(&mut self, t: f64, y: &[f64], a: &mut [f64], history: &mut History) {
+        let (u, v) = y.split_at(self.n);
+        self.internal(t, u, v);
+        self.system.external_force(t, Side::After, &mut self.f);
+        self.accel(a);
+        history.t.push(t);
+        history.u.extend_from_slice(u);
+        history.v.extend_from_slice(v);
+        history.a.extend_from_slice(a);
+    }
+
+    /// The first-order form of `system` from `(u0, v0)`, its mass matrix inverted once.
+    fn new(system: &'a R, u0: &[f64], v0: &[f64]) -> Result<Self, ReferenceError> {
+        let n = system.dim();
+        let m = dense(n, system.mass_entries());
+        let m_inv = m.partial_piv_lu().inverse();
+        if (0..n).any(|i| (0..n).any(|j| !m_inv[(i, j)].is_finite())) {
+            return Err(ReferenceError::Mass);
+        }
+        let mut history = vec![0.0; system.history_len()];
+        system.initial_history(u0, v0, &mut history);
+        Ok(Self {
+            system,
+            n,
+            m_inv,
+            p: vec![0.0; n],
+            f: vec![0.0; n],
+            g: vec![0.0; system.event_count()],
+            regime: vec![false; system.event_count()],
+            history,
+            evaluations: 0,
+        })
+    }
+}
+
+/// The event functions' values and branches before and after a step (the branches are
+/// memoryless here: each is the sign of its function).
+struct Branches {
+    g: Vec<f64>,
+    flags: Vec<bool>,
+    flags_new: Vec<bool>,
+    /// No branch taken: what the event functions are evaluated with.
+    none: Vec<bool>,
+}
+
+impl Branches {
+    /// The step to take from `(t, y)` after an accepted trial of `h_try` in `step`: the whole
+    /// trial when no branch changes; else the first change is bracketed by bisection on the
+    /// step size (each trial a full step from the same start) to a few ulps, `step` holds the
+    /// state at the bracket's far end, just on the new branch, each change there is recorded
+    /// in `crossings`, and that end is the step.
+    fn locate<R: Residual + ?Sized>(
+        &mut self,
+        step: &mut Step,
+        rhs: &mut FirstOrder<'_, R>,
+        (t, y): (f64, &[f64]),
+        h_try: f64,
+        opts: &Options,
+        crossings: &mut Vec<Crossing>,
+    ) -> f64 {
+        let (system, n) = (rhs.system, rhs.n);
+        let seen_from = At {
+            t,
+            regime: &self.none,
+            history: &[],
+        };
+        let (u, v) = y.split_at(n);
+        system.events(&seen_from, u, v, &mut self.g);
+        active(&self.g, &mut self.flags);
+        let (u, v) = step.y_new.split_at(n);
+        system.events(&seen_from, u, v, &mut self.g);
+        active(&self.g, &mut self.flags_new);
+        if self.flags == self.flags_new {
+            return h_try;
+        }
+        let (mut lo, mut hi) = (0.0, h_try);
+        let mut y_hi = step.y_new.clone();
+        while hi - lo > 2.0 * f64::EPSILON * (t + hi).abs().max(hi) {
+            let mid = 0.5 * (lo + hi);
+            if mid <= lo || mid >= hi {
+                break;
+            }
+            step.take(rhs, t, y, mid, opts);
+            let (u, v) = step.y_new.split_at(n);
+            system.events(&seen_from, u, v, &mut self.g);
+            active(&self.g, &mut self.flags_new);
+            if self.flags_new == self.flags {
+                lo = mid;
+            } else {
+                hi = mid;
+                y_hi.copy_from_slice(&step.y_new);
+            }
+        }
+        step.y_new.copy_from_slice(&y_hi);
+        let (u, v) = step.y_new.split_at(n);
+        system.events(&seen_from, u, v, &mut self.g);
+        active(&self.g, &mut self.flags_new);
+        for (event, (&before, &after)) in self.flags.iter().zip(&self.flags_new).enumerate() {
+            if before != after {
+                crossings.push(Crossing {
+                    t: t + hi,
+                    event,
+                    rising: after,
+                });
+            }
+        }
+        hi
+    }
+}
+
 /// Solves from `(t0, u0, v0)` and reports the state at each of `times` (sorted, `>= t0`).
 ///
 /// Every step lands exactly on the next requested time and the next load breakpoint
@@ -253,42 +433,11 @@ pub fn solve<R: Residual + ?Sized>(
         u0.len() == n && v0.len() == n,
         "initial state of the wrong size"
     );
-    for (index, w) in std::iter::once(&[t0, times.first().copied().unwrap_or(t0)][..])
-        .chain(times.windows(2))
-        .enumerate()
-    {
-        if w[1].is_nan() || w[1] < w[0] {
-            return Err(ReferenceError::Times { t0, index, t: w[1] });
-        }
-    }
-    let m = dense(n, system.mass_entries());
-    let m_inv = m.partial_piv_lu().inverse();
-    if (0..n).any(|i| (0..n).any(|j| !m_inv[(i, j)].is_finite())) {
-        return Err(ReferenceError::Mass);
-    }
-    let mut rhs = FirstOrder {
-        system,
-        n,
-        m_inv,
-        p: vec![0.0; n],
-        f: vec![0.0; n],
-        g: vec![0.0; system.event_count()],
-        regime: vec![false; system.event_count()],
-        history: {
-            let mut h = vec![0.0; system.history_len()];
-            system.initial_history(u0, v0, &mut h);
-            h
-        },
-        evaluations: 0,
-    };
-    let mut step = Step {
-        k: vec![vec![0.0; 2 * n]; STAGES],
-        stage: vec![0.0; 2 * n],
-        y_new: vec![0.0; 2 * n],
-    };
+    check_times(t0, times)?;
+    let mut rhs = FirstOrder::new(system, u0, v0)?;
+    let mut step = Step::new(n);
     let ne = system.event_count();
-    let (mut g, mut flags, mut flags_new) = (vec![0.0; ne], vec![false; ne], vec![false; ne]);
-    let no_branches = vec![false; ne];
+    let mut branches = Branches::new(ne);
 
     let mut y: Vec<f64> = u0.iter().chain(v0).copied().collect();
     let mut t = t0;
@@ -298,17 +447,6 @@ pub fn solve<R: Residual + ?Sized>(
     let (mut steps, mut rejected) = (0u64, 0u64);
     let span = times.last().map_or(0.0, |&te| te - t0);
     let mut h = (1e-3 * span).min(opts.h_max).max(f64::MIN_POSITIVE);
-
-    let mut record = |rhs: &mut FirstOrder<'_, R>, t: f64, y: &[f64], history: &mut History| {
-        let (u, v) = y.split_at(n);
-        rhs.internal(t, u, v);
-        rhs.system.external_force(t, Side::After, &mut rhs.f);
-        rhs.accel(&mut a);
-        history.t.push(t);
-        history.u.extend_from_slice(u);
-        history.v.extend_from_slice(v);
-        history.a.extend_from_slice(&a);
-    };
 
     for &target in times {
         while t < target {
@@ -338,67 +476,17 @@ pub fn solve<R: Residual + ?Sized>(
                 rejected += 1;
                 continue;
             }
-            // Step-size control with exponent 1/8 (Hairer, sec. II.4), factor in [0.2, 10].
-            let factor = if err == 0.0 {
-                10.0
-            } else {
-                (0.9 * err.powf(-0.125)).clamp(0.2, 10.0)
-            };
+            let factor = step_factor(err);
             if err > 1.0 {
                 h = h_try * factor.min(1.0);
                 rejected += 1;
                 continue;
             }
-            let mut h_taken = h_try;
-            if ne > 0 {
-                let (u, v) = y.split_at(n);
-                // The branches are memoryless here: each is the sign of its function.
-                let seen_from = At {
-                    t,
-                    regime: &no_branches,
-                    history: &[],
-                };
-                system.events(&seen_from, u, v, &mut g);
-                active(&g, &mut flags);
-                let (u, v) = step.y_new.split_at(n);
-                system.events(&seen_from, u, v, &mut g);
-                active(&g, &mut flags_new);
-                if flags != flags_new {
-                    // Bisect on the step size for the first change of any branch.
-                    let (mut lo, mut hi) = (0.0, h_try);
-                    let mut y_hi = step.y_new.clone();
-                    while hi - lo > 2.0 * f64::EPSILON * (t + hi).abs().max(hi) {
-                        let mid = 0.5 * (lo + hi);
-                        if mid <= lo || mid >= hi {
-                            break;
-                        }
-                        step.take(&mut rhs, t, &y, mid, opts);
-                        let (u, v) = step.y_new.split_at(n);
-                        system.events(&seen_from, u, v, &mut g);
-                        active(&g, &mut flags_new);
-                        if flags_new == flags {
-                            lo = mid;
-                        } else {
-                            hi = mid;
-                            y_hi.copy_from_slice(&step.y_new);
-                        }
-                    }
-                    h_taken = hi;
-                    step.y_new.copy_from_slice(&y_hi);
-                    let (u, v) = step.y_new.split_at(n);
-                    system.events(&seen_from, u, v, &mut g);
-                    active(&g, &mut flags_new);
-                    for (event, (&before, &after)) in flags.iter().zip(&flags_new).enumerate() {
-                        if before != after {
-                            crossings.push(Crossing {
-                                t: t + hi,
-                                event,
-                                rising: after,
-                            });
-                        }
-                    }
-                }
-            }
+            let h_taken = if ne > 0 {
+                branches.locate(&mut step, &mut rhs, (t, &y), h_try, opts, &mut crossings)
+            } else {
+                h_try
+            };
             let landed = clipped && h_taken == h_try;
             t = if landed { end } else { t + h_taken };
             y.copy_from_slice(&step.y_new);
@@ -410,7 +498,7 @@ pub fn solve<R: Residual + ?Sized>(
                 h_try * factor
             };
         }
-        record(&mut rhs, t, &y, &mut history);
+        rhs.record(t, &y, &mut a, &mut history);
     }
     Ok(Solution {
         history,

@@ -9,7 +9,7 @@ use std::path::PathBuf;
 use drivetrain::{Drivetrain, Model};
 use integrator::{At, Residual, Side, classify, dense, dense_tangent};
 use proptest::prelude::*;
-use reference::Equations;
+use reference::{Equations, ReferenceError};
 
 fn fixture(name: &str) -> Model {
     let path = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
@@ -198,11 +198,22 @@ fn laws_with_memory_and_the_restitution_law_are_refused_by_name() {
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("../../fixtures/driveline_tip_in.json");
     let model = drivetrain::Model::read(&path).unwrap();
-    let Err(e) = Equations::new(&model) else {
+    let Err(e @ ReferenceError::Unsupported { .. }) = Equations::new(&model) else {
         panic!("the driveline is refused")
     };
+    let ReferenceError::Unsupported { refused, .. } = &e else {
+        unreachable!()
+    };
+    assert!(
+        refused.contains(&("clutch_damper".into(), "a law with memory")),
+        "{e}"
+    );
+    assert!(
+        refused.contains(&("rolling_resistance".into(), "a law with memory")),
+        "{e}"
+    );
+    let e = e.to_string();
     assert!(e.contains("clutch_damper (a law with memory)"), "{e}");
-    assert!(e.contains("rolling_resistance (a law with memory)"), "{e}");
     let mut memoryless = model.clone();
     memoryless.frictions.clear();
     let clutch = &mut memoryless.clutches[0];
@@ -221,5 +232,6 @@ fn laws_with_memory_and_the_restitution_law_are_refused_by_name() {
     let Err(e) = Equations::new(&bouncing) else {
         panic!("the restitution law is refused")
     };
+    let e = e.to_string();
     assert!(e.contains("gear2 (the restitution law)"), "{e}");
 }

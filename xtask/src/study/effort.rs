@@ -36,7 +36,7 @@ pub const DELTA_TARGET: f64 = 5e-7;
 /// and tolerances, each compared with the reference on its own time points.
 pub fn effort(model: &Model) -> Result<Vec<Effort>, Error> {
     let system = assemble(model)?;
-    let eq = Equations::new(model).map_err(Error::Equations)?;
+    let eq = Equations::new(model)?;
     let (u0, v0) = eq.initial();
     let mut out = Vec::new();
     let mut measure = |method: &'static str, parameter: f64, m: &Model| -> Result<(), Error> {

@@ -278,7 +278,7 @@ pub fn grid_times(model: &Model, dt: f64) -> Result<Vec<f64>, Error> {
 
 /// The reference on the grid of step `dt`.
 pub fn reference(model: &Model, dt: f64) -> Result<Solution, Error> {
-    let eq = Equations::new(model).map_err(Error::Equations)?;
+    let eq = Equations::new(model)?;
     let (u0, v0) = eq.initial();
     Ok(reference::solve(
         &eq,
@@ -358,7 +358,7 @@ fn closed_form(model: &Model) -> Option<impl Fn(f64) -> f64> {
 /// `tick` is called after each Newmark run.
 pub fn run_case(plan: &CasePlan, mut tick: impl FnMut()) -> Result<CaseResult, Error> {
     let system = assemble(&plan.model)?;
-    let eq = Equations::new(&plan.model).map_err(Error::Equations)?;
+    let eq = Equations::new(&plan.model)?;
     let variants = variants(&plan.model);
     let mut runs: Vec<Vec<RunResult>> = vec![Vec::new(); variants.len()];
     let mut reference_checks = Vec::new();
@@ -367,85 +367,17 @@ pub fn run_case(plan: &CasePlan, mut tick: impl FnMut()) -> Result<CaseResult, E
         let sol = reference(&plan.model, dt)?;
         if k + 1 == plan.dts.len() {
             reference_steps = (sol.steps, sol.rejected);
-            if let Some(exact) = closed_form(&plan.model) {
-                let r = &sol.history;
-                let scale = r.t.iter().map(|&t| exact(t).abs()).fold(0.0, f64::max);
-                let diff =
-                    r.t.iter()
-                        .zip(r.displacement(0))
-                        .map(|(&t, u)| (u - exact(t)).abs())
-                        .fold(0.0, f64::max);
-                reference_checks.push(ReferenceCheck {
-                    what: format!("max |u_ref - u_exact| / max |u_exact| on the dt = {dt} grid"),
-                    difference: diff / scale,
-                });
-            }
-            // The reference against itself at a 100 times looser tolerance and a step cap
-            // 1.7 times larger, on every second point of the grid (so that neither the grid, the
-            // tolerance nor the cap chooses the same steps): an upper estimate of its own error.
-            let loose = Options {
-                rtol: 100.0 * REFERENCE.rtol,
-                atol: 100.0 * REFERENCE.atol,
-                h_max: LOOSE_H_MAX * REFERENCE.h_max,
-                ..REFERENCE
-            };
-            let (u0, v0) = eq.initial();
-            let every_second: Vec<f64> = sol.history.t.iter().step_by(2).copied().collect();
-            let other = reference::solve(&eq, 0.0, u0, v0, &every_second, &loose)?;
-            let scale = sol.history.u.iter().fold(0.0f64, |m, x| m.max(x.abs()));
-            let tight: Vec<f64> = (0..sol.history.len())
-                .step_by(2)
-                .flat_map(|k| sol.history.state(k).u.to_vec())
-                .collect();
-            let diff = max_abs(&tight, &other.history.u)?;
-            reference_checks.push(ReferenceCheck {
-                what: format!(
-                    "max |u_ref - u_ref(100 x tolerance, {LOOSE_H_MAX} x step cap, every second point)| / max |u_ref| on the dt = {dt} grid"
-                ),
-                difference: diff / scale,
-            });
-            if plan.name == "ip_b1mm" {
-                let (first, _) = reference_events(&eq, &sol, 0);
-                if let Some(t) = first {
-                    reference_checks.push(ReferenceCheck {
-                        what: "first contact t_ref - sqrt(2 I1 b / (R1 T)) (s)".into(),
-                        difference: t - 1.0 / 3.0,
-                    });
-                }
-            }
+            reference_checks = check_reference(plan, &eq, &sol, dt)?;
         }
         for (s, &(scheme, located)) in variants.iter().enumerate() {
-            let result = match newmark(&plan.model, scheme, located, dt) {
-                Ok((history, monitor, stats)) => {
-                    let Comparison { u, delta, events } =
-                        compare(&system, &eq, &history, &monitor, &sol)?;
-                    RunResult {
-                        scheme: scheme.name(),
-                        located,
-                        dt,
-                        steps: (history.len() - 1) as u64,
-                        newton_iterations: stats.iterations,
-                        retries: stats.retries,
-                        failure: None,
-                        u,
-                        delta,
-                        events,
-                    }
-                }
-                Err(failure) => RunResult {
-                    scheme: scheme.name(),
-                    located,
-                    dt,
-                    steps: 0,
-                    newton_iterations: 0,
-                    retries: 0,
-                    failure: Some(failure.to_string()),
-                    u: Vec::new(),
-                    delta: Vec::new(),
-                    events: Vec::new(),
-                },
-            };
-            runs[s].push(result);
+            runs[s].push(run_variant(
+                plan,
+                &system,
+                &eq,
+                &sol,
+                (scheme, located),
+                dt,
+            )?);
             tick();
         }
     }
@@ -470,6 +402,104 @@ pub fn run_case(plan: &CasePlan, mut tick: impl FnMut()) -> Result<CaseResult, E
         orders,
         reference_checks,
         reference_steps,
+    })
+}
+
+/// The reference's own checks at the finest step `dt`: against the closed form where there is
+/// one, against itself at a looser tolerance, and (ip_b1mm) its first contact against the
+/// free-flight time.
+fn check_reference(
+    plan: &CasePlan,
+    eq: &Equations,
+    sol: &reference::Solution,
+    dt: f64,
+) -> Result<Vec<ReferenceCheck>, Error> {
+    let mut checks = Vec::new();
+    if let Some(exact) = closed_form(&plan.model) {
+        let r = &sol.history;
+        let scale = r.t.iter().map(|&t| exact(t).abs()).fold(0.0, f64::max);
+        let diff =
+            r.t.iter()
+                .zip(r.displacement(0))
+                .map(|(&t, u)| (u - exact(t)).abs())
+                .fold(0.0, f64::max);
+        checks.push(ReferenceCheck {
+            what: format!("max |u_ref - u_exact| / max |u_exact| on the dt = {dt} grid"),
+            difference: diff / scale,
+        });
+    }
+    // The reference against itself at a 100 times looser tolerance and a step cap 1.7 times
+    // larger, on every second point of the grid (so that neither the grid, the tolerance nor the
+    // cap chooses the same steps): an upper estimate of its own error.
+    let loose = Options {
+        rtol: 100.0 * REFERENCE.rtol,
+        atol: 100.0 * REFERENCE.atol,
+        h_max: LOOSE_H_MAX * REFERENCE.h_max,
+        ..REFERENCE
+    };
+    let (u0, v0) = eq.initial();
+    let every_second: Vec<f64> = sol.history.t.iter().step_by(2).copied().collect();
+    let other = reference::solve(eq, 0.0, u0, v0, &every_second, &loose)?;
+    let scale = sol.history.u.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+    let tight: Vec<f64> = (0..sol.history.len())
+        .step_by(2)
+        .flat_map(|k| sol.history.state(k).u.to_vec())
+        .collect();
+    let diff = max_abs(&tight, &other.history.u)?;
+    checks.push(ReferenceCheck {
+        what: format!(
+            "max |u_ref - u_ref(100 x tolerance, {LOOSE_H_MAX} x step cap, every second point)| / max |u_ref| on the dt = {dt} grid"
+        ),
+        difference: diff / scale,
+    });
+    if plan.name == "ip_b1mm" {
+        let (first, _) = reference_events(eq, sol, 0);
+        if let Some(t) = first {
+            checks.push(ReferenceCheck {
+                what: "first contact t_ref - sqrt(2 I1 b / (R1 T)) (s)".into(),
+                difference: t - 1.0 / 3.0,
+            });
+        }
+    }
+    Ok(checks)
+}
+
+/// One Newmark run of a case, compared with the reference `sol` on its grid; a run that fails
+/// is a result with its failure, not an error.
+fn run_variant(
+    plan: &CasePlan,
+    system: &drivetrain::Drivetrain,
+    eq: &Equations,
+    sol: &reference::Solution,
+    (scheme, located): (Scheme, bool),
+    dt: f64,
+) -> Result<RunResult, Error> {
+    let failed = |failure: Option<String>| RunResult {
+        scheme: scheme.name(),
+        located,
+        dt,
+        steps: 0,
+        newton_iterations: 0,
+        retries: 0,
+        failure,
+        u: Vec::new(),
+        delta: Vec::new(),
+        events: Vec::new(),
+    };
+    Ok(match newmark(&plan.model, scheme, located, dt) {
+        Ok((history, monitor, stats)) => {
+            let Comparison { u, delta, events } = compare(system, eq, &history, &monitor, sol)?;
+            RunResult {
+                steps: (history.len() - 1) as u64,
+                newton_iterations: stats.iterations,
+                retries: stats.retries,
+                u,
+                delta,
+                events,
+                ..failed(None)
+            }
+        }
+        Err(failure) => failed(Some(failure.to_string())),
     })
 }
 

@@ -150,34 +150,45 @@ pub fn description(
         );
     }
     for v in vars {
-        let (causality, variability, initial) = roles(v);
-        let (unit, start) = unit_and_start(v);
-        let common = format!(
-            "name=\"{}\" valueReference=\"{}\" description=\"{}\" causality=\"{causality}\" \
-             variability=\"{variability}\"{initial}",
-            escape(&v.name),
-            v.reference,
-            escape(&v.description)
-        );
-        match (version, v.integer) {
-            (Version::Fmi2, integer) => {
-                let _ = writeln!(x, "    <ScalarVariable {common}>");
-                if integer {
-                    x.push_str("      <Integer/>\n");
-                } else {
-                    let _ = writeln!(x, "      <Real{unit}{start}/>");
-                }
-                x.push_str("    </ScalarVariable>\n");
-            }
-            (Version::Fmi3, integer) => {
-                let element = if integer { "Int32" } else { "Float64" };
-                let _ = writeln!(x, "    <{element} {common}{unit}{start}/>");
-            }
-        }
+        variable(&mut x, v, version);
     }
     x.push_str("  </ModelVariables>\n  <ModelStructure>\n");
-    // The outputs, calculated at initialisation as well: FMI 2 names them by their index in
-    // ModelVariables (from 1), FMI 3 by value reference.
+    model_structure(&mut x, vars, version);
+    x.push_str("  </ModelStructure>\n</fmiModelDescription>\n");
+    x
+}
+
+/// One variable's element of `ModelVariables`.
+fn variable(x: &mut String, v: &Variable, version: Version) {
+    let (causality, variability, initial) = roles(v);
+    let (unit, start) = unit_and_start(v);
+    let common = format!(
+        "name=\"{}\" valueReference=\"{}\" description=\"{}\" causality=\"{causality}\" \
+         variability=\"{variability}\"{initial}",
+        escape(&v.name),
+        v.reference,
+        escape(&v.description)
+    );
+    match (version, v.integer) {
+        (Version::Fmi2, integer) => {
+            let _ = writeln!(x, "    <ScalarVariable {common}>");
+            if integer {
+                x.push_str("      <Integer/>\n");
+            } else {
+                let _ = writeln!(x, "      <Real{unit}{start}/>");
+            }
+            x.push_str("    </ScalarVariable>\n");
+        }
+        (Version::Fmi3, integer) => {
+            let element = if integer { "Int32" } else { "Float64" };
+            let _ = writeln!(x, "    <{element} {common}{unit}{start}/>");
+        }
+    }
+}
+
+/// The outputs in `ModelStructure`, calculated at initialisation as well: FMI 2 names them by
+/// their index in ModelVariables (from 1), FMI 3 by value reference.
+fn model_structure(x: &mut String, vars: &[Variable], version: Version) {
     let outputs = || {
         vars.iter()
             .enumerate()
@@ -201,6 +212,4 @@ pub fn description(
             }
         }
     }
-    x.push_str("  </ModelStructure>\n</fmiModelDescription>\n");
-    x
 }

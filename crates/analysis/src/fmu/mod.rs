@@ -15,7 +15,8 @@
 mod description;
 mod variables;
 
-use drivetrain::{Drivetrain, Model};
+use crate::Failure;
+use drivetrain::{Drivetrain, Valid};
 use serde::{Deserialize, Serialize};
 use serde_json::Value;
 
@@ -71,25 +72,25 @@ impl Unit {
     /// The unit of `model` with `interface`.
     ///
     /// # Errors
-    /// The model's validation issues, adaptive steps (an FMU steps on the model's grid), or
+    /// [`Failure::Model`] with the model's validation issues, [`Failure::Field`] for adaptive
+    /// steps (an FMU steps on the model's grid), or
     /// an interface the model does not have.
-    pub fn new(model: &Model, interface: &Interface) -> Result<Self, String> {
-        let system = Drivetrain::new(model).map_err(|issues| {
-            issues
-                .iter()
-                .map(ToString::to_string)
-                .collect::<Vec<_>>()
-                .join("; ")
+    pub fn new(model: &Valid, interface: &Interface) -> Result<Self, Failure> {
+        let system = Drivetrain::of(model).map_err(|issues| drivetrain::LoadError::Invalid {
+            source_name: model.name.clone(),
+            issues,
         })?;
         if model.solver.adaptive.is_some() {
-            return Err(format!(
-                "{}: solver.adaptive: expected none in an FMU (its communication steps are \
-                 taken on the grid of solver.dt); remove it to package the model",
-                model.name
-            ));
+            return Err(Failure::Field {
+                model: model.name.clone(),
+                field: "solver.adaptive".into(),
+                expected: "none in an FMU (its communication steps are taken on the grid of \
+                           solver.dt); remove it to package the model"
+                    .into(),
+            });
         }
         let variables = variables(model, &system, interface)?;
-        let json = serde_json::to_value(model).map_err(|e| e.to_string())?;
+        let json = serde_json::to_value(model.model()).expect("a model is always JSON");
         let token = token(&json.to_string(), interface);
         Ok(Self {
             variables,

@@ -1,6 +1,7 @@
 //! The FMU's variables of a model: its outputs, inputs and parameters with their value
 //! references, units and where each value lives.
 
+use crate::Failure;
 use drivetrain::columns::{self, Quantity};
 use drivetrain::{Drivetrain, Model};
 
@@ -147,17 +148,21 @@ pub fn variables(
     model: &Model,
     system: &Drivetrain,
     interface: &Interface,
-) -> Result<Vec<Variable>, String> {
+) -> Result<Vec<Variable>, Failure> {
     let mut all = outputs(model, system, &interface.outputs)?;
     for dof in &interface.inputs {
         let Some(i) = system.dof_names().iter().position(|d| d == dof) else {
-            return Err(format!(
-                "--input {dof}: expected one of the model's DOFs ({})",
-                system.dof_names().join(", ")
+            return Err(Failure::flag(
+                "--input",
+                dof,
+                format!(
+                    "one of the model's DOFs ({})",
+                    system.dof_names().join(", ")
+                ),
             ));
         };
         if all.iter().any(|v| v.source == Source::Input(i)) {
-            return Err(format!("--input {dof}: given twice"));
+            return Err(Failure::flag("--input", dof, "each DOF once, not twice"));
         }
         all.push(Variable {
             name: format!("{dof}.load"),
@@ -184,14 +189,22 @@ pub fn variables(
         });
     }
     for (k, v) in all.iter_mut().enumerate() {
-        v.reference = u32::try_from(k + 1).map_err(|_| "too many variables".to_owned())?;
+        v.reference = u32::try_from(k + 1).map_err(|_| Failure::Field {
+            model: model.name.clone(),
+            field: "variables".into(),
+            expected: format!("at most {} variables in an FMU", u32::MAX),
+        })?;
     }
     Ok(all)
 }
 
 /// The outputs: every DOF's `u`, `v`, `a`, every element's columns and every mesh's report
 /// totals; only those named in `chosen`, when it names any.
-fn outputs(model: &Model, system: &Drivetrain, chosen: &[String]) -> Result<Vec<Variable>, String> {
+fn outputs(
+    model: &Model,
+    system: &Drivetrain,
+    chosen: &[String],
+) -> Result<Vec<Variable>, Failure> {
     let output = |name: String, integer, unit, description, source| Variable {
         name,
         reference: 0,
@@ -245,9 +258,10 @@ fn outputs(model: &Model, system: &Drivetrain, chosen: &[String]) -> Result<Vec<
         .find(|n| !outputs.iter().any(|v| &v.name == *n))
     {
         let names: Vec<&str> = outputs.iter().map(|v| v.name.as_str()).collect();
-        return Err(format!(
-            "--output {name}: expected one of the model's outputs ({})",
-            names.join(", ")
+        return Err(Failure::flag(
+            "--output",
+            name,
+            format!("one of the model's outputs ({})", names.join(", ")),
         ));
     }
     if !chosen.is_empty() {
@@ -290,7 +304,7 @@ mod tests {
             inputs: vec!["flywheel".into()],
             outputs: vec![],
         };
-        let e = variables(&model, &system, &bad).unwrap_err();
+        let e = variables(&model, &system, &bad).unwrap_err().to_string();
         assert!(e.starts_with("--input flywheel: expected one of"), "{e}");
     }
 }

@@ -4,7 +4,7 @@
 //! the Poincaré map, and the rattle regime of each mesh (no impact, single- or double-sided
 //! impacts; Comparin & Singh 1989).
 
-use drivetrain::{Drivetrain, Initial, Model, Signal, Simulation};
+use drivetrain::{Drivetrain, Initial, Model, Signal, Simulation, Valid};
 use serde::Serialize;
 
 use crate::Failure;
@@ -98,14 +98,16 @@ pub struct Spec {
 /// `n` frequencies from `lo` to `hi` (Hz), evenly or logarithmically spaced.
 ///
 /// # Errors
-/// [`Failure::Input`] unless `0 < lo < hi` are finite and `n >= 2` (or `n = 1` and `lo = hi`).
+/// [`Failure::Flag`] unless `0 < lo < hi` are finite and `n >= 2` (or `n = 1` and `lo = hi`).
 pub fn frequencies(lo: f64, hi: f64, n: usize, log: bool) -> Result<Vec<f64>, Failure> {
     let valid =
         lo.is_finite() && hi.is_finite() && lo > 0.0 && (hi > lo && n >= 2 || hi == lo && n == 1);
     if !valid {
-        return Err(Failure::Input(format!(
-            "--freq {lo}:{hi}:{n}: expected LO:HI:N with 0 < LO < HI (Hz) and N >= 2"
-        )));
+        return Err(Failure::flag(
+            "--freq",
+            format!("{lo}:{hi}:{n}"),
+            "LO:HI:N with 0 < LO < HI (Hz) and N >= 2",
+        ));
     }
     if n == 1 {
         return Ok(vec![lo]);
@@ -232,39 +234,41 @@ pub struct Frf {
 /// are in range.
 ///
 /// # Errors
-/// [`Failure::Input`] naming the flag or field.
+/// [`Failure::Flag`] or [`Failure::Field`] naming the flag or field.
 pub fn check(model: &Model, source: &str, spec: &Spec) -> Result<(), Failure> {
     let load = model.loads.get(spec.load).ok_or_else(|| {
-        Failure::Input(format!(
-            "--load {}: expected the index of one of the {} loads of {source}",
+        Failure::flag(
+            "--load",
             spec.load,
-            model.loads.len()
-        ))
+            format!(
+                "the index of one of the {} loads of {source}",
+                model.loads.len()
+            ),
+        )
     })?;
     if !matches!(load.signal, Signal::Harmonic { .. }) {
-        return Err(Failure::Input(format!(
-            "{source}: loads[{}].signal: expected a harmonic signal (kind \"harmonic\") for the \
-             frequency response",
-            spec.load
-        )));
+        return Err(Failure::Field {
+            model: source.to_owned(),
+            field: format!("loads[{}].signal", spec.load),
+            expected: "a harmonic signal (kind \"harmonic\") for the frequency response".into(),
+        });
     }
     if !(spec.tol.is_finite() && spec.tol > 0.0 && spec.tol < 1.0) {
-        return Err(Failure::Input(format!(
-            "--tol {}: expected a relative tolerance in (0, 1)",
-            spec.tol
-        )));
+        return Err(Failure::flag(
+            "--tol",
+            spec.tol,
+            "a relative tolerance in (0, 1)",
+        ));
     }
     if spec.max_periods < 2 || spec.min_steps < 8 {
-        return Err(Failure::Input(format!(
-            "--max-periods {} / --min-steps {}: expected at least 2 periods and 8 steps per \
-             period",
-            spec.max_periods, spec.min_steps
-        )));
+        return Err(Failure::flag(
+            "--max-periods / --min-steps",
+            format!("{} / {}", spec.max_periods, spec.min_steps),
+            "at least 2 periods and 8 steps per period",
+        ));
     }
     if spec.directions.is_empty() {
-        return Err(Failure::Input(
-            "--direction: expected up, down or both".into(),
-        ));
+        return Err(Failure::flag("--direction", "", "up, down or both"));
     }
     Ok(())
 }
@@ -274,15 +278,16 @@ pub fn check(model: &Model, source: &str, spec: &Spec) -> Result<(), Failure> {
 /// fails stops there; the points before it are kept and [`Frf::failure`] says where and why.
 ///
 /// # Errors
-/// [`Failure::Input`] for a bad spec or model (before any run).
+/// [`Failure::Flag`] or [`Failure::Field`] for a bad spec, [`Failure::Model`] for a bad model
+/// (before any run).
 pub fn run(
-    model: &Model,
+    model: &Valid,
     source: &str,
     spec: &Spec,
     progress: &(dyn Fn() + Sync),
 ) -> Result<Frf, Failure> {
     check(model, source, spec)?;
-    Simulation::with_source(model.clone(), source)?;
+    Simulation::of(model.clone(), source)?;
     let results: Vec<(Vec<Point>, Option<String>)> = std::thread::scope(|scope| {
         let handles: Vec<_> = spec
             .directions
@@ -330,8 +335,8 @@ pub struct Map {
 /// Runs [`run`] for each value of `axis` in the model, in parallel.
 ///
 /// # Errors
-/// [`Failure::Input`] for a path that does not lead to a number, a variant that does not
-/// validate, or a bad spec.
+/// [`Failure::Path`] for a path that does not lead to a number, [`Failure::Model`] for a
+/// variant that does not validate, or the failures of [`check`].
 pub fn map(
     model: &Model,
     source: &str,
@@ -340,17 +345,14 @@ pub fn map(
     progress: &(dyn Fn() + Sync),
 ) -> Result<Map, Failure> {
     use rayon::prelude::*;
-    let base = crate::study::Base::new(model, source)?;
+    let base = crate::study::Base::new(model, source);
     let variants = axis
         .values
         .iter()
         .map(|&x| {
-            let json = base
-                .with(std::slice::from_ref(&axis.path), &[x])
-                .map_err(Failure::Input)?;
+            let json = base.with(std::slice::from_ref(&axis.path), &[x])?;
             let name = format!("{source} with {} = {x}", axis.path);
-            let m = Model::from_json(&json.to_string(), &name)
-                .map_err(|e| Failure::Input(e.to_string()))?;
+            let m = Valid::new(Model::from_json(&json.to_string(), &name)?, &name)?;
             Ok((m, name))
         })
         .collect::<Result<Vec<_>, Failure>>()?;
@@ -471,7 +473,7 @@ fn settle(
     direction: Direction,
     f: f64,
     start: Start<'_>,
-) -> Result<(Point, Simulation), String> {
+) -> Result<(Point, Simulation), Failure> {
     let section = match start {
         Start::At(s) => s,
         Start::After(_) => None,
@@ -480,9 +482,9 @@ fn settle(
     let Signal::Harmonic { phase, .. } = m.loads[spec.load].signal else {
         unreachable!("checked harmonic");
     };
-    let mut sim = Simulation::with_source(m, source).map_err(|e| e.to_string())?;
+    let mut sim = Simulation::with_source(m, source)?;
     if let Start::After(previous) = start {
-        sim.continue_from(previous).map_err(|e| e.to_string())?;
+        sim.continue_from(previous)?;
     }
     let mut watch = Watch::new(
         sim.system(),
@@ -491,7 +493,7 @@ fn settle(
         std::f64::consts::TAU * f,
         phase,
     );
-    sim.integrate(&mut watch).map_err(|e| e.to_string())?;
+    sim.integrate(&mut watch).map_err(Failure::Step)?;
     let point = watch.point(sim.system(), direction, f, spec.max_periods);
     Ok((point, sim))
 }

@@ -7,7 +7,7 @@ use std::path::Path;
 use plot::{Band, Curve, PALETTE, Panel};
 
 use super::{Table, curve, describe, describe_param};
-use crate::Failure;
+use crate::Error;
 
 /// A CSV read as text, for the columns that hold words or lists.
 pub struct Text {
@@ -17,8 +17,12 @@ pub struct Text {
 
 impl Text {
     /// Reads `path`.
-    pub fn read(path: &Path) -> Result<Self, Failure> {
-        let bad = |why: String| Failure::Input(format!("{}: {why}", path.display()));
+    pub fn read(path: &Path) -> Result<Self, Error> {
+        let bad = |why: String| Error::Content {
+            flag: None,
+            path: path.to_path_buf(),
+            why,
+        };
         let mut r =
             csv::Reader::from_path(path).map_err(|e| bad(format!("cannot read it: {e}")))?;
         let names = r
@@ -38,14 +42,18 @@ impl Text {
         Ok(Self { names, rows })
     }
 
-    fn column(&self, name: &str, path: &Path) -> Result<usize, Failure> {
-        self.names.iter().position(|n| n == name).ok_or_else(|| {
-            Failure::Input(format!(
-                "{}: expected a column {name:?} (a clunk frf file), found {:?}",
-                path.display(),
-                self.names
-            ))
-        })
+    fn column(&self, name: &str, path: &Path) -> Result<usize, Error> {
+        self.names
+            .iter()
+            .position(|n| n == name)
+            .ok_or_else(|| Error::Content {
+                flag: None,
+                path: path.to_path_buf(),
+                why: format!(
+                    "expected a column {name:?} (a clunk frf file), found {:?}",
+                    self.names
+                ),
+            })
     }
 
     /// The meshes of an FRF file, from its `<mesh>.regime` columns.
@@ -86,10 +94,62 @@ fn number(cell: &str) -> f64 {
     cell.parse().unwrap_or(f64::NAN)
 }
 
+/// The default columns of an frf figure: each mesh's `delta_h1_amplitude`, or without
+/// meshes each DOF's `u_amplitude`.
+fn default_columns(text: &Text, meshes: &[&str]) -> Vec<String> {
+    let c: Vec<String> = meshes
+        .iter()
+        .map(|m| format!("{m}.delta_h1_amplitude"))
+        .collect();
+    if !c.is_empty() {
+        return c;
+    }
+    text.names
+        .iter()
+        .filter(|n| n.ends_with(".u_amplitude"))
+        .cloned()
+        .collect()
+}
+
+/// The curves of column `col` against frequency `freq`, one per sweep direction (column
+/// `dir`) and, for a map (`clunk frf --param`), per parameter value.
+fn frf_curves(
+    text: &Text,
+    (dir, freq, col): (usize, usize, usize),
+    directions: &[&str],
+) -> Vec<Curve> {
+    let groups: Vec<Option<String>> = match text.param() {
+        Some((_, values)) => values.into_iter().map(Some).collect(),
+        None => vec![None],
+    };
+    let param_name = text.names[0].clone();
+    let mut curves = Vec::new();
+    for (g, value) in groups.iter().enumerate() {
+        for (i, d) in directions.iter().enumerate() {
+            let rows: Vec<_> = text
+                .sweep(dir, d)
+                .into_iter()
+                .filter(|r| value.as_ref().is_none_or(|v| &r[0] == v))
+                .collect();
+            let x: Vec<f64> = rows.iter().map(|r| number(&r[freq])).collect();
+            let y: Vec<f64> = rows.iter().map(|r| number(&r[col])).collect();
+            let label = match value {
+                Some(v) => format!("{param_name} = {v}, {d}"),
+                None => format!("{d} sweep"),
+            };
+            let color = if value.is_some() { g } else { i };
+            let mut k = curve(&label, color, &x, &y);
+            k.dashed = i > 0;
+            curves.push(k);
+        }
+    }
+    curves
+}
+
 /// `columns` (default: each mesh's `delta_h1_amplitude`, or each DOF's `u_amplitude`) against
 /// frequency, one curve per sweep direction, each panel shaded with the up sweep's regime of
 /// the column's mesh (or the combined regime): single-sided impacts blue, double-sided red.
-pub fn frf_panels(path: &Path, asked: &[String]) -> Result<Vec<Panel>, Failure> {
+pub fn frf_panels(path: &Path, asked: &[String]) -> Result<Vec<Panel>, Error> {
     let text = Text::read(path)?;
     let (dir, freq) = (
         text.column("direction", path)?,
@@ -97,19 +157,7 @@ pub fn frf_panels(path: &Path, asked: &[String]) -> Result<Vec<Panel>, Failure> 
     );
     let meshes = text.meshes();
     let columns: Vec<String> = if asked.is_empty() {
-        let mut c: Vec<String> = meshes
-            .iter()
-            .map(|m| format!("{m}.delta_h1_amplitude"))
-            .collect();
-        if c.is_empty() {
-            c = text
-                .names
-                .iter()
-                .filter(|n| n.ends_with(".u_amplitude"))
-                .cloned()
-                .collect();
-        }
-        c
+        default_columns(&text, &meshes)
     } else {
         asked.to_vec()
     };
@@ -140,31 +188,7 @@ pub fn frf_panels(path: &Path, asked: &[String]) -> Result<Vec<Panel>, Failure> 
                 &rows.iter().map(|r| number(&r[freq])).collect::<Vec<_>>(),
                 &rows.iter().map(|r| r[regime].as_str()).collect::<Vec<_>>(),
             );
-            let groups: Vec<Option<String>> = match text.param() {
-                Some((_, values)) => values.into_iter().map(Some).collect(),
-                None => vec![None],
-            };
-            let param_name = text.names[0].clone();
-            let mut curves = Vec::new();
-            for (g, value) in groups.iter().enumerate() {
-                for (i, d) in directions.iter().enumerate() {
-                    let rows: Vec<_> = text
-                        .sweep(dir, d)
-                        .into_iter()
-                        .filter(|r| value.as_ref().is_none_or(|v| &r[0] == v))
-                        .collect();
-                    let x: Vec<f64> = rows.iter().map(|r| number(&r[freq])).collect();
-                    let y: Vec<f64> = rows.iter().map(|r| number(&r[col])).collect();
-                    let label = match value {
-                        Some(v) => format!("{param_name} = {v}, {d}"),
-                        None => format!("{d} sweep"),
-                    };
-                    let color = if value.is_some() { g } else { i };
-                    let mut k = curve(&label, color, &x, &y);
-                    k.dashed = i > 0;
-                    curves.push(k);
-                }
-            }
+            let curves = frf_curves(&text, (dir, freq, col), &directions);
             Ok(Panel {
                 title: format!(
                     "{c} against frequency (shaded: the {shaded} sweep's regime, SSI blue, DSI red)"
@@ -216,7 +240,7 @@ fn describe_frf(column: &str) -> String {
 
 /// The rattle regime over frequency and the number varied by `clunk frf --param`, one panel
 /// per sweep direction: each point marked by its regime (NI green, SSI blue, DSI red).
-pub fn regime_map_panels(path: &Path) -> Result<Vec<Panel>, Failure> {
+pub fn regime_map_panels(path: &Path) -> Result<Vec<Panel>, Error> {
     let text = Text::read(path)?;
     let (dir, freq) = (
         text.column("direction", path)?,
@@ -224,10 +248,12 @@ pub fn regime_map_panels(path: &Path) -> Result<Vec<Panel>, Failure> {
     );
     let regime = text.column("regime", path)?;
     if text.param().is_none() {
-        return Err(Failure::Input(format!(
-            "{}: expected a file of clunk frf --param (a varied number in its first column)",
-            path.display()
-        )));
+        return Err(Error::Content {
+            flag: None,
+            path: path.to_path_buf(),
+            why: "expected a file of clunk frf --param (a varied number in its first column)"
+                .into(),
+        });
     }
     let param = &text.names[0];
     let colors = [("NI", PALETTE[2]), ("SSI", PALETTE[0]), ("DSI", PALETTE[1])];
@@ -261,7 +287,7 @@ pub fn regime_map_panels(path: &Path) -> Result<Vec<Panel>, Failure> {
 
 /// The Poincaré points of each mesh's delta against frequency, per sweep direction: one point
 /// per frequency for a period-1 response, n for period n, a cloud for an aperiodic one.
-pub fn bifurcation_panels(path: &Path, asked: &[String]) -> Result<Vec<Panel>, Failure> {
+pub fn bifurcation_panels(path: &Path, asked: &[String]) -> Result<Vec<Panel>, Error> {
     let text = Text::read(path)?;
     let (dir, freq) = (
         text.column("direction", path)?,
@@ -273,10 +299,12 @@ pub fn bifurcation_panels(path: &Path, asked: &[String]) -> Result<Vec<Panel>, F
         asked.to_vec()
     };
     if meshes.is_empty() {
-        return Err(Failure::Input(format!(
-            "{}: expected <mesh>.poincare_delta columns: a bifurcation diagram needs a mesh",
-            path.display()
-        )));
+        return Err(Error::Content {
+            flag: None,
+            path: path.to_path_buf(),
+            why: "expected <mesh>.poincare_delta columns: a bifurcation diagram needs a mesh"
+                .into(),
+        });
     }
     meshes
         .iter()
@@ -323,7 +351,7 @@ pub fn spectrum_panels(
     path: &Path,
     asked: &[String],
     modes: Option<&Path>,
-) -> Result<Vec<Panel>, Failure> {
+) -> Result<Vec<Panel>, Error> {
     let t = table.require("t", path)?;
     let rows = metrics::grid_rows(t);
     let columns: Vec<String> = if asked.is_empty() {
@@ -346,8 +374,11 @@ pub fn spectrum_panels(
         .map(|(i, c)| {
             let x = table.require(c, path)?;
             let xg: Vec<f64> = rows.iter().map(|&k| x[k]).collect();
-            let s = metrics::amplitude_spectrum(&tg, &xg)
-                .map_err(|e| Failure::Input(format!("{}: column {c}: {e}", path.display())))?;
+            let s = metrics::amplitude_spectrum(&tg, &xg).map_err(|e| Error::Content {
+                flag: None,
+                path: path.to_path_buf(),
+                why: format!("column {c}: {e}"),
+            })?;
             // Up to 3 times the highest mode marked, or 1.5 times the frequency below which
             // 99.9 % of the spectrum's energy lies.
             let top = marks.iter().map(|m| 3.0 * m.0).fold(0.0f64, f64::max);
@@ -381,8 +412,12 @@ pub fn spectrum_panels(
 }
 
 /// The oscillating modes' frequencies of a `clunk modes --json` file, as labelled marks.
-fn mode_marks(path: &Path) -> Result<Vec<(f64, String)>, Failure> {
-    let bad = |why: String| Failure::Input(format!("--modes {}: {why}", path.display()));
+fn mode_marks(path: &Path) -> Result<Vec<(f64, String)>, Error> {
+    let bad = |why: String| Error::Content {
+        flag: Some("--modes"),
+        path: path.to_path_buf(),
+        why,
+    };
     let text = std::fs::read_to_string(path).map_err(|e| bad(format!("cannot read it: {e}")))?;
     let json: serde_json::Value = serde_json::from_str(&text)
         .map_err(|e| bad(format!("expected clunk modes --json output: {e}")))?;

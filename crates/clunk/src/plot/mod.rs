@@ -10,7 +10,7 @@ use plot::{Band, Curve, PALETTE, Panel, thin};
 use analysis::study::Metric;
 use drivetrain::columns;
 
-use crate::{Failure, PlotArgs, PlotKind};
+use crate::{Error, PlotArgs, PlotKind};
 
 /// A CSV file's columns by name, as numbers (`NaN` where a cell is empty or text).
 struct Table {
@@ -19,8 +19,12 @@ struct Table {
 }
 
 impl Table {
-    fn read(path: &Path) -> Result<Self, Failure> {
-        let bad = |why: String| Failure::Input(format!("{}: {why}", path.display()));
+    fn read(path: &Path) -> Result<Self, Error> {
+        let bad = |why: String| Error::Content {
+            flag: None,
+            path: path.to_path_buf(),
+            why,
+        };
         let mut r =
             csv::Reader::from_path(path).map_err(|e| bad(format!("cannot read it: {e}")))?;
         let names: Vec<String> = r
@@ -49,13 +53,11 @@ impl Table {
             .map(|i| &self.columns[i][..])
     }
 
-    fn require(&self, name: &str, path: &Path) -> Result<&[f64], Failure> {
-        self.get(name).ok_or_else(|| {
-            Failure::Input(format!(
-                "{}: expected a column {name:?}, found {:?}",
-                path.display(),
-                self.names
-            ))
+    fn require(&self, name: &str, path: &Path) -> Result<&[f64], Error> {
+        self.get(name).ok_or_else(|| Error::Content {
+            flag: None,
+            path: path.to_path_buf(),
+            why: format!("expected a column {name:?}, found {:?}", self.names),
         })
     }
 
@@ -171,6 +173,26 @@ fn step_curve(label: &str, i: usize, x: &[f64], y: &[f64]) -> Curve {
     curve(label, i, &xs, &ys)
 }
 
+/// The rows of a sweep grouped by the values of the parameters in columns `others`, in run
+/// order: one curve each.
+fn groups(table: &Table, others: std::ops::Range<usize>) -> Vec<(Vec<u64>, Vec<usize>)> {
+    let key = |k: usize| -> Vec<u64> {
+        others
+            .clone()
+            .map(|j| table.columns[j][k].to_bits())
+            .collect()
+    };
+    let mut groups: Vec<(Vec<u64>, Vec<usize>)> = Vec::new();
+    for k in 0..table.columns[2].len() {
+        let kk = key(k);
+        match groups.iter_mut().find(|(g, _)| *g == kk) {
+            Some((_, rows)) => rows.push(k),
+            None => groups.push((kk, vec![k])),
+        }
+    }
+    groups
+}
+
 /// The panels of a sweep: each metric against the first parameter, one curve per value of the
 /// other parameters (a 2-D grid: one curve per value of the second, with a legend), in run
 /// order within each curve; `marks` as vertical lines (a threshold).
@@ -179,40 +201,28 @@ fn sweep_panels(
     path: &Path,
     metrics: &[String],
     marks: &[f64],
-) -> Result<Vec<Panel>, Failure> {
+) -> Result<Vec<Panel>, Error> {
     let status = table
         .names
         .iter()
         .position(|n| n == "status")
-        .ok_or_else(|| {
-            Failure::Input(format!(
-                "{}: expected a sweep file (clunk sweep), with a status column",
-                path.display()
-            ))
+        .ok_or_else(|| Error::Content {
+            flag: None,
+            path: path.to_path_buf(),
+            why: "expected a sweep file (clunk sweep), with a status column".into(),
         })?;
-    let x_name = table.names.get(2).filter(|_| status > 2).ok_or_else(|| {
-        Failure::Input(format!(
-            "{}: expected a parameter column after run,runs",
-            path.display()
-        ))
-    })?;
+    let x_name = table
+        .names
+        .get(2)
+        .filter(|_| status > 2)
+        .ok_or_else(|| Error::Content {
+            flag: None,
+            path: path.to_path_buf(),
+            why: "expected a parameter column after run,runs".into(),
+        })?;
     let x = &table.columns[2];
     let others = 3..status;
-    // The distinct values of the other parameters, in run order: one curve each.
-    let key = |k: usize| -> Vec<u64> {
-        others
-            .clone()
-            .map(|j| table.columns[j][k].to_bits())
-            .collect()
-    };
-    let mut groups: Vec<(Vec<u64>, Vec<usize>)> = Vec::new();
-    for k in 0..x.len() {
-        let kk = key(k);
-        match groups.iter_mut().find(|(g, _)| *g == kk) {
-            Some((_, rows)) => rows.push(k),
-            None => groups.push((kk, vec![k])),
-        }
-    }
+    let groups = groups(table, others.clone());
     let label = |rows: &[usize], metric: &str| -> String {
         let parts: Vec<String> = others
             .clone()
@@ -271,7 +281,7 @@ fn history_panels(
     path: &Path,
     mesh: Option<&str>,
     columns_asked: &[String],
-) -> Result<Vec<Panel>, Failure> {
+) -> Result<Vec<Panel>, Error> {
     let t = table.require("t", path)?;
     let meshes: Vec<&str> = table
         .ending(&columns::CONTACT)
@@ -281,10 +291,12 @@ fn history_panels(
     if let Some(m) = mesh
         && !meshes.contains(&m)
     {
-        return Err(Failure::Input(format!(
-            "--mesh {m}: expected one of the meshes in {}, {meshes:?}",
-            path.display()
-        )));
+        return Err(analysis::Failure::Flag {
+            flag: "--mesh".into(),
+            value: m.to_owned(),
+            expected: format!("one of the meshes in {}, {meshes:?}", path.display()),
+        }
+        .into());
     }
     let shading = mesh.or(meshes.first().copied());
     let bands_of =
@@ -337,7 +349,57 @@ fn history_panels(
         .collect()
 }
 
-pub fn run(args: &PlotArgs) -> Result<(), Failure> {
+/// The phase portraits of the DOFs named (default: every DOF), one panel each.
+fn phase_panels(table: &Table, path: &Path, asked: &[String]) -> Result<Vec<Panel>, Error> {
+    let dofs: Vec<String> = if asked.is_empty() {
+        table
+            .ending(&columns::DISPLACEMENT)
+            .iter()
+            .filter_map(|c| columns::owner(c, &columns::DISPLACEMENT).map(str::to_owned))
+            .collect()
+    } else {
+        asked.to_vec()
+    };
+    dofs.iter()
+        .enumerate()
+        .map(|(i, d)| {
+            let (u, v) = (format!("{d}.u"), format!("{d}.v"));
+            Ok(Panel {
+                title: format!("{d}: phase portrait"),
+                x_desc: describe(&u),
+                y_desc: describe(&v),
+                curves: vec![curve(
+                    d,
+                    i,
+                    table.require(&u, path)?,
+                    table.require(&v, path)?,
+                )],
+                ..Panel::default()
+            })
+        })
+        .collect()
+}
+
+/// The contact histories of the columns named, one panel each.
+fn contact_panels(table: &Table, path: &Path, chosen: &[String]) -> Result<Vec<Panel>, Error> {
+    let t = table.require("t", path)?;
+    chosen
+        .iter()
+        .enumerate()
+        .map(|(i, c)| {
+            Ok(Panel {
+                title: format!("{c}: contact state"),
+                x_desc: "t (s)".into(),
+                y_desc: describe(c),
+                curves: vec![step_curve(c, i, t, table.require(c, path)?)],
+                ..Panel::default()
+            })
+        })
+        .collect()
+}
+
+/// `clunk plot`: the figure of a result file, of the kind asked or recognised from its columns.
+pub fn run(args: &PlotArgs) -> Result<(), Error> {
     let path = &args.result;
     let table = Table::read(path)?;
     let kind = args.kind.unwrap_or(if table.get("run").is_some() {
@@ -362,51 +424,9 @@ pub fn run(args: &PlotArgs) -> Result<(), Failure> {
         PlotKind::Spectrum => {
             frequency::spectrum_panels(&table, path, &args.columns, args.modes.as_deref())?
         }
-        PlotKind::Phase => {
-            let dofs: Vec<String> = table
-                .ending(&columns::DISPLACEMENT)
-                .iter()
-                .filter_map(|c| columns::owner(c, &columns::DISPLACEMENT).map(str::to_owned))
-                .collect();
-            let dofs = if args.columns.is_empty() {
-                dofs
-            } else {
-                args.columns.clone()
-            };
-            dofs.iter()
-                .enumerate()
-                .map(|(i, d)| {
-                    let (u, v) = (format!("{d}.u"), format!("{d}.v"));
-                    Ok(Panel {
-                        title: format!("{d}: phase portrait"),
-                        x_desc: describe(&u),
-                        y_desc: describe(&v),
-                        curves: vec![curve(
-                            d,
-                            i,
-                            table.require(&u, path)?,
-                            table.require(&v, path)?,
-                        )],
-                        ..Panel::default()
-                    })
-                })
-                .collect::<Result<_, Failure>>()?
-        }
+        PlotKind::Phase => phase_panels(&table, path, &args.columns)?,
         PlotKind::Contact => {
-            let t = table.require("t", path)?;
-            chosen(table.ending(&columns::CONTACT))
-                .iter()
-                .enumerate()
-                .map(|(i, c)| {
-                    Ok(Panel {
-                        title: format!("{c}: contact state"),
-                        x_desc: "t (s)".into(),
-                        y_desc: describe(c),
-                        curves: vec![step_curve(c, i, t, table.require(c, path)?)],
-                        ..Panel::default()
-                    })
-                })
-                .collect::<Result<_, Failure>>()?
+            contact_panels(&table, path, &chosen(table.ending(&columns::CONTACT)))?
         }
         PlotKind::Sweep => sweep_panels(
             &table,
@@ -421,13 +441,13 @@ pub fn run(args: &PlotArgs) -> Result<(), Failure> {
         Some("svg") => plot::write_svg(out, 900, height, &panels),
         Some("png") => plot::write_png(out, 900, height, &panels),
         _ => {
-            return Err(Failure::Input(format!(
-                "--out {}: expected a file name ending in .svg or .png",
-                out.display()
-            )));
+            return Err(Error::Output {
+                flag: "--out",
+                path: out.clone(),
+                expected: "a file name ending in .svg or .png".into(),
+            });
         }
-    }
-    .map_err(Failure::Run)?;
+    }?;
     eprintln!(
         "{}: {} panel{} written to {}",
         path.display(),

@@ -1,9 +1,196 @@
 //! Clutch dampers: a staged spring, a hysteresis slider in parallel and a viscous damper.
 
 use nonlin::{Phase, Slider, Stages};
+use serde::{Deserialize, Serialize};
 
-use super::{Coordinate, Element, Local};
-use crate::columns::{CLUTCH, Quantity};
+use super::{Assembly, Coordinate, Element, FRICTION, Local, Record, SPRING};
+use crate::Issue;
+use crate::columns::Quantity;
+use crate::model::parameters::Gather;
+use crate::validate::{Checker, Dofs, Site, fmt_num};
+
+/// A clutch damper between two nodes (`to` may be `ground`), acting on its wind-up angle
+/// `x = u_from - u_to`: a staged spring, a Coulomb slider in parallel (its hysteresis) and a
+/// viscous damper.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Clutch {
+    /// Unique name.
+    pub name: String,
+    /// DOF name or `ground`.
+    pub from: String,
+    /// DOF name or `ground`.
+    pub to: String,
+    /// The torque-angle curve for `x >= 0` (drive), from the origin outwards; the last stage
+    /// has no `until` and extends beyond.
+    pub stages: Vec<Stage>,
+    /// The same for `x <= 0` (coast), with positive `until` magnitudes (default: the mirror of
+    /// `stages`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub coast_stages: Option<Vec<Stage>>,
+    /// The friction torque of the hysteresis slider (N m), >= 0 (default: 0), on every stage
+    /// that does not give its own.
+    #[serde(default)]
+    pub hysteresis: f64,
+    /// Viscous damping (N m s/rad), >= 0 (default: 0).
+    #[serde(default)]
+    pub damping: f64,
+    /// The slider's bond stiffness while it sticks (N m/rad), > 0 (default: as a friction
+    /// element's, at the largest hysteresis).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub stick_stiffness: Option<f64>,
+}
+
+/// One stage of a clutch damper's curve.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Stage {
+    /// The slope of the torque-angle curve on this stage (N m/rad), >= 0.
+    pub stiffness: f64,
+    /// The angle magnitude where the stage ends (rad), > 0 and above the stage before; absent
+    /// on the last stage only.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub until: Option<f64>,
+    /// The hysteresis torque on this stage (N m), >= 0 (default: the clutch's).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub hysteresis: Option<f64>,
+}
+
+/// A clutch damper's columns: its wind-up angle, the torque it transmits, its stage (`+k` on
+/// drive stage `k`, counted from 1, `-k` on coast stage `k`) and its hysteresis slider's phase.
+pub const CLUTCH: [Quantity; 4] = [
+    Quantity::real("angle", "rad"),
+    SPRING[0],
+    Quantity::integer("stage", "stage number"),
+    FRICTION[1],
+];
+
+impl Record for Clutch {
+    type Element = ClutchElement;
+    const SECTION: &'static str = "clutches";
+
+    fn name(&self) -> &str {
+        &self.name
+    }
+
+    /// Its nodes, stages, hysteresis, damping and bond.
+    fn check(&self, i: usize, c: &mut Checker, dofs: &Dofs<'_>) {
+        let p = Site(Self::SECTION, i, "");
+        c.ends(&p, (&self.from, &self.to), dofs);
+        check_stages(c, &format!("{p}.stages"), &self.stages);
+        if let Some(coast) = &self.coast_stages {
+            check_stages(c, &format!("{p}.coast_stages"), coast);
+        }
+        c.non_negative(|| format!("{p}.hysteresis"), self.hysteresis);
+        c.non_negative(|| format!("{p}.damping"), self.damping);
+        if let Some(k) = self.stick_stiffness {
+            c.positive(|| format!("{p}.stick_stiffness"), k);
+        }
+    }
+
+    fn element(&self, _: usize, at: &Assembly<'_>) -> Result<ClutchElement, Issue> {
+        let side = |stages: &[Stage]| -> Side {
+            stages
+                .iter()
+                .map(|s| {
+                    (
+                        s.stiffness,
+                        s.until,
+                        s.hysteresis.unwrap_or(self.hysteresis),
+                    )
+                })
+                .collect()
+        };
+        let drive = side(&self.stages);
+        let coast = self
+            .coast_stages
+            .as_deref()
+            .map_or_else(|| drive.clone(), side);
+        let most = drive.iter().chain(&coast).fold(0.0f64, |m, s| m.max(s.2));
+        let bond = at.bond(self.stick_stiffness, most, (&self.from, &self.to));
+        Ok(ClutchElement::new(
+            self.name.clone(),
+            (at.end(&self.from), at.end(&self.to)),
+            [drive, coast],
+            bond,
+            self.damping,
+        ))
+    }
+
+    fn parameters(&self, p: &mut Gather<'_>) {
+        for (k, s) in self.stages.iter().enumerate() {
+            s.parameters(&mut p.inner(&format!("stages[{k}]")));
+        }
+        for (k, s) in self.coast_stages.iter().flatten().enumerate() {
+            s.parameters(&mut p.inner(&format!("coast_stages[{k}]")));
+        }
+        p.add(
+            "hysteresis",
+            self.hysteresis,
+            "N.m",
+            "hysteresis torque of every stage",
+        );
+        p.add("damping", self.damping, "N.m.s/rad", "viscous damping");
+        p.some(
+            "stick_stiffness",
+            self.stick_stiffness,
+            "N.m/rad",
+            "hysteresis slider's bond while it sticks",
+        );
+    }
+}
+
+impl Stage {
+    fn parameters(&self, p: &mut Gather<'_>) {
+        p.add("stiffness", self.stiffness, "N.m/rad", "stage stiffness");
+        p.some("until", self.until, "rad", "wind-up where the stage ends");
+        p.some(
+            "hysteresis",
+            self.hysteresis,
+            "N.m",
+            "the stage's hysteresis torque",
+        );
+    }
+}
+
+/// One side of a clutch's curve: at least one stage, increasing ends, the last open.
+fn check_stages(c: &mut Checker, path: &str, stages: &[Stage]) {
+    if stages.is_empty() {
+        c.push(path, "at least one stage", "[]");
+    }
+    let mut before = 0.0;
+    for (k, s) in stages.iter().enumerate() {
+        c.non_negative(|| format!("{path}[{k}].stiffness"), s.stiffness);
+        if let Some(h) = s.hysteresis {
+            c.non_negative(|| format!("{path}[{k}].hysteresis"), h);
+        }
+        let last = k + 1 == stages.len();
+        match (s.until, last) {
+            (Some(x), true) => c.push(
+                format!("{path}[{k}].until"),
+                "no until on the last stage (it extends beyond)",
+                fmt_num(x),
+            ),
+            (None, false) => c.push(
+                format!("{path}[{k}].until"),
+                "the angle where the stage ends (rad), required on every stage but the last",
+                "nothing",
+            ),
+            (Some(x), false) => {
+                if !(x.is_finite() && x > before) {
+                    c.push(
+                        format!("{path}[{k}].until"),
+                        format!("a finite angle > {} (rad)", fmt_num(before)),
+                        fmt_num(x),
+                    );
+                } else {
+                    before = x;
+                }
+            }
+            (None, true) => {}
+        }
+    }
+}
 
 /// A clutch damper on its wind-up angle `x = u_from - u_to` (either node may be ground):
 /// torque `T = K(x) + H + c x'` with `K` the piecewise-linear curve of its stages

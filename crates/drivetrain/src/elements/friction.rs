@@ -1,9 +1,113 @@
 //! Coulomb friction with stick and slip, and viscous drag, between two nodes.
 
 use nonlin::{Phase, Slider};
+use serde::{Deserialize, Serialize};
 
-use super::{Coordinate, Element, Local};
-use crate::columns::{FRICTION, Quantity};
+use super::{Assembly, Coordinate, Element, Local, Record, SPRING};
+use crate::Issue;
+use crate::columns::Quantity;
+use crate::model::parameters::Gather;
+use crate::validate::{Checker, Dofs, Site, fmt_num};
+
+/// Coulomb friction with viscous drag on the relative motion `x = u_from - u_to` of two nodes
+/// (`to` may be `ground`).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Friction {
+    /// Unique name.
+    pub name: String,
+    /// DOF name or `ground`.
+    pub from: String,
+    /// DOF name or `ground`.
+    pub to: String,
+    /// The sliding friction level (N m or N), > 0.
+    pub torque: f64,
+    /// Viscous drag (N m s/rad or N s/m), >= 0 (default: 0).
+    #[serde(default)]
+    pub viscous: f64,
+    /// The static level at which a stuck contact breaks away (N m or N), >= `torque`
+    /// (default: `torque`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub breakaway: Option<f64>,
+    /// The bond stiffness while it sticks (N m/rad or N/m), > 0 (default: `breakaway` over
+    /// [`crate::DEFAULT_PRESLIP`], softened to `J_eff / (2 dt)^2` where the step could not follow
+    /// that bond).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub stick_stiffness: Option<f64>,
+}
+
+/// A friction element's columns: the torque it transmits and its phase, `+1` sliding forward
+/// (`from` ahead), `0` stuck, `-1` sliding backward.
+pub const FRICTION: [Quantity; 2] = [SPRING[0], Quantity::integer("slip", "-1 / 0 / +1")];
+
+impl Record for Friction {
+    type Element = FrictionElement;
+    const SECTION: &'static str = "frictions";
+
+    fn name(&self) -> &str {
+        &self.name
+    }
+
+    /// Its nodes, levels, drag and bond.
+    fn check(&self, i: usize, c: &mut Checker, dofs: &Dofs<'_>) {
+        let p = Site(Self::SECTION, i, "");
+        c.ends(&p, (&self.from, &self.to), dofs);
+        c.positive(|| format!("{p}.torque"), self.torque);
+        c.non_negative(|| format!("{p}.viscous"), self.viscous);
+        if let Some(b) = self.breakaway
+            && !(b.is_finite() && b >= self.torque)
+        {
+            c.push(
+                format!("{p}.breakaway"),
+                format!("a finite level >= torque = {}", fmt_num(self.torque)),
+                fmt_num(b),
+            );
+        }
+        if let Some(k) = self.stick_stiffness {
+            c.positive(|| format!("{p}.stick_stiffness"), k);
+        }
+    }
+
+    fn element(&self, _: usize, at: &Assembly<'_>) -> Result<FrictionElement, Issue> {
+        let breakaway = self.breakaway.unwrap_or(self.torque);
+        let (stiffness, damping) = at.bond(self.stick_stiffness, breakaway, (&self.from, &self.to));
+        let slider = Slider {
+            level: self.torque,
+            breakaway,
+            stiffness,
+            damping,
+        };
+        Ok(FrictionElement::new(
+            self.name.clone(),
+            at.end(&self.from),
+            at.end(&self.to),
+            slider,
+            self.viscous,
+        ))
+    }
+
+    fn parameters(&self, p: &mut Gather<'_>) {
+        p.add(
+            "torque",
+            self.torque,
+            "N.m",
+            "sliding (Coulomb) friction torque",
+        );
+        p.add("viscous", self.viscous, "N.m.s/rad", "viscous drag");
+        p.some(
+            "breakaway",
+            self.breakaway,
+            "N.m",
+            "static (breakaway) friction torque",
+        );
+        p.some(
+            "stick_stiffness",
+            self.stick_stiffness,
+            "N.m/rad",
+            "bond stiffness while it sticks",
+        );
+    }
+}
 
 /// Friction on the relative motion `x = u_from - u_to` (either node may be ground): a Coulomb
 /// slider ([`nonlin::Slider`]: sliding at `torque`, breaking away at `breakaway`, holding

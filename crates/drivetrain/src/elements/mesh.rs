@@ -3,10 +3,277 @@
 //! time or with the driver's angle, a transmission error, and flanks that never pull.
 
 use nonlin::{Backlash, Contact};
+use serde::{Deserialize, Serialize};
 
 use super::periodic::Periodic;
-use super::{Coordinate, Element, Local, Traits};
-use crate::columns::{MESH, MESH_TE, Quantity};
+use super::{Assembly, Coordinate, Element, Local, Record, Traits};
+use crate::Issue;
+use crate::columns::Quantity;
+use crate::model::parameters::Gather;
+use crate::validate::{Checker, Dofs, Site, fmt_num};
+
+/// A gear mesh: relative displacement along the line of action
+/// `delta = driver_radius u_driver - driven_radius u_driven` (seed eq. 8), force
+/// `stiffness f(delta) + damping g delta'` with `f` of eq. 9 and `g = 1` in contact, `alpha`
+/// inside the clearance.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Mesh {
+    /// Unique name.
+    pub name: String,
+    /// Driving gear's DOF (not ground).
+    pub driver: String,
+    /// Driven gear's DOF (not ground).
+    pub driven: String,
+    /// Driver base radius (m), > 0.
+    pub driver_radius: f64,
+    /// Driven base radius (m), > 0.
+    pub driven_radius: f64,
+    /// Mesh stiffness along the line of action (N/m), > 0.
+    pub stiffness: f64,
+    /// Mesh damping along the line of action (N s/m), >= 0 (default: 0).
+    #[serde(default)]
+    pub damping: f64,
+    /// Total free play along the line of action (m), >= 0; eq. 9's half-clearance is
+    /// `b = backlash / 2`.
+    pub backlash: f64,
+    /// Stiffness (and damping) ratio inside the clearance, in [0, 1] (default: 0).
+    #[serde(default)]
+    pub alpha: f64,
+    /// How the flanks push (default: `gated`).
+    #[serde(default, skip_serializing_if = "is_default")]
+    pub contact_law: ContactLaw,
+    /// The coefficient of restitution in (0, 1], with `contact_law = "restitution"` only.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub restitution: Option<f64>,
+    /// The stiffness's variation, relative: `stiffness (1 + sum a cos(...))` (default: none).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub stiffness_variation: Option<crate::Periodic>,
+    /// The transmission error `e` (m): the mesh acts on `delta - e` (default: none).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub transmission_error: Option<crate::Periodic>,
+}
+
+fn is_default<T: Default + PartialEq>(x: &T) -> bool {
+    *x == T::default()
+}
+
+/// How a mesh's flanks push.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum ContactLaw {
+    /// Eq. 9 with the damping gated to contact: a flank may pull while its damper does.
+    #[default]
+    Gated,
+    /// As `gated`, but the contact force is clipped at zero: a flank lets go where its force
+    /// would turn to a pull.
+    NoTension,
+    /// `no_tension` with the damping set from the mesh's `restitution`.
+    Restitution,
+}
+
+impl ContactLaw {
+    /// The name as written in the model file.
+    #[must_use]
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Gated => "gated",
+            Self::NoTension => "no_tension",
+            Self::Restitution => "restitution",
+        }
+    }
+}
+
+/// The mesh's columns: deflection, contact state, force.
+pub const MESH: [Quantity; 3] = [
+    Quantity::real("delta", "m"),
+    Quantity::integer("contact", "-1 / 0 / +1"),
+    Quantity::real("force", "N"),
+];
+
+/// The columns of a mesh with a transmission error: the mesh's, then the error `e` (m) that
+/// its flanks act against (`delta - e` is what eq. 9 sees).
+pub const MESH_TE: [Quantity; 4] = [
+    MESH[0],
+    MESH[1],
+    MESH[2],
+    Quantity::real("transmission_error", "m"),
+];
+
+impl Record for Mesh {
+    type Element = MeshElement;
+    const SECTION: &'static str = "meshes";
+
+    fn name(&self) -> &str {
+        &self.name
+    }
+
+    fn check(&self, i: usize, c: &mut Checker, dofs: &Dofs<'_>) {
+        let p = Site(Self::SECTION, i, "");
+        c.dof_ref(|| format!("{p}.driver"), &self.driver, dofs, false);
+        c.dof_ref(|| format!("{p}.driven"), &self.driven, dofs, false);
+        if self.driver == self.driven {
+            c.push(
+                format!("{p}.driven"),
+                format!("a DOF other than driver = {:?}", self.driver),
+                format!("{:?}", self.driven),
+            );
+        }
+        c.positive(|| format!("{p}.driver_radius"), self.driver_radius);
+        c.positive(|| format!("{p}.driven_radius"), self.driven_radius);
+        c.positive(|| format!("{p}.stiffness"), self.stiffness);
+        c.non_negative(|| format!("{p}.damping"), self.damping);
+        c.non_negative(|| format!("{p}.backlash"), self.backlash);
+        if Backlash::new(0.0, self.alpha).is_err() {
+            c.push(
+                format!("{p}.alpha"),
+                "a ratio in [0, 1]",
+                fmt_num(self.alpha),
+            );
+        }
+        self.check_contact_law(&p, c);
+        if let Some(v) = &self.stiffness_variation {
+            let path = format!("{p}.stiffness_variation");
+            c.periodic(&path, v);
+            let sum: f64 = v.harmonics.iter().map(|h| h.amplitude.abs()).sum();
+            if sum.is_finite() && sum >= 1.0 {
+                c.push(
+                    format!("{path}.harmonics"),
+                    "relative amplitudes whose magnitudes sum to less than 1 (so that the stiffness stays positive)",
+                    format!("a sum of {}", fmt_num(sum)),
+                );
+            }
+        }
+        if let Some(e) = &self.transmission_error {
+            c.periodic(&format!("{p}.transmission_error"), e);
+        }
+    }
+
+    fn element(&self, i: usize, at: &Assembly<'_>) -> Result<MeshElement, Issue> {
+        let law = Backlash::new(0.5 * self.backlash, self.alpha).map_err(|e| Issue {
+            path: format!("{}[{i}]", Self::SECTION),
+            expected: "a valid backlash law".into(),
+            found: e.to_string(),
+        })?;
+        let (driver, driven) = (at.dof(&self.driver), at.dof(&self.driven));
+        let damping = match (self.contact_law, self.restitution) {
+            // The damping ratio of an isolated impact of the two gears on the mesh
+            // stiffness, through their effective mass along the line of action.
+            (ContactLaw::Restitution, Some(e)) => {
+                let inertia = |i: usize| at.model.dofs[i].inertia;
+                let m_eff = 1.0
+                    / (self.driver_radius.powi(2) / inertia(driver)
+                        + self.driven_radius.powi(2) / inertia(driven));
+                let zeta = nonlin::damping_ratio(e).unwrap_or(0.0);
+                2.0 * zeta * (self.stiffness * m_eff).sqrt()
+            }
+            _ => self.damping,
+        };
+        let mut mesh = MeshElement::new(
+            self.name.clone(),
+            (driver, self.driver_radius),
+            (driven, self.driven_radius),
+            self.stiffness,
+            damping,
+            law,
+        );
+        mesh.no_tension = self.contact_law != ContactLaw::Gated;
+        mesh.variation = self.stiffness_variation.as_ref().map(Periodic::new);
+        mesh.error = self.transmission_error.as_ref().map(Periodic::new);
+        mesh.restitution = self
+            .restitution
+            .filter(|_| self.contact_law == ContactLaw::Restitution);
+        Ok(mesh)
+    }
+
+    fn parameters(&self, p: &mut Gather<'_>) {
+        p.add(
+            "driver_radius",
+            self.driver_radius,
+            "m",
+            "driver's base radius",
+        );
+        p.add(
+            "driven_radius",
+            self.driven_radius,
+            "m",
+            "driven gear's base radius",
+        );
+        p.add("stiffness", self.stiffness, "N/m", "mesh stiffness");
+        p.add("damping", self.damping, "N.s/m", "mesh damping");
+        p.add(
+            "backlash",
+            self.backlash,
+            "m",
+            "backlash (full clearance 2b)",
+        );
+        p.add(
+            "alpha",
+            self.alpha,
+            "1",
+            "stiffness ratio inside the clearance",
+        );
+        p.some(
+            "restitution",
+            self.restitution,
+            "1",
+            "coefficient of restitution of the contact",
+        );
+        if let Some(v) = &self.stiffness_variation {
+            v.parameters(
+                &mut p.inner("stiffness_variation"),
+                "1",
+                "relative stiffness variation",
+            );
+        }
+        if let Some(e) = &self.transmission_error {
+            e.parameters(
+                &mut p.inner("transmission_error"),
+                "m",
+                "transmission error",
+            );
+        }
+    }
+}
+
+impl Mesh {
+    /// The contact law with its restitution: required with the `restitution` law (which sets
+    /// the damping), refused with the others.
+    fn check_contact_law(&self, p: &Site, c: &mut Checker) {
+        match (self.contact_law, self.restitution) {
+            (ContactLaw::Restitution, None) => c.push(
+                format!("{p}.restitution"),
+                "a coefficient of restitution in (0, 1], required with contact_law \"restitution\"",
+                "nothing",
+            ),
+            (ContactLaw::Restitution, Some(e)) => {
+                if !(e > 0.0 && e <= 1.0) {
+                    c.push(
+                        format!("{p}.restitution"),
+                        "a coefficient of restitution in (0, 1]",
+                        fmt_num(e),
+                    );
+                }
+                if self.damping != 0.0 {
+                    c.push(
+                        format!("{p}.damping"),
+                        "no damping with contact_law \"restitution\" (it is set from restitution)",
+                        fmt_num(self.damping),
+                    );
+                }
+            }
+            (law, Some(e)) => c.push(
+                format!("{p}.restitution"),
+                format!(
+                    "no restitution with contact_law {:?} (it belongs to contact_law \"restitution\")",
+                    law.name()
+                ),
+                fmt_num(e),
+            ),
+            (_, None) => {}
+        }
+    }
+}
 
 /// A gear mesh between two DOFs: deflection along the line of action
 /// `delta = r_driver u_driver - r_driven u_driven` (eq. 8), acting on `d = delta - e` with the

@@ -4,21 +4,25 @@
 //! ground): a shaft's twist `u_from - u_to`, a mesh's deflection along the line of action
 //! `r_driver u_driver - r_driven u_driven` (seed eq. 8). It gives a force `F(x, x', t)` along
 //! that coordinate, which the assembly distributes as `P += F grad(x)` with the tangent block
-//! `(cu dF/dx + cv dF/dx') grad(x) grad(x)^T`. One element kind is one file implementing
-//! [`Element`]; the kinds are listed once, in [`Elements`], and every loop over elements goes
-//! through [`Elements::for_each`] or [`Elements::for_each_mut`] (the `each_kind!` macro).
+//! `(cu dF/dx + cv dF/dx') grad(x) grad(x)^T`. One element kind is one file: its model-file
+//! record with its rules, its assembly and its parameters ([`Record`]), its physics, energy
+//! and columns ([`Element`]). The kinds are listed once, in the `kinds!` registry, and every
+//! pass over them goes through it (`each_kind!`, `each_record!`).
 
 mod clutch;
 mod friction;
 mod mesh;
 mod periodic;
+mod record;
 mod spring;
 
-pub use clutch::{ClutchElement, Side};
-pub use friction::FrictionElement;
-pub use mesh::{MeshElement, MeshReading};
+pub use clutch::{CLUTCH, Clutch, ClutchElement, Side, Stage};
+pub use friction::{FRICTION, Friction, FrictionElement};
+pub use mesh::{ContactLaw, MESH, MESH_TE, Mesh, MeshElement, MeshReading};
 pub use periodic::Periodic;
-pub use spring::SpringElement;
+pub use spring::{SPRING, Spring, SpringElement};
+
+pub(crate) use record::{Assembly, Record};
 
 use std::ops::Range;
 
@@ -233,67 +237,116 @@ pub trait Element {
     }
 }
 
-/// The elements of a drivetrain, kind by kind (structure of arrays), each with where its
-/// events and history variables start in the system's.
-#[derive(Clone, Debug, Default)]
-pub struct Elements {
-    /// Shafts and other spring-dampers ([`SpringElement`]).
-    pub springs: Kind<SpringElement>,
-    /// Gear meshes with backlash ([`MeshElement`]).
-    pub meshes: Kind<MeshElement>,
-    /// Clutch dampers ([`ClutchElement`]).
-    pub clutches: Kind<ClutchElement>,
-    /// Friction ([`FrictionElement`]).
-    pub frictions: Kind<FrictionElement>,
+/// The element kinds, one line each: the model file's section, its record, its element. This
+/// is the one list of kinds: the model's passes (validation, assembly, parameters) and the
+/// element passes of the assembly all go through it, by the macros below. A new kind is its
+/// file (record, rules, assembly, physics, columns, parameters: [`Record`] and [`Element`]),
+/// its line here, and its field in [`crate::Model`].
+macro_rules! kinds {
+    ($then:ident!($($args:tt)*)) => {
+        $crate::elements::$then! {
+            $($args)*;
+            springs: Spring => SpringElement,
+            meshes: Mesh => MeshElement,
+            clutches: Clutch => ClutchElement,
+            frictions: Friction => FrictionElement,
+        }
+    };
 }
+pub(crate) use kinds;
+
+/// Declares [`Elements`] from the list of kinds.
+macro_rules! declare_elements {
+    (; $($field:ident: $record:ident => $element:ident,)*) => {
+        /// The elements of a drivetrain, kind by kind (structure of arrays), each with where
+        /// its events and history variables start in the system's.
+        #[derive(Clone, Debug, Default)]
+        pub struct Elements {
+            $(
+                #[doc = concat!("The elements of the model's `", stringify!($field), "` ([`", stringify!($element), "`]).")]
+                pub $field: Kind<$element>,
+            )*
+        }
+
+        impl Elements {
+            /// The elements of `model` (validated), kind by kind in the order of the list,
+            /// each numbering its events and history variables on from `events` and
+            /// `history`, which are advanced past them.
+            pub(crate) fn assemble(
+                model: &crate::Model,
+                at: &Assembly<'_>,
+                events: &mut usize,
+                history: &mut usize,
+            ) -> Result<Self, Vec<crate::Issue>> {
+                Ok(Self {
+                    $( $field: Kind::new(at.elements(&model.$field)?, events, history), )*
+                })
+            }
+        }
+    };
+}
+pub(crate) use declare_elements;
+kinds!(declare_elements!());
 
 /// Calls `$body` with `$set` bound to each kind of `$elements` in turn, in the order of the
-/// model file's sections: the one list of kinds.
+/// model file's sections ([`kinds`]).
 macro_rules! each_kind {
-    ($elements:expr, |$set:ident| $body:expr) => {{
-        {
-            let $set = &$elements.springs;
-            $body
-        }
-        {
-            let $set = &$elements.meshes;
-            $body
-        }
-        {
-            let $set = &$elements.clutches;
-            $body
-        }
-        {
-            let $set = &$elements.frictions;
-            $body
-        }
-    }};
+    ($elements:expr, |$set:ident| $body:expr) => {
+        $crate::elements::kinds!(each_kind_in!($elements, $set, $body))
+    };
 }
 pub(crate) use each_kind;
 
-/// Runs `$body` on the same kind of two element families in turn (`$a` the first's, `$b`
-/// the second's): the one list of kinds, as [`each_kind`] is, for passes over two systems.
-macro_rules! each_kind_pair {
-    ($first:expr, $second:expr, |$a:ident, $b:ident| $body:expr) => {{
-        {
-            let ($a, $b) = (&$first.springs, &$second.springs);
+/// [`each_kind`]'s expansion over the list of kinds.
+macro_rules! each_kind_in {
+    ($elements:expr, $set:ident, $body:expr; $($field:ident: $record:ident => $element:ident,)*) => {{
+        $( {
+            let $set = &$elements.$field;
             $body
-        }
-        {
-            let ($a, $b) = (&$first.meshes, &$second.meshes);
-            $body
-        }
-        {
-            let ($a, $b) = (&$first.clutches, &$second.clutches);
-            $body
-        }
-        {
-            let ($a, $b) = (&$first.frictions, &$second.frictions);
-            $body
-        }
+        } )*
     }};
 }
+pub(crate) use each_kind_in;
+
+/// Runs `$body` on the same kind of two element families in turn (`$a` the first's, `$b`
+/// the second's), as [`each_kind`] does, for passes over two systems.
+macro_rules! each_kind_pair {
+    ($first:expr, $second:expr, |$a:ident, $b:ident| $body:expr) => {
+        $crate::elements::kinds!(each_kind_pair_in!($first, $second, $a, $b, $body))
+    };
+}
 pub(crate) use each_kind_pair;
+
+/// [`each_kind_pair`]'s expansion over the list of kinds.
+macro_rules! each_kind_pair_in {
+    ($first:expr, $second:expr, $a:ident, $b:ident, $body:expr; $($field:ident: $record:ident => $element:ident,)*) => {{
+        $( {
+            let ($a, $b) = (&$first.$field, &$second.$field);
+            $body
+        } )*
+    }};
+}
+pub(crate) use each_kind_pair_in;
+
+/// Calls `$body` with `$records` bound to each section of records of `$model` in turn
+/// (`&[Spring]`, `&[Mesh]`, ...), in the order of [`kinds`].
+macro_rules! each_record {
+    ($model:expr, |$records:ident| $body:expr) => {
+        $crate::elements::kinds!(each_record_in!($model, $records, $body))
+    };
+}
+pub(crate) use each_record;
+
+/// [`each_record`]'s expansion over the list of kinds.
+macro_rules! each_record_in {
+    ($model:expr, $records:ident, $body:expr; $($field:ident: $record:ident => $element:ident,)*) => {{
+        $( {
+            let $records: &[$crate::elements::$record] = &$model.$field;
+            $body
+        } )*
+    }};
+}
+pub(crate) use each_record_in;
 
 /// What an element's law is beyond its equations of motion ([`Element::traits`]).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]

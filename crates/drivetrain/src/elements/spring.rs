@@ -1,9 +1,74 @@
 //! Shafts and other spring-dampers: `F = k x + cubic x^3 + c x'` on `x = u_from - u_to`.
 
 use nonlin::CubicSpring;
+use serde::{Deserialize, Serialize};
 
-use super::{Coordinate, Element, Local};
-use crate::columns::{Quantity, SPRING};
+use super::{Assembly, Coordinate, Element, Local, Record};
+use crate::Issue;
+use crate::columns::Quantity;
+use crate::model::parameters::Gather;
+use crate::validate::{Checker, Dofs, Site};
+
+/// A spring with a parallel damper between two DOFs, or a DOF and ground, acting on
+/// `x = u_from - u_to`: force `stiffness x + cubic x^3 + damping x'`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Spring {
+    /// Unique name.
+    pub name: String,
+    /// DOF name or `ground`.
+    pub from: String,
+    /// DOF name or `ground`.
+    pub to: String,
+    /// Linear stiffness (N m/rad or N/m), >= 0.
+    pub stiffness: f64,
+    /// Viscous damping (N m s/rad or N s/m), >= 0 (default: 0).
+    #[serde(default)]
+    pub damping: f64,
+    /// Cubic coefficient (N m/rad^3 or N/m^3), any sign (default: 0).
+    #[serde(default)]
+    pub cubic: f64,
+}
+
+/// A spring-damper's column: the torque (or force) it transmits, positive when it twists
+/// `from` ahead of `to`.
+pub const SPRING: [Quantity; 1] = [Quantity::real("torque", "N m or N")];
+
+impl Record for Spring {
+    type Element = SpringElement;
+    const SECTION: &'static str = "springs";
+
+    fn name(&self) -> &str {
+        &self.name
+    }
+
+    fn check(&self, i: usize, c: &mut Checker, dofs: &Dofs<'_>) {
+        let p = Site(Self::SECTION, i, "");
+        c.ends(&p, (&self.from, &self.to), dofs);
+        c.non_negative(|| format!("{p}.stiffness"), self.stiffness);
+        c.non_negative(|| format!("{p}.damping"), self.damping);
+        c.finite(|| format!("{p}.cubic"), self.cubic);
+    }
+
+    fn element(&self, _: usize, at: &Assembly<'_>) -> Result<SpringElement, Issue> {
+        Ok(SpringElement::new(
+            self.name.clone(),
+            at.end(&self.from),
+            at.end(&self.to),
+            CubicSpring {
+                k: self.stiffness,
+                alpha: self.cubic,
+            },
+            self.damping,
+        ))
+    }
+
+    fn parameters(&self, p: &mut Gather<'_>) {
+        p.add("stiffness", self.stiffness, "N.m/rad", "stiffness");
+        p.add("damping", self.damping, "N.m.s/rad", "viscous damping");
+        p.add("cubic", self.cubic, "N.m/rad3", "cubic stiffness");
+    }
+}
 
 /// A spring with a parallel damper between two nodes (either may be ground), acting on the
 /// twist `x = u_from - u_to`: force `k x + alpha x^3 + c x'` (the seed's cubic spring).

@@ -3,7 +3,8 @@
 //! `docs/model-format.md` documents every field with its unit and default.
 
 mod driveline;
-mod parameters;
+pub(crate) mod parameters;
+mod valid;
 
 use std::collections::HashMap;
 use std::path::Path;
@@ -13,8 +14,10 @@ use serde::{Deserialize, Serialize};
 
 use crate::{LoadError, Signal};
 
-pub use driveline::{Clutch, ContactLaw, DEFAULT_PRESLIP, Friction, Harmonic, Periodic, Stage};
+pub use crate::elements::{Clutch, ContactLaw, Friction, Mesh, Spring, Stage};
+pub use driveline::{DEFAULT_PRESLIP, Harmonic, Periodic};
 pub use parameters::Parameter;
+pub use valid::Valid;
 
 /// A model file is a few kB; anything past this (64 MiB) is not one, and is refused before it
 /// is read.
@@ -67,73 +70,6 @@ pub struct Dof {
     pub name: String,
     /// Inertia (kg m^2) or mass (kg), > 0.
     pub inertia: f64,
-}
-
-/// A spring with a parallel damper between two DOFs, or a DOF and ground, acting on
-/// `x = u_from - u_to`: force `stiffness x + cubic x^3 + damping x'`.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct Spring {
-    /// Unique name.
-    pub name: String,
-    /// DOF name or `ground`.
-    pub from: String,
-    /// DOF name or `ground`.
-    pub to: String,
-    /// Linear stiffness (N m/rad or N/m), >= 0.
-    pub stiffness: f64,
-    /// Viscous damping (N m s/rad or N s/m), >= 0 (default: 0).
-    #[serde(default)]
-    pub damping: f64,
-    /// Cubic coefficient (N m/rad^3 or N/m^3), any sign (default: 0).
-    #[serde(default)]
-    pub cubic: f64,
-}
-
-/// A gear mesh: relative displacement along the line of action
-/// `delta = driver_radius u_driver - driven_radius u_driven` (seed eq. 8), force
-/// `stiffness f(delta) + damping g delta'` with `f` of eq. 9 and `g = 1` in contact, `alpha`
-/// inside the clearance.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct Mesh {
-    /// Unique name.
-    pub name: String,
-    /// Driving gear's DOF (not ground).
-    pub driver: String,
-    /// Driven gear's DOF (not ground).
-    pub driven: String,
-    /// Driver base radius (m), > 0.
-    pub driver_radius: f64,
-    /// Driven base radius (m), > 0.
-    pub driven_radius: f64,
-    /// Mesh stiffness along the line of action (N/m), > 0.
-    pub stiffness: f64,
-    /// Mesh damping along the line of action (N s/m), >= 0 (default: 0).
-    #[serde(default)]
-    pub damping: f64,
-    /// Total free play along the line of action (m), >= 0; eq. 9's half-clearance is
-    /// `b = backlash / 2`.
-    pub backlash: f64,
-    /// Stiffness (and damping) ratio inside the clearance, in [0, 1] (default: 0).
-    #[serde(default)]
-    pub alpha: f64,
-    /// How the flanks push (default: `gated`).
-    #[serde(default, skip_serializing_if = "is_default")]
-    pub contact_law: ContactLaw,
-    /// The coefficient of restitution in (0, 1], with `contact_law = "restitution"` only.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub restitution: Option<f64>,
-    /// The stiffness's variation, relative: `stiffness (1 + sum a cos(...))` (default: none).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub stiffness_variation: Option<Periodic>,
-    /// The transmission error `e` (m): the mesh acts on `delta - e` (default: none).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub transmission_error: Option<Periodic>,
-}
-
-fn is_default<T: Default + PartialEq>(x: &T) -> bool {
-    *x == T::default()
 }
 
 /// An external load on a DOF.
@@ -481,12 +417,7 @@ impl Model {
     /// # Errors
     /// As [`Model::read`], or [`LoadError::Invalid`] with every problem found.
     pub fn from_path(path: &Path) -> Result<Self, LoadError> {
-        let model = Self::read(path)?;
-        model.validate().map_err(|issues| LoadError::Invalid {
-            source_name: path.display().to_string(),
-            issues,
-        })?;
-        Ok(model)
+        Valid::read(path).map(Valid::into_model)
     }
 
     /// Every DOF's index by name, built once (the first of a repeated name wins; validation

@@ -3,8 +3,9 @@
 //! (`docs/model-format.md` documents the same fields). Each record lists its own numbers next
 //! to its definition's file; [`Model::parameters`] walks the sections.
 
-use super::{Clutch, Dof, Friction, Initial, Load, Mesh, Model, Periodic, Spring, Stage};
+use super::{Dof, Initial, Load, Model, Periodic};
 use crate::Signal;
+use crate::elements::{Record, each_record};
 
 /// One number of the model file.
 #[derive(Clone, Debug, PartialEq)]
@@ -74,18 +75,9 @@ impl Model {
         for (i, d) in self.dofs.iter().enumerate() {
             d.parameters(&mut Gather::new(at("dofs", i), &mut out));
         }
-        for (i, s) in self.springs.iter().enumerate() {
-            s.parameters(&mut Gather::new(at("springs", i), &mut out));
-        }
-        for (i, m) in self.meshes.iter().enumerate() {
-            m.parameters(&mut Gather::new(at("meshes", i), &mut out));
-        }
-        for (i, c) in self.clutches.iter().enumerate() {
-            c.parameters(&mut Gather::new(at("clutches", i), &mut out));
-        }
-        for (i, f) in self.frictions.iter().enumerate() {
-            f.parameters(&mut Gather::new(at("frictions", i), &mut out));
-        }
+        each_record!(self, |records| for (i, r) in records.iter().enumerate() {
+            r.parameters(&mut Gather::new(at(record_section(records), i), &mut out));
+        });
         for (i, l) in self.loads.iter().enumerate() {
             l.parameters(&mut Gather::new(at("loads", i), &mut out));
         }
@@ -96,142 +88,27 @@ impl Model {
     }
 }
 
+/// The section of a kind's records.
+fn record_section<R: Record>(_: &[R]) -> &'static str {
+    R::SECTION
+}
+
 impl Dof {
     fn parameters(&self, p: &mut Gather<'_>) {
         p.add("inertia", self.inertia, "kg.m2", "inertia");
     }
 }
 
-impl Spring {
-    fn parameters(&self, p: &mut Gather<'_>) {
-        p.add("stiffness", self.stiffness, "N.m/rad", "stiffness");
-        p.add("damping", self.damping, "N.m.s/rad", "viscous damping");
-        p.add("cubic", self.cubic, "N.m/rad3", "cubic stiffness");
-    }
-}
-
-impl Mesh {
-    fn parameters(&self, p: &mut Gather<'_>) {
-        p.add(
-            "driver_radius",
-            self.driver_radius,
-            "m",
-            "driver's base radius",
-        );
-        p.add(
-            "driven_radius",
-            self.driven_radius,
-            "m",
-            "driven gear's base radius",
-        );
-        p.add("stiffness", self.stiffness, "N/m", "mesh stiffness");
-        p.add("damping", self.damping, "N.s/m", "mesh damping");
-        p.add(
-            "backlash",
-            self.backlash,
-            "m",
-            "backlash (full clearance 2b)",
-        );
-        p.add(
-            "alpha",
-            self.alpha,
-            "1",
-            "stiffness ratio inside the clearance",
-        );
-        p.some(
-            "restitution",
-            self.restitution,
-            "1",
-            "coefficient of restitution of the contact",
-        );
-        if let Some(v) = &self.stiffness_variation {
-            v.parameters(
-                &mut p.inner("stiffness_variation"),
-                "1",
-                "relative stiffness variation",
-            );
-        }
-        if let Some(e) = &self.transmission_error {
-            e.parameters(
-                &mut p.inner("transmission_error"),
-                "m",
-                "transmission error",
-            );
-        }
-    }
-}
-
 impl Periodic {
     /// Each harmonic's amplitude (in `unit`: what the excitation is) and phase, and its
     /// frequency when it is time-periodic.
-    fn parameters(&self, p: &mut Gather<'_>, unit: &'static str, what: &'static str) {
+    pub(crate) fn parameters(&self, p: &mut Gather<'_>, unit: &'static str, what: &'static str) {
         for (k, h) in self.harmonics.iter().enumerate() {
             let mut h_at = p.inner(&format!("harmonics[{k}]"));
             h_at.add("amplitude", h.amplitude, unit, what);
             h_at.add("phase", h.phase, "rad", "phase of the harmonic");
             h_at.some("frequency", h.frequency, "Hz", "frequency of the harmonic");
         }
-    }
-}
-
-impl Clutch {
-    fn parameters(&self, p: &mut Gather<'_>) {
-        for (k, s) in self.stages.iter().enumerate() {
-            s.parameters(&mut p.inner(&format!("stages[{k}]")));
-        }
-        for (k, s) in self.coast_stages.iter().flatten().enumerate() {
-            s.parameters(&mut p.inner(&format!("coast_stages[{k}]")));
-        }
-        p.add(
-            "hysteresis",
-            self.hysteresis,
-            "N.m",
-            "hysteresis torque of every stage",
-        );
-        p.add("damping", self.damping, "N.m.s/rad", "viscous damping");
-        p.some(
-            "stick_stiffness",
-            self.stick_stiffness,
-            "N.m/rad",
-            "hysteresis slider's bond while it sticks",
-        );
-    }
-}
-
-impl Stage {
-    fn parameters(&self, p: &mut Gather<'_>) {
-        p.add("stiffness", self.stiffness, "N.m/rad", "stage stiffness");
-        p.some("until", self.until, "rad", "wind-up where the stage ends");
-        p.some(
-            "hysteresis",
-            self.hysteresis,
-            "N.m",
-            "the stage's hysteresis torque",
-        );
-    }
-}
-
-impl Friction {
-    fn parameters(&self, p: &mut Gather<'_>) {
-        p.add(
-            "torque",
-            self.torque,
-            "N.m",
-            "sliding (Coulomb) friction torque",
-        );
-        p.add("viscous", self.viscous, "N.m.s/rad", "viscous drag");
-        p.some(
-            "breakaway",
-            self.breakaway,
-            "N.m",
-            "static (breakaway) friction torque",
-        );
-        p.some(
-            "stick_stiffness",
-            self.stick_stiffness,
-            "N.m/rad",
-            "bond stiffness while it sticks",
-        );
     }
 }
 

@@ -10,6 +10,7 @@ use integrator::{Observer, RunEnd, State, Stats, Stepper, TimeGrid};
 mod parts;
 mod saved;
 
+use crate::Valid;
 use crate::snapshot::Progress;
 use crate::stability::{Stability, instability_cause};
 use crate::{
@@ -108,10 +109,20 @@ impl Simulation {
     /// # Errors
     /// As [`Simulation::new`].
     pub fn with_source(model: Model, source: &str) -> Result<Self, Error> {
-        let system = Drivetrain::new(&model).map_err(|issues| LoadError::Invalid {
+        Self::of(Valid::new(model, source)?, source)
+    }
+
+    /// As [`Simulation::with_source`], for a model already validated: it is assembled, not
+    /// validated again.
+    ///
+    /// # Errors
+    /// As [`Simulation::new`], less the validation's.
+    pub fn of(valid: Valid, source: &str) -> Result<Self, Error> {
+        let system = Drivetrain::of(&valid).map_err(|issues| LoadError::Invalid {
             source_name: source.to_owned(),
             issues,
         })?;
+        let model = valid.into_model();
         let start = |source| Error::Start {
             model: model.name.clone(),
             source,

@@ -4,13 +4,12 @@ mod driveline;
 
 use std::collections::HashMap;
 
-use nonlin::Backlash;
-
+use crate::elements::{Record, each_record};
 use crate::model::GROUND;
 use crate::{Issue, Model, Scheme, Signal};
 
 /// A model's DOFs with their names resolved once.
-struct Dofs<'a> {
+pub(crate) struct Dofs<'a> {
     model: &'a Model,
     index: &'a HashMap<String, usize>,
 }
@@ -18,7 +17,7 @@ struct Dofs<'a> {
 /// Where in the model a field is: `section[index]` and what follows, formatted only when an
 /// issue is reported there (a valid model of 100,000 DOFs formats no path at all).
 #[derive(Clone, Copy)]
-struct Site(&'static str, usize, &'static str);
+pub(crate) struct Site(pub &'static str, pub usize, pub &'static str);
 
 impl std::fmt::Display for Site {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
@@ -27,12 +26,12 @@ impl std::fmt::Display for Site {
 }
 
 /// Collects issues while walking a model.
-struct Checker {
+pub(crate) struct Checker {
     issues: Vec<Issue>,
 }
 
 impl Checker {
-    fn push(
+    pub(crate) fn push(
         &mut self,
         path: impl Into<String>,
         expected: impl Into<String>,
@@ -45,19 +44,19 @@ impl Checker {
         });
     }
 
-    fn positive(&mut self, path: impl FnOnce() -> String, x: f64) {
+    pub(crate) fn positive(&mut self, path: impl FnOnce() -> String, x: f64) {
         if !(x.is_finite() && x > 0.0) {
             self.push(path(), "a finite number > 0", fmt_num(x));
         }
     }
 
-    fn non_negative(&mut self, path: impl FnOnce() -> String, x: f64) {
+    pub(crate) fn non_negative(&mut self, path: impl FnOnce() -> String, x: f64) {
         if !(x.is_finite() && x >= 0.0) {
             self.push(path(), "a finite number >= 0", fmt_num(x));
         }
     }
 
-    fn finite(&mut self, path: impl FnOnce() -> String, x: f64) {
+    pub(crate) fn finite(&mut self, path: impl FnOnce() -> String, x: f64) {
         if !x.is_finite() {
             self.push(path(), "a finite number", fmt_num(x));
         }
@@ -100,7 +99,7 @@ impl Checker {
     }
 
     /// A reference to a DOF (or, where allowed, ground).
-    fn dof_ref(
+    pub(crate) fn dof_ref(
         &mut self,
         path: impl FnOnce() -> String,
         name: &str,
@@ -156,8 +155,22 @@ impl Checker {
     }
 }
 
-fn fmt_num(x: f64) -> String {
+/// A number as an issue shows it.
+pub(crate) fn fmt_num(x: f64) -> String {
     format!("{x}")
+}
+
+/// The records of one element kind: each one's name, unique across the model, and its rules.
+fn check_records<'m, R: Record>(
+    records: &'m [R],
+    c: &mut Checker,
+    dofs: &Dofs<'_>,
+    names: &mut HashMap<&'m str, (&'static str, usize)>,
+) {
+    for (i, r) in records.iter().enumerate() {
+        c.name((R::SECTION, i), r.name(), names);
+        r.check(i, c, dofs);
+    }
 }
 
 impl Model {
@@ -193,44 +206,9 @@ impl Model {
             c.name(("dofs", i), &d.name, &mut names);
             c.positive(|| format!("dofs[{i}].inertia"), d.inertia);
         }
-        for (i, s) in self.springs.iter().enumerate() {
-            let p = Site("springs", i, "");
-            c.name(("springs", i), &s.name, &mut names);
-            c.ends(&p, (&s.from, &s.to), &dofs);
-            c.non_negative(|| format!("{p}.stiffness"), s.stiffness);
-            c.non_negative(|| format!("{p}.damping"), s.damping);
-            c.finite(|| format!("{p}.cubic"), s.cubic);
-        }
-        for (i, m) in self.meshes.iter().enumerate() {
-            let p = Site("meshes", i, "");
-            c.name(("meshes", i), &m.name, &mut names);
-            c.dof_ref(|| format!("{p}.driver"), &m.driver, &dofs, false);
-            c.dof_ref(|| format!("{p}.driven"), &m.driven, &dofs, false);
-            if m.driver == m.driven {
-                c.push(
-                    format!("{p}.driven"),
-                    format!("a DOF other than driver = {:?}", m.driver),
-                    format!("{:?}", m.driven),
-                );
-            }
-            c.positive(|| format!("{p}.driver_radius"), m.driver_radius);
-            c.positive(|| format!("{p}.driven_radius"), m.driven_radius);
-            c.positive(|| format!("{p}.stiffness"), m.stiffness);
-            c.non_negative(|| format!("{p}.damping"), m.damping);
-            c.non_negative(|| format!("{p}.backlash"), m.backlash);
-            if Backlash::new(0.0, m.alpha).is_err() {
-                c.push(format!("{p}.alpha"), "a ratio in [0, 1]", fmt_num(m.alpha));
-            }
-            c.mesh_extras(i, m);
-        }
-        for (i, clutch) in self.clutches.iter().enumerate() {
-            c.name(("clutches", i), &clutch.name, &mut names);
-            c.clutch(i, clutch, &dofs);
-        }
-        for (i, f) in self.frictions.iter().enumerate() {
-            c.name(("frictions", i), &f.name, &mut names);
-            c.friction(i, f, &dofs);
-        }
+        each_record!(self, |records| check_records(
+            records, &mut c, &dofs, &mut names
+        ));
         for (i, l) in self.loads.iter().enumerate() {
             let p = Site("loads", i, "");
             c.dof_ref(|| format!("{p}.dof"), &l.dof, &dofs, false);
@@ -267,6 +245,17 @@ impl Model {
             c.finite(|| format!("{p}.u"), init.u);
             c.finite(|| format!("{p}.v"), init.v);
         }
+        self.check_solver(&mut c);
+        self.check_output(&mut c);
+        if c.issues.is_empty() {
+            Ok(())
+        } else {
+            Err(c.issues)
+        }
+    }
+
+    /// The solver's span, step, step limit, Newton settings, adaptive options and scheme.
+    fn check_solver(&self, c: &mut Checker) {
         let s = &self.solver;
         c.positive(|| "solver.t_end".into(), s.t_end);
         c.positive(|| "solver.dt".into(), s.dt);
@@ -296,6 +285,21 @@ impl Model {
                 );
             }
         }
+        if !(s.tol > 0.0 && s.tol < 1.0) {
+            c.push("solver.tol", "a tolerance in (0, 1)", fmt_num(s.tol));
+        }
+        if s.max_iter == 0 {
+            c.push("solver.max_iter", "at least 1 iteration", "0");
+        }
+        if let Some(a) = &s.adaptive {
+            check_adaptive(a, s, c);
+        }
+        check_scheme(s, c);
+    }
+
+    /// The output's size limit against the time history the run would write.
+    fn check_output(&self, c: &mut Checker) {
+        let s = &self.solver;
         let o = &self.output;
         if !(o.max_bytes.is_finite() && o.max_bytes >= 0.0) {
             c.push(
@@ -313,82 +317,76 @@ impl Model {
                 format!("every = {} for an estimated {:.3e} bytes", o.every, self.output_estimate()),
             );
         }
-        if !(s.tol > 0.0 && s.tol < 1.0) {
-            c.push("solver.tol", "a tolerance in (0, 1)", fmt_num(s.tol));
-        }
-        if s.max_iter == 0 {
-            c.push("solver.max_iter", "at least 1 iteration", "0");
-        }
-        if let Some(a) = &s.adaptive {
-            if !(a.tol > 0.0 && a.tol < 1.0) {
-                c.push(
-                    "solver.adaptive.tol",
-                    "a relative tolerance in (0, 1)",
-                    fmt_num(a.tol),
-                );
-            }
-            c.positive(|| "solver.adaptive.dt_min".into(), a.dt_min);
-            c.positive(|| "solver.adaptive.dt_max".into(), a.dt_max);
-            if a.dt_max < a.dt_min {
-                c.push(
-                    "solver.adaptive.dt_max",
-                    format!("a step >= dt_min = {}", fmt_num(a.dt_min)),
-                    fmt_num(a.dt_max),
-                );
-            }
-            if s.scheme == Scheme::LinearAcceleration
-                || (s.scheme == Scheme::Newmark
-                    && s.beta.is_some_and(|b| (b - 1.0 / 6.0).abs() <= 1e-3))
-            {
-                c.push(
-                    "solver.adaptive",
-                    "a scheme with beta other than 1/6 (the error estimate (beta - 1/6) dt^2 (a_{n+1} - a_n) vanishes for linear acceleration)",
-                    format!("scheme {:?}", s.scheme.name()),
-                );
-            }
-        }
-        // Each scheme's own parameters: required with it, refused with any other.
-        let params: [(&str, Option<f64>, Scheme); 4] = [
-            ("gamma", s.gamma, Scheme::Newmark),
-            ("beta", s.beta, Scheme::Newmark),
-            ("rho_inf", s.rho_inf, Scheme::GeneralizedAlpha),
-            ("hht_alpha", s.hht_alpha, Scheme::Hht),
-        ];
-        for (field, value, owner) in params {
-            let path = format!("solver.{field}");
-            match (value, s.scheme == owner) {
-                (None, true) => c.push(
-                    path,
-                    format!("{field}, required with scheme {:?}", owner.name()),
-                    "nothing",
+    }
+}
+
+/// The adaptive step's tolerance and bounds, and a scheme whose error estimate does not vanish.
+fn check_adaptive(a: &crate::model::AdaptiveOptions, s: &crate::model::Solver, c: &mut Checker) {
+    if !(a.tol > 0.0 && a.tol < 1.0) {
+        c.push(
+            "solver.adaptive.tol",
+            "a relative tolerance in (0, 1)",
+            fmt_num(a.tol),
+        );
+    }
+    c.positive(|| "solver.adaptive.dt_min".into(), a.dt_min);
+    c.positive(|| "solver.adaptive.dt_max".into(), a.dt_max);
+    if a.dt_max < a.dt_min {
+        c.push(
+            "solver.adaptive.dt_max",
+            format!("a step >= dt_min = {}", fmt_num(a.dt_min)),
+            fmt_num(a.dt_max),
+        );
+    }
+    if s.scheme == Scheme::LinearAcceleration
+        || (s.scheme == Scheme::Newmark && s.beta.is_some_and(|b| (b - 1.0 / 6.0).abs() <= 1e-3))
+    {
+        c.push(
+                "solver.adaptive",
+                "a scheme with beta other than 1/6 (the error estimate (beta - 1/6) dt^2 (a_{n+1} - a_n) vanishes for linear acceleration)",
+                format!("scheme {:?}", s.scheme.name()),
+            );
+    }
+}
+
+/// Each scheme's own parameters: required with it, refused with any other, in range.
+fn check_scheme(s: &crate::model::Solver, c: &mut Checker) {
+    // Each scheme's own parameters: required with it, refused with any other.
+    let params: [(&str, Option<f64>, Scheme); 4] = [
+        ("gamma", s.gamma, Scheme::Newmark),
+        ("beta", s.beta, Scheme::Newmark),
+        ("rho_inf", s.rho_inf, Scheme::GeneralizedAlpha),
+        ("hht_alpha", s.hht_alpha, Scheme::Hht),
+    ];
+    for (field, value, owner) in params {
+        let path = format!("solver.{field}");
+        match (value, s.scheme == owner) {
+            (None, true) => c.push(
+                path,
+                format!("{field}, required with scheme {:?}", owner.name()),
+                "nothing",
+            ),
+            (Some(x), false) => c.push(
+                path,
+                format!(
+                    "no {field} with scheme {:?} (it belongs to scheme {:?})",
+                    s.scheme.name(),
+                    owner.name()
                 ),
-                (Some(x), false) => c.push(
-                    path,
-                    format!(
-                        "no {field} with scheme {:?} (it belongs to scheme {:?})",
-                        s.scheme.name(),
-                        owner.name()
-                    ),
-                    fmt_num(x),
-                ),
-                (Some(x), true) => {
-                    let (ok, expected) = match field {
-                        "gamma" => (x.is_finite() && x >= 0.5, "a finite gamma >= 1/2"),
-                        "beta" => (x.is_finite() && x > 0.0, "a finite beta > 0"),
-                        "rho_inf" => ((0.0..=1.0).contains(&x), "a spectral radius in [0, 1]"),
-                        _ => ((-1.0 / 3.0..=0.0).contains(&x), "an alpha in [-1/3, 0]"),
-                    };
-                    if !ok {
-                        c.push(path, expected, fmt_num(x));
-                    }
+                fmt_num(x),
+            ),
+            (Some(x), true) => {
+                let (ok, expected) = match field {
+                    "gamma" => (x.is_finite() && x >= 0.5, "a finite gamma >= 1/2"),
+                    "beta" => (x.is_finite() && x > 0.0, "a finite beta > 0"),
+                    "rho_inf" => ((0.0..=1.0).contains(&x), "a spectral radius in [0, 1]"),
+                    _ => ((-1.0 / 3.0..=0.0).contains(&x), "an alpha in [-1/3, 0]"),
+                };
+                if !ok {
+                    c.push(path, expected, fmt_num(x));
                 }
-                (None, false) => {}
             }
-        }
-        if c.issues.is_empty() {
-            Ok(())
-        } else {
-            Err(c.issues)
+            (None, false) => {}
         }
     }
 }

@@ -58,28 +58,8 @@ impl<R: Residual> Stepper<R> {
             }
             span = h;
         }
-        // The earliest crossing over the events that left their regime. An event that has not
-        // changed sign by the end of the earliest bracket found so far crosses after it (its
-        // search would only confirm that bracket's end): it is not searched.
-        let mut first = span;
-        self.g_first.copy_from_slice(&self.g_end);
-        for i in 0..self.now.regime.len() {
-            let (g0, g1) = (self.g_start[i], self.g_end[i]);
-            if (g1 > 0.0) == self.now.regime[i] {
-                continue;
-            }
-            if (g0 > 0.0) == (g1 > 0.0) {
-                // Already past the flank at the start (a graze right after a switch).
-                first = 0.0;
-                continue;
-            }
-            if first == 0.0 || (self.g_first[i] > 0.0) == (g0 > 0.0) {
-                continue;
-            }
-            let (h, it) = self.crossing(i, span.min(first), g0, g1, width)?;
-            iterations += it;
-            first = first.min(h);
-        }
+        let (first, it) = self.earliest_crossing(span, width)?;
+        iterations += it;
         if first > 0.0 {
             let t = self.now.t + first;
             iterations += self.try_step(t, Side::After, Cache::Use)?;
@@ -111,6 +91,35 @@ impl<R: Residual> Stepper<R> {
             }
         }
         Ok(Some(iterations))
+    }
+
+    /// The earliest crossing, as a step from the committed state, over the events that left
+    /// their regime by `span`, located to `width`, with the Newton iterations spent; `0` when
+    /// an event is already past its flank at the start (a graze right after a switch). An event
+    /// that has not changed sign by the end of the earliest bracket found so far crosses after
+    /// it (its search would only confirm that bracket's end): it is not searched.
+    fn earliest_crossing(&mut self, span: f64, width: f64) -> Result<(f64, usize), Error> {
+        let mut first = span;
+        let mut iterations = 0;
+        self.g_first.copy_from_slice(&self.g_end);
+        for i in 0..self.now.regime.len() {
+            let (g0, g1) = (self.g_start[i], self.g_end[i]);
+            if (g1 > 0.0) == self.now.regime[i] {
+                continue;
+            }
+            if (g0 > 0.0) == (g1 > 0.0) {
+                // Already past the flank at the start (a graze right after a switch).
+                first = 0.0;
+                continue;
+            }
+            if first == 0.0 || (self.g_first[i] > 0.0) == (g0 > 0.0) {
+                continue;
+            }
+            let (h, it) = self.crossing(i, span.min(first), g0, g1, width)?;
+            iterations += it;
+            first = first.min(h);
+        }
+        Ok((first, iterations))
     }
 
     /// The step length at which the cubic Hermite interpolant of the converged trial step to

@@ -191,6 +191,33 @@ impl Committed {
     }
 }
 
+/// The system's mass matrix, on the dense path or (with a declared pattern, from
+/// [`SPARSE_FROM`] DOFs) the sparse one, with its factorization.
+fn mass_matrices<R: Residual>(system: &R) -> Result<(Matrices, Factor), Error> {
+    let n = system.dim();
+    let pattern = if n >= SPARSE_FROM {
+        system.tangent_pattern()
+    } else {
+        None
+    };
+    let mass = system.mass_entries();
+    let mut matrices = match pattern {
+        Some(pattern) => Matrices::sparse(n, &mass, &pattern).ok_or(Error::SingularMass {
+            pivot: 0,
+            value: f64::NAN,
+        })?,
+        None => Matrices::dense(&dense(n, mass)),
+    };
+    let mut mass_factor = matrices.new_factor();
+    matrices
+        .factor(&mut mass_factor, 1.0, |_| {})
+        .map_err(|z| Error::SingularMass {
+            pivot: z.index,
+            value: z.value,
+        })?;
+    Ok((matrices, mass_factor))
+}
+
 /// Scratch of one step attempt.
 struct Trial {
     u: Vec<f64>,
@@ -278,26 +305,7 @@ impl<R: Residual> Stepper<R> {
         if let Some(dof) = first_non_finite(&[u0, v0]).or((!t0.is_finite()).then_some(0)) {
             return Err(Error::InitialState { t: t0, dof });
         }
-        let pattern = if n >= SPARSE_FROM {
-            system.tangent_pattern()
-        } else {
-            None
-        };
-        let mass = system.mass_entries();
-        let mut matrices = match pattern {
-            Some(pattern) => Matrices::sparse(n, &mass, &pattern).ok_or(Error::SingularMass {
-                pivot: 0,
-                value: f64::NAN,
-            })?,
-            None => Matrices::dense(&dense(n, mass)),
-        };
-        let mut mass_factor = matrices.new_factor();
-        matrices
-            .factor(&mut mass_factor, 1.0, |_| {})
-            .map_err(|z| Error::SingularMass {
-                pivot: z.index,
-                value: z.value,
-            })?;
+        let (matrices, mass_factor) = mass_matrices(&system)?;
         let ne = system.event_count();
         let nh = system.history_len();
         let linear_in_regime = system.linear_in_regime();

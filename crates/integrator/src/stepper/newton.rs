@@ -1,8 +1,11 @@
 //! One step attempt: the Newton-Raphson solve of seed eqs. 3-7 into the trial vectors.
 
-use super::{Stepper, first_non_finite, norm_inf};
+use super::{Stepper, Trial, first_non_finite, norm_inf};
+use crate::Stats;
+use crate::linear::{Factor, Matrices};
 use crate::lu::size;
 use crate::residual::{At, Side, classify};
+use crate::tangent_cache::TangentCache;
 use crate::{Error, Newmark, Residual};
 
 /// A linear step is accepted after its first Newton iteration when no diagonal entry of the
@@ -53,178 +56,28 @@ impl<R: Residual> Stepper<R> {
         side: Side,
         cache: Cache,
     ) -> Result<usize, Error> {
-        let n = size::<N>(self.now.u.len());
-        let Newmark {
-            gamma,
-            beta,
-            alpha_m,
-            alpha_f,
-        } = self.scheme;
+        let Newmark { gamma, beta, .. } = self.scheme;
         let dt = t1 - self.now.t;
-        let step = self.now.step + 1;
-        let tol = self.newton.tol;
-        // Displacement and velocity change per unit acceleration change (eq. 7 times beta dt^2).
-        let cu = beta * dt * dt;
-        let cv = gamma * dt;
-        let located = self.events.locate;
-        let frozen = located || self.now.regime.is_empty();
-        let linear = frozen && self.linear_in_regime;
-        let system = &self.system;
-        let tr = &mut self.trial;
+        let frozen = self.events.locate || self.now.regime.is_empty();
+        let plan = Plan {
+            t1,
+            step: self.now.step + 1,
+            weights: Weights::of(self.scheme, dt),
+            frozen,
+            linear: frozen && self.linear_in_regime,
+            cache,
+        };
         let now = &self.now;
-        // Predictor, eq. 3.
-        tr.a[..n].fill(0.0);
-        for (((u1, v1), u0), (v0, a0)) in tr.u[..n]
-            .iter_mut()
-            .zip(&mut tr.v[..n])
-            .zip(&now.u[..n])
-            .zip(now.v[..n].iter().zip(&now.a[..n]))
-        {
-            *v1 = v0 + (1.0 - gamma) * dt * a0;
-            *u1 = u0 + dt * v0 + (0.5 - beta) * dt * dt * a0;
-        }
-        system.external_force(t1, side, &mut tr.f);
-        let (wm, wf) = (1.0 - alpha_m, 1.0 - alpha_f);
-        let mut rel_residual = f64::INFINITY;
-        let mut rel_increment = f64::INFINITY;
-        let mut residual = f64::INFINITY;
+        self.trial
+            .predict::<N>((&now.u, &now.v, &now.a), (gamma, beta, dt));
+        self.system.external_force(t1, side, &mut self.trial.f);
+        let mut measures = Measures {
+            residual: f64::INFINITY,
+            rel_residual: f64::INFINITY,
+            rel_increment: f64::INFINITY,
+        };
         for iter in 1..=self.newton.max_iter {
-            // The regime the forces follow: the frozen one, or the signs at the iterate.
-            if !frozen {
-                system.events(&now.at_time(t1), &tr.u, &tr.v, &mut tr.g);
-                classify(&tr.g, &mut tr.regime);
-            }
-            let at = At {
-                t: t1,
-                regime: if frozen { &now.regime } else { &tr.regime },
-                history: &now.history,
-            };
-            // Residual, eq. 4.
-            system.internal_force(&at, &tr.u, &tr.v, &mut tr.p);
-            self.stats.residual_evals += 1;
-            // With the alpha weights: (1 - alpha_m) M a + (1 - alpha_f) (P - F) + history. The
-            // predictor's acceleration is zero, so is its inertia force. A non-finite residual
-            // carries through the solve into the state, where it is caught.
-            let forces = tr.p[..n]
-                .iter()
-                .zip(&tr.f[..n])
-                .zip(&self.alpha_history[..n]);
-            if iter == 1 {
-                tr.ma[..n].fill(0.0);
-                for (x, ((p, f), h)) in tr.x[..n].iter_mut().zip(forces) {
-                    *x = -(wf * (p - f) + h);
-                }
-            } else {
-                self.matrices.mass_product(&tr.a, &mut tr.ma);
-                for ((x, ma), ((p, f), h)) in tr.x[..n].iter_mut().zip(&tr.ma[..n]).zip(forces) {
-                    *x = -(wm * ma + wf * (p - f) + h);
-                }
-            }
-            // Effective matrix, eq. 6 (times beta dt^2, with the alpha weights), and increment,
-            // eq. 5. On a frozen regime a system linear in each regime has a matrix that
-            // depends on the regime and the step alone: factorized once, then reused. Modified
-            // Newton keeps the first iteration's matrix for the rest of the step.
-            let coeffs = [wm, wf * cu, wf * cv];
-            let cached = self
-                .cache
-                .as_mut()
-                .filter(|_| frozen && cache == Cache::Use);
-            let (factor, note, fresh, slot) = match cached {
-                Some(c) => match c.find(&now.regime, &coeffs) {
-                    Some(i) => {
-                        self.stats.cache_hits += 1;
-                        let (f, note) = c.entry(i);
-                        (f, note, false, Some(i))
-                    }
-                    None => {
-                        let i = c.slot(&now.regime);
-                        let (f, note) = c.entry(i);
-                        (f, note, true, Some(i))
-                    }
-                },
-                None => (
-                    &mut self.lu,
-                    &mut self.lu_note,
-                    iter == 1 || !self.newton.modified,
-                    None,
-                ),
-            };
-            if fresh {
-                let (u, v) = (&tr.u, &tr.v);
-                *note = self
-                    .matrices
-                    .factor(factor, wm, |add| {
-                        system.add_tangent(&at, u, v, wf * cu, wf * cv, add);
-                    })
-                    .map_err(|z| Error::SingularTangent {
-                        t: t1,
-                        step,
-                        iter,
-                        pivot: z.index,
-                        value: z.value,
-                    })?;
-                self.stats.tangent_evals += 1;
-                self.stats.factorizations += 1;
-            }
-            let exact = linear && *note <= ONE_ITERATION_RATIO;
-            let mut residual_ok = true;
-            if !exact {
-                residual = norm_inf(&tr.x[..n]);
-                let force_scale = norm_inf(&tr.f[..n])
-                    .max(norm_inf(&tr.p[..n]))
-                    .max(norm_inf(&tr.ma[..n]));
-                rel_residual = residual / force_scale;
-                residual_ok = residual <= tol * force_scale;
-            }
-            self.matrices.solve(factor, &mut tr.x);
-            if fresh && let (Some(i), Some(c)) = (slot, self.cache.as_mut()) {
-                c.commit(i, coeffs);
-            }
-            // Corrector, eq. 7, with the finiteness check on the values as they are written:
-            // `x * 0` is zero for a finite `x` and NaN otherwise (reading the vectors back
-            // after the loop would wait on the stores just made).
-            let mut probe = 0.0;
-            for (((a, v), u), da) in tr.a[..n]
-                .iter_mut()
-                .zip(&mut tr.v[..n])
-                .zip(&mut tr.u[..n])
-                .zip(&tr.x[..n])
-            {
-                *a += da;
-                *v += cv * da;
-                *u += cu * da;
-                probe += *a * 0.0 + *v * 0.0 + *u * 0.0;
-            }
-            if probe != 0.0
-                && let Some(dof) = first_non_finite(&[&tr.u[..n], &tr.v[..n], &tr.a[..n]])
-            {
-                return Err(Error::NonFinite {
-                    t: t1,
-                    step,
-                    iter,
-                    dof,
-                });
-            }
-            let converged = exact || {
-                let increment = cu * norm_inf(&tr.x[..n]);
-                let disp_scale = tr.u[..n]
-                    .iter()
-                    .zip(&now.u[..n])
-                    .fold(0.0f64, |m, (un1, un)| {
-                        m.max(un1.abs()).max((un1 - un).abs())
-                    });
-                rel_increment = increment / disp_scale;
-                // An increment at the round-off of `u` cannot lower the residual further: an
-                // element's own cancellation (a stiff bond's `k_s (x - z)` far from the
-                // origin) sets a floor under it. At the last iteration such a step is accepted
-                // with its residual still within `STALL_RESIDUAL` of the forces, where it would
-                // otherwise fail; every step that converges before that is left as it was.
-                let stalled = iter == self.newton.max_iter
-                    && increment <= 4.0 * f64::EPSILON * disp_scale
-                    && rel_residual <= STALL_RESIDUAL;
-                (residual_ok || stalled) && increment <= tol * disp_scale
-            };
-            if converged {
+            if self.iterate::<N>(&plan, iter, &mut measures)? {
                 self.stats.iterations += iter as u64;
                 self.stats.max_iterations = self.stats.max_iterations.max(iter);
                 return Ok(iter);
@@ -233,12 +86,299 @@ impl<R: Residual> Stepper<R> {
         self.stats.iterations += self.newton.max_iter as u64;
         Err(Error::NotConverged {
             t: t1,
-            step,
+            step: plan.step,
             iter: self.newton.max_iter,
-            residual,
-            rel_residual,
-            rel_increment,
-            tol,
+            residual: measures.residual,
+            rel_residual: measures.rel_residual,
+            rel_increment: measures.rel_increment,
+            tol: self.newton.tol,
         })
     }
+
+    /// Newton iteration `iter` of the step of `plan`: the residual, eq. 4, at the iterate, the
+    /// effective matrix, eq. 6 (times beta dt^2, with the alpha weights), the increment, eq. 5,
+    /// and the corrector, eq. 7; whether the step has converged, with its `measures`.
+    ///
+    /// On a frozen regime a system linear in each regime has a matrix that depends on the
+    /// regime and the step alone: factorized once, then reused. Modified Newton keeps the first
+    /// iteration's matrix for the rest of the step.
+    #[inline(always)]
+    fn iterate<const N: usize>(
+        &mut self,
+        plan: &Plan,
+        iter: usize,
+        measures: &mut Measures,
+    ) -> Result<bool, Error> {
+        let n = size::<N>(self.now.u.len());
+        let Weights { cu, cv, wm, wf } = plan.weights;
+        let (system, tr, now) = (&self.system, &mut self.trial, &self.now);
+        // The regime the forces follow: the frozen one, or the signs at the iterate.
+        if !plan.frozen {
+            system.events(&now.at_time(plan.t1), &tr.u, &tr.v, &mut tr.g);
+            classify(&tr.g, &mut tr.regime);
+        }
+        let at = At {
+            t: plan.t1,
+            regime: if plan.frozen { &now.regime } else { &tr.regime },
+            history: &now.history,
+        };
+        system.internal_force(&at, &tr.u, &tr.v, &mut tr.p);
+        self.stats.residual_evals += 1;
+        let mass = (iter > 1).then_some(&self.matrices);
+        negated_residual::<N>(
+            (&mut tr.x, &mut tr.ma),
+            (&tr.p, &tr.f, &tr.a),
+            mass,
+            (wm, wf),
+            &self.alpha_history,
+        );
+        let coeffs = [wm, wf * cu, wf * cv];
+        let cached = self
+            .cache
+            .as_mut()
+            .filter(|_| plan.frozen && plan.cache == Cache::Use);
+        let own = (&mut self.lu, &mut self.lu_note);
+        let refactor = iter == 1 || !self.newton.modified;
+        let (factor, note, fresh, slot) = select(
+            cached,
+            own,
+            refactor,
+            (&now.regime, &coeffs),
+            &mut self.stats,
+        );
+        if fresh {
+            let (u, v) = (&tr.u, &tr.v);
+            *note = self
+                .matrices
+                .factor(factor, wm, |add| {
+                    system.add_tangent(&at, u, v, wf * cu, wf * cv, add);
+                })
+                .map_err(|z| Error::singular_tangent(plan.t1, plan.step, iter, z))?;
+            self.stats.tangent_evals += 1;
+            self.stats.factorizations += 1;
+        }
+        let exact = plan.linear && *note <= ONE_ITERATION_RATIO;
+        let tol = self.newton.tol;
+        let mut residual_ok = true;
+        if !exact {
+            let force_scale;
+            (measures.residual, force_scale) = tr.residual_scale::<N>();
+            measures.rel_residual = measures.residual / force_scale;
+            residual_ok = measures.residual <= tol * force_scale;
+        }
+        self.matrices.solve(factor, &mut tr.x);
+        if fresh && let (Some(i), Some(c)) = (slot, self.cache.as_mut()) {
+            c.commit(i, coeffs);
+        }
+        if !tr.correct::<N>(cu, cv)
+            && let Some(dof) = first_non_finite(&[&tr.u[..n], &tr.v[..n], &tr.a[..n]])
+        {
+            return Err(Error::NonFinite {
+                t: plan.t1,
+                step: plan.step,
+                iter,
+                dof,
+            });
+        }
+        let last = iter == self.newton.max_iter;
+        Ok(exact || {
+            let (increment, disp_scale) = tr.increment::<N>(cu, &now.u);
+            measures.rel_increment = increment / disp_scale;
+            let residual = (residual_ok, measures.rel_residual);
+            small_increment(increment, disp_scale, residual, last, tol)
+        })
+    }
+}
+
+/// What every Newton iteration of one step shares: the step's end and index, its weights,
+/// whether its regime is frozen and the system linear in it, and whether it may use the
+/// tangent cache.
+struct Plan {
+    t1: f64,
+    step: u64,
+    weights: Weights,
+    frozen: bool,
+    linear: bool,
+    cache: Cache,
+}
+
+/// The last iteration's residual, relative residual and relative increment: what a step that
+/// does not converge reports.
+struct Measures {
+    residual: f64,
+    rel_residual: f64,
+    rel_increment: f64,
+}
+
+impl Trial {
+    /// The predictor, eq. 3: zero acceleration, displacement and velocity from the committed
+    /// state `(u, v, a)` over the step `dt`.
+    #[inline(always)]
+    fn predict<const N: usize>(
+        &mut self,
+        (u, v, a): (&[f64], &[f64], &[f64]),
+        (gamma, beta, dt): (f64, f64, f64),
+    ) {
+        let n = size::<N>(u.len());
+        self.a[..n].fill(0.0);
+        for (((u1, v1), u0), (v0, a0)) in self.u[..n]
+            .iter_mut()
+            .zip(&mut self.v[..n])
+            .zip(&u[..n])
+            .zip(v[..n].iter().zip(&a[..n]))
+        {
+            *v1 = v0 + (1.0 - gamma) * dt * a0;
+            *u1 = u0 + dt * v0 + (0.5 - beta) * dt * dt * a0;
+        }
+    }
+
+    /// The residual's largest entry and the forces' it is measured against: the largest of
+    /// `F`, `P` and `M a`.
+    #[inline(always)]
+    fn residual_scale<const N: usize>(&self) -> (f64, f64) {
+        let n = size::<N>(self.u.len());
+        let scale = norm_inf(&self.f[..n])
+            .max(norm_inf(&self.p[..n]))
+            .max(norm_inf(&self.ma[..n]));
+        (norm_inf(&self.x[..n]), scale)
+    }
+
+    /// The corrector, eq. 7, by the acceleration increment in `x`; whether every value written
+    /// is finite, checked as the values are written: `x * 0` is zero for a finite `x` and NaN
+    /// otherwise (reading the vectors back after the loop would wait on the stores just made).
+    #[inline(always)]
+    fn correct<const N: usize>(&mut self, cu: f64, cv: f64) -> bool {
+        let n = size::<N>(self.u.len());
+        let mut probe = 0.0;
+        for (((a, v), u), da) in self.a[..n]
+            .iter_mut()
+            .zip(&mut self.v[..n])
+            .zip(&mut self.u[..n])
+            .zip(&self.x[..n])
+        {
+            *a += da;
+            *v += cv * da;
+            *u += cu * da;
+            probe += *a * 0.0 + *v * 0.0 + *u * 0.0;
+        }
+        probe == 0.0
+    }
+
+    /// The displacement increment of the last correction (`cu` times the acceleration's) and
+    /// the scale it is measured against: the largest `|u_{n+1}|` or `|u_{n+1} - u_n|`.
+    #[inline(always)]
+    fn increment<const N: usize>(&self, cu: f64, u0: &[f64]) -> (f64, f64) {
+        let n = size::<N>(u0.len());
+        let increment = cu * norm_inf(&self.x[..n]);
+        let disp_scale = self.u[..n]
+            .iter()
+            .zip(&u0[..n])
+            .fold(0.0f64, |m, (un1, un)| {
+                m.max(un1.abs()).max((un1 - un).abs())
+            });
+        (increment, disp_scale)
+    }
+}
+
+/// The residual, eq. 4, negated into `x` (with `M a` into `ma`), with the alpha weights
+/// `(wm, wf)`: `(1 - alpha_m) M a + (1 - alpha_f) (P - F) + history`. Without `mass` (the first
+/// iteration) the acceleration is the predictor's zero, and so is its inertia force. A
+/// non-finite residual carries through the solve into the state, where it is caught.
+#[inline(always)]
+fn negated_residual<const N: usize>(
+    (x, ma): (&mut [f64], &mut [f64]),
+    (p, f, a): (&[f64], &[f64], &[f64]),
+    mass: Option<&Matrices>,
+    (wm, wf): (f64, f64),
+    alpha_history: &[f64],
+) {
+    let n = size::<N>(x.len());
+    let forces = p[..n].iter().zip(&f[..n]).zip(&alpha_history[..n]);
+    match mass {
+        None => {
+            ma[..n].fill(0.0);
+            for (x, ((p, f), h)) in x[..n].iter_mut().zip(forces) {
+                *x = -(wf * (p - f) + h);
+            }
+        }
+        Some(m) => {
+            m.mass_product(a, ma);
+            for ((x, ma), ((p, f), h)) in x[..n].iter_mut().zip(&ma[..n]).zip(forces) {
+                *x = -(wm * ma + wf * (p - f) + h);
+            }
+        }
+    }
+}
+
+/// The factorization a Newton iteration solves with, with its note (the stiffness ratio of
+/// [`ONE_ITERATION_RATIO`]), whether it is to be made afresh, and its slot in the cache:
+/// from `cached` (a frozen regime's step of a usual length) the entry of the regime and
+/// coefficients, or a slot for them; otherwise the stepper's `own`, made again when
+/// `refactor`.
+#[inline(always)]
+fn select<'a>(
+    cached: Option<&'a mut TangentCache>,
+    own: (&'a mut Factor, &'a mut f64),
+    refactor: bool,
+    (regime, coeffs): (&[bool], &[f64; 3]),
+    stats: &mut Stats,
+) -> (&'a mut Factor, &'a mut f64, bool, Option<usize>) {
+    match cached {
+        Some(c) => match c.find(regime, coeffs) {
+            Some(i) => {
+                stats.cache_hits += 1;
+                let (f, note) = c.entry(i);
+                (f, note, false, Some(i))
+            }
+            None => {
+                let i = c.slot(regime);
+                let (f, note) = c.entry(i);
+                (f, note, true, Some(i))
+            }
+        },
+        None => (own.0, own.1, refactor, None),
+    }
+}
+
+/// The step's weights: the displacement and velocity change per unit acceleration change
+/// (`cu = beta dt^2`, `cv = gamma dt`: eq. 7 times beta dt^2) and the alpha weights of the
+/// inertia and the forces (`wm = 1 - alpha_m`, `wf = 1 - alpha_f`).
+#[derive(Clone, Copy)]
+struct Weights {
+    cu: f64,
+    cv: f64,
+    wm: f64,
+    wf: f64,
+}
+
+impl Weights {
+    #[inline(always)]
+    fn of(scheme: Newmark, dt: f64) -> Self {
+        Self {
+            cu: scheme.beta * dt * dt,
+            cv: scheme.gamma * dt,
+            wm: 1.0 - scheme.alpha_m,
+            wf: 1.0 - scheme.alpha_f,
+        }
+    }
+}
+
+/// Whether a Newton iteration has converged on its displacement `increment` (against
+/// `disp_scale`) with the residual test's outcome and relative residual; on the `last`
+/// iteration a stalled increment is accepted too. An increment at the round-off of `u` cannot
+/// lower the residual further: an element's own cancellation (a stiff bond's `k_s (x - z)` far
+/// from the origin) sets a floor under it. At the last iteration such a step is accepted with
+/// its residual still within `STALL_RESIDUAL` of the forces, where it would otherwise fail;
+/// every step that converges before that is left as it was.
+#[inline(always)]
+fn small_increment(
+    increment: f64,
+    disp_scale: f64,
+    (residual_ok, rel_residual): (bool, f64),
+    last: bool,
+    tol: f64,
+) -> bool {
+    let stalled =
+        last && increment <= 4.0 * f64::EPSILON * disp_scale && rel_residual <= STALL_RESIDUAL;
+    (residual_ok || stalled) && increment <= tol * disp_scale
 }
