@@ -106,10 +106,21 @@ pub enum Error {
         name: String,
     },
     /// A fixed parameter set once initialisation ended.
-    #[error("{name} is a fixed parameter: it can be set only before initialisation ends")]
+    #[error(
+        "{name} is a fixed parameter: it can be set only before initialisation ends (the \
+         tunable ones, friction and load levels, also between communication steps)"
+    )]
     Fixed {
         /// The parameter.
         name: String,
+    },
+    /// A tunable parameter whose new value the running simulation cannot take.
+    #[error("{name}: the running model cannot take the value: {source}")]
+    Retune {
+        /// The parameter.
+        name: String,
+        /// Why.
+        source: drivetrain::SnapshotError,
     },
     /// A null array or pointer where the standard asks for one.
     #[error("{what} is null")]

@@ -182,6 +182,14 @@ impl Instance {
             // The file's model as it is: validated when the instance was made.
             return Ok(Simulation::of(self.valid.clone(), &source)?);
         }
+        let model = self.experiment_model(set, start, stop)?;
+        Ok(Simulation::with_source(model, &source)?)
+    }
+
+    /// The model file's model with the parameters `set`, over the experiment from `start` to
+    /// `stop` (FMU time, s).
+    fn experiment_model(&self, set: &[f64], start: f64, stop: Option<f64>) -> Result<Model, Error> {
+        let source = format!("{} (FMU)", self.name);
         let mut json = self.base.clone();
         for (v, &x) in self.vars.iter().zip(set) {
             if let Source::Parameter(path) = &v.source {
@@ -196,7 +204,28 @@ impl Instance {
         if let Some(stop) = stop {
             model.solver.t_end = stop - start;
         }
-        Ok(Simulation::with_source(model, &source)?)
+        Ok(model)
+    }
+
+    /// Sets the tunable parameter `k` to `x` while the model runs: the running simulation
+    /// goes on with it from its state ([`Simulation::retune`]).
+    fn tune(&mut self, k: usize, x: f64) -> Result<(), Error> {
+        if self.set[k].to_bits() == x.to_bits() {
+            return Ok(());
+        }
+        let mut next = self.set.clone();
+        next[k] = x;
+        let model = self.experiment_model(&next, self.start, self.stop)?;
+        let source = format!("{} (FMU)", self.name);
+        let valid = Valid::new(model, &source).map_err(drivetrain::Error::from)?;
+        let sim = self.sim.as_mut().expect("running");
+        sim.retune(valid).map_err(|source| Error::Retune {
+            name: self.vars[k].name.clone(),
+            source,
+        })?;
+        self.set[k] = x;
+        self.refresh();
+        Ok(())
     }
 
     /// Hands the inputs that changed since the last step to the simulation (the acceleration
@@ -269,8 +298,9 @@ impl Instance {
         Ok(self.variable(reference)?.1.integer)
     }
 
-    /// Sets variable `reference` to `x`: an input at any time, a parameter only before
-    /// initialisation ends.
+    /// Sets variable `reference` to `x`: an input at any time, a fixed parameter only before
+    /// initialisation ends, a tunable one also between communication steps (the run goes on
+    /// with it).
     ///
     /// # Errors
     /// An unknown reference, an output, a parameter once running, a value that is not finite.
@@ -283,6 +313,9 @@ impl Instance {
         }
         match v.causality {
             Causality::Output => return Err(Error::Output { name }),
+            Causality::Parameter if phase == Phase::Stepping && v.tunable => {
+                return self.tune(k, x);
+            }
             Causality::Parameter if !matches!(phase, Phase::Instantiated | Phase::Initializing) => {
                 return Err(Error::Fixed { name });
             }

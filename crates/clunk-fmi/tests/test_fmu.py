@@ -349,3 +349,100 @@ def test_every_element_kinds_numbers_are_parameters_and_the_report_totals_output
         assert result[f"{m['name']}.last_impact_velocity"][-1] == pytest.approx(
             m["last_impact_velocity"], rel=1e-12)
     assert summary["meshes"][1]["back_impacts"] > 0
+
+
+def set_real(slave: Slave, name: str, value: float, description) -> None:
+    ref = next(v.valueReference for v in description.modelVariables if v.name == name)
+    setter = slave.fmu.setReal if slave.fmi == "2" else slave.fmu.setFloat64
+    setter([ref], [value])
+
+
+@pytest.mark.parametrize("fmi", ["2", "3"])
+def test_a_load_level_tuned_mid_run_is_the_step_of_a_steps_load(tmp_path, fmi):
+    """ip_b1mm's constant 0.45 N m reversed by the master at 1 s, between two communication
+    steps, against the program's run of the same model with a `steps` load that reverses at
+    1 s: the same tip-out at every communication point before and after (to 1e-9)."""
+    model = json.loads(IP_B1MM.read_text())
+    model["solver"]["t_end"] = 2.0
+    tuned = write(tmp_path, "tuned", model)
+    stepped = copy.deepcopy(model)
+    stepped["loads"][0]["signal"] = {"kind": "steps", "times": [0.0, 1.0],
+                                     "values": [0.45, -0.45]}
+    history = simulated(write(tmp_path, "stepped", stepped), tmp_path)
+    fmu = package(tuned, tmp_path / "tuned.fmu", "--fmi", fmi)
+    description = fmpy.read_model_description(str(fmu))
+    variability = {v.name: v.variability for v in description.modelVariables}
+    assert variability["loads[0].signal.value"] == "tunable"
+    assert variability["meshes[0].backlash"] == "fixed"
+    h = 1e-3
+    a = Slave(fmu, fmi)
+    rows = a.steps(0, 1000, h)
+    set_real(a, "loads[0].signal.value", -0.45, description)
+    rows += a.steps(1000, 2000, h)
+    a.close()
+    times = h * np.arange(1, 2001)
+    names = list(a.refs)
+    for column in ("gear_in.u", "gear_out.v", "mesh.delta"):
+        got = np.array([r[names.index(column)] for r in rows])
+        want = at_points(history, column, times)
+        assert np.max(np.abs(got - want)) <= TOL * max(1.0, np.max(np.abs(want))), column
+    # The reversal happened: the mesh left the drive flank after it.
+    delta = np.array([r[names.index("mesh.delta")] for r in rows])
+    assert delta[999] > 0 > delta[-1]
+
+
+def assert_slides_at(rows: list, names: list, level: float) -> None:
+    """The rolling resistance's torque never exceeds `level` (N m) and equals it, to 1e-9,
+    at most points: a Coulomb slider without drag slides at its level and holds below it."""
+    torque = np.abs([r[names.index("rolling_resistance.torque")] for r in rows])
+    assert np.max(torque) <= level * (1 + 1e-9)
+    assert np.count_nonzero(np.abs(torque - level) <= 1e-9 * level) > len(rows) // 2
+
+
+@pytest.mark.parametrize("fmi", ["2", "3"])
+def test_a_friction_level_tuned_mid_run_is_the_level_the_slider_slides_at(tmp_path, fmi):
+    """The driveline's rolling resistance (a Coulomb slider, no drag) raised from 55 to 70 N m
+    at 0.5 s while the vehicle rolls: from then on its torque column is +-70 N m wherever it
+    slides, its history carried (no jump in the vehicle's speed); a fixed parameter and a level
+    that breaks a rule are refused with their names while the run goes on."""
+    model = ROOT / "fixtures" / "driveline_tip_in.json"
+    fmu = package(model, tmp_path / "driveline.fmu", "--fmi", fmi)
+    description = fmpy.read_model_description(str(fmu))
+    variability = {v.name: v.variability for v in description.modelVariables}
+    for name in ("frictions[0].torque", "clutches[0].hysteresis", "loads[0].signal.values[2]"):
+        assert variability[name] == "tunable", name
+    for name in ("clutches[0].stages[1].stiffness", "loads[0].signal.times[2]",
+                 "frictions[0].stick_stiffness" if "frictions[0].stick_stiffness" in variability
+                 else "dofs[0].inertia"):
+        assert variability[name] == "fixed", name
+    h = 1e-3
+    a = Slave(fmu, fmi)
+    names = list(a.refs)
+    before = a.steps(0, 500, h)
+    set_real(a, "frictions[0].torque", 70.0, description)
+    after = a.steps(500, 1000, h)
+    assert_slides_at(before, names, 55.0)
+    assert_slides_at(after, names, 70.0)
+    speed = [r[names.index("vehicle.v")] for r in before[-1:] + after[:1]]
+    assert abs(speed[1] - speed[0]) < 1e-3 * max(1.0, abs(speed[0]))
+    with pytest.raises(Exception):
+        set_real(a, "meshes[0].backlash", 1e-4, description)
+    assert any(b"meshes[0].backlash is a fixed parameter" in m for m in a.messages), a.messages
+    with pytest.raises(Exception):
+        set_real(a, "frictions[0].torque", -5.0, description)
+    assert any(b"frictions[0].torque" in m for m in a.messages), a.messages
+    # The run goes on at the level last taken, and a state saved after the change (the tuned
+    # level in it) steps on to the bit, set back here or loaded into a fresh instance.
+    state = a.fmu.getFMUState()
+    first = a.steps(1000, 1100, h)
+    assert_slides_at(first, names, 70.0)
+    a.fmu.setFMUState(state)
+    assert a.steps(1000, 1100, h) == first
+    serialised = a.fmu.serializeFMUState(state)
+    a.close()
+    b = Slave(fmu, fmi, "b")
+    loaded = b.fmu.deserializeFMUState(serialised) if fmi == "3" \
+        else b.fmu.deSerializeFMUstate(serialised)
+    b.fmu.setFMUState(loaded)
+    assert b.steps(1000, 1100, h) == first
+    b.close()

@@ -202,6 +202,15 @@ impl EnergyLedger {
         }
     }
 
+    /// The system's numbers changed between two steps ([`crate::Simulation::retune`]),
+    /// changing its stored energy by `jump` (J) at the same state: booked as work done on it,
+    /// and the next step starts on new forces.
+    pub(crate) fn retuned(&mut self, jump: f64) {
+        self.now.external_work += jump;
+        self.last.drop_carry();
+        self.stale = true;
+    }
+
     /// The energies at an observed point, the balance and the instability check.
     fn update(&mut self, system: &Drivetrain, state: &State<'_>) {
         self.stale = false;

@@ -50,6 +50,7 @@ fn roles(v: &Variable) -> (&'static str, &'static str, &'static str) {
         Causality::Output if v.integer => ("output", "discrete", ""),
         Causality::Output => ("output", "continuous", ""),
         Causality::Input => ("input", "continuous", ""),
+        Causality::Parameter if v.tunable => ("parameter", "tunable", " initial=\"exact\""),
         Causality::Parameter => ("parameter", "fixed", " initial=\"exact\""),
     }
 }

@@ -123,6 +123,9 @@ pub struct Variable {
     pub start: Option<f64>,
     /// Where its value lives.
     pub source: Source,
+    /// A parameter that may change between communication steps
+    /// ([`drivetrain::Parameter::tunable`]); every other parameter is fixed.
+    pub tunable: bool,
 }
 
 /// The FMI unit of a time-history quantity. DOFs are rotational (a translational DOF's
@@ -173,6 +176,7 @@ pub fn variables(
             description: format!("external load on {dof}, added to the file's"),
             start: Some(0.0),
             source: Source::Input(i),
+            tunable: false,
         });
     }
     for p in model.parameters() {
@@ -186,6 +190,7 @@ pub fn variables(
             description: p.description.to_owned(),
             start: Some(p.value),
             source: Source::Parameter(parsed),
+            tunable: p.tunable,
         });
     }
     for (k, v) in all.iter_mut().enumerate() {
@@ -214,6 +219,7 @@ fn outputs(
         description,
         start: None,
         source,
+        tunable: false,
     };
     let mut outputs = Vec::new();
     for (i, dof) in system.dof_names().iter().enumerate() {

@@ -124,7 +124,7 @@ impl Record for Clutch {
         for (k, s) in self.coast_stages.iter().flatten().enumerate() {
             s.parameters(&mut p.inner(&format!("coast_stages[{k}]")));
         }
-        p.add(
+        p.tunable(
             "hysteresis",
             self.hysteresis,
             "N.m",
@@ -144,7 +144,7 @@ impl Stage {
     fn parameters(&self, p: &mut Gather<'_>) {
         p.add("stiffness", self.stiffness, "N.m/rad", "stage stiffness");
         p.some("until", self.until, "rad", "wind-up where the stage ends");
-        p.some(
+        p.some_tunable(
             "hysteresis",
             self.hysteresis,
             "N.m",

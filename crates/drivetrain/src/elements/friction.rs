@@ -87,14 +87,14 @@ impl Record for Friction {
     }
 
     fn parameters(&self, p: &mut Gather<'_>) {
-        p.add(
+        p.tunable(
             "torque",
             self.torque,
             "N.m",
             "sliding (Coulomb) friction torque",
         );
-        p.add("viscous", self.viscous, "N.m.s/rad", "viscous drag");
-        p.some(
+        p.tunable("viscous", self.viscous, "N.m.s/rad", "viscous drag");
+        p.some_tunable(
             "breakaway",
             self.breakaway,
             "N.m",

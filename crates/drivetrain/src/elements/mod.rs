@@ -5,7 +5,7 @@
 //! `r_driver u_driver - r_driven u_driven` (seed eq. 8). It gives a force `F(x, x', t)` along
 //! that coordinate, which the assembly distributes as `P += F grad(x)` with the tangent block
 //! `(cu dF/dx + cv dF/dx') grad(x) grad(x)^T`. One element kind is one file: its model-file
-//! record with its rules, its assembly and its parameters ([`Record`]), its physics, energy
+//! record with its rules, its assembly and its parameters (`Record`), its physics, energy
 //! and columns ([`Element`]). The kinds are listed once, in the `kinds!` registry, and every
 //! pass over them goes through it (`each_kind!`, `each_record!`).
 
@@ -22,6 +22,7 @@ pub use mesh::{ContactLaw, MESH, MESH_TE, Mesh, MeshElement, MeshReading};
 pub use periodic::Periodic;
 pub use spring::{SPRING, Spring, SpringElement};
 
+pub(crate) use crate::model::declare_model;
 pub(crate) use record::{Assembly, Record};
 
 use std::ops::Range;
@@ -237,19 +238,20 @@ pub trait Element {
     }
 }
 
-/// The element kinds, one line each: the model file's section, its record, its element. This
-/// is the one list of kinds: the model's passes (validation, assembly, parameters) and the
-/// element passes of the assembly all go through it, by the macros below. A new kind is its
-/// file (record, rules, assembly, physics, columns, parameters: [`Record`] and [`Element`]),
-/// its line here, and its field in [`crate::Model`].
+/// The element kinds, one line each: the model file's section, its record, its element, and
+/// what the section holds. This is the one list of kinds: the model file's sections
+/// ([`crate::Model`]), the model's passes (validation, assembly, parameters) and the element
+/// passes of the assembly all go through it, by the macros below. A new kind is its file
+/// (record, rules, assembly, physics, columns, parameters: `Record` and [`Element`]) and its
+/// line here.
 macro_rules! kinds {
     ($then:ident!($($args:tt)*)) => {
         $crate::elements::$then! {
             $($args)*;
-            springs: Spring => SpringElement,
-            meshes: Mesh => MeshElement,
-            clutches: Clutch => ClutchElement,
-            frictions: Friction => FrictionElement,
+            springs: Spring => SpringElement, "Shafts and other springs, with dampers in parallel";
+            meshes: Mesh => MeshElement, "Gear meshes with backlash";
+            clutches: Clutch => ClutchElement, "Clutch dampers: staged springs with hysteresis";
+            frictions: Friction => FrictionElement, "Coulomb friction with stick and slip";
         }
     };
 }
@@ -257,7 +259,7 @@ pub(crate) use kinds;
 
 /// Declares [`Elements`] from the list of kinds.
 macro_rules! declare_elements {
-    (; $($field:ident: $record:ident => $element:ident,)*) => {
+    (; $($field:ident: $record:ident => $element:ident, $doc:literal;)*) => {
         /// The elements of a drivetrain, kind by kind (structure of arrays), each with where
         /// its events and history variables start in the system's.
         #[derive(Clone, Debug, Default)]
@@ -299,7 +301,7 @@ pub(crate) use each_kind;
 
 /// [`each_kind`]'s expansion over the list of kinds.
 macro_rules! each_kind_in {
-    ($elements:expr, $set:ident, $body:expr; $($field:ident: $record:ident => $element:ident,)*) => {{
+    ($elements:expr, $set:ident, $body:expr; $($field:ident: $record:ident => $element:ident, $doc:literal;)*) => {{
         $( {
             let $set = &$elements.$field;
             $body
@@ -319,7 +321,7 @@ pub(crate) use each_kind_pair;
 
 /// [`each_kind_pair`]'s expansion over the list of kinds.
 macro_rules! each_kind_pair_in {
-    ($first:expr, $second:expr, $a:ident, $b:ident, $body:expr; $($field:ident: $record:ident => $element:ident,)*) => {{
+    ($first:expr, $second:expr, $a:ident, $b:ident, $body:expr; $($field:ident: $record:ident => $element:ident, $doc:literal;)*) => {{
         $( {
             let ($a, $b) = (&$first.$field, &$second.$field);
             $body
@@ -339,7 +341,7 @@ pub(crate) use each_record;
 
 /// [`each_record`]'s expansion over the list of kinds.
 macro_rules! each_record_in {
-    ($model:expr, $records:ident, $body:expr; $($field:ident: $record:ident => $element:ident,)*) => {{
+    ($model:expr, $records:ident, $body:expr; $($field:ident: $record:ident => $element:ident, $doc:literal;)*) => {{
         $( {
             let $records: &[$crate::elements::$record] = &$model.$field;
             $body

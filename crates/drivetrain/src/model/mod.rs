@@ -26,41 +26,43 @@ pub const MAX_MODEL_BYTES: u64 = 64 << 20;
 /// The name of the fixed node that springs may attach to.
 pub const GROUND: &str = "ground";
 
-/// A drivetrain model as written in its JSON file.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct Model {
-    /// Model name, reported in the summary.
-    pub name: String,
-    /// Free text (default: empty).
-    #[serde(default)]
-    pub description: String,
-    /// Degrees of freedom, each an inertia (rotation, rad) or a mass (translation, m).
-    pub dofs: Vec<Dof>,
-    /// Shafts and other springs, with dampers in parallel (default: none).
-    #[serde(default)]
-    pub springs: Vec<Spring>,
-    /// Gear meshes with backlash (default: none).
-    #[serde(default)]
-    pub meshes: Vec<Mesh>,
-    /// Clutch dampers: staged springs with hysteresis (default: none).
-    #[serde(default, skip_serializing_if = "Vec::is_empty")]
-    pub clutches: Vec<Clutch>,
-    /// Coulomb friction with stick and slip (default: none).
-    #[serde(default, skip_serializing_if = "Vec::is_empty")]
-    pub frictions: Vec<Friction>,
-    /// External torques (or forces) (default: none).
-    #[serde(default)]
-    pub loads: Vec<Load>,
-    /// Initial displacements and velocities; DOFs not listed start at rest at 0 (default: all).
-    #[serde(default)]
-    pub initial: Vec<Initial>,
-    /// Time span, step and integration scheme.
-    pub solver: Solver,
-    /// What to write (default: every step).
-    #[serde(default)]
-    pub output: Output,
+/// Declares [`Model`], with one section per element kind of the `kinds!` registry (in
+/// `elements/mod.rs`): each a list of the kind's records, empty by default.
+macro_rules! declare_model {
+    (; $($field:ident: $record:ident => $element:ident, $doc:literal;)*) => {
+        /// A drivetrain model as written in its JSON file.
+        #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+        #[serde(deny_unknown_fields)]
+        pub struct Model {
+            /// Model name, reported in the summary.
+            pub name: String,
+            /// Free text (default: empty).
+            #[serde(default)]
+            pub description: String,
+            /// Degrees of freedom, each an inertia (rotation, rad) or a mass (translation, m).
+            pub dofs: Vec<Dof>,
+            $(
+                #[doc = concat!($doc, " ([`", stringify!($record), "`]; default: none).")]
+                #[serde(default, skip_serializing_if = "Vec::is_empty")]
+                pub $field: Vec<$record>,
+            )*
+            /// External torques (or forces) (default: none).
+            #[serde(default)]
+            pub loads: Vec<Load>,
+            /// Initial displacements and velocities; DOFs not listed start at rest at 0
+            /// (default: all).
+            #[serde(default)]
+            pub initial: Vec<Initial>,
+            /// Time span, step and integration scheme.
+            pub solver: Solver,
+            /// What to write (default: every step).
+            #[serde(default)]
+            pub output: Output,
+        }
+    };
 }
+pub(crate) use declare_model;
+crate::elements::kinds!(declare_model!());
 
 /// A degree of freedom.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]

@@ -19,6 +19,10 @@ pub struct Parameter {
     pub unit: &'static str,
     /// What it is.
     pub description: &'static str,
+    /// Whether it may change between two steps of a run ([`crate::Simulation::retune`]): a
+    /// friction or load level, where a change is physically meaningful and leaves the
+    /// assembly as it is; fixed otherwise.
+    pub tunable: bool,
 }
 
 /// The numbers of one record, gathered under its path.
@@ -35,11 +39,34 @@ impl<'a> Gather<'a> {
 
     /// The number `field` of the record.
     pub(crate) fn add(&mut self, field: &str, value: f64, unit: &'static str, what: &'static str) {
+        self.push(field, value, unit, what, false);
+    }
+
+    /// The tunable number `field` of the record ([`Parameter::tunable`]).
+    pub(crate) fn tunable(
+        &mut self,
+        field: &str,
+        value: f64,
+        unit: &'static str,
+        what: &'static str,
+    ) {
+        self.push(field, value, unit, what, true);
+    }
+
+    fn push(
+        &mut self,
+        field: &str,
+        value: f64,
+        unit: &'static str,
+        what: &'static str,
+        tunable: bool,
+    ) {
         self.out.push(Parameter {
             path: format!("{}.{field}", self.at),
             value,
             unit,
             description: what,
+            tunable,
         });
     }
 
@@ -53,6 +80,19 @@ impl<'a> Gather<'a> {
     ) {
         if let Some(x) = value {
             self.add(field, x, unit, what);
+        }
+    }
+
+    /// The tunable number `field` of the record, when the file gives it.
+    pub(crate) fn some_tunable(
+        &mut self,
+        field: &str,
+        value: Option<f64>,
+        unit: &'static str,
+        what: &'static str,
+    ) {
+        if let Some(x) = value {
+            self.tunable(field, x, unit, what);
         }
     }
 
@@ -116,15 +156,15 @@ impl Load {
     fn parameters(&self, p: &mut Gather<'_>) {
         let mut s = p.inner("signal");
         match &self.signal {
-            Signal::Constant { value } => s.add("value", *value, "N.m", "load"),
+            Signal::Constant { value } => s.tunable("value", *value, "N.m", "load"),
             Signal::Harmonic {
                 amplitude,
                 omega,
                 phase,
                 offset,
             } => {
-                s.add("offset", *offset, "N.m", "mean load");
-                s.add("amplitude", *amplitude, "N.m", "load amplitude");
+                s.tunable("offset", *offset, "N.m", "mean load");
+                s.tunable("amplitude", *amplitude, "N.m", "load amplitude");
                 s.add("omega", *omega, "rad/s", "load circular frequency");
                 s.add("phase", *phase, "rad", "load phase");
             }
@@ -136,7 +176,7 @@ impl Load {
                         "s",
                         "time of a load sample or step",
                     );
-                    s.add(&format!("values[{k}]"), *v, "N.m", "load at that time");
+                    s.tunable(&format!("values[{k}]"), *v, "N.m", "load at that time");
                 }
             }
         }

@@ -4,6 +4,7 @@
 use integrator::State;
 
 use super::Simulation;
+use crate::Drivetrain;
 use crate::snapshot::{Parts, Progress, model_hash};
 use crate::{Checkpoint, EnergyLedger, MeshMonitor, MeshRecord, Snapshot, SnapshotError, Written};
 
@@ -142,5 +143,58 @@ impl Simulation {
         self.stepper
             .set_state(t, &carried)
             .map_err(|e| mismatch(e.to_string()))
+    }
+
+    /// Goes on, between two steps, with `valid`: this simulation's model with other values of
+    /// its tunable numbers (a friction level, a clutch's hysteresis, a load's level:
+    /// [`crate::Parameter::tunable`]), as an FMU's master changes them between communication
+    /// steps. The run keeps its time, steps, grid, impact report and inputs; every element's
+    /// history is carried to the new numbers with its force continuous
+    /// ([`Drivetrain::carry_history`]), the acceleration is made consistent with the new
+    /// forces (as at a load breakpoint), and the stored energy that the change adds or takes
+    /// (a slider's bond that follows its level) is booked as work done on the system, so
+    /// that the energy balance stays closed.
+    ///
+    /// # Errors
+    /// [`SnapshotError::Mismatch`] naming a fixed number that differs, another structure or
+    /// other solver settings; the simulation is then left as it was.
+    pub fn retune(&mut self, valid: crate::Valid) -> Result<(), SnapshotError> {
+        let mismatch = |why: String| SnapshotError::Mismatch { why };
+        let (old, new) = (self.model.parameters(), valid.parameters());
+        let fixed = old.iter().zip(&new).find(|(a, b)| {
+            a.path != b.path || (a.value.to_bits() != b.value.to_bits() && !a.tunable)
+        });
+        if old.len() != new.len() || valid.solver != self.model.solver {
+            return Err(mismatch(
+                "the model's structure or its solver changed".into(),
+            ));
+        }
+        if let Some((a, _)) = fixed {
+            return Err(mismatch(format!(
+                "{} is fixed: it cannot change while the model runs",
+                a.path
+            )));
+        }
+        let mut system = Drivetrain::of(&valid).map_err(|issues| {
+            let issues: Vec<String> = issues.iter().map(ToString::to_string).collect();
+            mismatch(issues.join("; "))
+        })?;
+        let current = self.stepper.system();
+        system.set_inputs(&current.inputs())?;
+        let s = self.stepper.state();
+        let before = current.elastic_energy(&s);
+        let mut carried = s.to_owned_state();
+        system.carry_history(current, s.u, &mut carried.history)?;
+        let jump = system.elastic_energy(&carried.view()) - before;
+        self.stepper
+            .replace_system(system, &carried.view())
+            .map_err(|e| mismatch(e.to_string()))?;
+        self.ledger.retuned(jump);
+        self.ledger
+            .settle(self.stepper.system(), &self.stepper.state());
+        self.model = valid.into_model();
+        self.hash = std::sync::OnceLock::new();
+        self.stability = None;
+        Ok(())
     }
 }

@@ -234,6 +234,43 @@ impl<R: Residual> Stepper<R> {
     }
 }
 
+impl<R: Residual> Stepper<R> {
+    /// Goes on at the committed time with `system` in place of the stepper's (the same model
+    /// with other numbers between two steps: a friction level or a load changed by an FMU's
+    /// master) from `state` (the committed one, its history carried over to `system`'s
+    /// numbers): as [`Stepper::set_state`], the acceleration made consistent with the new
+    /// forces; every cached factorization is dropped. Returns the system replaced.
+    ///
+    /// # Errors
+    /// [`Error::Snapshot`] for a system of other dimensions or another mass matrix (its
+    /// factorization is kept); as [`Stepper::set_state`]. The stepper is left as it was.
+    pub fn replace_system(&mut self, system: R, state: &State<'_>) -> Result<R, Error> {
+        let same = system.dim() == self.system.dim()
+            && system.event_count() == self.system.event_count()
+            && system.history_len() == self.system.history_len()
+            && system.mass_entries() == self.system.mass_entries()
+            && system.linear_in_regime() == self.linear_in_regime;
+        if !same {
+            return Err(Error::Snapshot {
+                why: "the replacing system has other dimensions, events, history or masses".into(),
+            });
+        }
+        let t = self.now.t;
+        let old = std::mem::replace(&mut self.system, system);
+        self.backup.copy_from(&self.now);
+        if let Err(e) = self.set_state(t, state) {
+            self.system = old;
+            self.now.copy_from(&self.backup);
+            self.restart_acceleration()
+                .map_err(|dof| Error::InitialState { t, dof })?;
+            return Err(e);
+        }
+        self.lu_note = f64::INFINITY;
+        self.set_tangent_cache(self.cache.is_some());
+        Ok(old)
+    }
+}
+
 impl Committed {
     /// Takes `state` and the step count `step` (of the same lengths as this state's buffers).
     fn load(&mut self, state: &OwnedState, step: u64) {
