@@ -118,7 +118,7 @@ impl Drivetrain {
     fn assemble(model: &Model, dof_index: &HashMap<String, usize>) -> Result<Self, Vec<Issue>> {
         let (mut events, mut history) = (0, 0);
         let at = crate::elements::Assembly { model, dof_index };
-        let elements = Elements::assemble(model, &at, &mut events, &mut history)?;
+        let elements = Elements::assemble(&at, &mut events, &mut history)?;
         // Validation has resolved every DOF reference.
         let dof = |name: &str| dof_index.get(name).copied().unwrap_or(usize::MAX);
         let mut excited = false;

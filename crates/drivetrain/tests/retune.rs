@@ -79,8 +79,8 @@ fn a_tuned_run_keeps_its_energy_balance_and_its_state() {
     );
 }
 
-/// A fixed number (a mesh's backlash, an inertia) or other solver settings are refused by
-/// name, and the simulation goes on as it was.
+/// A fixed number (a mesh's backlash), other solver settings or another contact law are
+/// refused, the number by name, and the simulation goes on as it was.
 #[test]
 fn fixed_numbers_are_refused_and_the_run_goes_on() {
     let model = driveline();
@@ -97,6 +97,13 @@ fn fixed_numbers_are_refused_and_the_run_goes_on() {
         panic!("the step is fixed")
     };
     assert!(why.contains("solver"), "{why}");
+    // Not a number: the mesh's contact law.
+    let Err(SnapshotError::Mismatch { why }) = sim.retune(with(&model, |m| {
+        m.meshes[0].contact_law = drivetrain::ContactLaw::NoTension;
+    })) else {
+        panic!("the contact law is fixed")
+    };
+    assert!(why.contains("only tunable numbers"), "{why}");
     let mut plain = Simulation::new(model).unwrap();
     plain.advance_to(0.1).unwrap();
     sim.advance_to(0.3).unwrap();

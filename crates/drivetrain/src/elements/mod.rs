@@ -271,17 +271,16 @@ macro_rules! declare_elements {
         }
 
         impl Elements {
-            /// The elements of `model` (validated), kind by kind in the order of the list,
-            /// each numbering its events and history variables on from `events` and
+            /// The elements of `at`'s model (validated), kind by kind in the order of the
+            /// list, each numbering its events and history variables on from `events` and
             /// `history`, which are advanced past them.
             pub(crate) fn assemble(
-                model: &crate::Model,
                 at: &Assembly<'_>,
                 events: &mut usize,
                 history: &mut usize,
             ) -> Result<Self, Vec<crate::Issue>> {
                 Ok(Self {
-                    $( $field: Kind::new(at.elements(&model.$field)?, events, history), )*
+                    $( $field: Kind::new(at.elements(&at.model.$field)?, events, history), )*
                 })
             }
         }

@@ -128,6 +128,39 @@ impl Model {
     }
 }
 
+impl Model {
+    /// Whether `other` is this model with at most its tunable numbers changed
+    /// ([`Parameter::tunable`]): the two are equal, every field and number, once each model's
+    /// tunable numbers are blanked.
+    #[must_use]
+    pub fn differs_in_tunables_only(&self, other: &Model) -> bool {
+        let blanked = |m: &Model| {
+            let mut json = serde_json::to_value(m).expect("a model is always JSON");
+            for p in m.parameters().iter().filter(|p| p.tunable) {
+                if let Some(x) = number_at(&mut json, &p.path) {
+                    *x = serde_json::Value::Null;
+                }
+            }
+            json
+        };
+        blanked(self) == blanked(other)
+    }
+}
+
+/// The value at `path` (as [`Model::parameters`] writes paths: `clutches[0].stages[1].until`)
+/// in a model's JSON.
+fn number_at<'v>(json: &'v mut serde_json::Value, path: &str) -> Option<&'v mut serde_json::Value> {
+    let mut node = json;
+    for part in path.split('.') {
+        let (name, indices) = part.split_once('[').unwrap_or((part, ""));
+        node = node.get_mut(name)?;
+        for index in indices.split('[').filter(|i| !i.is_empty()) {
+            node = node.get_mut(index.strip_suffix(']')?.parse::<usize>().ok()?)?;
+        }
+    }
+    Some(node)
+}
+
 /// The section of a kind's records.
 fn record_section<R: Record>(_: &[R]) -> &'static str {
     R::SECTION

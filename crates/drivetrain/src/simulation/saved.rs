@@ -162,18 +162,20 @@ impl Simulation {
         let mismatch = |why: String| SnapshotError::Mismatch { why };
         let (old, new) = (self.model.parameters(), valid.parameters());
         let fixed = old.iter().zip(&new).find(|(a, b)| {
-            a.path != b.path || (a.value.to_bits() != b.value.to_bits() && !a.tunable)
+            a.path == b.path && a.value.to_bits() != b.value.to_bits() && !a.tunable
         });
-        if old.len() != new.len() || valid.solver != self.model.solver {
-            return Err(mismatch(
-                "the model's structure or its solver changed".into(),
-            ));
-        }
         if let Some((a, _)) = fixed {
             return Err(mismatch(format!(
                 "{} is fixed: it cannot change while the model runs",
                 a.path
             )));
+        }
+        if !self.model.differs_in_tunables_only(&valid) {
+            return Err(mismatch(
+                "the model's structure, a fixed setting or its solver changed: only tunable \
+                 numbers may change while the model runs"
+                    .into(),
+            ));
         }
         let mut system = Drivetrain::of(&valid).map_err(|issues| {
             let issues: Vec<String> = issues.iter().map(ToString::to_string).collect();

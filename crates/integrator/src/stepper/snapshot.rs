@@ -261,8 +261,8 @@ impl<R: Residual> Stepper<R> {
         if let Err(e) = self.set_state(t, state) {
             self.system = old;
             self.now.copy_from(&self.backup);
-            self.restart_acceleration()
-                .map_err(|dof| Error::InitialState { t, dof })?;
+            self.regime_before.copy_from_slice(&self.now.regime);
+            self.refresh_alpha_history();
             return Err(e);
         }
         self.lu_note = f64::INFINITY;
