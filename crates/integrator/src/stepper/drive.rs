@@ -411,13 +411,19 @@ impl<R: Residual> Stepper<R> {
         self.stats.steps += 1;
         self.regime_before.copy_from_slice(&self.now.regime);
         if !self.events.locate && !self.now.regime.is_empty() {
-            self.system.events(
-                &self.now.at_time(t1),
-                &self.now.u,
-                &self.now.v,
-                &mut self.g_end,
-            );
-            classify(&self.g_end, &mut self.now.regime);
+            if tr.signs_at_end {
+                // The accepting iteration evaluated them at this state, as seen from here.
+                self.g_end.copy_from_slice(&tr.g);
+                self.now.regime.copy_from_slice(&tr.check);
+            } else {
+                self.system.events(
+                    &self.now.at_time(t1),
+                    &self.now.u,
+                    &self.now.v,
+                    &mut self.g_end,
+                );
+                classify(&self.g_end, &mut self.now.regime);
+            }
         }
         if !self.now.history.is_empty() {
             tr.history.copy_from_slice(&self.now.history);

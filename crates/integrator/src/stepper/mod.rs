@@ -236,6 +236,14 @@ struct Trial {
     /// Without event location: the event functions and their signs at the iterate.
     g: Vec<f64>,
     regime: Vec<bool>,
+    /// Without event location: the signs at the iterate a Newton increment reached, against
+    /// `regime`.
+    check: Vec<bool>,
+    /// Whether `g` and `check` are the event functions and their signs at the trial's end (as
+    /// the committed state sees them): the step was accepted on them.
+    signs_at_end: bool,
+    /// Whether `check` holds the signs at the current iterate.
+    checked: bool,
 }
 
 impl Trial {
@@ -251,6 +259,9 @@ impl Trial {
             history: vec![0.0; history],
             g: vec![0.0; events],
             regime: vec![false; events],
+            check: vec![false; events],
+            signs_at_end: false,
+            checked: false,
         }
     }
 }

@@ -1,6 +1,6 @@
 //! One step attempt: the Newton-Raphson solve of seed eqs. 3-7 into the trial vectors.
 
-use super::{Stepper, Trial, first_non_finite, norm_inf};
+use super::{Committed, Stepper, Trial, first_non_finite, norm_inf};
 use crate::Stats;
 use crate::linear::{Factor, Matrices};
 use crate::lu::size;
@@ -64,7 +64,6 @@ impl<R: Residual> Stepper<R> {
             step: self.now.step + 1,
             weights: Weights::of(self.scheme, dt),
             frozen,
-            linear: frozen && self.linear_in_regime,
             cache,
         };
         let now = &self.now;
@@ -99,9 +98,13 @@ impl<R: Residual> Stepper<R> {
     /// effective matrix, eq. 6 (times beta dt^2, with the alpha weights), the increment, eq. 5,
     /// and the corrector, eq. 7; whether the step has converged, with its `measures`.
     ///
-    /// On a frozen regime a system linear in each regime has a matrix that depends on the
-    /// regime and the step alone: factorized once, then reused. Modified Newton keeps the first
-    /// iteration's matrix for the rest of the step.
+    /// A system linear in each regime has a matrix that depends on the regime and the step
+    /// alone: factorized once per regime the forces follow (the frozen one, or the signs at the
+    /// iterate), then reused. Modified Newton keeps the first iteration's matrix for the rest
+    /// of the step. On such a system the first increment solves the step exactly when the
+    /// regime holds: always on a frozen one, and without location when the signs at the new
+    /// iterate are those the forces followed; the step is then accepted without a second
+    /// residual.
     #[inline(always)]
     fn iterate<const N: usize>(
         &mut self,
@@ -112,10 +115,8 @@ impl<R: Residual> Stepper<R> {
         let n = size::<N>(self.now.u.len());
         let Weights { cu, cv, wm, wf } = plan.weights;
         let (system, tr, now) = (&self.system, &mut self.trial, &self.now);
-        // The regime the forces follow: the frozen one, or the signs at the iterate.
         if !plan.frozen {
-            system.events(&now.at_time(plan.t1), &tr.u, &tr.v, &mut tr.g);
-            classify(&tr.g, &mut tr.regime);
+            tr.follow_signs(system, now, plan.t1, iter);
         }
         let at = At {
             t: plan.t1,
@@ -133,19 +134,11 @@ impl<R: Residual> Stepper<R> {
             &self.alpha_history,
         );
         let coeffs = [wm, wf * cu, wf * cv];
-        let cached = self
-            .cache
-            .as_mut()
-            .filter(|_| plan.frozen && plan.cache == Cache::Use);
+        let cached = self.cache.as_mut().filter(|_| plan.cache == Cache::Use);
         let own = (&mut self.lu, &mut self.lu_note);
         let refactor = iter == 1 || !self.newton.modified;
-        let (factor, note, fresh, slot) = select(
-            cached,
-            own,
-            refactor,
-            (&now.regime, &coeffs),
-            &mut self.stats,
-        );
+        let (factor, note, fresh, slot) =
+            select(cached, own, refactor, (at.regime, &coeffs), &mut self.stats);
         if fresh {
             let (u, v) = (&tr.u, &tr.v);
             *note = self
@@ -157,7 +150,8 @@ impl<R: Residual> Stepper<R> {
             self.stats.tangent_evals += 1;
             self.stats.factorizations += 1;
         }
-        let exact = plan.linear && *note <= ONE_ITERATION_RATIO;
+        let well_posed = self.linear_in_regime && *note <= ONE_ITERATION_RATIO;
+        let exact = plan.frozen && well_posed;
         let tol = self.newton.tol;
         let mut residual_ok = true;
         if !exact {
@@ -181,24 +175,24 @@ impl<R: Residual> Stepper<R> {
             });
         }
         let last = iter == self.newton.max_iter;
-        Ok(exact || {
-            let (increment, disp_scale) = tr.increment::<N>(cu, &now.u);
-            measures.rel_increment = increment / disp_scale;
-            let residual = (residual_ok, measures.rel_residual);
-            small_increment(increment, disp_scale, residual, last, tol)
-        })
+        Ok(
+            exact || (!plan.frozen && well_posed && tr.signs_hold(system, now, plan.t1)) || {
+                let (increment, disp_scale) = tr.increment::<N>(cu, &now.u);
+                measures.rel_increment = increment / disp_scale;
+                let residual = (residual_ok, measures.rel_residual);
+                small_increment(increment, disp_scale, residual, last, tol)
+            },
+        )
     }
 }
 
 /// What every Newton iteration of one step shares: the step's end and index, its weights,
-/// whether its regime is frozen and the system linear in it, and whether it may use the
-/// tangent cache.
+/// whether its regime is frozen, and whether it may use the tangent cache.
 struct Plan {
     t1: f64,
     step: u64,
     weights: Weights,
     frozen: bool,
-    linear: bool,
     cache: Cache,
 }
 
@@ -211,6 +205,36 @@ struct Measures {
 }
 
 impl Trial {
+    /// Without location, the regime the forces of iteration `iter` follow: the signs at the
+    /// iterate, which for the first iteration are the committed state's (the predictor's
+    /// would cost an evaluation more, to be confirmed or corrected all the same), and after
+    /// it are known where the last increment's were checked ([`Trial::signs_hold`]).
+    #[inline(always)]
+    fn follow_signs<R: Residual>(&mut self, system: &R, now: &Committed, t1: f64, iter: usize) {
+        if iter == 1 {
+            self.regime.copy_from_slice(&now.regime);
+        } else if self.checked {
+            self.regime.copy_from_slice(&self.check);
+        } else {
+            system.events(&now.at_time(t1), &self.u, &self.v, &mut self.g);
+            classify(&self.g, &mut self.regime);
+        }
+        self.signs_at_end = false;
+        self.checked = false;
+    }
+
+    /// Whether the signs at the iterate an increment reached are those the forces followed:
+    /// on a system linear in each regime the increment then solved the step exactly. The
+    /// signs are kept for the next iteration, and for the commit when they hold.
+    #[inline(always)]
+    fn signs_hold<R: Residual>(&mut self, system: &R, now: &Committed, t1: f64) -> bool {
+        system.events(&now.at_time(t1), &self.u, &self.v, &mut self.g);
+        classify(&self.g, &mut self.check);
+        self.checked = true;
+        self.signs_at_end = self.check == self.regime;
+        self.signs_at_end
+    }
+
     /// The predictor, eq. 3: zero acceleration, displacement and velocity from the committed
     /// state `(u, v, a)` over the step `dt`.
     #[inline(always)]
