@@ -21,3 +21,7 @@ pub mod sweep;
 pub mod threshold;
 
 pub use failure::{Failure, NoSignChange};
+
+/// The version of clunk: the workspace's, which the program prints for `--version` and the
+/// Python package gives as `clunk.__version__`.
+pub const VERSION: &str = env!("CARGO_PKG_VERSION");

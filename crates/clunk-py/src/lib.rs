@@ -376,4 +376,12 @@ mod _native {
         _unpickle_simulation, ModelError, PySimulation, PySnapshot, SimulationError, frf, modes,
         simulate, sweep, threshold,
     };
+
+    use pyo3::prelude::*;
+
+    /// The version of clunk, as `clunk --version` prints it.
+    #[pymodule_init]
+    fn init(m: &Bound<'_, PyModule>) -> PyResult<()> {
+        m.add("__version__", analysis::VERSION)
+    }
 }

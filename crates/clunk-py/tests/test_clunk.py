@@ -55,6 +55,13 @@ def load(path: pathlib.Path) -> dict:
     return json.loads(path.read_text())
 
 
+def test_the_version_is_the_programs():
+    done = cli("--version")
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.split() == ["clunk", clunk.__version__]
+    assert clunk.__version__.count(".") == 2
+
+
 def test_a_run_equals_the_command_lines_csv_to_the_last_bit(tmp_path):
     out, summary = tmp_path / "ip_b1mm.csv", tmp_path / "summary.json"
     done = cli("simulate", IP_B1MM, "--out", out, "--summary", summary)

@@ -405,13 +405,22 @@ fn failure_message(
 fn summary_line(sim: &Simulation, wall: f64) -> String {
     let model = sim.model();
     let stats = sim.stats();
+    // The iterations count every solve: the steps that land on events and breakpoints, and
+    // the trial steps of the event searches, besides the grid's.
     let mut line = format!(
-        "{}: {} to t = {} s in {wall:.3} s, {} Newton iterations (at most {} in a step)",
+        "{}: {} to t = {} s in {wall:.3} s, {} Newton iterations, event searches included (at \
+         most {} in a step)",
         model.name,
         match sim.grid() {
             None => format!(
                 "{} adaptive steps ({} rejected)",
                 stats.steps, stats.rejected
+            ),
+            Some(grid) if stats.steps > grid.steps() => format!(
+                "{} steps of {} s and {} landings on events",
+                grid.steps(),
+                model.solver.dt,
+                stats.steps - grid.steps()
             ),
             Some(grid) => format!("{} steps of {} s", grid.steps(), model.solver.dt),
         },

@@ -394,3 +394,42 @@ fn killing_a_run_never_touches_an_earlier_result() {
     assert!(text.starts_with("t,gear_in.u,"));
     assert!(text.lines().count() > 1000);
 }
+
+/// The line a run prints counts what its summary counts: the grid's steps and the landings on
+/// events make the integrator's steps, and no step took more iterations than the line says,
+/// so that the iterations over the steps cannot read as a contradiction.
+#[test]
+fn the_summary_line_counts_the_landings_and_the_iterations_as_the_summary_does() {
+    let dir = scratch("summary-line");
+    let summary = dir.join("s.json");
+    let o = clunk(&[
+        "simulate",
+        "fixtures/ip_b1mm.json",
+        "--summary",
+        summary.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let line = stderr(&o);
+    let s = read_json(&summary);
+    let (grid, steps) = (
+        s["steps"].as_u64().unwrap(),
+        s["integrator_steps"].as_u64().unwrap(),
+    );
+    assert!(steps > grid, "ip_b1mm lands on its impacts");
+    assert!(
+        line.contains(&format!(
+            "{grid} steps of 0.0001 s and {} landings on events",
+            steps - grid
+        )),
+        "{line}"
+    );
+    let total = s["newton_iterations"]["total"].as_u64().unwrap();
+    let most = s["newton_iterations"]["max_per_step"].as_u64().unwrap();
+    assert!(
+        line.contains(&format!(
+            "{total} Newton iterations, event searches included (at most {most} in a step)"
+        )),
+        "{line}"
+    );
+    assert!(total >= steps, "every step takes an iteration: {line}");
+}

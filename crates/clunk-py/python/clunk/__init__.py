@@ -26,6 +26,9 @@ import numpy as np
 from . import _native
 from ._native import ModelError, Simulation, SimulationError, Snapshot
 
+#: The version of clunk, as ``clunk --version`` prints it.
+__version__: str = _native.__version__
+
 __all__ = [
     "Frf",
     "ModelError",

@@ -8,6 +8,8 @@ import numpy.typing as npt
 
 _Model = Union[str, Dict[str, Any]]
 
+__version__: str
+
 class ModelError(ValueError):
     """Bad input: ``path`` is the field path, ``expected`` what it must be, ``found`` what it
     is; ``issues`` every problem found as ``(path, expected, found)``."""
