@@ -112,15 +112,20 @@ fn issues(e: &LoadError) -> Vec<Issue> {
     match e {
         LoadError::Invalid { issues, .. } => issues.clone(),
         LoadError::Parse {
+            source_name,
             path,
             line,
             column,
             message,
-            ..
         } => vec![Issue {
             path: path.clone(),
             expected: "a model of the format (docs/model-format.md)".to_owned(),
-            found: format!("{message} (line {line}, column {column})"),
+            // A dict's text is the package's own: its lines and columns say nothing.
+            found: if source_name.starts_with('<') {
+                message.clone()
+            } else {
+                format!("{message} (line {line}, column {column})")
+            },
         }],
         LoadError::Io { message, .. } => vec![Issue {
             path: String::new(),

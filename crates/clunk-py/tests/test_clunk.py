@@ -10,6 +10,7 @@ import concurrent.futures
 import copy
 import csv
 import json
+import math
 import os
 import pathlib
 import subprocess
@@ -495,3 +496,16 @@ def test_frf_refuses_bad_arguments_by_name():
         clunk.frf(IP_B1MM, 0, [10.0, 20.0])
     with pytest.raises(clunk.ModelError, match="--load 4"):
         clunk.frf(IP_FRF, 4, [10.0, 20.0])
+
+
+def test_a_nan_in_a_dict_is_named_by_its_path_and_value():
+    """JSON has no NaN: a dict's NaN is reported at its field, as NaN, with no line or column
+    of the package's own JSON text."""
+    model = json.loads(IP_B1MM.read_text())
+    model["meshes"][0]["backlash"] = math.nan
+    with pytest.raises(clunk.ModelError) as caught:
+        clunk.simulate(model)
+    e = caught.value
+    assert e.path == "meshes[0].backlash"
+    assert "found NaN: JSON has no NaN or infinity" in e.found
+    assert "line" not in e.found and "line" not in str(e)

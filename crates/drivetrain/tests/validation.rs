@@ -387,3 +387,30 @@ fn every_issue_is_reported_at_once() {
         "{text}"
     );
 }
+
+/// JSON has no NaN or infinity, though Python's and JavaScript's writers put them in: each is
+/// named as what it is, at its field's path, with its place in a file (not in a dict's text).
+#[test]
+fn a_nan_or_an_infinity_is_named_with_its_path() {
+    let text = base()
+        .to_string()
+        .replace("\"backlash\":0.001", "\"backlash\": TOKEN");
+    assert!(text.contains("TOKEN"));
+    for token in ["NaN", "Infinity", "-Infinity"] {
+        let model = text.replace("TOKEN", token);
+        for (source, placed) in [("test.json", true), ("<dict>", false)] {
+            let Err(e @ LoadError::Parse { .. }) = Model::from_json(&model, source) else {
+                panic!("{token} parses")
+            };
+            let message = e.to_string();
+            assert!(
+                message.contains(&format!(
+                    "meshes[0].backlash: expected a finite number, found {token}: JSON has no \
+                     NaN or infinity"
+                )),
+                "{message}"
+            );
+            assert_eq!(message.contains(" at line 1 column "), placed, "{message}");
+        }
+    }
+}

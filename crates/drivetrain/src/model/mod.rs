@@ -349,6 +349,19 @@ impl Model {
     }
 }
 
+/// The NaN or infinity that a JSON writer (Python's `json`, JavaScript's) put at `line` and
+/// `column` (from 1) of `text`, where a number should be.
+fn non_finite(text: &str, line: usize, column: usize) -> Option<&'static str> {
+    let at = text.lines().nth(line.checked_sub(1)?)?;
+    // The parser stops at the `-` of `-Infinity` or just after it.
+    let from = column.saturating_sub(2);
+    let rest: String = at.chars().skip(from).take(10).collect();
+    let rest = rest.trim_start_matches(|c: char| c != '-' && !c.is_ascii_alphabetic());
+    ["NaN", "-Infinity", "Infinity", "-inf", "inf"]
+        .into_iter()
+        .find(|t| rest.starts_with(t))
+}
+
 impl Model {
     /// Parses a model from JSON text; `source` names it in errors (a file path, say).
     ///
@@ -372,10 +385,19 @@ impl Model {
                 },
                 line: inner.line(),
                 column: inner.column(),
-                message: if syntax {
-                    format!("invalid JSON: {inner}")
-                } else {
-                    crate::error::with_suggestion(&inner.to_string())
+                message: match non_finite(text, inner.line(), inner.column()) {
+                    // A text, not a value: serde's "expected value" would not say why.
+                    Some(token) => format!(
+                        "expected a finite number, found {token}: JSON has no NaN or infinity \
+                         (write a finite number){}",
+                        if source.starts_with('<') {
+                            String::new()
+                        } else {
+                            format!(" at line {} column {}", inner.line(), inner.column())
+                        }
+                    ),
+                    None if syntax => format!("invalid JSON: {inner}"),
+                    None => crate::error::with_suggestion(&inner.to_string()),
                 },
             }
         })
