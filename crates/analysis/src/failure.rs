@@ -35,14 +35,6 @@ pub enum Failure {
     /// A model that cannot be read or validated (exit 2) or started (exit 1).
     #[error(transparent)]
     Model(#[from] drivetrain::Error),
-    /// A run whose result the analysis needs, and which failed: exit 1.
-    #[error("{model}: {source}")]
-    Run {
-        /// The model, with the values set for this run.
-        model: String,
-        /// Why the run stopped.
-        source: drivetrain::RunError,
-    },
     /// A step that failed, halving included: exit 1.
     #[error("simulation failed: {0}")]
     Step(integrator::Error),
@@ -98,8 +90,7 @@ impl Failure {
             Self::Flag { .. } | Self::Field { .. } | Self::Path { .. } => true,
             Self::NoSignChange(_) => true,
             Self::Model(e) => matches!(e, drivetrain::Error::Load(_)),
-            Self::Run { .. }
-            | Self::Step(_)
+            Self::Step(_)
             | Self::Continuation(_)
             | Self::Undecided { .. }
             | Self::Threads { .. }

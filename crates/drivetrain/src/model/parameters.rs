@@ -39,7 +39,7 @@ impl<'a> Gather<'a> {
 
     /// The number `field` of the record.
     pub(crate) fn add(&mut self, field: &str, value: f64, unit: &'static str, what: &'static str) {
-        self.push(field, value, unit, what, false);
+        self.push(field, Some(value), unit, what, false);
     }
 
     /// The tunable number `field` of the record ([`Parameter::tunable`]).
@@ -50,24 +50,7 @@ impl<'a> Gather<'a> {
         unit: &'static str,
         what: &'static str,
     ) {
-        self.push(field, value, unit, what, true);
-    }
-
-    fn push(
-        &mut self,
-        field: &str,
-        value: f64,
-        unit: &'static str,
-        what: &'static str,
-        tunable: bool,
-    ) {
-        self.out.push(Parameter {
-            path: format!("{}.{field}", self.at),
-            value,
-            unit,
-            description: what,
-            tunable,
-        });
+        self.push(field, Some(value), unit, what, true);
     }
 
     /// The number `field` of the record, when the file gives it.
@@ -78,9 +61,7 @@ impl<'a> Gather<'a> {
         unit: &'static str,
         what: &'static str,
     ) {
-        if let Some(x) = value {
-            self.add(field, x, unit, what);
-        }
+        self.push(field, value, unit, what, false);
     }
 
     /// The tunable number `field` of the record, when the file gives it.
@@ -91,8 +72,26 @@ impl<'a> Gather<'a> {
         unit: &'static str,
         what: &'static str,
     ) {
-        if let Some(x) = value {
-            self.tunable(field, x, unit, what);
+        self.push(field, value, unit, what, true);
+    }
+
+    /// The number `field`, fixed or `tunable`, when there is one.
+    fn push(
+        &mut self,
+        field: &str,
+        value: Option<f64>,
+        unit: &'static str,
+        what: &'static str,
+        tunable: bool,
+    ) {
+        if let Some(value) = value {
+            self.out.push(Parameter {
+                path: format!("{}.{field}", self.at),
+                value,
+                unit,
+                description: what,
+                tunable,
+            });
         }
     }
 
