@@ -121,7 +121,7 @@ fn sdof_runs(root: &Path) -> Result<Vec<Vec<SdofRun>>, Error> {
         let mut per_alpha = Vec::new();
         for (tag, _) in ALPHAS {
             let model = load(root, &format!("sdof_{force}_{tag}"))?;
-            let (nm, _, _) = study::newmark(&model, Scheme::LinearAcceleration, true, SDOF_DT)?;
+            let nm = study::newmark(&model, Scheme::LinearAcceleration, true, SDOF_DT)?.history;
             let rf = study::reference(&model, SDOF_REF_DT)?.history;
             per_alpha.push((model.springs[0].cubic, nm, rf));
         }
@@ -261,7 +261,7 @@ fn ip_runs(root: &Path) -> Result<Vec<IpRun>, Error> {
     for name in ["ip_b0", "ip_b1mm"] {
         let model = load(root, name)?;
         let system = Simulation::new(model.clone())?.system().clone();
-        let (nm, _, _) = study::newmark(&model, Scheme::LinearAcceleration, true, IP_DT)?;
+        let nm = study::newmark(&model, Scheme::LinearAcceleration, true, IP_DT)?.history;
         let rf = study::reference(&model, IP_REF_DT)?.history;
         ip.push((name, system, nm, rf));
     }

@@ -121,6 +121,7 @@ pub fn markdown(results: &[CaseResult], effort: &[Effort], figures: &[(String, S
     let la_ev = (SCHEMES[0].name(), true);
     let aa_ev = (SCHEMES[1].name(), true);
     method(w);
+    stability(w, results);
     reference_checks(w, results);
     sdof_table(w, results, la, aa);
     impact_pair_table(w, results, la, aa, aa_ev);
@@ -169,6 +170,49 @@ fn method(w: &mut String) {
          - observed order p = ln(e1/e2) / ln(dt1/dt2) from the largest u error of consecutive steps, \
          not computed where the finer error is below 1e-11 of the scale (round-off).\n"
     );
+}
+
+/// The runs past their scheme's limit, and how close every run came to the runaway check.
+fn stability(w: &mut String, results: &[CaseResult]) {
+    let runs = || {
+        results
+            .iter()
+            .flat_map(|c| c.runs.iter().map(move |r| (c, r)))
+    };
+    let unstable = runs().filter(|(_, r)| r.unstable).count();
+    let fired = runs()
+        .filter(|(_, r)| {
+            r.failure
+                .as_ref()
+                .is_some_and(|f| f.contains("grows without bound"))
+        })
+        .count();
+    let closest = runs()
+        .filter(|(_, r)| r.failure.is_none())
+        .max_by(|a, b| a.1.runaway_share.total_cmp(&b.1.runaway_share));
+    let _ = write!(
+        w,
+        "Runs past their scheme's stability limit (linear acceleration with omega_max dt > \
+         2 sqrt(3)) are let go ahead here and marked `(unstable)`: {} of the {} runs. The energy \
+         ledger stops a run whose stored energy exceeds {} times its scheme's bound on a stable \
+         run times the energy supplied (docs/model-format.md, \"Unstable runs\"); it stopped {} \
+         runs",
+        unstable,
+        runs().count(),
+        drivetrain::RUNAWAY_MARGIN,
+        fired,
+    );
+    if let Some((c, r)) = closest {
+        let _ = write!(
+            w,
+            ", and the closest any completed run came was {:.2} of that limit ({} {} at dt = {:e} s)",
+            r.runaway_share,
+            c.name,
+            short(r.scheme, r.located),
+            r.dt
+        );
+    }
+    let _ = writeln!(w, ".\n");
 }
 
 /// The reference's own checks against closed forms and its own tolerance.
@@ -327,7 +371,10 @@ fn every_run(w: &mut String, results: &[CaseResult]) {
     );
     for c in results {
         for r in &c.runs {
-            let v = short(r.scheme, r.located);
+            let mut v = short(r.scheme, r.located);
+            if r.unstable {
+                v.push_str(" (unstable)");
+            }
             if let Some(f) = &r.failure {
                 let _ = writeln!(
                     w,

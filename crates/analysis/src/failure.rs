@@ -99,11 +99,7 @@ impl Failure {
     }
 
     /// A flag's failure.
-    pub(crate) fn flag(
-        flag: &'static str,
-        value: impl ToString,
-        expected: impl Into<String>,
-    ) -> Self {
+    pub fn flag(flag: &'static str, value: impl ToString, expected: impl Into<String>) -> Self {
         Self::Flag {
             flag: flag.to_owned(),
             value: value.to_string(),

@@ -12,6 +12,7 @@
 mod failure;
 pub mod fmu;
 pub mod frf;
+pub mod grid;
 pub mod modes;
 pub mod report;
 pub mod settings;

@@ -62,6 +62,11 @@ pub struct Regime {
     pub kind: &'static str,
     /// Each mesh's contact state: 1 drive flank, 0 in the clearance, -1 back flank.
     pub contacts: Named<i8>,
+    /// Each slider's state (a friction, a clutch's hysteresis): `stuck` (its bond in the
+    /// modes; at the static point, held at its initial anchor below its breakaway level),
+    /// `slid` (at the static point: slid to its sliding level under the loads and held
+    /// there on its bond, in the modes too), or `sliding` (no bond, no stiffness).
+    pub sliders: Named<&'static str>,
     /// The displacements linearised about (rad or m), by DOF.
     pub at: Named<f64>,
     /// Rigid-body modes (0 Hz) and oscillating modes, by frequency.
@@ -130,10 +135,19 @@ pub fn analyse(model: &Valid, source: &str, given: &[Vec<Contact>]) -> Result<Re
     if given.is_empty() {
         match system.static_point(0.0, &u0) {
             Ok(eq) => {
-                regimes.push(regime(&system, "static", &eq.u, &eq.regime)?);
+                // Small vibrations about a point at rest hold every slider on its bond.
+                let held = system.held(&eq.regime);
+                let mut r = regime(&system, "static", &eq.u, &held)?;
+                let slid = system.linearise(0.0, &eq.u, &eq.regime).sliders;
+                for ((_, state), (_, stuck)) in r.sliders.0.iter_mut().zip(slid) {
+                    if !stuck {
+                        *state = "slid";
+                    }
+                }
+                regimes.push(r);
                 at = eq.u;
             }
-            Err(e) => no_static = Some(e.to_string()),
+            Err(e) => no_static = Some(missing_static(&system, &u0, &e)),
         }
     }
     let wanted: Vec<(&'static str, Vec<Contact>)> = if given.is_empty() {
@@ -156,6 +170,29 @@ pub fn analyse(model: &Valid, source: &str, given: &[Vec<Contact>]) -> Result<Re
         no_static,
         regimes,
     })
+}
+
+/// Why there is no static point, with the sliders that slip under the loads where the
+/// search ended on a free motion.
+fn missing_static(system: &Drivetrain, u0: &[f64], e: &integrator::StaticError) -> String {
+    let integrator::StaticError::FreeMotion { regime, .. } = e else {
+        return e.to_string();
+    };
+    let slipping: Vec<String> = system
+        .linearise(0.0, u0, regime)
+        .sliders
+        .into_iter()
+        .filter(|(_, stuck)| !stuck)
+        .map(|(name, _)| name)
+        .collect();
+    if slipping.is_empty() {
+        e.to_string()
+    } else {
+        format!(
+            "{e}; slipping under the loads past their breakaway level: {}",
+            slipping.join(", ")
+        )
+    }
 }
 
 /// Every mesh engaged, then the mixed combinations (up to [`MAX_COMBINED_MESHES`] meshes),
@@ -208,6 +245,12 @@ fn regime(
                 .iter()
                 .cloned()
                 .zip(lin.contacts.iter().map(|c| c.as_i8()))
+                .collect(),
+        ),
+        sliders: Named(
+            lin.sliders
+                .iter()
+                .map(|(name, stuck)| (name.clone(), if *stuck { "stuck" } else { "sliding" }))
                 .collect(),
         ),
         at: shape(u),
@@ -265,6 +308,19 @@ impl Report {
                 if contacts.is_empty() { "" } else { ": " },
                 contacts.join(", ")
             );
+            if !r.sliders.0.is_empty() {
+                let sliders: Vec<String> = r
+                    .sliders
+                    .0
+                    .iter()
+                    .map(|(s, state)| format!("{s} {state}"))
+                    .collect();
+                let _ = writeln!(
+                    out,
+                    "  sliders: {} (a stuck or slid slider's bond is in the modes)",
+                    sliders.join(", ")
+                );
+            }
             let _ = writeln!(
                 out,
                 "  {:>4}  {:>12}  {:>8}  shape",

@@ -1,6 +1,7 @@
 //! The summary of one run, as `clunk simulate --summary` writes it and the Python package
 //! returns it: the settings, the work done, the impact report, the energy balance.
 
+use drivetrain::plausibility::Warning;
 use drivetrain::{EnergyBalance, MeshSummary, Simulation};
 use serde::Serialize;
 
@@ -75,6 +76,9 @@ pub struct Summary {
     pub energy: EnergyBalance,
     /// The highest natural frequency with every mesh in contact (rad/s), when asked for.
     pub omega_max: Option<f64>,
+    /// The model's plausibility warnings, each with its code
+    /// ([`drivetrain::plausibility::warnings`]).
+    pub warnings: Vec<Warning>,
 }
 
 impl Summary {
@@ -83,13 +87,14 @@ impl Summary {
     /// for it (an eigenproblem).
     #[must_use]
     pub fn of(
-        sim: &Simulation,
+        sim: &mut Simulation,
         status: Status,
         error: Option<String>,
         wall_time_s: f64,
         rows_written: u64,
         omega_max: Option<f64>,
     ) -> Self {
+        let warnings = drivetrain::plausibility::warnings(sim);
         let model = sim.model();
         let solver = &model.solver;
         let newmark = solver.newmark();
@@ -120,6 +125,7 @@ impl Summary {
             meshes: sim.report().to_vec(),
             energy: sim.energy().balance(),
             omega_max,
+            warnings,
         }
     }
 }

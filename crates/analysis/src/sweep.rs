@@ -9,7 +9,8 @@ use rayon::prelude::*;
 use crate::Failure;
 use crate::study::{Base, Metric, ParamPath, Totals, evaluate, select};
 
-/// `PATH=LO:HI:N`: `N` values from `LO` to `HI`, evenly spaced (`N = 1`: `LO` alone).
+/// `PATH=LO:HI:N`: `N` values from `LO` to `HI`, evenly spaced in decimal
+/// ([`crate::grid::even`]; `N = 1`: `LO` alone).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Axis {
     /// The number varied.
@@ -42,18 +43,9 @@ impl FromStr for Axis {
         if !(lo.is_finite() && hi.is_finite()) || n == 0 {
             return Err(bad());
         }
-        let values = (0..n)
-            .map(|i| {
-                if n == 1 {
-                    lo
-                } else {
-                    lo + (hi - lo) * i as f64 / (n - 1) as f64
-                }
-            })
-            .collect();
         Ok(Self {
             path: path.parse()?,
-            values,
+            values: crate::grid::even(lo, hi, n),
         })
     }
 }

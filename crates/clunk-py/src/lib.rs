@@ -13,10 +13,10 @@ use analysis::settings::Overrides;
 use analysis::study::{Base, Criterion, ParamPath};
 use analysis::summary::{Status, Summary};
 use analysis::sweep::{Axis, Sweep};
-use drivetrain::{Columns, Model, Outputs, Scheme, Simulation, Sink};
+use drivetrain::{Columns, Model, Outputs, RunError, Scheme, Simulation, Sink};
 use numpy::PyArray1;
 use pyo3::create_exception;
-use pyo3::exceptions::{PyRuntimeError, PyValueError};
+use pyo3::exceptions::{PyRuntimeError, PyUserWarning, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 
@@ -41,6 +41,15 @@ create_exception!(
     PyRuntimeError,
     "A run that failed part way: the message says where and why; `partial` holds what was \
      recorded up to there (the package's `simulate` attaches it as `result`)."
+);
+create_exception!(
+    clunk,
+    PlausibilityWarning,
+    PyUserWarning,
+    "A number the model format accepts that looks like a slip (a backlash in mm, a DOF joined \
+     to nothing, a free body under load, a step too coarse or past the scheme's limit): the \
+     message starts with its code (`backlash_units`, `unjoined_dof`, `free_body`, \
+     `coarse_step`, `unstable_scheme`), as the summary's `warnings` list it."
 );
 
 /// The model of `model`: a path (str or `os.PathLike`) to a model file, or a dict in the
@@ -109,7 +118,14 @@ pub(crate) fn simulation(
     settings
         .apply(&mut parsed, str::to_owned)
         .map_err(Error::Argument)?;
-    let sim = Simulation::with_source(parsed, &source).map_err(Error::Setup)?;
+    let mut sim = Simulation::with_source(parsed, &source).map_err(Error::Setup)?;
+    let py = model.py();
+    let category = py.get_type::<PlausibilityWarning>();
+    for w in drivetrain::plausibility::warnings(&mut sim) {
+        let message = std::ffi::CString::new(format!("{}: {}", w.code, w.message))
+            .expect("warnings hold no NUL");
+        PyErr::warn(py, &category, &message, 1)?;
+    }
     Ok((sim, source))
 }
 
@@ -140,7 +156,8 @@ fn columns_dict<'py>(py: Python<'py>, columns: Columns) -> PyResult<Bound<'py, P
 /// summary as a dict. A failed run raises `SimulationError` with `partial` set to what was
 /// recorded.
 #[pyfunction]
-#[pyo3(signature = (model, *, dt=None, t_end=None, scheme=None, locate=None, every=None, energy=false))]
+#[pyo3(signature = (model, *, dt=None, t_end=None, scheme=None, locate=None, every=None, energy=false, allow_unstable=false))]
+#[allow(clippy::too_many_arguments)]
 fn simulate<'py>(
     model: &Bound<'py, PyAny>,
     dt: Option<f64>,
@@ -149,10 +166,12 @@ fn simulate<'py>(
     locate: Option<bool>,
     every: Option<u64>,
     energy: bool,
+    allow_unstable: bool,
 ) -> PyResult<Bound<'py, PyDict>> {
     let py = model.py();
     let settings = overrides(dt, t_end, scheme, locate, every)?;
     let (mut sim, _) = simulation(model, &settings)?;
+    sim.allow_unstable(allow_unstable);
     let (mut history, mut account) = (Columns::new(), energy.then(Columns::new));
     let (outcome, wall, omega_max) = py.detach(|| {
         let started = Instant::now();
@@ -169,13 +188,13 @@ fn simulate<'py>(
         .result
         .as_ref()
         .err()
-        .map(|e| format!("{}: {e} at t = {} s", sim.model().name, sim.state().t));
+        .map(|e| run_failure(&sim, e));
     let status = if error.is_some() {
         Status::Failed
     } else {
         Status::Completed
     };
-    let summary = Summary::of(&sim, status, error.clone(), wall, outcome.rows, omega_max);
+    let summary = Summary::of(&mut sim, status, error.clone(), wall, outcome.rows, omega_max);
     let out = PyDict::new(py);
     out.set_item("history", columns_dict(py, history)?)?;
     out.set_item("energy", account.map(|c| columns_dict(py, c)).transpose()?)?;
@@ -187,6 +206,17 @@ fn simulate<'py>(
             err.value(py).setattr("partial", out)?;
             Err(err)
         }
+    }
+}
+
+/// What a failed run says in Python: the model, the error and where it stopped.
+pub(crate) fn run_failure(sim: &Simulation, e: &RunError) -> String {
+    let name = &sim.model().name;
+    match e {
+        RunError::UnstableScheme { .. } => {
+            format!("{name}: {e}; allow_unstable=True runs it anyway")
+        }
+        _ => format!("{name}: {e} at t = {} s", sim.state().t),
     }
 }
 
@@ -373,8 +403,8 @@ fn frf<'py>(
 mod _native {
     #[pymodule_export]
     use super::{
-        _unpickle_simulation, ModelError, PySimulation, PySnapshot, SimulationError, frf, modes,
-        simulate, sweep, threshold,
+        _unpickle_simulation, ModelError, PlausibilityWarning, PySimulation, PySnapshot,
+        SimulationError, frf, modes, simulate, sweep, threshold,
     };
 
     use pyo3::prelude::*;

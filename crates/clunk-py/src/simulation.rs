@@ -19,16 +19,18 @@ pub(crate) struct PySimulation {
 #[pymethods]
 impl PySimulation {
     #[new]
-    #[pyo3(signature = (model, *, dt=None, t_end=None, scheme=None, locate=None))]
+    #[pyo3(signature = (model, *, dt=None, t_end=None, scheme=None, locate=None, allow_unstable=false))]
     fn new(
         model: &Bound<'_, PyAny>,
         dt: Option<f64>,
         t_end: Option<f64>,
         scheme: Option<&str>,
         locate: Option<bool>,
+        allow_unstable: bool,
     ) -> PyResult<Self> {
         let settings = overrides(dt, t_end, scheme, locate, None)?;
-        let (sim, _) = simulation(model, &settings)?;
+        let (mut sim, _) = simulation(model, &settings)?;
+        sim.allow_unstable(allow_unstable);
         Ok(Self { sim })
     }
 

@@ -201,13 +201,53 @@ def test_settings_and_arguments_are_checked_by_name(tmp_path):
     assert caught.value.path == "t"
 
 
-def test_a_failed_run_raises_simulation_error_with_what_it_recorded():
+def test_a_run_known_unstable_is_refused_unless_allowed_with_its_warning():
     """Linear acceleration is stable only for omega dt <= 2 sqrt(3) (Geradin & Rixen 7.3):
-    at five times that the run grows without bound and is stopped, keeping its history."""
+    past it the run is refused before its first step, the stable dt named, and the
+    plausibility warnings come through Python's warnings module with their codes."""
+    omega = clunk.simulate(IP_B1MM, t_end=1e-3).summary["omega_max"]
+    dt = 1.01 * 2.0 * np.sqrt(3.0) / omega
+    with pytest.warns(clunk.PlausibilityWarning) as warned:
+        with pytest.raises(clunk.SimulationError) as caught:
+            clunk.simulate(IP_B1MM, scheme="linear_acceleration", dt=dt)
+    codes = [str(w.message).split(":")[0] for w in warned]
+    assert codes == ["coarse_step", "unstable_scheme"]
+    assert issubclass(clunk.PlausibilityWarning, UserWarning)
+    message = str(caught.value)
+    assert "run refused before its first step" in message
+    stable = float(message.split("dt below ")[1].split(" s")[0])
+    assert stable == pytest.approx(2.0 * np.sqrt(3.0) / omega, rel=1e-3)
+    assert "allow_unstable=True" in message
+    summary = caught.value.result.summary
+    assert summary["integrator_steps"] == 0 and summary["t_reached"] == 0.0
+    assert [w["code"] for w in summary["warnings"]] == codes
+    with pytest.warns(clunk.PlausibilityWarning):
+        allowed = clunk.simulate(
+            IP_B1MM, scheme="linear_acceleration", dt=dt, t_end=0.5, allow_unstable=True
+        )
+    assert allowed.summary["status"] == "completed"
+    with pytest.warns(clunk.PlausibilityWarning), pytest.raises(clunk.SimulationError):
+        clunk.Simulation(IP_B1MM, scheme="linear_acceleration", dt=dt).advance_to(0.1)
+
+
+def test_a_sound_model_warns_of_nothing():
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        result = clunk.simulate(IP_B1MM, t_end=0.01)
+    assert result.summary["warnings"] == []
+
+
+def test_a_failed_run_raises_simulation_error_with_what_it_recorded():
+    """Let go past the limit at five times it, the run grows without bound and is stopped,
+    keeping its history."""
     omega = clunk.simulate(IP_B1MM, t_end=1e-3).summary["omega_max"]
     dt = 5.0 * 2.0 * np.sqrt(3.0) / omega
-    with pytest.raises(clunk.SimulationError) as caught:
-        clunk.simulate(IP_B1MM, scheme="linear_acceleration", dt=dt, locate=False)
+    with pytest.raises(clunk.SimulationError) as caught, pytest.warns(clunk.PlausibilityWarning):
+        clunk.simulate(
+            IP_B1MM, scheme="linear_acceleration", dt=dt, locate=False, allow_unstable=True
+        )
     e = caught.value
     assert not isinstance(e, ValueError)
     assert "ip_b1mm" in str(e)
@@ -363,8 +403,9 @@ def test_sweep_is_the_command_lines(tmp_path):
     got = clunk.sweep(
         IP_TIP,
         {
-            # the command line's LO:HI:N values, LO + (HI - LO) i / (N - 1)
-            "loads[0].signal.values[1]": [-0.45 + 0.4 * i / 4 for i in range(5)],
+            # the command line's LO:HI:N values: the decimals LO + (HI - LO) i / (N - 1),
+            # each rounded once (a float formula gives -0.14999999999999997 for -0.15)
+            "loads[0].signal.values[1]": [-0.45, -0.35, -0.25, -0.15, -0.05],
             "meshes[0].backlash": [5e-4, 1e-3],
         },
         jobs=2,

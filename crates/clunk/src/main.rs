@@ -113,6 +113,11 @@ struct SimulateArgs {
     /// Switch contact states at step ends only (solver.locate_events = false).
     #[arg(long)]
     no_locate: bool,
+    /// Run even when the scheme is unstable at the step (linear acceleration past
+    /// omega_max dt = 2 sqrt(3)), which is otherwise refused with exit 1 before the first step;
+    /// the run still stops as unstable once its stored energy runs away.
+    #[arg(long)]
+    allow_unstable: bool,
     /// Write grid points only, no rows at located contact events (output.events = false): a
     /// uniformly sampled time history, for an FFT.
     #[arg(long)]
@@ -226,9 +231,22 @@ struct PlotArgs {
     /// shaded with its own contact state.
     #[arg(long)]
     mesh: Option<String>,
-    /// Spectrum: mark the natural frequencies of this `clunk modes --json` file.
+    /// Spectrum: mark the natural frequencies of this `clunk modes --json` file, every
+    /// regime's, labelled by regime and numbered as `clunk modes` numbers them.
     #[arg(long)]
     modes: Option<PathBuf>,
+    /// A logarithmic x axis (the points at x <= 0 left out).
+    #[arg(long)]
+    log_x: bool,
+    /// A logarithmic y axis (the points at y <= 0 left out).
+    #[arg(long)]
+    log_y: bool,
+    /// Spectrum and frf: amplitudes in dB re 1 unit of the quantity, 20 log10(|y| / 1 unit).
+    #[arg(long)]
+    db: bool,
+    /// History, phase, contact and spectrum: only the rows with T0 <= t <= T1 (s).
+    #[arg(long, value_name = "T0:T1", allow_hyphen_values = true)]
+    window: Option<String>,
 }
 
 /// The kinds of figure.

@@ -246,18 +246,13 @@ fn resume(sim: &mut Simulation, path: &Path) -> Result<Checkpoint, Error> {
     Ok(checkpoint)
 }
 
-/// Warns of what the model looks like it will do wrong.
+/// Warns of what the model looks like it will do wrong; a step past the scheme's limit only
+/// when the run is let go ahead (otherwise the refusal says it).
 fn warn(sim: &mut Simulation, args: &SimulateArgs) {
-    for why in drivetrain::plausibility::warnings(sim) {
-        eprintln!("warning: {}: {why}", args.model.display());
-    }
-    if let Some(why) = sim.instability_warning() {
-        let model = sim.model();
-        eprintln!(
-            "warning: {}: {}: {why}; the run will likely grow without bound",
-            model.name,
-            model.solver.scheme.name()
-        );
+    for w in drivetrain::plausibility::warnings(sim) {
+        if w.code != "unstable_scheme" || args.allow_unstable {
+            eprintln!("warning: {}: {w}", args.model.display());
+        }
     }
 }
 
@@ -286,6 +281,12 @@ pub fn run(args: &SimulateArgs) -> Result<(), Error> {
     let mut sim = load(args)?;
     let plan = checkpoint_plan(args)?;
     warn(&mut sim, args);
+    sim.allow_unstable(args.allow_unstable);
+    if args.resume.is_none() && !args.allow_unstable && sim.instability_warning().is_some() {
+        // Refused before any output is opened: the run says why and writes the summary.
+        let outcome = sim.run(Outputs::default(), ());
+        return conclude(args, &mut sim, &outcome, &[None, None], 0.0);
+    }
     let written = match &args.resume {
         Some(path) => Some(resume(&mut sim, path)?.snapshot.written),
         None => None,
@@ -396,6 +397,7 @@ fn failure_message(
     match e {
         RunError::Write { .. } => format!("{name}: {e} at t = {} s{kept}", sim.state().t),
         RunError::Stopped { .. } => format!("{name}: {e}"),
+        RunError::UnstableScheme { .. } => format!("{name}: {e}; --allow-unstable runs it anyway"),
         _ => format!("{name}: {e}{kept}"),
     }
 }

@@ -464,6 +464,17 @@ fn the_commands_write_their_tables_and_figures() {
         );
         assert!(std::fs::read_to_string(&out).unwrap().contains("<svg"));
     }
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn spectra_mark_each_regime_and_draw_in_db_on_log_axes_over_a_window() {
+    let dir = std::env::temp_dir().join(format!("clunk-spectrum-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = |name: &str| dir.join(name).display().to_string();
+    let json = clunk(&["modes", "fixtures/ip_b1mm.json", "--json"]);
+    assert!(json.status.success());
+    std::fs::write(path("modes.json"), &json.stdout).unwrap();
     let sim = clunk(&[
         "simulate",
         "fixtures/ip_tip.json",
@@ -489,7 +500,55 @@ fn the_commands_write_their_tables_and_figures() {
         String::from_utf8_lossy(&spectrum.stderr)
     );
     let svg = std::fs::read_to_string(path("spectrum.svg")).unwrap();
-    assert!(svg.contains("31.835 Hz"), "the mesh mode is marked");
+    // Each regime's mesh mode, numbered as clunk modes numbers it (the shaft's 0.5 Hz mode 1).
+    for label in ["static 2: 31.8350 Hz", "engaged 2: 31.8350 Hz"] {
+        assert!(svg.contains(label), "{label} is marked");
+    }
+    // In dB re 1 N on logarithmic axes, over a window of the rows.
+    let db = clunk(&[
+        "plot",
+        &path("tip.csv"),
+        "--kind",
+        "spectrum",
+        "--db",
+        "--log-x",
+        "--window",
+        "0.5:1",
+        "--out",
+        &path("db.svg"),
+    ]);
+    assert!(
+        db.status.success(),
+        "{}",
+        String::from_utf8_lossy(&db.stderr)
+    );
+    let svg = std::fs::read_to_string(path("db.svg")).unwrap();
+    assert!(
+        svg.contains("mesh.force (dB re 1 N)"),
+        "the axis says dB re 1 N"
+    );
+    // 0.5 s of rows at dt = 1e-4 s, both ends in: 5001 grid rows, a resolution of
+    // 1 / (5001 dt) = 1.9996 Hz.
+    assert!(
+        svg.contains("resolution 1.9996 Hz, 5001 grid rows"),
+        "the window's rows"
+    );
+    for (args, flag) in [
+        (&["--window", "3:4"][..], "--window 3:4"),
+        (&["--window", "1:0.5"][..], "--window 1:0.5"),
+        (&["--kind", "contact", "--db"][..], "--db"),
+    ] {
+        let refused = clunk(
+            &[
+                &["plot", &path("tip.csv"), "--out", &path("x.svg")][..],
+                args,
+            ]
+            .concat(),
+        );
+        assert_eq!(refused.status.code(), Some(2));
+        let err = String::from_utf8_lossy(&refused.stderr);
+        assert!(err.contains(&format!("error: {flag}")), "{err}");
+    }
     std::fs::remove_dir_all(&dir).unwrap();
 }
 

@@ -297,13 +297,14 @@ fn the_energy_account_balances_and_matches_the_work_of_a_constant_torque() {
 }
 
 #[test]
-fn linear_acceleration_beyond_its_limit_is_warned_of_and_stopped() {
+fn linear_acceleration_beyond_its_limit_is_refused_or_let_run_and_stopped() {
     // ip_b0's stiffest mode: two 0.5 kg m^2 gears on a 1e8 N/m mesh at 0.01 m radii,
     // omega = sqrt(2 * 1e4 / 0.5) = 200 rad/s, so linear acceleration needs dt < 2 sqrt(3) / 200
     // = 0.01732 s.
     let dir = scratch("unstable");
     let json = dir.join("s.json");
-    let o = clunk(&[
+    let (h, j) = (dir.join("h.csv"), json.to_str().unwrap());
+    let base = [
         "simulate",
         "fixtures/ip_b0.json",
         "--scheme",
@@ -311,14 +312,36 @@ fn linear_acceleration_beyond_its_limit_is_warned_of_and_stopped() {
         "--dt",
         "0.0175",
         "--out",
-        dir.join("h.csv").to_str().unwrap(),
+        h.to_str().unwrap(),
         "--summary",
-        json.to_str().unwrap(),
-    ]);
+        j,
+    ];
+    let refused = clunk(&base);
+    assert_eq!(refused.status.code(), Some(1), "{}", stderr(&refused));
+    let err = stderr(&refused);
+    assert!(
+        err.contains("error: ip_b0: run refused before its first step: the scheme is unstable"),
+        "{err}"
+    );
+    assert!(
+        err.contains("dt below 1.732e-2 s; --allow-unstable"),
+        "{err}"
+    );
+    assert!(!dir.join("h.csv.partial").exists() && !dir.join("h.csv").exists());
+    let s = read_json(&json);
+    assert_eq!(s["status"], "failed");
+    assert_eq!(s["integrator_steps"], 0);
+    assert_eq!(
+        s["warnings"][1]["code"], "unstable_scheme",
+        "{}",
+        s["warnings"]
+    );
+
+    let o = clunk(&[&base[..], &["--allow-unstable"]].concat());
     assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
     let err = stderr(&o);
     assert!(
-        err.contains("warning: ip_b0: linear_acceleration: the scheme is unstable"),
+        err.contains("solver.scheme: linear_acceleration: the scheme is unstable"),
         "{err}"
     );
     assert!(

@@ -537,6 +537,13 @@ impl Residual for Drivetrain {
         });
     }
 
+    fn static_events(&self, at: &At<'_>, u: &[f64], g: &mut [f64]) {
+        let rest = vec![0.0; u.len()];
+        each_event_element!(self, at, u, &rest, |e, c, local, r| {
+            e.static_events(&local, c.of(u), &mut g[r]);
+        });
+    }
+
     fn event_rates(
         &self,
         at: &At<'_>,

@@ -39,6 +39,11 @@ pub struct EnergyBalance {
     pub scale: f64,
     /// `max_abs_residual / scale` (0 when nothing moved).
     pub relative: f64,
+    /// The largest ratio of the stored energy (`kinetic + elastic`) to the energy supplied by
+    /// the initial state and the loads (`max |E_0| + |external_work|`) seen (-).
+    pub peak_stored_ratio: f64,
+    /// The ratio at which the run stops as unstable ([`EnergyLedger::runaway_limit`]) (-).
+    pub runaway_limit: f64,
 }
 
 /// A run whose stored energy has outgrown everything put into it: numerical instability.
@@ -51,23 +56,36 @@ pub struct Runaway {
     /// The most energy the initial state and the loads had supplied by then,
     /// `max |E_0| + |external_work|` (J).
     pub supplied: f64,
+    /// The ratio of stored to supplied energy a stable run stays within
+    /// ([`EnergyLedger::runaway_limit`]).
+    pub limit: f64,
 }
 
 impl std::fmt::Display for Runaway {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         write!(
             f,
-            "the state grows without bound at t = {} s: it stores {:.3e} J against {:.3e} J \
-             supplied by the initial state and the loads",
-            self.t, self.stored, self.supplied
+            "the state grows without bound at t = {} s: it stores {:.3e} J, more than {:.3} \
+             times the {:.3e} J supplied by the initial state and the loads, which a stable run \
+             stays within",
+            self.t, self.stored, self.limit, self.supplied
         )
     }
 }
 
-/// How many times the energy supplied the stored energy may reach before the run is declared
-/// unstable. A stable scheme stores at most what was supplied, within its own error
-/// (linear acceleration's bounded oscillation of `1 / (1 - Omega^2 / 12)` included, short of
-/// `Omega` within 0.05 % of its limit); an unstable one grows geometrically past any bound.
+/// How many times its scheme's bound on a stable run ([`integrator::Newmark::energy_bound`] at
+/// `omega_max dt`) the stored energy may reach before the run is declared unstable. A stable
+/// run stores at most what the initial state and the loads supplied times that bound (1 for
+/// average acceleration, `1 / (1 - Omega^2 / 12)` for linear acceleration), give or take its
+/// own errors: the trapezoidal rule's on nonlinear springs and on kinks crossed inside a step,
+/// and the Newton tolerance, each small beside the energy itself. An unstable run grows
+/// geometrically past any such margin. docs/performance.md's fixtures, the convergence study
+/// (docs/convergence.md) and the sweeps in the docs stay far below it.
+pub const RUNAWAY_MARGIN: f64 = 2.0;
+
+/// The ratio of stored to supplied energy that stops a run whose scheme gives no bound: an
+/// adaptive run of a conditionally stable scheme, or one let past its stability limit
+/// ([`crate::Simulation::allow_unstable`]).
 pub const RUNAWAY_FACTOR: f64 = 1e3;
 
 /// Grid points between two evaluations of the balance (the kinetic and elastic energies, the
@@ -124,6 +142,8 @@ pub struct EnergyLedger {
     now: Energy,
     balance: EnergyBalance,
     supplied: f64,
+    /// The ratio of stored to supplied energy that stops the run ([`Self::runaway_limit`]).
+    limit: f64,
     runaway: Option<Runaway>,
     /// Whether a step was booked since the balance was last evaluated.
     stale: bool,
@@ -151,6 +171,7 @@ impl EnergyLedger {
             now: Energy::default(),
             balance: EnergyBalance::default(),
             supplied: 0.0,
+            limit: RUNAWAY_FACTOR,
             runaway: None,
             stale: false,
             t_end: f64::INFINITY,
@@ -161,6 +182,20 @@ impl EnergyLedger {
     /// step's work is taken from the loads as they are then, not carried from the last step.
     pub fn loads_changed(&mut self) {
         self.last.drop_carry();
+    }
+
+    /// Sets the runaway limit from the scheme's bound on what a stable run stores (`None`: no
+    /// bound, [`RUNAWAY_FACTOR`]).
+    pub(crate) fn set_bound(&mut self, bound: Option<f64>) {
+        self.limit = bound.map_or(RUNAWAY_FACTOR, |b| RUNAWAY_MARGIN * b);
+    }
+
+    /// The ratio of stored (`kinetic + elastic`) to supplied energy at which the run stops as
+    /// unstable: [`RUNAWAY_MARGIN`] times the scheme's bound at the run's step, or
+    /// [`RUNAWAY_FACTOR`] where it has none.
+    #[must_use]
+    pub fn runaway_limit(&self) -> f64 {
+        self.limit
     }
 
     /// The instability detected, if any.
@@ -225,12 +260,17 @@ impl EnergyLedger {
             .supplied
             .max(self.e0.abs() + self.now.external_work.abs());
         let stored = self.now.kinetic + self.now.elastic;
-        if self.runaway.is_none() && self.supplied > 0.0 && stored > RUNAWAY_FACTOR * self.supplied
-        {
+        let b = &mut self.balance;
+        b.runaway_limit = self.limit;
+        if self.supplied > 0.0 {
+            b.peak_stored_ratio = b.peak_stored_ratio.max(stored / self.supplied);
+        }
+        if self.runaway.is_none() && self.supplied > 0.0 && stored > self.limit * self.supplied {
             self.runaway = Some(Runaway {
                 t,
                 stored,
                 supplied: self.supplied,
+                limit: self.limit,
             });
         }
         let stored = self.now.kinetic + self.now.elastic.abs() + self.now.dissipated;

@@ -187,6 +187,28 @@ pub enum RunError {
     /// A step failed (Newton, a non-finite state, a singular tangent), halving included.
     #[error("simulation failed: {0}")]
     Integrator(#[from] integrator::Error),
+    /// A step failed where an element's own tangent stiffness had turned negative: a
+    /// softening cubic spring past its peak force, which no smaller step cures.
+    #[error(
+        "simulation failed at t = {t} s: the tangent stiffness of element `{element}` has turned negative \
+         (dF/dx = {tangent:.4e} at x = {x:.4e}): a softening cubic spring past its peak force \
+         (stiffness + 3 cubic x^2 < 0) has no equilibrium beyond it to converge to, and neither a \
+         smaller dt nor more iterations cure that; check its cubic coefficient (N m/rad^3 or \
+         N/m^3) against the loads it carries"
+    )]
+    Softened {
+        /// The element's name.
+        element: String,
+        /// Its tangent stiffness then (N m/rad or N/m).
+        tangent: f64,
+        /// Its deflection then (rad or m).
+        x: f64,
+        /// The state's time (s): the last committed step.
+        t: f64,
+        /// The step failure.
+        #[source]
+        source: Box<integrator::Error>,
+    },
     /// The stored energy outgrew what was supplied: a numerical instability.
     #[error("simulation failed at step {step}: {runaway}; likely cause: {cause}")]
     Unstable {
@@ -195,6 +217,14 @@ pub enum RunError {
         /// The energies then.
         runaway: crate::Runaway,
         /// The likely cause ([`crate::stability::instability_cause`]).
+        cause: String,
+    },
+    /// The scheme is unstable at the model's step, known before the first step
+    /// ([`crate::Simulation::instability_warning`]); refused unless allowed
+    /// ([`crate::Simulation::allow_unstable`]).
+    #[error("run refused before its first step: {cause}")]
+    UnstableScheme {
+        /// Why, with the stable step.
         cause: String,
     },
     /// An observer of the caller's asked to stop.

@@ -65,6 +65,7 @@ pub fn chain(n: usize, dt: f64, t_end: f64) -> Model {
             .map(|i| Dof {
                 name: name(i),
                 inertia: 0.01,
+                role: None,
             })
             .collect(),
         springs,

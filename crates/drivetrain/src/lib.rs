@@ -51,13 +51,15 @@ mod validate;
 
 pub use assembly::{Drivetrain, EXACT_FREQUENCY_DOFS, Inputs};
 pub use elements::{MeshReading, Traits};
-pub use energy::{BALANCE_EVERY, Energy, EnergyBalance, EnergyLedger, RUNAWAY_FACTOR, Runaway};
+pub use energy::{
+    BALANCE_EVERY, Energy, EnergyBalance, EnergyLedger, RUNAWAY_FACTOR, RUNAWAY_MARGIN, Runaway,
+};
 pub use error::{Error, Issue, LoadError, RunError, closest};
 pub use linearise::Linearised;
 pub use model::{
     AdaptiveOptions, Clutch, ContactLaw, DEFAULT_PRESLIP, Dof, Friction, GROUND, Harmonic, Initial,
-    Load, MAX_MODEL_BYTES, Mesh, Model, NewtonUpdate, Output, Parameter, Periodic, Scheme, Solver,
-    Spring, Stage, Valid,
+    Load, MAX_MODEL_BYTES, Mesh, Model, NewtonUpdate, Output, Parameter, Periodic, Role, Scheme,
+    Solver, Spring, Stage, Valid,
 };
 pub use monitor::{
     ContactChange, Episode, MeshMonitor, MeshRecord, MeshSummary, MonitorState, StateTimes,

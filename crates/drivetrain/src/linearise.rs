@@ -3,11 +3,11 @@
 //! and the static operating point under the loads.
 
 use faer::Mat;
-use integrator::{At, Equilibrium, Residual, StaticError, classify, dense, dense_tangent};
+use integrator::{At, Equilibrium, Residual, State, StaticError, classify, dense, dense_tangent};
 use nonlin::Contact;
 
 use crate::Drivetrain;
-use crate::elements::Element;
+use crate::elements::{Element, each_kind};
 
 /// `M`, `C_t` and `K_t` at a point on a regime.
 #[derive(Clone, Debug)]
@@ -20,6 +20,10 @@ pub struct Linearised {
     pub k: Mat<f64>,
     /// Each mesh's contact state on the regime.
     pub contacts: Vec<Contact>,
+    /// Each element with a slider (a friction, a clutch's hysteresis), by name, and whether
+    /// it is stuck on the regime: a stuck slider's bond is in `k` and `c`, a sliding one adds
+    /// nothing.
+    pub sliders: Vec<(String, bool)>,
 }
 
 impl Drivetrain {
@@ -95,7 +99,59 @@ impl Drivetrain {
             c: dense_tangent(self, &at, u, &zero, 0.0, 1.0),
             k: dense_tangent(self, &at, u, &zero, 1.0, 0.0),
             contacts: self.contacts(regime, u),
+            sliders: self.sliders(&at, u),
         }
+    }
+
+    /// The first element whose own tangent stiffness `dF/dx` (its damping left out) is
+    /// negative at `state` with its displacements replaced by `u`, with that tangent and its
+    /// deflection `x`: a softening cubic spring past its peak force (`k + 3 cubic x^2 < 0`),
+    /// where the element's force falls as it deflects further and no equilibrium is left to
+    /// converge to.
+    #[must_use]
+    pub fn negative_tangent(&self, state: &State<'_>, u: &[f64]) -> Option<(String, f64, f64)> {
+        let (at, v) = (state.at(), state.v);
+        let mut found = None;
+        each_kind!(self.elements(), |set| {
+            for (e, ranges) in set.items.iter().zip(&set.ranges) {
+                let local = set.local_of(e, ranges, &at, u, v);
+                let (x, xd) = (e.coordinate().of(u), e.coordinate().of(v));
+                let k = e.tangent(&local, x, xd, 1.0, 0.0);
+                if found.is_none() && k < 0.0 {
+                    found = Some((e.name().to_owned(), k, x));
+                }
+            }
+        });
+        found
+    }
+
+    /// Each element with a slider, by name, and whether it is stuck at `at`
+    /// ([`crate::Linearised::sliders`]).
+    #[must_use]
+    pub fn sliders(&self, at: &At<'_>, u: &[f64]) -> Vec<(String, bool)> {
+        let rest = vec![0.0; u.len()];
+        let mut out = Vec::new();
+        each_kind!(self.elements(), |set| {
+            for (e, ranges) in set.items.iter().zip(&set.ranges) {
+                if let Some(stuck) = e.stuck(&set.local_of(e, ranges, at, u, &rest)) {
+                    out.push((e.name().to_owned(), stuck));
+                }
+            }
+        });
+        out
+    }
+
+    /// `regime` with every slider stuck on its bond ([`Element::hold`]): the regime of small
+    /// vibrations about a point at rest.
+    #[must_use]
+    pub fn held(&self, regime: &[bool]) -> Vec<bool> {
+        let mut held = regime.to_vec();
+        each_kind!(self.elements(), |set| {
+            for (k, e) in set.items.iter().enumerate() {
+                e.hold(&mut held[set.events(k)]);
+            }
+        });
+        held
     }
 
     /// The static operating point under the loads at `t`, searched from `u0`

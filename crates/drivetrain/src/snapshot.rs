@@ -19,7 +19,7 @@ use crate::{EnergyLedger, Model};
 
 /// The version of the snapshot encoding this build reads and writes; a change to anything a
 /// snapshot holds changes it.
-pub const SNAPSHOT_FORMAT: u32 = 1;
+pub const SNAPSHOT_FORMAT: u32 = 2;
 
 /// The first bytes of every snapshot and checkpoint: `clnk` in ASCII.
 const MAGIC: [u8; 4] = *b"clnk";

@@ -75,6 +75,10 @@ fn touching(depth: f64, solver: serde_json::Value) -> (Model, Contact) {
 fn assert_first_impact(model: Model, closed: &Contact, h_max: f64) -> Stats {
     let tol = model.solver.events().tol;
     let mut sim = Simulation::new(model).unwrap();
+    // Steps far longer than the contact mode allows are the point here (a touch found
+    // between two free step ends): the scheme is let past its limit, which matters only once
+    // the gears are in contact.
+    sim.allow_unstable(true);
     sim.run(Outputs::default(), ()).result.unwrap();
     let stats = sim.stats();
     let mesh = &sim.report()[0];

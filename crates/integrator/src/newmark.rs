@@ -150,6 +150,25 @@ impl Newmark {
         (gap > 0.0 && self.alpha_m == 0.0 && self.alpha_f == 0.0).then(|| 1.0 / gap.sqrt())
     }
 
+    /// How many times the energy put into a stable run its stored energy `T + V` may reach
+    /// at `Omega = omega_max dt`: 1 for the unconditionally stable schemes, and
+    /// `1 / (1 - (Omega / Omega_lim)^2)` below the limit of a conditionally stable one, `None`
+    /// at or past it. For `gamma = 1/2` the scheme conserves `E_h = T + V + (beta - 1/4) dt^2
+    /// a^T M a / 2` on a linear undamped system (Krenk, Comput. Struct. 84, 2006); with
+    /// `a = -omega^2 u` on a mode the last term is at least `-(1/4 - beta) Omega^2 (T + V)`,
+    /// so `T + V <= E_h / (1 - (1/4 - beta) Omega^2)`, and `(1/4 - beta) = 1 / Omega_lim^2`.
+    /// Linear acceleration at `Omega = 2` stores up to 1.5 times what it was given.
+    #[must_use]
+    pub fn energy_bound(&self, omega_dt: f64) -> Option<f64> {
+        match self.stability_limit() {
+            None => Some(1.0),
+            Some(limit) => {
+                let r = omega_dt / limit;
+                (r < 1.0).then(|| 1.0 / (1.0 - r * r))
+            }
+        }
+    }
+
     /// The phase advance per step `Omega_bar` of the discrete free vibration of an undamped
     /// linear mode with `Omega = omega dt`, for plain Newmark with `gamma = 1/2` (no numerical
     /// damping): `cos Omega_bar = 1 - Omega^2 / (2 (1 + beta Omega^2))` (Geradin & Rixen,
@@ -250,6 +269,37 @@ mod tests {
         assert!((s.a3(0.1) - 30.0).abs() < 1e-12);
         assert!((s.a4(0.1) - 600.0).abs() < 1e-9);
         assert_eq!(Newmark::default(), Newmark::AVERAGE_ACCELERATION);
+    }
+
+    #[test]
+    fn linear_acceleration_stores_at_most_its_energy_bound() {
+        // An undamped oscillator (m = 1 kg, omega = 1 rad/s) set off from rest at u = 0 with
+        // v = 1 m/s, stepped by Newmark's own update (Chopra sec. 5.4, written out here): the
+        // stored energy peaks at the bound where the velocity vanishes.
+        let s = Newmark::LINEAR_ACCELERATION;
+        assert_eq!(Newmark::AVERAGE_ACCELERATION.energy_bound(10.0), Some(1.0));
+        assert_eq!(s.energy_bound(2.0 * 3f64.sqrt()), None);
+        for omega_dt in [0.5, 2.0, 3.0, 3.4] {
+            let bound = s.energy_bound(omega_dt).unwrap();
+            let (dt, mut u, mut v, mut a) = (omega_dt, 0.0f64, 1.0f64, 0.0f64);
+            let mut peak = 0.0f64;
+            for _ in 0..20_000 {
+                let predicted = u + dt * v + dt * dt * (0.5 - s.beta) * a;
+                let a1 = -predicted / (1.0 + s.beta * dt * dt);
+                u = predicted + s.beta * dt * dt * a1;
+                v += dt * ((1.0 - s.gamma) * a + s.gamma * a1);
+                a = a1;
+                peak = peak.max(0.5 * (v * v + u * u) / 0.5);
+            }
+            assert!(
+                peak <= bound * (1.0 + 1e-12),
+                "{omega_dt}: {peak} > {bound}"
+            );
+            assert!(
+                peak >= 0.99 * bound,
+                "{omega_dt}: {peak} well under {bound}"
+            );
+        }
     }
 
     #[test]

@@ -92,6 +92,16 @@ pub trait Residual {
         let _ = (at, u, v, g);
     }
 
+    /// The event functions as a static solve reads them, at rest at `(at.t, u)`
+    /// ([`crate::equilibrium`]): where a branch is left by a motion (a slider's slide, which
+    /// ends where its velocity reverses), a system at rest cannot leave it that way, and the
+    /// function that decides is the one that would start it (the slider's bond against its
+    /// breakaway level, from the anchor it holds). Defaults to [`Residual::events`] with zero
+    /// velocities.
+    fn static_events(&self, at: &At<'_>, u: &[f64], g: &mut [f64]) {
+        self.events(at, u, &vec![0.0; u.len()], g);
+    }
+
     /// Writes the rates `dg_i/dt` of the event functions along a motion through `(at.t, u)` with
     /// velocities `v` and accelerations `a` into `g_rate`, and returns true. With them the
     /// stepper checks each step's cubic interpolant of `g_i` for a crossing that the step's ends

@@ -29,6 +29,8 @@ pub enum StaticError {
     FreeMotion {
         /// The time of the loads (s).
         t: f64,
+        /// The branches it was on (a slider that slips under the loads among them).
+        regime: Vec<bool>,
     },
     /// The branches or the Newton iterations did not settle.
     #[error("the static equilibrium at t = {t} s did not converge in {iterations} iterations")]
@@ -60,6 +62,9 @@ const MAX_NEWTON: usize = 60;
 /// equilibrium when the residual is below `1e-10` of the loads' and the internal forces' size
 /// and the branches it selects are those it was solved on (an active-set iteration; Nocedal &
 /// Wright, Numerical Optimization, 2nd ed., ch. 16.5, in the form used for contact problems).
+/// The branches are read at rest ([`Residual::static_events`]: a slider holds at its anchor
+/// until its bond reaches the breakaway level), and the histories are committed at every
+/// branch change, so that a slider that slid to its sliding level holds there.
 ///
 /// # Errors
 /// [`StaticError`]: a free motion under a net load, no convergence, or a non-finite force.
@@ -85,7 +90,7 @@ pub fn equilibrium<R: Residual + ?Sized>(
         regime: &off,
         history: &history,
     };
-    system.events(&first, &u, &zero, &mut g);
+    system.static_events(&first, &u, &mut g);
     classify(&g, &mut regime);
     let mut p = vec![0.0; n];
     let mut r = vec![0.0; n];
@@ -119,8 +124,12 @@ pub fn equilibrium<R: Residual + ?Sized>(
             }
             if norm(&free) > 1e-9 * scale {
                 // Move along the free motion to the first event function that changes sign.
-                let s = first_crossing(system, &at, &u, &free, &mut g)
-                    .ok_or(StaticError::FreeMotion { t })?;
+                let s = first_crossing(system, &at, &u, &free, &mut g).ok_or_else(|| {
+                    StaticError::FreeMotion {
+                        t,
+                        regime: regime.clone(),
+                    }
+                })?;
                 for i in 0..n {
                     u[i] += s * free[i];
                 }
@@ -141,9 +150,19 @@ pub fn equilibrium<R: Residual + ?Sized>(
                 iterations,
             });
         }
+        history = committed(system, &on, &u);
         regime = next;
     }
     Err(StaticError::NoConvergence { t, iterations })
+}
+
+/// The histories committed at `u` at rest on `at`'s branches: they follow the point to a
+/// branch change (a sliding slider's anchor trails it), so that the next branch is judged from
+/// where the loads brought it.
+fn committed<R: Residual + ?Sized>(system: &R, at: &At<'_>, u: &[f64]) -> Vec<f64> {
+    let mut history = at.history.to_vec();
+    system.commit_history(at, u, &vec![0.0; u.len()], &mut history);
+    history
 }
 
 /// The solution of the symmetric part of `K_t du = r` through its eigen-decomposition, split:
@@ -180,9 +199,8 @@ fn branches_at<R: Residual + ?Sized>(
     u: &[f64],
     g: &mut [f64],
 ) -> (Vec<bool>, bool) {
-    let zero = vec![0.0; u.len()];
     let mut next = vec![false; g.len()];
-    system.events(on, u, &zero, g);
+    system.static_events(on, u, g);
     classify(g, &mut next);
     let g_scale = g
         .iter()
@@ -203,11 +221,10 @@ fn first_crossing<R: Residual + ?Sized>(
     g: &mut [f64],
 ) -> Option<f64> {
     let n = u.len();
-    let zero = vec![0.0; n];
-    system.events(at, u, &zero, g);
+    system.static_events(at, u, g);
     let g0 = g.to_vec();
     let ahead: Vec<f64> = (0..n).map(|i| u[i] + d[i]).collect();
-    system.events(at, &ahead, &zero, g);
+    system.static_events(at, &ahead, g);
     let mut best: Option<f64> = None;
     for (a, b) in g0.iter().zip(g.iter()) {
         let rate = b - a;
@@ -261,7 +278,10 @@ mod tests {
         );
         assert_eq!(
             equilibrium(&system, 0.0, &[0.0]),
-            Err(StaticError::FreeMotion { t: 0.0 })
+            Err(StaticError::FreeMotion {
+                t: 0.0,
+                regime: Vec::new()
+            })
         );
     }
 }

@@ -178,6 +178,54 @@ pub struct Panel {
     /// Draw the points as markers only, without lines (a bifurcation diagram's Poincaré
     /// points).
     pub scatter: bool,
+    /// A logarithmic x axis: the points at `x <= 0` are left out.
+    pub log_x: bool,
+    /// A logarithmic y axis: the points at `y <= 0` are left out.
+    pub log_y: bool,
+}
+
+impl Panel {
+    /// The panel with its logarithmic axes taken to `log10` of the values, on a linear chart
+    /// whose tick labels are the values again: points, bands and marks at or below 0 on a
+    /// logarithmic axis are left out.
+    #[must_use]
+    fn linearised(&self) -> Self {
+        let (lx, ly) = (self.log_x, self.log_y);
+        let to = |log: bool, v: f64| {
+            if !log {
+                Some(v)
+            } else if v > 0.0 {
+                Some(v.log10())
+            } else {
+                None
+            }
+        };
+        let mut out = self.clone();
+        for c in &mut out.curves {
+            c.points = c
+                .points
+                .iter()
+                .filter_map(|&(x, y)| Some((to(lx, x)?, to(ly, y)?)))
+                .collect();
+        }
+        out.bands = self
+            .bands
+            .iter()
+            .filter_map(|b| {
+                Some(Band {
+                    x0: to(lx, b.x0)?,
+                    x1: to(lx, b.x1)?,
+                    ..b.clone()
+                })
+            })
+            .collect();
+        out.marks = self
+            .marks
+            .iter()
+            .filter_map(|(x, l)| Some((to(lx, *x)?, l.clone())))
+            .collect();
+        out
+    }
 }
 
 /// The font of every label: DejaVu Sans (Bitstream Vera license, `fonts/DejaVuSans.LICENSE`),
@@ -261,6 +309,8 @@ pub fn panel<DB: DrawingBackend>(
 /// Draws a [`Panel`] on an area.
 pub fn draw<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, p: &Panel) -> Result<(), Error> {
     register_font();
+    let linear = p.linearised();
+    let p = &linear;
     let (title, x_desc, y_desc, curves) = (&p.title, &p.x_desc, &p.y_desc, &p.curves[..]);
     let err = |e: DrawingAreaErrorKind<DB::ErrorType>| Error::panel(title, e);
     let (mut x0, mut x1) = bounds(curves, |p| p.0);
@@ -282,8 +332,8 @@ pub fn draw<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, p: &Panel) -> Res
         .y_desc(y_desc)
         .x_labels(8)
         .y_labels(6)
-        .x_label_formatter(&|x| tick(*x, x0, x1))
-        .y_label_formatter(&|y| tick(*y, y0, y1))
+        .x_label_formatter(&|x| axis_tick(*x, x0, x1, p.log_x))
+        .y_label_formatter(&|y| axis_tick(*y, y0, y1, p.log_y))
         .light_line_style(WHITE.mix(0.0))
         .draw()
         .map_err(err)?;
@@ -313,6 +363,23 @@ pub fn draw<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, p: &Panel) -> Res
     }
     legend(&mut chart, SeriesLabelPosition::UpperRight).map_err(err)?;
     Ok(())
+}
+
+/// A tick label: the value, or on a logarithmic axis (drawn in `log10`) the value it stands
+/// for.
+fn axis_tick(v: f64, lo: f64, hi: f64, log: bool) -> String {
+    if log {
+        // Three significant digits of the value the position stands for.
+        let x = 10f64.powf(v);
+        if (1e-2..1e4).contains(&x) {
+            let decimals = (2.0 - x.log10().floor()).max(0.0) as usize;
+            format!("{x:.decimals$}")
+        } else {
+            format!("{x:.2e}")
+        }
+    } else {
+        tick(v, lo, hi)
+    }
 }
 
 /// One curve of a panel: a line, dashed or solid, or points for a scatter panel, with markers

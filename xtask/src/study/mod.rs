@@ -180,6 +180,13 @@ pub struct RunResult {
     pub retries: u64,
     /// Why Newmark failed, if it did; the metrics are then absent.
     pub failure: Option<String>,
+    /// Whether the scheme is past its stability limit at this step: the run is let go ahead
+    /// ([`drivetrain::Simulation::allow_unstable`]) and marked.
+    pub unstable: bool,
+    /// The largest stored energy over what was supplied, as a share of the ratio that stops a
+    /// run as unstable ([`drivetrain::EnergyBalance::peak_stored_ratio`] over
+    /// `runaway_limit`): the check fires at 1.
+    pub runaway_share: f64,
     /// u of each DOF.
     pub u: Vec<SeriesErrors>,
     /// delta of each mesh.
@@ -253,21 +260,39 @@ pub struct CaseResult {
     pub reference_steps: (u64, u64),
 }
 
-/// A Newmark run: its history on the grid (and at located events) and its mesh events.
-pub fn newmark(
-    model: &Model,
-    scheme: Scheme,
-    locate: bool,
-    dt: f64,
-) -> Result<(History, Vec<MeshSummary>, Stats), Error> {
+/// A Newmark run of the study.
+pub struct NewmarkRun {
+    /// Its history on the grid (and at located events).
+    pub history: History,
+    /// Its mesh events.
+    pub report: Vec<MeshSummary>,
+    /// Its work.
+    pub stats: Stats,
+    /// Whether the scheme is past its stability limit at the step (the run goes ahead).
+    pub unstable: bool,
+    /// The largest stored-to-supplied energy ratio over the one that stops a run.
+    pub runaway_share: f64,
+}
+
+/// A Newmark run of `model` with `scheme`, event location as `locate` says, at step `dt`;
+/// let go ahead past the scheme's stability limit, where it is marked.
+pub fn newmark(model: &Model, scheme: Scheme, locate: bool, dt: f64) -> Result<NewmarkRun, Error> {
     let mut model = model.clone();
     model.solver.dt = dt;
     model.solver.scheme = scheme;
     model.solver.locate_events = locate;
     let mut sim = Simulation::new(model)?;
+    sim.allow_unstable(true);
     let mut history = History::new();
     sim.run(Outputs::default(), &mut history).result?;
-    Ok((history, sim.report().to_vec(), sim.stats()))
+    let balance = sim.energy().balance();
+    Ok(NewmarkRun {
+        history,
+        report: sim.report().to_vec(),
+        stats: sim.stats(),
+        unstable: sim.instability_warning().is_some(),
+        runaway_share: balance.peak_stored_ratio / balance.runaway_limit,
+    })
 }
 
 /// The grid of a model at step `dt`, as Newmark steps it.
@@ -482,17 +507,22 @@ fn run_variant(
         newton_iterations: 0,
         retries: 0,
         failure,
+        unstable: false,
+        runaway_share: 0.0,
         u: Vec::new(),
         delta: Vec::new(),
         events: Vec::new(),
     };
     Ok(match newmark(&plan.model, scheme, located, dt) {
-        Ok((history, monitor, stats)) => {
-            let Comparison { u, delta, events } = compare(system, eq, &history, &monitor, sol)?;
+        Ok(run) => {
+            let Comparison { u, delta, events } =
+                compare(system, eq, &run.history, &run.report, sol)?;
             RunResult {
-                steps: (history.len() - 1) as u64,
-                newton_iterations: stats.iterations,
-                retries: stats.retries,
+                steps: (run.history.len() - 1) as u64,
+                newton_iterations: run.stats.iterations,
+                retries: run.stats.retries,
+                unstable: run.unstable,
+                runaway_share: run.runaway_share,
                 u,
                 delta,
                 events,

@@ -106,3 +106,27 @@ fn mesh_events_are_compared_with_the_located_crossings() {
         assert_eq!((ev.impacts, ev.impacts_reference), (1, 1));
     }
 }
+
+#[test]
+fn runs_past_the_stability_limit_are_let_go_ahead_and_marked() {
+    // omega = sqrt(20) = 4.47 rad/s: linear acceleration is unstable at dt = 1 s (omega dt =
+    // 4.47 > 2 sqrt(3)) and stable at 0.5 s; average acceleration is stable at both.
+    let root = crate::root();
+    let plan = reduced(&root, "sdof_force1_lin", 10.0, &[1.0, 0.5]);
+    let result = run_case(&plan, || {}).unwrap();
+    let marked: Vec<(&str, f64)> = result
+        .runs
+        .iter()
+        .filter(|r| r.unstable)
+        .map(|r| (r.scheme, r.dt))
+        .collect();
+    assert_eq!(marked, [("linear_acceleration", 1.0)]);
+    for r in result.runs.iter().filter(|r| !r.unstable) {
+        assert!(r.failure.is_none(), "{:?}", r.failure);
+        assert!(
+            r.runaway_share > 0.0 && r.runaway_share < 1.0,
+            "{}",
+            r.runaway_share
+        );
+    }
+}

@@ -95,7 +95,8 @@ pub struct Spec {
     pub min_steps: u32,
 }
 
-/// `n` frequencies from `lo` to `hi` (Hz), evenly or logarithmically spaced.
+/// `n` frequencies from `lo` to `hi` (Hz), evenly spaced in decimal ([`crate::grid::even`])
+/// or logarithmically spaced.
 ///
 /// # Errors
 /// [`Failure::Flag`] unless `0 < lo < hi` are finite and `n >= 2` (or `n = 1` and `lo = hi`).
@@ -112,15 +113,16 @@ pub fn frequencies(lo: f64, hi: f64, n: usize, log: bool) -> Result<Vec<f64>, Fa
     if n == 1 {
         return Ok(vec![lo]);
     }
+    if !log {
+        return Ok(crate::grid::even(lo, hi, n));
+    }
     let step = |k: usize| k as f64 / (n - 1) as f64;
     Ok((0..n)
         .map(|k| {
             if k == n - 1 {
                 hi
-            } else if log {
-                lo * (hi / lo).powf(step(k))
             } else {
-                lo + (hi - lo) * step(k)
+                lo * (hi / lo).powf(step(k))
             }
         })
         .collect())

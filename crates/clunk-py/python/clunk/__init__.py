@@ -24,7 +24,7 @@ from typing import Any, Dict, Iterator, List, Mapping, Optional, Sequence, Union
 import numpy as np
 
 from . import _native
-from ._native import ModelError, Simulation, SimulationError, Snapshot
+from ._native import ModelError, PlausibilityWarning, Simulation, SimulationError, Snapshot
 
 #: The version of clunk, as ``clunk --version`` prints it.
 __version__: str = _native.__version__
@@ -32,6 +32,7 @@ __version__: str = _native.__version__
 __all__ = [
     "Frf",
     "ModelError",
+    "PlausibilityWarning",
     "Result",
     "Simulation",
     "SimulationError",
@@ -136,6 +137,7 @@ def simulate(
     locate: Optional[bool] = None,
     every: Optional[int] = None,
     energy: bool = False,
+    allow_unstable: bool = False,
 ) -> Result:
     """Runs ``model`` (a path or a dict) to its end, as ``clunk simulate`` does.
 
@@ -143,6 +145,12 @@ def simulate(
     (``average_acceleration``, ``linear_acceleration``, ``newmark``, ``generalized_alpha``,
     ``hht``; dashes accepted), ``locate`` (event location), ``every`` (grid steps between
     rows; 0 records no time history). ``energy=True`` records the energy account too.
+    A fixed step past the scheme's stability limit (linear acceleration beyond
+    ``omega_max dt = 2 sqrt(3)``) is refused before the first step unless ``allow_unstable``.
+
+    The model's plausibility warnings (a backlash in mm, a free body under load, a coarse
+    step, ...) are issued as :class:`PlausibilityWarning` through :mod:`warnings`, and listed
+    with their codes in the summary's ``warnings``.
 
     Raises :class:`ModelError` for bad input and :class:`SimulationError` for a run that
     failed, with the partial :class:`Result` as its ``result``.
@@ -156,6 +164,7 @@ def simulate(
             locate=locate,
             every=every,
             energy=energy,
+            allow_unstable=allow_unstable,
         )
     except SimulationError as e:
         _attach_partial(e, Result)

@@ -19,6 +19,9 @@ class ModelError(ValueError):
     found: Optional[str]
     issues: List[Tuple[str, str, str]]
 
+class PlausibilityWarning(UserWarning):
+    """A number that looks like a slip; the message starts with its code."""
+
 class SimulationError(RuntimeError):
     """A run that failed part way; ``partial`` (and, from ``clunk.simulate``, ``result``)
     holds what was recorded up to there."""
@@ -35,6 +38,7 @@ def simulate(
     locate: Optional[bool] = None,
     every: Optional[int] = None,
     energy: bool = False,
+    allow_unstable: bool = False,
 ) -> Dict[str, Any]: ...
 def threshold(
     model: _Model,
@@ -79,6 +83,7 @@ class Simulation:
         t_end: Optional[float] = None,
         scheme: Optional[str] = None,
         locate: Optional[bool] = None,
+        allow_unstable: bool = False,
     ) -> None: ...
     def advance_to(self, t: float) -> None:
         """Advances to time ``t`` (s), the model's own steps and located events inside."""

@@ -345,7 +345,7 @@ pub fn bifurcation_panels(path: &Path, asked: &[String]) -> Result<Vec<Panel>, E
 
 /// The amplitude spectrum of each of `columns` (default: each mesh's force) of a time history,
 /// over its grid rows (the rows at located events left out), with the natural frequencies of a
-/// `clunk modes --json` file marked (its static regime's, else its first regime's).
+/// `clunk modes --json` file marked, each regime's ([`mode_marks`]).
 pub fn spectrum_panels(
     table: &Table,
     path: &Path,
@@ -411,7 +411,10 @@ pub fn spectrum_panels(
         .collect()
 }
 
-/// The oscillating modes' frequencies of a `clunk modes --json` file, as labelled marks.
+/// The oscillating modes' frequencies of a `clunk modes --json` file, as labelled marks: the
+/// static, engaged, free, initial and given regimes', each labelled by its regime (a given one
+/// by its meshes' contact states) and numbered as `clunk modes` numbers it (rigid-body modes
+/// at 0 Hz counted, not marked).
 fn mode_marks(path: &Path) -> Result<Vec<(f64, String)>, Error> {
     let bad = |why: String| Error::Content {
         flag: Some("--modes"),
@@ -424,27 +427,29 @@ fn mode_marks(path: &Path) -> Result<Vec<(f64, String)>, Error> {
     let regimes = json["regimes"]
         .as_array()
         .ok_or_else(|| bad("expected a \"regimes\" array (clunk modes --json)".into()))?;
-    let regime = regimes
-        .iter()
-        .find(|r| r["kind"] == "static")
-        .or(regimes.first())
-        .ok_or_else(|| bad("expected at least one regime".into()))?;
-    Ok(regime["modes"]
-        .as_array()
-        .into_iter()
-        .flatten()
-        .filter_map(|m| m["frequency_hz"].as_f64())
-        .filter(|f| *f > 0.0)
-        .enumerate()
-        .map(|(i, f)| {
-            (
-                f,
-                format!(
-                    "mode {}: {f:.3} Hz ({})",
-                    i + 1,
-                    regime["kind"].as_str().unwrap_or("?")
-                ),
-            )
-        })
-        .collect())
+    if regimes.is_empty() {
+        return Err(bad("expected at least one regime".into()));
+    }
+    let mut marks = Vec::new();
+    // The mixed combinations are left out: their modes lie between the engaged and free
+    // regimes' and would crowd the figure.
+    for regime in regimes.iter().filter(|r| r["kind"] != "combination") {
+        let label = match regime["kind"].as_str().unwrap_or("?") {
+            "given" => regime["contacts"]
+                .as_object()
+                .into_iter()
+                .flatten()
+                .map(|(mesh, c)| format!("{mesh}={c}"))
+                .collect::<Vec<_>>()
+                .join(","),
+            kind => kind.to_owned(),
+        };
+        let modes = regime["modes"].as_array().into_iter().flatten();
+        for (i, f) in modes.filter_map(|m| m["frequency_hz"].as_f64()).enumerate() {
+            if f > 0.0 {
+                marks.push((f, format!("{label} {}: {f:.4} Hz", i + 1)));
+            }
+        }
+    }
+    Ok(marks)
 }

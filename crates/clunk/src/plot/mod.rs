@@ -7,6 +7,7 @@ use std::path::Path;
 
 use plot::{Band, Curve, PALETTE, Panel, thin};
 
+use analysis::Failure;
 use analysis::study::Metric;
 use drivetrain::columns;
 
@@ -44,6 +45,29 @@ impl Table {
             return Err(bad("expected a header and at least one row".into()));
         }
         Ok(Self { names, columns })
+    }
+
+    /// The rows with `t0 <= t <= t1` alone.
+    fn window(&mut self, t0: f64, t1: f64, path: &Path, text: &str) -> Result<(), Error> {
+        let t = self.require("t", path)?.to_vec();
+        let keep: Vec<bool> = t.iter().map(|t| (t0..=t1).contains(t)).collect();
+        if !keep.iter().any(|k| *k) {
+            let (first, last) = (t[0], t[t.len() - 1]);
+            return Err(Failure::flag(
+                "--window",
+                text,
+                format!(
+                    "T0:T1 (s) overlapping the rows of {}, which span t = {first} to {last} s",
+                    path.display()
+                ),
+            )
+            .into());
+        }
+        for c in &mut self.columns {
+            let mut k = keep.iter();
+            c.retain(|_| *k.next().unwrap_or(&false));
+        }
+        Ok(())
     }
 
     fn get(&self, name: &str) -> Option<&[f64]> {
@@ -398,10 +422,43 @@ fn contact_panels(table: &Table, path: &Path, chosen: &[String]) -> Result<Vec<P
         .collect()
 }
 
+/// `--window T0:T1`: the time range, `T0 < T1`, for the kinds drawn over time.
+fn window(text: &str, timed: bool) -> Result<(f64, f64), Error> {
+    let bad = |expected: &str| Error::from(Failure::flag("--window", text, expected));
+    if !timed {
+        return Err(bad("--kind history, phase, contact or spectrum"));
+    }
+    let range = "T0:T1 with T0 < T1 (s), for example 1.0:1.5";
+    let (a, b) = text.split_once(':').ok_or_else(|| bad(range))?;
+    match (a.trim().parse::<f64>(), b.trim().parse::<f64>()) {
+        (Ok(t0), Ok(t1)) if t0.is_finite() && t1.is_finite() && t0 < t1 => Ok((t0, t1)),
+        _ => Err(bad(range)),
+    }
+}
+
+/// A panel's amplitudes in dB re 1 unit of the quantity, `20 log10(|y| / 1 unit)`, said on
+/// its axis; a zero amplitude is left out.
+fn decibels(mut p: Panel) -> Panel {
+    for c in &mut p.curves {
+        c.points = c
+            .points
+            .iter()
+            .filter(|(_, y)| *y != 0.0 && y.is_finite())
+            .map(|&(x, y)| (x, 20.0 * y.abs().log10()))
+            .collect();
+    }
+    let (name, unit) = match p.y_desc.rsplit_once(" (") {
+        Some((name, unit)) => (name.to_owned(), unit.trim_end_matches(')').to_owned()),
+        None => (p.y_desc.clone(), "-".to_owned()),
+    };
+    p.y_desc = format!("{name} (dB re 1 {unit})");
+    p
+}
+
 /// `clunk plot`: the figure of a result file, of the kind asked or recognised from its columns.
 pub fn run(args: &PlotArgs) -> Result<(), Error> {
     let path = &args.result;
-    let table = Table::read(path)?;
+    let mut table = Table::read(path)?;
     let kind = args.kind.unwrap_or(if table.get("run").is_some() {
         PlotKind::Sweep
     } else if frequency::is_frf(&table.names) {
@@ -409,6 +466,17 @@ pub fn run(args: &PlotArgs) -> Result<(), Error> {
     } else {
         PlotKind::History
     });
+    let timed = matches!(
+        kind,
+        PlotKind::History | PlotKind::Phase | PlotKind::Contact | PlotKind::Spectrum
+    );
+    if let Some(text) = &args.window {
+        let (t0, t1) = window(text, timed)?;
+        table.window(t0, t1, path, text)?;
+    }
+    if args.db && !matches!(kind, PlotKind::Spectrum | PlotKind::Frf) {
+        return Err(Failure::flag("--db", "given", "--kind spectrum or frf").into());
+    }
     let chosen = |defaults: Vec<&str>| -> Vec<String> {
         if args.columns.is_empty() {
             defaults.into_iter().map(str::to_owned).collect()
@@ -435,6 +503,17 @@ pub fn run(args: &PlotArgs) -> Result<(), Error> {
             &args.mark,
         )?,
     };
+    let panels: Vec<Panel> = panels
+        .into_iter()
+        .map(|mut p| {
+            if args.db {
+                p = decibels(p);
+            }
+            p.log_x |= args.log_x;
+            p.log_y |= args.log_y;
+            p
+        })
+        .collect();
     let out = &args.out;
     let height = 260 * panels.len().max(1) as u32;
     match out.extension().and_then(|e| e.to_str()) {

@@ -374,6 +374,24 @@ impl Element for ClutchElement {
         }
     }
 
+    fn static_events(&self, at: &Local<'_>, x: f64, g: &mut [f64]) {
+        self.events(at, x, 0.0, g);
+        if let Some((s, _)) = self.slider(at.regime) {
+            let m = self.knees();
+            s.events(Phase::Stick, x, 0.0, at.history[0], &mut g[m..]);
+        }
+    }
+
+    fn hold(&self, regime: &mut [bool]) {
+        let m = self.knees();
+        regime[m..].fill(false);
+    }
+
+    fn stuck(&self, at: &Local<'_>) -> Option<bool> {
+        self.slider(at.regime)
+            .map(|(_, phase)| phase == Phase::Stick)
+    }
+
     fn event_rates(&self, at: &Local<'_>, _x: f64, xd: f64, xdd: f64, g_rate: &mut [f64]) {
         let (m, coast) = (self.knees(), self.coast_knees());
         g_rate[..coast].fill(-xd);

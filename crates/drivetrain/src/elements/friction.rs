@@ -187,6 +187,18 @@ impl Element for FrictionElement {
             .events(Phase::of(at.regime), x, xd, at.history[0], g);
     }
 
+    fn static_events(&self, at: &Local<'_>, x: f64, g: &mut [f64]) {
+        self.slider.events(Phase::Stick, x, 0.0, at.history[0], g);
+    }
+
+    fn hold(&self, regime: &mut [bool]) {
+        regime.fill(false);
+    }
+
+    fn stuck(&self, at: &Local<'_>) -> Option<bool> {
+        Some(Phase::of(at.regime) == Phase::Stick)
+    }
+
     fn event_rates(&self, at: &Local<'_>, _x: f64, xd: f64, xdd: f64, g_rate: &mut [f64]) {
         self.slider
             .event_rates(Phase::of(at.regime), xd, xdd, g_rate);

@@ -172,11 +172,32 @@ pub trait Element {
         let _ = (at, x, xd, g);
     }
 
+    /// The event functions at rest at `x`, as a static solve reads them
+    /// ([`integrator::Residual::static_events`]); a slider's are its bond's against the
+    /// breakaway level from the anchor it holds, whatever its phase. Defaults to
+    /// [`Element::events`] at zero velocity.
+    fn static_events(&self, at: &Local<'_>, x: f64, g: &mut [f64]) {
+        self.events(at, x, 0.0, g);
+    }
+
+    /// Whether the element's slider is stuck on the regime (`None`: it has none).
+    fn stuck(&self, at: &Local<'_>) -> Option<bool> {
+        let _ = at;
+        None
+    }
+
     /// Writes the time derivatives of [`Element::events`] along a motion with `x'` and `x''`
     /// into `g_rate`, so that the stepper can see a kink touched and left inside one step. An
     /// element with events must give them; the default writes nothing.
     fn event_rates(&self, at: &Local<'_>, x: f64, xd: f64, xdd: f64, g_rate: &mut [f64]) {
         let _ = (at, x, xd, xdd, g_rate);
+    }
+
+    /// Sets the element's slider, if it has one, stuck on its bond in its regime (its
+    /// [`Element::event_count`] flags): small vibrations about a point where it rests, slid
+    /// there or not, do not break it away. Defaults to leaving the flags as they are.
+    fn hold(&self, regime: &mut [bool]) {
+        let _ = regime;
     }
 
     /// Sets the element's regime (its [`Element::event_count`] flags) to its stiffest branch,

@@ -72,6 +72,18 @@ pub struct Dof {
     pub name: String,
     /// Inertia (kg m^2) or mass (kg), > 0.
     pub inertia: f64,
+    /// What the DOF stands for, where the checks care (default: none).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub role: Option<Role>,
+}
+
+/// What a DOF stands for, where the plausibility checks care.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Role {
+    /// A rolling vehicle's inertia: the group of DOFs it turns with is free to turn as a
+    /// rigid body by design, so no ungrounded-driveline warning is raised for it.
+    Vehicle,
 }
 
 /// An external load on a DOF.

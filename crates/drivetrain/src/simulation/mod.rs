@@ -85,6 +85,9 @@ pub struct Simulation {
     monitor: MeshMonitor,
     grid: Option<TimeGrid>,
     stability: Option<Option<Stability>>,
+    /// Whether a run known to be unstable before its first step goes ahead
+    /// ([`Simulation::allow_unstable`]).
+    allow_unstable: bool,
     progress: Progress,
     /// The rows the run has written.
     written: Written,
@@ -143,6 +146,7 @@ impl Simulation {
             monitor: MeshMonitor::new(),
             grid,
             stability: None,
+            allow_unstable: false,
             progress: Progress::Fresh,
             written: Written::default(),
             hash: OnceLock::new(),
@@ -231,6 +235,35 @@ impl Simulation {
         self.stability()?.unstable_at(dt)
     }
 
+    /// Lets a run known to be unstable before its first step ([`Self::instability_warning`])
+    /// go ahead, for studies of the instability itself; by default it is refused
+    /// ([`RunError::UnstableScheme`]). The energy ledger still stops a run whose stored
+    /// energy runs away ([`crate::energy::RUNAWAY_FACTOR`]).
+    pub fn allow_unstable(&mut self, allow: bool) {
+        self.allow_unstable = allow;
+    }
+
+    /// Before the first step: refuses a run known to be unstable unless allowed, and sets the
+    /// energy ledger's runaway limit from the scheme's bound at this step
+    /// ([`crate::energy::EnergyLedger::runaway_limit`]).
+    fn arm(&mut self) -> Result<(), RunError> {
+        if !self.allow_unstable
+            && let Some(cause) = self.instability_warning()
+        {
+            return Err(RunError::UnstableScheme { cause });
+        }
+        let scheme = self.stepper.scheme();
+        let bound = match (self.grid, scheme.stability_limit()) {
+            (_, None) => scheme.energy_bound(0.0),
+            (None, Some(_)) => None,
+            (Some(grid), Some(_)) => self
+                .stability()
+                .and_then(|s| scheme.energy_bound(s.omega_max * grid.dt())),
+        };
+        self.ledger.set_bound(bound);
+        Ok(())
+    }
+
     /// Runs to the model's end time with the standard observers, writing to `outputs` and
     /// calling `extra` (a progress bar, a recorder) as well: from the start, or on from the
     /// point a snapshot was restored at or [`Simulation::advance_to`] reached.
@@ -256,6 +289,15 @@ impl Simulation {
             Progress::Ended,
             "a run goes on from a state before its end"
         );
+        if self.progress == Progress::Fresh
+            && let Err(e) = self.arm()
+        {
+            return Outcome {
+                result: Err(e),
+                rows: 0,
+                last_row_t: None,
+            };
+        }
         let every = self.model.output.every;
         let t_end = self.model.solver.t_end;
         let events = self.model.output.events;
@@ -305,7 +347,7 @@ impl Simulation {
                 })
             });
         let result = match end {
-            Err(e) => Err(e),
+            Err(e) => Err(self.diagnosed(e)),
             Ok(end) => written.and_then(|()| self.ending(end)),
         };
         Outcome {
@@ -386,7 +428,8 @@ impl Simulation {
 
     /// Integrates from the start to the model's end time on its grid or adaptive steps with
     /// `observer` alone, without the standard observers: the integration by itself, for
-    /// measurements and for studies that record their own history.
+    /// measurements and for studies that record their own history. A scheme known to be
+    /// unstable at the step is not refused here.
     ///
     /// # Errors
     /// The first step failure.
@@ -421,18 +464,66 @@ impl Simulation {
         self.progress == Progress::Ended
     }
 
+    /// The element whose own tangent stiffness has turned negative at the last committed
+    /// state or at the next step's predictor (eq. 3, `u + dt v + dt^2 (1/2 - beta) a`), with
+    /// that tangent and its deflection ([`Drivetrain::negative_tangent`]).
+    fn softened(&self) -> Option<(String, f64, f64)> {
+        let (state, system) = (self.stepper.state(), self.stepper.system());
+        let (dt, beta) = (self.model.solver.dt, self.stepper.scheme().beta);
+        let predicted: Vec<f64> = (0..state.u.len())
+            .map(|i| state.u[i] + dt * state.v[i] + dt * dt * (0.5 - beta) * state.a[i])
+            .collect();
+        system
+            .negative_tangent(&state, state.u)
+            .or_else(|| system.negative_tangent(&state, &predicted))
+    }
+
+    /// A failed step named for what it is when an element's own tangent stiffness had turned
+    /// negative ([`Self::softened`]): [`RunError::Softened`].
+    fn diagnosed(&self, e: RunError) -> RunError {
+        let RunError::Integrator(source) = e else {
+            return e;
+        };
+        if !matches!(
+            source,
+            integrator::Error::NotConverged { .. } | integrator::Error::NonFinite { .. }
+        ) {
+            return RunError::Integrator(source);
+        }
+        match self.softened() {
+            Some((element, tangent, x)) => RunError::Softened {
+                element,
+                tangent,
+                x,
+                t: self.stepper.state().t,
+                source: Box::new(source),
+            },
+            None => RunError::Integrator(source),
+        }
+    }
+
     /// Why a run that returned `end` did not finish, if it did not.
     fn ending(&mut self, end: RunEnd) -> Result<(), RunError> {
         match end {
             RunEnd::Finished => Ok(()),
             RunEnd::Stopped { step } => match self.ledger.runaway() {
                 Some(runaway) => {
-                    let dt = self.model.solver.dt;
-                    let stability = self.stability();
+                    let cause = match self.softened() {
+                        Some((element, tangent, x)) => format!(
+                            "the tangent stiffness of element `{element}` has turned negative (dF/dx = \
+                             {tangent:.4e} at x = {x:.4e}): a softening cubic spring past its \
+                             peak force runs away whatever the step; check its cubic \
+                             coefficient against the loads it carries"
+                        ),
+                        None => {
+                            let dt = self.model.solver.dt;
+                            instability_cause(self.stability().as_ref(), dt)
+                        }
+                    };
                     Err(RunError::Unstable {
                         step,
                         runaway,
-                        cause: instability_cause(stability.as_ref(), dt),
+                        cause,
                     })
                 }
                 None => Err(RunError::Stopped { step }),
@@ -465,6 +556,7 @@ impl Simulation {
             Progress::Grid(k) => k,
             Progress::Ended | Progress::Adaptive(_) => return Err(refused),
             Progress::Fresh => {
+                self.arm()?;
                 let run = self.stepper.run_info(t_end, false);
                 let mut observers = (&mut self.ledger, &mut self.monitor);
                 let _ = observers.initial(self.stepper.system(), &run, &self.stepper.state());
@@ -480,7 +572,9 @@ impl Simulation {
                 (t, false)
             };
             let mut observers = (&mut self.ledger, &mut self.monitor);
-            self.stepper.advance_to(target, &mut observers)?;
+            if let Err(e) = self.stepper.advance_to(target, &mut observers) {
+                return Err(self.diagnosed(e.into()));
+            }
             if on_grid {
                 k += 1;
             }
