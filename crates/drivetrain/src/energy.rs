@@ -79,8 +79,9 @@ impl std::fmt::Display for Runaway {
 /// average acceleration, `1 / (1 - Omega^2 / 12)` for linear acceleration), give or take its
 /// own errors: the trapezoidal rule's on nonlinear springs and on kinks crossed inside a step,
 /// and the Newton tolerance, each small beside the energy itself. An unstable run grows
-/// geometrically past any such margin. docs/performance.md's fixtures, the convergence study
-/// (docs/convergence.md) and the sweeps in the docs stay far below it.
+/// geometrically past any such margin. The fixtures (test
+/// `every_fixture_keeps_far_from_the_runaway_limit`) and the convergence study
+/// (docs/convergence.md) stay at half of it or below.
 pub const RUNAWAY_MARGIN: f64 = 2.0;
 
 /// The ratio of stored to supplied energy that stops a run whose scheme gives no bound: an
