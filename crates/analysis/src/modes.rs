@@ -138,7 +138,7 @@ pub fn analyse(model: &Valid, source: &str, given: &[Vec<Contact>]) -> Result<Re
                 // Small vibrations about a point at rest hold every slider on its bond.
                 let held = system.held(&eq.regime);
                 let mut r = regime(&system, "static", &eq.u, &held)?;
-                let slid = system.linearise(0.0, &eq.u, &eq.regime).sliders;
+                let slid = system.sliders(&eq.u, &eq.regime);
                 for ((_, state), (_, stuck)) in r.sliders.0.iter_mut().zip(slid) {
                     if !stuck {
                         *state = "slid";
@@ -179,8 +179,7 @@ fn missing_static(system: &Drivetrain, u0: &[f64], e: &integrator::StaticError) 
         return e.to_string();
     };
     let slipping: Vec<String> = system
-        .linearise(0.0, u0, regime)
-        .sliders
+        .sliders(u0, regime)
         .into_iter()
         .filter(|(_, stuck)| !stuck)
         .map(|(name, _)| name)

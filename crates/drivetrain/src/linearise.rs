@@ -99,7 +99,7 @@ impl Drivetrain {
             c: dense_tangent(self, &at, u, &zero, 0.0, 1.0),
             k: dense_tangent(self, &at, u, &zero, 1.0, 0.0),
             contacts: self.contacts(regime, u),
-            sliders: self.sliders(&at, u),
+            sliders: self.sliders(u, regime),
         }
     }
 
@@ -125,11 +125,17 @@ impl Drivetrain {
         found
     }
 
-    /// Each element with a slider, by name, and whether it is stuck at `at`
-    /// ([`crate::Linearised::sliders`]).
+    /// Each element with a slider, by name, and whether it is stuck on `regime` at `u`
+    /// ([`crate::Linearised::sliders`]): the phase is the regime's, whatever the history.
     #[must_use]
-    pub fn sliders(&self, at: &At<'_>, u: &[f64]) -> Vec<(String, bool)> {
+    pub fn sliders(&self, u: &[f64], regime: &[bool]) -> Vec<(String, bool)> {
         let rest = vec![0.0; u.len()];
+        let history = vec![0.0; self.history_len()];
+        let at = &At {
+            t: 0.0,
+            regime,
+            history: &history,
+        };
         let mut out = Vec::new();
         each_kind!(self.elements(), |set| {
             for (e, ranges) in set.items.iter().zip(&set.ranges) {
