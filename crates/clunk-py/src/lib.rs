@@ -184,17 +184,20 @@ fn simulate<'py>(
         let wall = started.elapsed().as_secs_f64();
         (outcome, wall, sim.stability().map(|s| s.omega_max))
     });
-    let error = outcome
-        .result
-        .as_ref()
-        .err()
-        .map(|e| run_failure(&sim, e));
+    let error = outcome.result.as_ref().err().map(|e| run_failure(&sim, e));
     let status = if error.is_some() {
         Status::Failed
     } else {
         Status::Completed
     };
-    let summary = Summary::of(&mut sim, status, error.clone(), wall, outcome.rows, omega_max);
+    let summary = Summary::of(
+        &mut sim,
+        status,
+        error.clone(),
+        wall,
+        outcome.rows,
+        omega_max,
+    );
     let out = PyDict::new(py);
     out.set_item("history", columns_dict(py, history)?)?;
     out.set_item("energy", account.map(|c| columns_dict(py, c)).transpose()?)?;
