@@ -440,9 +440,10 @@ fn convergence(dir: &Path, results: &[CaseResult]) -> Result<Written, Error> {
     let path = dir.join(&file);
     let area = svg_area(&path, (1300, 520));
     let halves = area.split_evenly((1, 2));
-    for (sub, (family, title)) in halves
+    // The SDOF cases are masses on springs (m), the impact pair's gears turn (rad).
+    for (sub, (family, title, unit)) in halves
         .iter()
-        .zip([("sdof", "SDOF cases"), ("ip", "Impact pair")])
+        .zip([("sdof", "SDOF cases", "m"), ("ip", "Impact pair", "rad")])
     {
         let mut curves = Vec::new();
         for c in results.iter().filter(|c| c.name.starts_with(family)) {
@@ -473,7 +474,7 @@ fn convergence(dir: &Path, results: &[CaseResult]) -> Result<Written, Error> {
         loglog(
             sub,
             &format!("{title}: largest u error, average acceleration"),
-            "max |u - u_ref| (m or rad)",
+            &format!("max |u - u_ref| ({unit})"),
             &curves,
         )
         .map_err(Error::Plot)?;

@@ -48,6 +48,17 @@ enum Command {
     /// Package a model as an FMI co-simulation unit (FMU) for Simulink, Modelica tools and
     /// Python.
     Fmu(FmuArgs),
+    /// Print the JSON Schema of the model file, for an editor to check and complete models
+    /// as they are written.
+    Schema(SchemaArgs),
+}
+
+/// Arguments of `clunk schema`.
+#[derive(clap::Args, Debug)]
+struct SchemaArgs {
+    /// The schema file written (default: standard output).
+    #[arg(long)]
+    out: Option<PathBuf>,
 }
 
 /// Arguments of `clunk fmu`.
@@ -244,6 +255,11 @@ struct PlotArgs {
     /// Spectrum and frf: amplitudes in dB re 1 unit of the quantity, 20 log10(|y| / 1 unit).
     #[arg(long)]
     db: bool,
+    /// The model file that wrote a time history: its columns are then labelled in its own
+    /// units, m, m/s and N on a DOF that slides (default: every DOF taken to turn, rad and
+    /// N m).
+    #[arg(long)]
+    model: Option<PathBuf>,
     /// History, phase, contact and spectrum: only the rows with T0 <= t <= T1 (s).
     #[arg(long, value_name = "T0:T1", allow_hyphen_values = true)]
     window: Option<String>,
@@ -311,6 +327,7 @@ fn main() -> ExitCode {
         Command::Fmu(args) => run_fmu(&args),
         Command::Modes(args) => frequency::run_modes(&args),
         Command::Frf(args) => frequency::run_frf(&args),
+        Command::Schema(args) => run_schema(&args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -397,6 +414,20 @@ fn run_merge(args: &MergeArgs) -> Result<(), Error> {
         args.out.display()
     );
     Ok(())
+}
+
+/// `clunk schema`: the model file's JSON Schema, to a file or standard output.
+fn run_schema(args: &SchemaArgs) -> Result<(), Error> {
+    let mut text = serde_json::to_string_pretty(&drivetrain::Model::schema())
+        .expect("a schema is always JSON");
+    text.push('\n');
+    match &args.out {
+        Some(out) => {
+            files::check_output("--out", out)?;
+            files::write_atomic(out, text.as_bytes())
+        }
+        None => print_out(&text),
+    }
 }
 
 /// `clunk fmu`: the model packaged with the shared library found next to this program.

@@ -288,7 +288,7 @@ fn plots_are_written_as_svg_and_png() {
     assert!(o.status.success(), "{}", stderr(&o));
     for (kind, label) in [
         ("history", "mesh.delta (m)"),
-        ("phase", "gear_in.v (rad/s or m/s)"),
+        ("phase", "gear_in.v (rad/s)"),
         ("contact", "mesh.contact (-1 / 0 / +1)"),
     ] {
         let fig = dir.join(format!("{kind}.svg"));
@@ -330,7 +330,7 @@ fn plots_are_written_as_svg_and_png() {
     assert!(o.status.success(), "{}", stderr(&o));
     assert_svg(
         &fig,
-        &["threshold 0.225", "loads[0].signal.values[1] (N m or N)"],
+        &["threshold 0.225", "loads[0].signal.values[1] (N m)"],
     );
     // Bad input: an unknown column, an unknown format.
     let o = clunk(&[
@@ -354,4 +354,75 @@ fn plots_are_written_as_svg_and_png() {
         "{}",
         stderr(&o)
     );
+}
+
+/// Each panel in its own unit: a sliding DOF's in m, m/s and N when `--model` says how it moves,
+/// a turning DOF's in rad and N m, and a sweep's model number in the loaded DOF's unit; a
+/// model without the file's DOFs is refused naming `--model`.
+#[test]
+fn panels_are_labelled_in_the_units_of_the_model_that_wrote_them() {
+    let dir = scratch("plot_units");
+    let history = dir.join("sdof.csv");
+    let sdof = "fixtures/sdof_force1_lin.json";
+    let o = clunk(&[
+        "simulate",
+        sdof,
+        "--t-end",
+        "1",
+        "--out",
+        history.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let fig = dir.join("sdof.svg");
+    let plot = |extra: &[&str]| {
+        let mut args = vec![
+            "plot",
+            history.to_str().unwrap(),
+            "--columns",
+            "mass.u,mass.v,spring.torque",
+            "--out",
+            fig.to_str().unwrap(),
+        ];
+        args.extend_from_slice(extra);
+        clunk(&args)
+    };
+    let o = plot(&["--model", sdof]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_svg(&fig, &["mass.u (m)", "mass.v (m/s)", "spring.torque (N)"]);
+    let o = plot(&[]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_svg(
+        &fig,
+        &["mass.u (rad)", "mass.v (rad/s)", "spring.torque (N m)"],
+    );
+    let o = plot(&["--model", "fixtures/ip_b1mm.json"]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("--model fixtures/ip_b1mm.json") && stderr(&o).contains("\"mass\""),
+        "{}",
+        stderr(&o)
+    );
+
+    let sweep = dir.join("sweep.csv");
+    let o = clunk(&[
+        "sweep",
+        sdof,
+        "--param",
+        "loads[0].signal.value=40:80:2",
+        "--out",
+        sweep.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let o = clunk(&[
+        "plot",
+        sweep.to_str().unwrap(),
+        "--columns",
+        "max_force",
+        "--model",
+        sdof,
+        "--out",
+        fig.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_svg(&fig, &["loads[0].signal.value (N)"]);
 }

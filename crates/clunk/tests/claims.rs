@@ -1,6 +1,7 @@
 //! What the README and docs/analysis.md claim of the program, each checked end to end: the
 //! minimum clunk torque of ip_tip, the impact report of `simulate --report`, rebound velocities
-//! against the closed-form Kelvin-Voigt impact, the `--scheme` override, and write errors.
+//! against the closed-form Kelvin-Voigt impact, the `--scheme` override, write errors, and the
+//! sweeps the docs show completing every run.
 
 mod common;
 
@@ -221,4 +222,73 @@ fn a_full_device_fails_the_run_with_exit_1() {
     assert_eq!(s["status"], "failed");
     assert!(s["t_reached"].as_f64().unwrap() < 5.0);
     let _ = root();
+}
+
+/// The words of a shell command line, single-quoted words kept whole.
+fn words(line: &str) -> Vec<String> {
+    let mut out = Vec::new();
+    let mut word = String::new();
+    let mut quoted = false;
+    for c in line.chars() {
+        match c {
+            '\'' => quoted = !quoted,
+            c if c.is_whitespace() && !quoted => {
+                if !word.is_empty() {
+                    out.push(std::mem::take(&mut word));
+                }
+            }
+            c => word.push(c),
+        }
+    }
+    if !word.is_empty() {
+        out.push(word);
+    }
+    out
+}
+
+/// Every `clunk sweep` on a fixture that the README and docs/ show completes every run: no
+/// run stops as unstable (docs/model-format.md, Unstable runs) or fails otherwise. The
+/// commands are read from the pages, so that a sweep added there is checked too.
+#[test]
+fn every_sweep_the_docs_show_completes_every_run() {
+    let mut pages = vec![root().join("README.md")];
+    for entry in std::fs::read_dir(root().join("docs")).unwrap() {
+        let path = entry.unwrap().path();
+        if path.extension().is_some_and(|e| e == "md") {
+            pages.push(path);
+        }
+    }
+    let mut sweeps = 0;
+    for page in &pages {
+        let text = std::fs::read_to_string(page).unwrap();
+        for line in text
+            .lines()
+            .filter(|l| l.starts_with("clunk sweep fixtures/"))
+        {
+            let mut args = words(line);
+            let out = scratch(&format!("docs_sweep_{sweeps}")).join("sweep.csv");
+            let at = args
+                .iter()
+                .position(|a| a == "--out")
+                .expect("a sweep writes --out")
+                + 1;
+            args[at] = out.display().to_string();
+            let args: Vec<&str> = args.iter().skip(1).map(String::as_str).collect();
+            let o = clunk(&args);
+            assert!(o.status.success(), "{line}: {}", stderr(&o));
+            let text = std::fs::read_to_string(&out).unwrap();
+            let mut rows = text.lines();
+            let header: Vec<&str> = rows.next().unwrap().split(',').collect();
+            let status = header.iter().position(|h| *h == "status").unwrap();
+            let rows: Vec<&str> = rows.collect();
+            assert!(!rows.is_empty(), "{line}: no runs");
+            for row in rows {
+                let cells: Vec<&str> = row.split(',').collect();
+                assert_eq!(cells[status], "completed", "{line}: {row}");
+            }
+            sweeps += 1;
+        }
+    }
+    // docs/analysis.md's torque sweep and docs/driveline.md's two hysteresis sweeps at least.
+    assert!(sweeps >= 3, "{sweeps} sweeps found in the docs");
 }

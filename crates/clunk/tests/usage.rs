@@ -185,6 +185,7 @@ fn bad_usage_exits_2_naming_the_flag() {
             "meshes[0].backlash=1e-3:2e-3:2",
             "--out",
         ][..],
+        &["schema", "--out"][..],
     ] {
         let mut args = sub.to_vec();
         args.push("no/such/folder/x.csv");
@@ -367,4 +368,19 @@ fn linked_and_named_parameter_paths_set_every_number_they_name() {
         "{}",
         stderr(&o)
     );
+}
+
+/// `clunk schema` prints the model format's JSON Schema, to standard output or `--out`, the
+/// same either way and the library's own.
+#[test]
+fn the_schema_is_printed_or_written() {
+    let o = clunk(&["schema"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let printed: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(printed, drivetrain::Model::schema());
+    let out = scratch("usage", "schema").join("model.schema.json");
+    let o = clunk(&["schema", "--out", out.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(read_json(&out), printed);
+    assert_eq!(printed["properties"]["solver"]["$ref"], "#/$defs/Solver");
 }

@@ -1,6 +1,8 @@
 //! Models built in code, for benchmarks and scaling studies.
 
-use crate::{ContactLaw, Dof, GROUND, Initial, Load, Mesh, Model, Output, Signal, Solver, Spring};
+use crate::{
+    ContactLaw, Dof, GROUND, Initial, Load, Mesh, Model, Motion, Output, Signal, Solver, Spring,
+};
 
 /// A chain of `n` inertias (0.01 kg m^2 each) joined end to end by shafts (1e3 N m/rad,
 /// 0.05 N m s/rad), every tenth link a gear mesh instead (0.02 m base radii, 1e7 N/m,
@@ -66,6 +68,7 @@ pub fn chain(n: usize, dt: f64, t_end: f64) -> Model {
                 name: name(i),
                 inertia: 0.01,
                 role: None,
+                motion: Motion::Rotation,
             })
             .collect(),
         springs,

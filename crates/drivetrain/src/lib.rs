@@ -58,8 +58,8 @@ pub use error::{Error, Issue, LoadError, RunError, closest};
 pub use linearise::Linearised;
 pub use model::{
     AdaptiveOptions, Clutch, ContactLaw, DEFAULT_PRESLIP, Dof, Friction, GROUND, Harmonic, Initial,
-    Load, MAX_MODEL_BYTES, Mesh, Model, NewtonUpdate, Output, Parameter, Periodic, Role, Scheme,
-    Solver, Spring, Stage, Valid,
+    Load, MAX_MODEL_BYTES, Mesh, Model, Motion, NewtonUpdate, Output, Parameter, Periodic, Role,
+    Scheme, Solver, Spring, Stage, Valid,
 };
 pub use monitor::{
     ContactChange, Episode, MeshMonitor, MeshRecord, MeshSummary, MonitorState, StateTimes,

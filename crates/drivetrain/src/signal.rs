@@ -1,9 +1,10 @@
 //! Torque (or force) signals of the loads: functions of time.
 
+use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 
 /// A load history `s(t)`, in N m for a rotational DOF (N for a translational one).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
 pub enum Signal {
     /// `s(t) = value`.

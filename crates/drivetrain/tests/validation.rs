@@ -148,6 +148,20 @@ fn references_must_resolve() {
         "initial[1].dof",
         "not already set",
     );
+    // A spring between a turning and a sliding DOF: a torque against a length.
+    assert_issue(
+        |v| {
+            v["dofs"][1]["motion"] = json!("translation");
+            v["springs"][0]["to"] = json!("gear_in");
+        },
+        "springs[0].to",
+        "a DOF that moves as from = \"gear_out\" does (translation)",
+    );
+    assert_parse_error(
+        |v| v["dofs"][0]["motion"] = json!("rotating"),
+        "dofs[0].motion",
+        "unknown variant `rotating`, expected `rotation` or `translation`",
+    );
 }
 
 #[test]

@@ -6,7 +6,8 @@ use std::path::Path;
 
 use plot::{Band, Curve, PALETTE, Panel};
 
-use super::{Table, curve, describe, describe_param};
+use super::table::describe_param;
+use super::{Table, curve};
 use crate::Error;
 
 /// A CSV read as text, for the columns that hold words or lists.
@@ -229,7 +230,7 @@ fn regime_bands(f: &[f64], regime: &[&str]) -> Vec<Band> {
 fn describe_frf(column: &str) -> String {
     let quantity = column.rsplit('.').next().unwrap_or(column);
     let unit = match quantity {
-        "u_amplitude" => "rad or m",
+        "u_amplitude" => "rad",
         "force_max" => "N",
         "impacts_per_period" => "1/period",
         "delta_h1_phase" => "rad",
@@ -263,7 +264,7 @@ pub fn regime_map_panels(path: &Path) -> Result<Vec<Panel>, Error> {
         .map(|d| Panel {
             title: format!("rattle regime of the {d} sweep over frequency and {param}"),
             x_desc: "frequency (Hz)".into(),
-            y_desc: describe_param(param),
+            y_desc: describe_param(param, None),
             curves: colors
                 .iter()
                 .map(|(name, color)| Curve {
@@ -402,7 +403,7 @@ pub fn spectrum_panels(
                     tg.len()
                 ),
                 x_desc: "frequency (Hz)".into(),
-                y_desc: describe(c),
+                y_desc: table.describe(c),
                 curves: vec![curve(c, i, &s.frequency[..keep], &s.amplitude[..keep])],
                 marks: marks.clone(),
                 ..Panel::default()

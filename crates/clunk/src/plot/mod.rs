@@ -2,137 +2,17 @@
 //! as bands, phase portraits, contact histories, sweeps.
 
 mod frequency;
+mod table;
 
 use std::path::Path;
 
 use plot::{Band, Curve, PALETTE, Panel, thin};
 
 use analysis::Failure;
-use analysis::study::Metric;
 use drivetrain::columns;
+use table::Table;
 
 use crate::{Error, PlotArgs, PlotKind};
-
-/// A CSV file's columns by name, as numbers (`NaN` where a cell is empty or text).
-struct Table {
-    names: Vec<String>,
-    columns: Vec<Vec<f64>>,
-}
-
-impl Table {
-    fn read(path: &Path) -> Result<Self, Error> {
-        let bad = |why: String| Error::Content {
-            flag: None,
-            path: path.to_path_buf(),
-            why,
-        };
-        let mut r =
-            csv::Reader::from_path(path).map_err(|e| bad(format!("cannot read it: {e}")))?;
-        let names: Vec<String> = r
-            .headers()
-            .map_err(|e| bad(e.to_string()))?
-            .iter()
-            .map(str::to_owned)
-            .collect();
-        let mut columns = vec![Vec::new(); names.len()];
-        for (line, record) in r.records().enumerate() {
-            let record = record.map_err(|e| bad(format!("row {}: {e}", line + 1)))?;
-            for (c, cell) in columns.iter_mut().zip(record.iter()) {
-                c.push(cell.parse().unwrap_or(f64::NAN));
-            }
-        }
-        if columns.first().is_none_or(Vec::is_empty) {
-            return Err(bad("expected a header and at least one row".into()));
-        }
-        Ok(Self { names, columns })
-    }
-
-    /// The rows with `t0 <= t <= t1` alone.
-    fn window(&mut self, t0: f64, t1: f64, path: &Path, text: &str) -> Result<(), Error> {
-        let t = self.require("t", path)?.to_vec();
-        let keep: Vec<bool> = t.iter().map(|t| (t0..=t1).contains(t)).collect();
-        if !keep.iter().any(|k| *k) {
-            let (first, last) = (t[0], t[t.len() - 1]);
-            return Err(Failure::flag(
-                "--window",
-                text,
-                format!(
-                    "T0:T1 (s) overlapping the rows of {}, which span t = {first} to {last} s",
-                    path.display()
-                ),
-            )
-            .into());
-        }
-        for c in &mut self.columns {
-            let mut k = keep.iter();
-            c.retain(|_| *k.next().unwrap_or(&false));
-        }
-        Ok(())
-    }
-
-    fn get(&self, name: &str) -> Option<&[f64]> {
-        self.names
-            .iter()
-            .position(|n| n == name)
-            .map(|i| &self.columns[i][..])
-    }
-
-    fn require(&self, name: &str, path: &Path) -> Result<&[f64], Error> {
-        self.get(name).ok_or_else(|| Error::Content {
-            flag: None,
-            path: path.to_path_buf(),
-            why: format!("expected a column {name:?}, found {:?}", self.names),
-        })
-    }
-
-    /// The columns of a quantity (`<owner>.u`, `<owner>.delta`, ...), in file order.
-    fn ending(&self, quantity: &columns::Quantity) -> Vec<&str> {
-        self.names
-            .iter()
-            .filter(|n| columns::owner(n, quantity).is_some())
-            .map(String::as_str)
-            .collect()
-    }
-}
-
-/// The axis description of a column, with its unit.
-fn describe(column: &str) -> String {
-    let unit = columns::unit(column).unwrap_or_else(|| match column {
-        "first_contact_time" => "s",
-        _ => Metric::ALL
-            .iter()
-            .find(|m| m.name() == column)
-            .map_or("-", |m| m.unit()),
-    });
-    format!("{column} ({unit})")
-}
-
-/// The axis description of a model number by its path (`loads[0].signal.values[1]`), with the
-/// unit of the field it ends in (docs/model-format.md).
-fn describe_param(path: &str) -> String {
-    let field = path
-        .rsplit('.')
-        .next()
-        .unwrap_or(path)
-        .split('[')
-        .next()
-        .unwrap_or_default();
-    let unit = match field {
-        "inertia" => "kg m^2 or kg",
-        "stiffness" => "N m/rad, N/m (mesh: N/m)",
-        "damping" => "N m s/rad, N s/m",
-        "cubic" => "N m/rad^3 or N/m^3",
-        "backlash" | "driver_radius" | "driven_radius" => "m",
-        "value" | "values" | "amplitude" | "offset" => "N m or N",
-        "omega" => "rad/s",
-        "phase" => "rad",
-        "times" | "t_end" | "dt" => "s",
-        "u" => "rad or m",
-        "v" => "rad/s or m/s",
-        _ => "-",
-    };
-    format!("{path} ({unit})")
-}
 
 /// The stretches of `t` where `contact` is +1 and -1, as bands (drive flank blue, back red).
 fn contact_bands(t: &[f64], contact: &[f64]) -> Vec<Band> {
@@ -285,8 +165,8 @@ fn sweep_panels(
                 .collect();
             Ok(Panel {
                 title: format!("{c} against {x_name}"),
-                x_desc: describe_param(x_name),
-                y_desc: describe(c),
+                x_desc: table.describe_param(x_name),
+                y_desc: table.describe(c),
                 curves,
                 marks: marks.clone(),
                 markers: true,
@@ -364,7 +244,7 @@ fn history_panels(
                     _ => c.clone(),
                 },
                 x_desc: "t (s)".into(),
-                y_desc: describe(c),
+                y_desc: table.describe(c),
                 curves: vec![curve(c, 0, t, table.require(c, path)?)],
                 bands,
                 ..Panel::default()
@@ -390,8 +270,8 @@ fn phase_panels(table: &Table, path: &Path, asked: &[String]) -> Result<Vec<Pane
             let (u, v) = (format!("{d}.u"), format!("{d}.v"));
             Ok(Panel {
                 title: format!("{d}: phase portrait"),
-                x_desc: describe(&u),
-                y_desc: describe(&v),
+                x_desc: table.describe(&u),
+                y_desc: table.describe(&v),
                 curves: vec![curve(
                     d,
                     i,
@@ -414,7 +294,7 @@ fn contact_panels(table: &Table, path: &Path, chosen: &[String]) -> Result<Vec<P
             Ok(Panel {
                 title: format!("{c}: contact state"),
                 x_desc: "t (s)".into(),
-                y_desc: describe(c),
+                y_desc: table.describe(c),
                 curves: vec![step_curve(c, i, t, table.require(c, path)?)],
                 ..Panel::default()
             })
@@ -455,10 +335,14 @@ fn decibels(mut p: Panel) -> Panel {
     p
 }
 
-/// `clunk plot`: the figure of a result file, of the kind asked or recognised from its columns.
-pub fn run(args: &PlotArgs) -> Result<(), Error> {
+/// The result file, in its model's units (`--model`) and time window (`--window`), and the
+/// kind of figure asked or recognised from its columns.
+fn read(args: &PlotArgs) -> Result<(Table, PlotKind), Error> {
     let path = &args.result;
     let mut table = Table::read(path)?;
+    if let Some(model) = &args.model {
+        table.units_of(model, path)?;
+    }
     let kind = args.kind.unwrap_or(if table.get("run").is_some() {
         PlotKind::Sweep
     } else if frequency::is_frf(&table.names) {
@@ -474,6 +358,13 @@ pub fn run(args: &PlotArgs) -> Result<(), Error> {
         let (t0, t1) = window(text, timed)?;
         table.window(t0, t1, path, text)?;
     }
+    Ok((table, kind))
+}
+
+/// `clunk plot`: the figure of a result file, of the kind asked or recognised from its columns.
+pub fn run(args: &PlotArgs) -> Result<(), Error> {
+    let path = &args.result;
+    let (table, kind) = read(args)?;
     if args.db && !matches!(kind, PlotKind::Spectrum | PlotKind::Frf) {
         return Err(Failure::flag("--db", "given", "--kind spectrum or frf").into());
     }
@@ -546,9 +437,9 @@ mod tests {
     #[test]
     fn a_two_parameter_sweep_draws_one_curve_per_value_of_the_second() {
         let names = ["run", "runs", "torque", "backlash", "status", "impacts"];
-        let table = Table {
-            names: names.iter().map(|n| (*n).to_owned()).collect(),
-            columns: vec![
+        let table = Table::new(
+            names.iter().map(|n| (*n).to_owned()).collect(),
+            vec![
                 (0..6).map(f64::from).collect(),
                 vec![6.0; 6],
                 vec![-0.4, -0.4, -0.2, -0.2, 0.0, 0.0],
@@ -556,7 +447,7 @@ mod tests {
                 vec![f64::NAN; 6],
                 vec![5.0, 3.0, 4.0, 2.0, 1.0, 0.0],
             ],
-        };
+        );
         let panels =
             sweep_panels(&table, Path::new("s.csv"), &["impacts".to_owned()], &[]).unwrap();
         assert_eq!(panels.len(), 1);
@@ -581,9 +472,9 @@ mod tests {
             "mesh2.delta",
             "mesh2.contact",
         ];
-        let table = Table {
-            names: names.iter().map(|n| (*n).to_owned()).collect(),
-            columns: vec![
+        let table = Table::new(
+            names.iter().map(|n| (*n).to_owned()).collect(),
+            vec![
                 vec![0.0, 1.0, 2.0, 3.0],
                 vec![0.0; 4],
                 vec![0.0; 4],
@@ -591,7 +482,7 @@ mod tests {
                 vec![0.0; 4],
                 vec![0.0, 0.0, -1.0, -1.0],
             ],
-        };
+        );
         let path = Path::new("h.csv");
         let spans = |p: &Panel| p.bands.iter().map(|b| (b.x0, b.x1)).collect::<Vec<_>>();
         let panels = history_panels(&table, path, None, &[]).unwrap();

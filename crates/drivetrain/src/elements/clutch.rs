@@ -1,6 +1,7 @@
 //! Clutch dampers: a staged spring, a hysteresis slider in parallel and a viscous damper.
 
 use nonlin::{Phase, Slider, Stages};
+use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 
 use super::{Assembly, Coordinate, Element, FRICTION, Local, Record, SPRING};
@@ -12,7 +13,7 @@ use crate::validate::{Checker, Dofs, Site, fmt_num};
 /// A clutch damper between two nodes (`to` may be `ground`), acting on its wind-up angle
 /// `x = u_from - u_to`: a staged spring, a Coulomb slider in parallel (its hysteresis) and a
 /// viscous damper.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Clutch {
     /// Unique name.
@@ -42,7 +43,7 @@ pub struct Clutch {
 }
 
 /// One stage of a clutch damper's curve.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Stage {
     /// The slope of the torque-angle curve on this stage (N m/rad), >= 0.

@@ -1,6 +1,7 @@
 //! Coulomb friction with stick and slip, and viscous drag, between two nodes.
 
 use nonlin::{Phase, Slider};
+use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 
 use super::{Assembly, Coordinate, Element, Local, Record, SPRING};
@@ -11,7 +12,7 @@ use crate::validate::{Checker, Dofs, Site, fmt_num};
 
 /// Coulomb friction with viscous drag on the relative motion `x = u_from - u_to` of two nodes
 /// (`to` may be `ground`).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Friction {
     /// Unique name.

@@ -3,6 +3,7 @@
 //! time or with the driver's angle, a transmission error, and flanks that never pull.
 
 use nonlin::{Backlash, Contact};
+use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 
 use super::periodic::Periodic;
@@ -16,7 +17,7 @@ use crate::validate::{Checker, Dofs, Site, fmt_num};
 /// `delta = driver_radius u_driver - driven_radius u_driven` (seed eq. 8), force
 /// `stiffness f(delta) + damping g delta'` with `f` of eq. 9 and `g = 1` in contact, `alpha`
 /// inside the clearance.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Mesh {
     /// Unique name.
@@ -59,7 +60,7 @@ fn is_default<T: Default + PartialEq>(x: &T) -> bool {
 }
 
 /// How a mesh's flanks push.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, JsonSchema, Default)]
 #[serde(rename_all = "snake_case")]
 pub enum ContactLaw {
     /// Eq. 9 with the damping gated to contact: a flank may pull while its damper does.

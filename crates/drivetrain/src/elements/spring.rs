@@ -1,6 +1,7 @@
 //! Shafts and other spring-dampers: `F = k x + cubic x^3 + c x'` on `x = u_from - u_to`.
 
 use nonlin::CubicSpring;
+use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 
 use super::{Assembly, Coordinate, Element, Local, Record};
@@ -11,7 +12,7 @@ use crate::validate::{Checker, Dofs, Site};
 
 /// A spring with a parallel damper between two DOFs, or a DOF and ground, acting on
 /// `x = u_from - u_to`: force `stiffness x + cubic x^3 + damping x'`.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Spring {
     /// Unique name.
@@ -32,7 +33,7 @@ pub struct Spring {
 
 /// A spring-damper's column: the torque (or force) it transmits, positive when it twists
 /// `from` ahead of `to`.
-pub const SPRING: [Quantity; 1] = [Quantity::real("torque", "N m or N")];
+pub const SPRING: [Quantity; 1] = [Quantity::moving("torque", "N m", "N")];
 
 impl Record for Spring {
     type Element = SpringElement;

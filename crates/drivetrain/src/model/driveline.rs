@@ -2,6 +2,7 @@
 //! and transmission error) and the default pre-slip of a slider's bond (clutches and
 //! frictions). `docs/model-format.md` documents each field.
 
+use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 
 /// The pre-slip displacement of a slider's default bond (rad or m): a stuck slider creeps by
@@ -9,7 +10,7 @@ use serde::{Deserialize, Serialize};
 pub const DEFAULT_PRESLIP: f64 = 1e-6;
 
 /// A periodic function: a sum of cosines in time or, with `teeth`, in the driver's angle.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Periodic {
     /// The driver's tooth count: the harmonics are then orders of the mesh period `2 pi / z`
@@ -22,7 +23,7 @@ pub struct Periodic {
 }
 
 /// One term of a [`Periodic`].
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Harmonic {
     /// Frequency (Hz), > 0, for a function of time (without `teeth`).

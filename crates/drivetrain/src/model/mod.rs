@@ -10,6 +10,7 @@ use std::collections::HashMap;
 use std::path::Path;
 
 use integrator::{Newmark, Newton};
+use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 
 use crate::{LoadError, Signal};
@@ -31,7 +32,7 @@ pub const GROUND: &str = "ground";
 macro_rules! declare_model {
     (; $($field:ident: $record:ident => $element:ident, $doc:literal;)*) => {
         /// A drivetrain model as written in its JSON file.
-        #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+        #[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
         #[serde(deny_unknown_fields)]
         pub struct Model {
             /// Model name, reported in the summary.
@@ -65,7 +66,7 @@ pub(crate) use declare_model;
 crate::elements::kinds!(declare_model!());
 
 /// A degree of freedom.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Dof {
     /// Unique name (letters, digits, `_`, `-`), not `ground`.
@@ -75,10 +76,40 @@ pub struct Dof {
     /// What the DOF stands for, where the checks care (default: none).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub role: Option<Role>,
+    /// Whether it turns (rad, N m) or slides (m, N) (default: `rotation`): the units its
+    /// columns, and those of the springs and frictions on it, are labelled with.
+    #[serde(default, skip_serializing_if = "Motion::is_rotation")]
+    pub motion: Motion,
+}
+
+/// How a DOF moves, which decides the units of its numbers (eqs. 1-2 hold for either).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum Motion {
+    /// An inertia that turns: displacement in rad, loads in N m, inertia in kg m^2.
+    #[default]
+    Rotation,
+    /// A mass that slides: displacement in m, loads in N, mass in kg.
+    Translation,
+}
+
+impl Motion {
+    fn is_rotation(&self) -> bool {
+        *self == Self::Rotation
+    }
+
+    /// The name as written in the model file.
+    #[must_use]
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Rotation => "rotation",
+            Self::Translation => "translation",
+        }
+    }
 }
 
 /// What a DOF stands for, where the plausibility checks care.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum Role {
     /// A rolling vehicle's inertia: the group of DOFs it turns with is free to turn as a
@@ -87,7 +118,7 @@ pub enum Role {
 }
 
 /// An external load on a DOF.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Load {
     /// The DOF loaded.
@@ -97,7 +128,7 @@ pub struct Load {
 }
 
 /// The initial state of one DOF.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Initial {
     /// The DOF.
@@ -111,7 +142,7 @@ pub struct Initial {
 }
 
 /// A named Newmark scheme.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, JsonSchema, Default)]
 #[serde(rename_all = "snake_case")]
 pub enum Scheme {
     /// gamma = 1/2, beta = 1/4.
@@ -159,7 +190,7 @@ impl Scheme {
 }
 
 /// When the Newton iteration refactorizes the effective matrix.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, JsonSchema, Default)]
 #[serde(rename_all = "snake_case")]
 pub enum NewtonUpdate {
     /// At every iteration (quadratic convergence).
@@ -170,7 +201,7 @@ pub enum NewtonUpdate {
 }
 
 /// Time span and integration options.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Solver {
     /// End time (s), > 0; the run starts at 0.
@@ -220,7 +251,7 @@ fn default_max_steps() -> f64 {
 }
 
 /// Adaptive time stepping options (see `integrator::Adaptive`).
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct AdaptiveOptions {
     /// Local displacement error per step, relative to the largest |u| (-), in (0, 1).
@@ -303,7 +334,7 @@ impl Solver {
 }
 
 /// Output options.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Output {
     /// Write every `every`-th grid point (and the last); 0 writes no time history (default: 1).
@@ -342,6 +373,15 @@ impl Default for Output {
 }
 
 impl Model {
+    /// The JSON Schema (draft 2020-12) of the model file, generated from the records
+    /// themselves: their fields, defaults, enumerations and doc comments. An editor given it
+    /// checks and completes a model as it is written; validation ([`Model::validate`]) still
+    /// has the last word on values.
+    #[must_use]
+    pub fn schema() -> serde_json::Value {
+        serde_json::to_value(schemars::schema_for!(Model)).expect("a schema is always JSON")
+    }
+
     /// The grid steps that `t_end / dt` asks for.
     #[must_use]
     pub fn step_estimate(&self) -> f64 {

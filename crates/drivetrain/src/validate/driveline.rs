@@ -16,6 +16,16 @@ impl Checker {
                 format!("{to:?}"),
             );
         }
+        // A torque between an angle and a length has no unit.
+        if let (Some(a), Some(b)) = (dofs.motion(from), dofs.motion(to))
+            && a != b
+        {
+            self.push(
+                format!("{p}.to"),
+                format!("a DOF that moves as from = {from:?} does ({})", a.name()),
+                format!("{to:?} ({})", b.name()),
+            );
+        }
     }
 
     /// A sum of cosines in time (each harmonic with a frequency) or, with `teeth`, in the

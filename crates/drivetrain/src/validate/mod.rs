@@ -14,6 +14,13 @@ pub(crate) struct Dofs<'a> {
     index: &'a HashMap<String, usize>,
 }
 
+impl Dofs<'_> {
+    /// The motion of the DOF named `name`, if it is one.
+    fn motion(&self, name: &str) -> Option<crate::Motion> {
+        self.index.get(name).map(|&i| self.model.dofs[i].motion)
+    }
+}
+
 /// Where in the model a field is: `section[index]` and what follows, formatted only when an
 /// issue is reported there (a valid model of 100,000 DOFs formats no path at all).
 #[derive(Clone, Copy)]
