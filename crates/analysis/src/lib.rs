@@ -1,7 +1,8 @@
 //! The analyses that every front end of clunk shares (the command line, the Python package,
 //! the FMU): a run's settings over its file and its summary, numbers of a model addressed by
 //! path, runs reduced to their impact report and criteria over it (`study`), threshold
-//! searches, parameter sweeps, natural frequencies per contact regime (`modes`), frequency
+//! searches, parameter sweeps over grids or the samples of a design of experiments (`design`:
+//! Latin hypercube, Sobol, Monte Carlo and Saltelli designs over tolerances), natural frequencies per contact regime (`modes`), frequency
 //! responses with continuation (`frf`), the impact report as a table, and an FMU's variables
 //! and model description (`fmu`).
 //!
@@ -9,6 +10,7 @@
 //! runs, never numerics of the integration's own. It writes no file: the front ends do (the
 //! program's arguments, CSV and FMU files, plots and progress bars are in `crates/clunk`).
 
+pub mod design;
 mod failure;
 pub mod fmu;
 pub mod frf;

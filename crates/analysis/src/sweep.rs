@@ -1,6 +1,6 @@
-//! The impact-report totals over a grid of parameter values, run in parallel, optionally one
-//! deterministic shard of the grid (`clunk sweep`); the program writes the table and joins the
-//! shards' files (`clunk merge`).
+//! The impact-report totals over a grid of parameter values or the samples of a design
+//! ([`crate::design`]), run in parallel, optionally one deterministic shard of the runs
+//! (`clunk sweep`); the program writes the table and joins the shards' files (`clunk merge`).
 
 use std::str::FromStr;
 
@@ -74,25 +74,55 @@ impl FromStr for Shard {
     }
 }
 
-/// The values of run `k` of the grid, the first axis varying slowest.
-fn point(axes: &[Axis], mut k: usize) -> Vec<f64> {
-    let mut values = vec![0.0; axes.len()];
-    for (j, axis) in axes.iter().enumerate().rev() {
-        let n = axis.values.len();
-        values[j] = axis.values[k % n];
-        k /= n;
+/// The points a sweep runs.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Points {
+    /// Every point of the grid of the axes, the first varying slowest.
+    Grid(Vec<Axis>),
+    /// The rows of a design (`clunk sample`), run `k` being sample `k`.
+    Samples {
+        /// The numbers drawn, one column each.
+        params: Vec<ParamPath>,
+        /// One row of values per sample.
+        values: Vec<Vec<f64>>,
+    },
+}
+
+impl Points {
+    /// The numbers varied.
+    #[must_use]
+    pub fn params(&self) -> Vec<ParamPath> {
+        match self {
+            Self::Grid(axes) => axes.iter().map(|a| a.path.clone()).collect(),
+            Self::Samples { params, .. } => params.clone(),
+        }
     }
-    values
+
+    /// The values of run `k`: of the grid, the first axis varying slowest; or sample `k`.
+    fn at(&self, mut k: usize) -> Vec<f64> {
+        match self {
+            Self::Grid(axes) => {
+                let mut values = vec![0.0; axes.len()];
+                for (j, axis) in axes.iter().enumerate().rev() {
+                    let n = axis.values.len();
+                    values[j] = axis.values[k % n];
+                    k /= n;
+                }
+                values
+            }
+            Self::Samples { values, .. } => values[k].clone(),
+        }
+    }
 }
 
 fn number(x: f64) -> String {
     ryu::Buffer::new().format(x).to_owned()
 }
 
-/// One CSV row: run index, grid size, the parameters, then the totals or the failure.
-fn row(base: &Base, axes: &[Axis], runs: usize, k: usize, mesh: Option<&str>) -> Vec<String> {
-    let values = point(axes, k);
-    let params: Vec<ParamPath> = axes.iter().map(|a| a.path.clone()).collect();
+/// One CSV row: run index, run count, the parameters, then the totals or the failure.
+fn row(base: &Base, points: &Points, runs: usize, k: usize, mesh: Option<&str>) -> Vec<String> {
+    let values = points.at(k);
+    let params = points.params();
     let mut fields = vec![k.to_string(), runs.to_string()];
     fields.extend(values.iter().map(|&x| number(x)));
     // A failed run is a row whose last cell says why.
@@ -131,9 +161,9 @@ fn row(base: &Base, axes: &[Axis], runs: usize, k: usize, mesh: Option<&str>) ->
 /// The sweep file's columns: `run,runs`, the parameters, `status`, the metrics,
 /// `first_contact_time`, `error`.
 #[must_use]
-pub fn header(axes: &[Axis]) -> Vec<String> {
+pub fn header(params: &[ParamPath]) -> Vec<String> {
     let mut h = vec!["run".to_owned(), "runs".to_owned()];
-    h.extend(axes.iter().map(|a| a.path.to_string()));
+    h.extend(params.iter().map(ToString::to_string));
     h.push("status".into());
     h.extend(Metric::ALL.iter().map(|m| m.name().to_owned()));
     h.push("first_contact_time".into());
@@ -141,12 +171,12 @@ pub fn header(axes: &[Axis]) -> Vec<String> {
     h
 }
 
-/// A sweep: every point of the grid of `axes` (the first varying slowest), or one shard of it,
-/// on `jobs` threads (default: the cores available), reporting `mesh` (default: all).
+/// A sweep: every one of its points, or one shard of them, on `jobs` threads (default: the
+/// cores available), reporting `mesh` (default: all).
 #[derive(Clone, Debug)]
 pub struct Sweep {
     /// The numbers varied, with their values.
-    pub axes: Vec<Axis>,
+    pub points: Points,
     /// Threads.
     pub jobs: Option<usize>,
     /// The shard run (default: all of the grid).
@@ -156,21 +186,20 @@ pub struct Sweep {
 }
 
 impl Sweep {
-    /// Runs in the whole grid.
+    /// Runs in the whole sweep.
     ///
     /// # Errors
     /// [`Failure::Flag`] for a grid of more than 1e8 runs.
     pub fn runs(&self) -> Result<usize, Failure> {
-        self.axes
-            .iter()
+        let axes = match &self.points {
+            Points::Grid(axes) => axes,
+            Points::Samples { values, .. } => return Ok(values.len()),
+        };
+        axes.iter()
             .try_fold(1usize, |n, a| n.checked_mul(a.values.len()))
             .filter(|&n| n <= 100_000_000)
             .ok_or_else(|| {
-                let sizes: Vec<String> = self
-                    .axes
-                    .iter()
-                    .map(|a| a.values.len().to_string())
-                    .collect();
+                let sizes: Vec<String> = axes.iter().map(|a| a.values.len().to_string()).collect();
                 Failure::flag("--param", sizes.join(" x "), "a grid of at most 1e8 runs")
             })
     }
@@ -198,7 +227,7 @@ pub struct Table {
     pub header: Vec<String>,
     /// One row per run of the shard, in run order; a failed run is a row with its error.
     pub rows: Vec<Vec<String>>,
-    /// Runs in the whole grid.
+    /// Runs in the whole sweep.
     pub runs: usize,
     /// Runs that failed.
     pub failed: usize,
@@ -212,13 +241,14 @@ pub struct Table {
 /// [`Failure::Flag`] for a grid too large, [`Failure::Path`] for a path that leads to no
 /// number; [`Failure::Threads`] when the threads cannot start. A failed run is a row, not an error.
 pub fn run(base: &Base, sweep: &Sweep, on_run: &(dyn Fn() + Sync)) -> Result<Table, Failure> {
-    let axes = &sweep.axes;
+    let points = &sweep.points;
     let runs = sweep.runs()?;
     let mine = sweep.mine()?;
     // Every path must lead to a number of the model before any run is spent.
-    let first: Vec<f64> = axes.iter().map(|a| a.values[0]).collect();
-    let params: Vec<ParamPath> = axes.iter().map(|a| a.path.clone()).collect();
-    base.with(&params, &first)?;
+    let params = points.params();
+    if runs > 0 {
+        base.with(&params, &points.at(0))?;
+    }
     let jobs = sweep
         .jobs
         .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()))
@@ -233,7 +263,7 @@ pub fn run(base: &Base, sweep: &Sweep, on_run: &(dyn Fn() + Sync)) -> Result<Tab
     let rows: Vec<Vec<String>> = pool.install(|| {
         mine.par_iter()
             .map(|&k| {
-                let r = row(base, axes, runs, k, sweep.mesh.as_deref());
+                let r = row(base, points, runs, k, sweep.mesh.as_deref());
                 on_run();
                 r
             })
@@ -241,10 +271,10 @@ pub fn run(base: &Base, sweep: &Sweep, on_run: &(dyn Fn() + Sync)) -> Result<Tab
     });
     let failed = rows
         .iter()
-        .filter(|r| r[2 + axes.len()] == "failed")
+        .filter(|r| r[2 + params.len()] == "failed")
         .count();
     Ok(Table {
-        header: header(axes),
+        header: header(&params),
         rows,
         runs,
         failed,
@@ -266,8 +296,8 @@ mod tests {
             assert!(bad.parse::<Axis>().is_err(), "{bad}");
         }
         let c: Axis = "y=10:20:2".parse().unwrap();
-        let axes = [a, c];
-        let points: Vec<Vec<f64>> = (0..6).map(|k| point(&axes, k)).collect();
+        let grid = Points::Grid(vec![a, c]);
+        let points: Vec<Vec<f64>> = (0..6).map(|k| grid.at(k)).collect();
         assert_eq!(points[0], vec![0.0, 10.0]);
         assert_eq!(points[1], vec![0.0, 20.0]);
         assert_eq!(points[5], vec![1.0, 20.0]);

@@ -12,7 +12,7 @@ use std::time::Instant;
 use analysis::settings::Overrides;
 use analysis::study::{Base, Criterion, ParamPath};
 use analysis::summary::{Status, Summary};
-use analysis::sweep::{Axis, Sweep};
+use analysis::sweep::{Axis, Points, Sweep};
 use drivetrain::{Columns, Model, Outputs, RunError, Scheme, Simulation, Sink};
 use numpy::PyArray1;
 use pyo3::create_exception;
@@ -290,7 +290,7 @@ fn sweep<'py>(
         .into());
     }
     let sweep = Sweep {
-        axes,
+        points: Points::Grid(axes),
         jobs,
         shard: None,
         mesh,

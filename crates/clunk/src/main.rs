@@ -36,6 +36,9 @@ enum Command {
     Threshold(ThresholdArgs),
     /// Run a grid of parameter values in parallel; one CSV row of impact-report totals per run.
     Sweep(SweepArgs),
+    /// Draw a design of experiments over tolerances (Latin hypercube, Sobol, Monte Carlo or
+    /// Saltelli's design for Sobol indices) into a samples CSV for `sweep --samples`.
+    Sample(SampleArgs),
     /// Join the shards of a sweep, checking that no run is missing or duplicated.
     Merge(MergeArgs),
     /// Draw a figure (SVG or PNG) from a time history, energy or sweep CSV.
@@ -191,8 +194,17 @@ struct SweepArgs {
     model: PathBuf,
     /// A number varied: PATH=LO:HI:N, N evenly spaced values; repeat for a grid (the first
     /// varies slowest).
-    #[arg(long = "param", required = true, allow_hyphen_values = true)]
+    #[arg(
+        long = "param",
+        allow_hyphen_values = true,
+        required_unless_present = "samples",
+        conflicts_with = "samples"
+    )]
     params: Vec<sweep::Axis>,
+    /// Run the samples of a design (clunk sample) instead of a grid: one run per row, run k
+    /// being sample k.
+    #[arg(long)]
+    samples: Option<PathBuf>,
     /// The results CSV.
     #[arg(long)]
     out: PathBuf,
@@ -205,6 +217,33 @@ struct SweepArgs {
     /// The mesh reported (default: all, counts summed and maxima over meshes).
     #[arg(long)]
     mesh: Option<String>,
+}
+
+/// Arguments of `clunk sample`.
+#[derive(clap::Args, Debug)]
+struct SampleArgs {
+    /// The model file, whose numbers the paths must lead to.
+    model: PathBuf,
+    /// A tolerance: PATH=DIST, DIST one of uniform(lo,hi), loguniform(lo,hi),
+    /// normal(mean,sd), truncnormal(mean,sd,lo,hi), in the unit of the number; repeat for more.
+    #[arg(long = "param", required = true, allow_hyphen_values = true)]
+    params: Vec<analysis::design::Param>,
+    /// Rows (lhs, sobol, random), or the base size N of saltelli (N (D + 2) rows).
+    #[arg(long)]
+    n: usize,
+    /// How the points are placed.
+    #[arg(long, default_value = "lhs", value_parser = ["lhs", "sobol", "random", "saltelli"])]
+    method: String,
+    /// The seed: the same seed, method and parameters give the same file on every machine.
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    /// PATH1,PATH2=RHO: the correlation of two tolerances' normal scores (a Gaussian copula;
+    /// rank reordering for lhs, which keeps its strata); repeat for more.
+    #[arg(long, allow_hyphen_values = true)]
+    correlate: Vec<String>,
+    /// The samples CSV: a sample column (0-based) and one column per path.
+    #[arg(long)]
+    out: PathBuf,
 }
 
 /// Arguments of `clunk merge`.
@@ -276,6 +315,9 @@ enum PlotKind {
     Contact,
     /// Impact-report totals against the first swept parameter.
     Sweep,
+    /// Impact-report totals of a sweep of samples (sweep --samples) against each parameter,
+    /// as points.
+    Scatter,
     /// A frequency response (clunk frf): amplitudes against frequency, both sweeps, the rattle
     /// regimes shaded.
     Frf,
@@ -322,6 +364,7 @@ fn main() -> ExitCode {
         Command::Simulate(args) => simulate::run(&args),
         Command::Threshold(args) => run_threshold(&args),
         Command::Sweep(args) => run_sweep(&args),
+        Command::Sample(args) => run_sample(&args),
         Command::Merge(args) => run_merge(&args),
         Command::Plot(args) => plot::run(&args),
         Command::Fmu(args) => run_fmu(&args),
@@ -371,8 +414,15 @@ fn run_threshold(args: &ThresholdArgs) -> Result<(), Error> {
 /// `clunk sweep`: the grid (or a shard) run with a progress bar, written as CSV.
 fn run_sweep(args: &SweepArgs) -> Result<(), Error> {
     let base = study::Base::read(&args.model)?;
+    let points = match &args.samples {
+        Some(path) => {
+            let (params, values) = tables::read_samples(path)?;
+            sweep::Points::Samples { params, values }
+        }
+        None => sweep::Points::Grid(args.params.clone()),
+    };
     let spec = sweep::Sweep {
-        axes: args.params.clone(),
+        points,
         jobs: args.jobs,
         shard: args.shard,
         mesh: args.mesh.clone(),
@@ -398,6 +448,36 @@ fn run_sweep(args: &SweepArgs) -> Result<(), Error> {
         shard.count,
         table.jobs,
         table.failed,
+        args.out.display()
+    );
+    Ok(())
+}
+
+/// `clunk sample`: the design drawn and written, its values in shortest round-trip form.
+fn run_sample(args: &SampleArgs) -> Result<(), Error> {
+    use analysis::design::{Design, Method};
+    let base = study::Base::read(&args.model)?;
+    let method: Method = args.method.parse()?;
+    let design = Design::new(
+        args.params.clone(),
+        method,
+        args.n,
+        args.seed,
+        &args.correlate,
+    )?;
+    design.check_paths(&base)?;
+    for warning in design.warnings() {
+        eprintln!("warning: {warning}");
+    }
+    let rows = design.table();
+    tables::write_csv(&args.out, &design.header(), &rows)?;
+    eprintln!(
+        "{}: {} samples ({} over {} parameters, seed {}); wrote {}",
+        base.source,
+        rows.len(),
+        method.name(),
+        design.params.len(),
+        args.seed,
         args.out.display()
     );
     Ok(())

@@ -1,10 +1,70 @@
-//! Sweep tables as CSV files: written through `FILE.partial`, and the shards of a sweep
-//! joined (`clunk merge`).
+//! Sweep tables as CSV files: written through `FILE.partial`, the shards of a sweep joined
+//! (`clunk merge`), and the samples of a design (`clunk sample`) read back for `sweep --samples`.
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
+use analysis::study::ParamPath;
+
 use crate::{Error, files};
+
+/// The samples file of `clunk sample` (`--samples`): its paths (the columns after `sample`)
+/// and one row of values per sample, the samples numbered 0, 1, ... in order.
+///
+/// # Errors
+/// [`Error::Content`] naming `--samples`, the file, and the row and column that are not what
+/// they should be; a path that does not parse, as for `--param`.
+pub fn read_samples(path: &Path) -> Result<(Vec<ParamPath>, Vec<Vec<f64>>), Error> {
+    let bad = |why: String| Error::Content {
+        flag: Some("--samples"),
+        path: path.to_path_buf(),
+        why,
+    };
+    let mut r = csv::Reader::from_path(path).map_err(|e| bad(format!("cannot read it: {e}")))?;
+    let header = r.headers().map_err(|e| bad(e.to_string()))?.clone();
+    if header.get(0) != Some("sample") || header.len() < 2 {
+        return Err(bad(
+            "expected a samples file (clunk sample), whose columns are sample and the paths".into(),
+        ));
+    }
+    let params = header
+        .iter()
+        .skip(1)
+        .map(str::parse)
+        .collect::<Result<Vec<ParamPath>, _>>()?;
+    let mut values = Vec::new();
+    for (i, record) in r.records().enumerate() {
+        let record = record.map_err(|e| bad(format!("row {}: {e}", i + 1)))?;
+        if record.get(0).and_then(|s| s.parse::<usize>().ok()) != Some(i) {
+            return Err(bad(format!(
+                "row {}: expected sample {i}, found {:?}",
+                i + 1,
+                record.get(0).unwrap_or_default()
+            )));
+        }
+        let row = params
+            .iter()
+            .enumerate()
+            .map(|(j, p)| {
+                let cell = record.get(j + 1).unwrap_or_default();
+                cell.parse::<f64>()
+                    .ok()
+                    .filter(|x| x.is_finite())
+                    .ok_or_else(|| {
+                        bad(format!(
+                            "row {}: {p}: expected a finite number, found {cell:?}",
+                            i + 1
+                        ))
+                    })
+            })
+            .collect::<Result<Vec<f64>, _>>()?;
+        values.push(row);
+    }
+    if values.is_empty() {
+        return Err(bad("expected at least one sample".into()));
+    }
+    Ok((params, values))
+}
 
 /// Writes `header` and `rows` to `out` through `out.partial`, renamed when complete.
 ///

@@ -246,9 +246,32 @@ fn words(line: &str) -> Vec<String> {
     out
 }
 
+/// The `clunk` commands of a page, each continued over its `\` lines, whose first word after
+/// the subcommand is a fixture and whose subcommand is one of `subcommands`.
+fn commands(text: &str, subcommands: &[&str]) -> Vec<String> {
+    let mut out = Vec::new();
+    let mut lines = text.lines();
+    while let Some(line) = lines.next() {
+        let mut command = line.trim_end().to_owned();
+        while command.ends_with('\\') {
+            command.pop();
+            command.push(' ');
+            command.push_str(lines.next().unwrap_or_default().trim());
+        }
+        if subcommands
+            .iter()
+            .any(|s| command.starts_with(&format!("clunk {s} fixtures/")))
+        {
+            out.push(command);
+        }
+    }
+    out
+}
+
 /// Every `clunk sweep` on a fixture that the README and docs/ show completes every run: no
 /// run stops as unstable (docs/model-format.md, Unstable runs) or fails otherwise. The
-/// commands are read from the pages, so that a sweep added there is checked too.
+/// commands are read from the pages, so that a sweep added there is checked too; a page's
+/// `clunk sample` commands run first, in its order, for the sweeps of its samples.
 #[test]
 fn every_sweep_the_docs_show_completes_every_run() {
     let mut pages = vec![root().join("README.md")];
@@ -258,37 +281,43 @@ fn every_sweep_the_docs_show_completes_every_run() {
             pages.push(path);
         }
     }
+    pages.sort();
     let mut sweeps = 0;
-    for page in &pages {
+    for (p, page) in pages.iter().enumerate() {
         let text = std::fs::read_to_string(page).unwrap();
-        for line in text
-            .lines()
-            .filter(|l| l.starts_with("clunk sweep fixtures/"))
-        {
-            let mut args = words(line);
-            let out = scratch(&format!("docs_sweep_{sweeps}")).join("sweep.csv");
-            let at = args
-                .iter()
-                .position(|a| a == "--out")
-                .expect("a sweep writes --out")
-                + 1;
-            args[at] = out.display().to_string();
-            let args: Vec<&str> = args.iter().skip(1).map(String::as_str).collect();
-            let o = clunk(&args);
+        let dir = scratch(&format!("docs_sweeps_{p}"));
+        for line in commands(&text, &["sample", "sweep"]) {
+            let mut args = words(&line);
+            // The files a page writes and reads, in a scratch folder of its own.
+            for k in 1..args.len() {
+                if args[k - 1] == "--out" || args[k - 1] == "--samples" {
+                    args[k] = dir.join(&args[k]).display().to_string();
+                }
+            }
+            let out = args[args.iter().position(|a| a == "--out").expect("--out") + 1].clone();
+            let argv: Vec<&str> = args.iter().skip(1).map(String::as_str).collect();
+            let o = clunk(&argv);
             assert!(o.status.success(), "{line}: {}", stderr(&o));
+            if argv[0] == "sample" {
+                continue;
+            }
             let text = std::fs::read_to_string(&out).unwrap();
-            let mut rows = text.lines();
-            let header: Vec<&str> = rows.next().unwrap().split(',').collect();
-            let status = header.iter().position(|h| *h == "status").unwrap();
-            let rows: Vec<&str> = rows.collect();
-            assert!(!rows.is_empty(), "{line}: no runs");
-            for row in rows {
-                let cells: Vec<&str> = row.split(',').collect();
-                assert_eq!(cells[status], "completed", "{line}: {row}");
+            let mut rows = csv::Reader::from_reader(text.as_bytes());
+            let status = rows
+                .headers()
+                .unwrap()
+                .iter()
+                .position(|h| h == "status")
+                .unwrap();
+            let records: Vec<csv::StringRecord> = rows.records().map(Result::unwrap).collect();
+            assert!(!records.is_empty(), "{line}: no runs");
+            for r in &records {
+                assert_eq!(&r[status], "completed", "{line}: {r:?}");
             }
             sweeps += 1;
         }
     }
-    // docs/analysis.md's torque sweep and docs/driveline.md's two hysteresis sweeps at least.
-    assert!(sweeps >= 3, "{sweeps} sweeps found in the docs");
+    // docs/analysis.md's torque sweep, docs/driveline.md's two hysteresis sweeps and
+    // docs/ensembles.md's tolerance study at least.
+    assert!(sweeps >= 4, "{sweeps} sweeps found in the docs");
 }

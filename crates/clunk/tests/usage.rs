@@ -246,7 +246,7 @@ fn the_readme_usage_lines_name_only_flags_that_exist() {
         }
         continued = text.trim_end().ends_with('\\');
     }
-    let subcommands = ["simulate", "threshold", "sweep", "merge", "plot"];
+    let subcommands = ["simulate", "threshold", "sweep", "merge", "plot", "sample"];
     for sub in subcommands {
         assert!(
             usage.iter().any(|(s, _)| s == sub),

@@ -97,6 +97,44 @@ fn groups(table: &Table, others: std::ops::Range<usize>) -> Vec<(Vec<u64>, Vec<u
     groups
 }
 
+/// A sweep of samples (`sweep --samples`) as scatter: each metric against each parameter, one
+/// panel per pair, the failed runs left out.
+fn scatter_panels(table: &Table, path: &Path, metrics: &[String]) -> Result<Vec<Panel>, Error> {
+    let status = table
+        .names
+        .iter()
+        .position(|n| n == "status")
+        .filter(|&s| s > 2)
+        .ok_or_else(|| Error::Content {
+            flag: None,
+            path: path.to_path_buf(),
+            why: "expected a sweep file (clunk sweep), with parameters and a status column".into(),
+        })?;
+    let mut panels = Vec::new();
+    for metric in metrics {
+        let y = table.require(metric, path)?;
+        for p in 2..status {
+            let (name, x) = (&table.names[p], &table.columns[p]);
+            let points: Vec<(f64, f64)> = x
+                .iter()
+                .zip(y)
+                .map(|(&x, &y)| (x, y))
+                .filter(|(x, y)| x.is_finite() && y.is_finite())
+                .collect();
+            let (xs, ys): (Vec<f64>, Vec<f64>) = points.into_iter().unzip();
+            panels.push(Panel {
+                title: format!("{metric} against {name}, {} runs", xs.len()),
+                x_desc: table.describe_param(name),
+                y_desc: table.describe(metric),
+                curves: vec![curve(metric, p - 2, &xs, &ys)],
+                scatter: true,
+                ..Panel::default()
+            });
+        }
+    }
+    Ok(panels)
+}
+
 /// The panels of a sweep: each metric against the first parameter, one curve per value of the
 /// other parameters (a 2-D grid: one curve per value of the second, with a legend), in run
 /// order within each curve; `marks` as vertical lines (a threshold).
@@ -387,6 +425,11 @@ pub fn run(args: &PlotArgs) -> Result<(), Error> {
         PlotKind::Contact => {
             contact_panels(&table, path, &chosen(table.ending(&columns::CONTACT)))?
         }
+        PlotKind::Scatter => scatter_panels(
+            &table,
+            path,
+            &chosen(vec!["impacts", "max_impact_velocity"]),
+        )?,
         PlotKind::Sweep => sweep_panels(
             &table,
             path,
