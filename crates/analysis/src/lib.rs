@@ -11,6 +11,7 @@
 //! program's arguments, CSV and FMU files, plots and progress bars are in `crates/clunk`).
 
 pub mod design;
+pub mod ensemble;
 mod failure;
 pub mod fmu;
 pub mod frf;

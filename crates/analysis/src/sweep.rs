@@ -235,6 +235,23 @@ pub struct Table {
     pub jobs: usize,
 }
 
+/// A pool of `jobs` threads (default: the cores available).
+///
+/// # Errors
+/// [`Failure::Threads`] when the threads cannot start.
+pub(crate) fn pool(jobs: Option<usize>) -> Result<rayon::ThreadPool, Failure> {
+    let jobs = jobs
+        .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()))
+        .max(1);
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(jobs)
+        .build()
+        .map_err(|e| Failure::Threads {
+            jobs,
+            why: e.to_string(),
+        })
+}
+
 /// Runs `sweep` over variants of `base`, calling `on_run` after each run (a progress bar).
 ///
 /// # Errors
@@ -249,17 +266,8 @@ pub fn run(base: &Base, sweep: &Sweep, on_run: &(dyn Fn() + Sync)) -> Result<Tab
     if runs > 0 {
         base.with(&params, &points.at(0))?;
     }
-    let jobs = sweep
-        .jobs
-        .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()))
-        .max(1);
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(jobs)
-        .build()
-        .map_err(|e| Failure::Threads {
-            jobs,
-            why: e.to_string(),
-        })?;
+    let pool = pool(sweep.jobs)?;
+    let jobs = pool.current_num_threads();
     let rows: Vec<Vec<String>> = pool.install(|| {
         mine.par_iter()
             .map(|&k| {

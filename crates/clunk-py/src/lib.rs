@@ -20,6 +20,7 @@ use pyo3::exceptions::{PyRuntimeError, PyUserWarning, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 
+mod ensemble;
 mod error;
 mod simulation;
 
@@ -54,7 +55,7 @@ create_exception!(
 
 /// The model of `model`: a path (str or `os.PathLike`) to a model file, or a dict in the
 /// model format; with the name its errors give it.
-fn read_model(model: &Bound<'_, PyAny>) -> PyResult<(Model, String)> {
+pub(crate) fn read_model(model: &Bound<'_, PyAny>) -> PyResult<(Model, String)> {
     let py = model.py();
     if let Ok(dict) = model.cast::<PyDict>() {
         let text: String = py
@@ -404,6 +405,8 @@ fn frf<'py>(
 /// backlash.
 #[pymodule]
 mod _native {
+    #[pymodule_export]
+    use super::ensemble::{condition, design, run_samples, share};
     #[pymodule_export]
     use super::{
         _unpickle_simulation, ModelError, PlausibilityWarning, PySimulation, PySnapshot,

@@ -12,8 +12,8 @@ ROOT = pathlib.Path(__file__).resolve().parents[3]
 PAGE = ROOT / "docs" / "python.md"
 
 
-def blocks():
-    return re.findall(r"```python\n(.*?)```", PAGE.read_text(), flags=re.S)
+def blocks(page=PAGE):
+    return re.findall(r"```python\n(.*?)```", page.read_text(), flags=re.S)
 
 
 def test_the_python_page_runs(tmp_path, monkeypatch, capsys):
@@ -47,3 +47,22 @@ def test_a_sweep_function_runs_in_worker_processes():
     assert [r["torque"] for r in rows] == torques
     # A harder tip-out, more back-flank impacts (the sweep of docs/python.md: 4, 3, 1).
     assert rows[0]["back_impacts"] > rows[1]["back_impacts"] > rows[2]["back_impacts"]
+
+
+def test_the_ensembles_page_runs(tmp_path, monkeypatch):
+    """docs/ensembles.md's Python example, as written: a Saltelli design over the driveline's
+    tolerances, its Sobol indices, a share with its interval and the figure."""
+    pytest.importorskip("SALib")
+    pytest.importorskip("matplotlib")
+    pytest.importorskip("pandas")
+    page = ROOT / "docs" / "ensembles.md"
+    (tmp_path / "fixtures").symlink_to(ROOT / "fixtures")
+    monkeypatch.chdir(tmp_path)
+    code = blocks(page)
+    assert len(code) >= 1, "the page lost its example"
+    namespace = {}
+    for i, block in enumerate(code):
+        exec(compile(block, f"{page.name}, block {i + 1}", "exec"), namespace)
+    ens = namespace["ens"]
+    assert len(ens.runs) == 16 * 5 and not ens.failed
+    assert (tmp_path / "tolerances.png").stat().st_size > 10_000

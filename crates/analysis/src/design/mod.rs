@@ -18,6 +18,7 @@ use rand_chacha::rand_core::{Rng, SeedableRng};
 use crate::Failure;
 use crate::study::{Base, ParamPath};
 pub use dist::{Dist, FORMS};
+pub use normal::quantile as normal_quantile;
 
 /// How the points of a design are placed.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

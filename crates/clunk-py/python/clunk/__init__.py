@@ -24,19 +24,26 @@ from typing import Any, Dict, Iterator, List, Mapping, Optional, Sequence, Union
 import numpy as np
 
 from . import _native
+from ._ensemble import Ensemble, LogUniform, Normal, TruncNormal, Uniform, ensemble
 from ._native import ModelError, PlausibilityWarning, Simulation, SimulationError, Snapshot
 
 #: The version of clunk, as ``clunk --version`` prints it.
 __version__: str = _native.__version__
 
 __all__ = [
+    "Ensemble",
     "Frf",
+    "LogUniform",
     "ModelError",
+    "Normal",
     "PlausibilityWarning",
     "Result",
     "Simulation",
     "SimulationError",
     "Snapshot",
+    "TruncNormal",
+    "Uniform",
+    "ensemble",
     "frf",
     "modes",
     "simulate",

@@ -58,6 +58,31 @@ def sweep(
     mesh: Optional[str] = None,
 ) -> Tuple[List[str], List[List[str]]]: ...
 
+def design(
+    model: _Model,
+    params: Sequence[Tuple[str, str]],
+    n: int,
+    method: str,
+    seed: int,
+    correlate: Sequence[str],
+) -> Tuple[List[List[float]], List[str]]:
+    """A design's values (one row per sample) and the warnings on its size."""
+
+def run_samples(
+    model: _Model,
+    paths: Sequence[str],
+    values: Sequence[Sequence[float]],
+    *,
+    jobs: Optional[int] = None,
+) -> List[Tuple[Optional[str], Optional[List[Tuple[str, Optional[float]]]]]]:
+    """Each sample's ``(error, None)`` or ``(None, [(output, value)])``, in sample order."""
+
+def condition(criterion: str) -> str:
+    """The output a criterion compares."""
+
+def share(criterion: str, values: Sequence[Optional[float]], failed: int) -> Dict[str, float]:
+    """The share of ``values`` meeting ``criterion`` with its Wilson 95 % interval."""
+
 def modes(
     model: _Model, *, regimes: Optional[Sequence[Dict[str, int]]] = None
 ) -> Dict[str, Any]: ...
