@@ -172,5 +172,5 @@ def test_the_figure_has_a_panel_per_parameter_and_the_sobol_bars(tmp_path):
     ens = clunk.ensemble(model, TOLERANCES, 8, method="saltelli", seed=2)
     assert len(ens.runs) == 8 * 4
     fig = ens.plot("max_force", path=str(tmp_path / "f.png"))
-    assert len(fig.axes) == len(TOLERANCES) + 1
+    assert len([a for a in fig.axes if a.get_visible()]) == len(TOLERANCES) + 1
     assert (tmp_path / "f.png").stat().st_size > 1000

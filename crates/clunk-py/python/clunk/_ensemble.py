@@ -242,24 +242,38 @@ class Ensemble:
 
         bars = self.method == "saltelli" and not self.failed
         panels = len(self.paths) + (1 if bars else 0)
-        fig, axes = plt.subplots(1, panels, figsize=(4 * panels, 3.5), squeeze=False)
+        columns = min(panels, 3)
+        rows = math.ceil(panels / columns)
+        fig, axes = plt.subplots(rows, columns, figsize=(4.2 * columns, 3.4 * rows), squeeze=False)
+        flat = [ax for row in axes for ax in row]
         y = self.column(output)
         for j, p in enumerate(self.paths):
             points = [(row[j], v) for row, v in zip(self.values, y) if v is not None]
-            ax = axes[0][j]
-            ax.scatter([x for x, _ in points], [v for _, v in points], s=8)
+            ax = flat[j]
+            ax.scatter([x for x, _ in points], [v for _, v in points], s=6)
+            ax.ticklabel_format(style="sci", axis="both", scilimits=(-3, 4))
             ax.set_xlabel(p)
             ax.set_ylabel(output)
+            ax.set_title(f"{len(points)} runs", fontsize=8)
         if bars:
             si = self.sobol(output)
-            ax = axes[0][-1]
+            ax = flat[len(self.paths)]
             xs = range(len(self.paths))
-            ax.bar([x - 0.2 for x in xs], [si[p]["S1"] for p in self.paths], 0.4, label="S1")
-            ax.bar([x + 0.2 for x in xs], [si[p]["ST"] for p in self.paths], 0.4, label="ST")
+            for shift, key in ((-0.2, "S1"), (0.2, "ST")):
+                ax.bar(
+                    [x + shift for x in xs],
+                    [si[p][key] for p in self.paths],
+                    0.4,
+                    yerr=[si[p][key + "_conf"] for p in self.paths],
+                    capsize=3,
+                    label=key,
+                )
             ax.set_xticks(list(xs))
-            ax.set_xticklabels(self.paths, rotation=20, fontsize=7)
-            ax.set_title(f"Sobol indices of {output}")
+            ax.set_xticklabels(self.paths, rotation=20, fontsize=6, ha="right")
+            ax.set_title(f"Sobol indices of {output} (95 % intervals)", fontsize=9)
             ax.legend()
+        for ax in flat[panels:]:
+            ax.set_visible(False)
         fig.tight_layout()
         if path is not None:
             fig.savefig(path)
