@@ -2,7 +2,8 @@
 //! and the energy ledger need is sized at construction or at the first step, and a whole run
 //! with its writers allocates per impact, not per step. Counted with an instrumented global
 //! allocator, in a test binary of its own with a single test, so that nothing else allocates
-//! meanwhile.
+//! meanwhile: the binary runs without libtest's harness (`harness = false`), whose main
+//! thread, waiting on the test's thread, could allocate while the counts were taken.
 
 use std::alloc::System;
 use std::path::PathBuf;
@@ -14,12 +15,11 @@ use stats_alloc::{INSTRUMENTED_SYSTEM, Region, StatsAlloc};
 #[global_allocator]
 static GLOBAL: &StatsAlloc<System> = &INSTRUMENTED_SYSTEM;
 
-/// One test in this binary, so that no other test (nor the harness recording its result)
-/// allocates while the counts are taken.
-#[test]
-fn allocations() {
+/// The checks, on the main thread, with no other thread in the process.
+fn main() {
     the_step_loop_allocates_nothing();
     a_whole_run_allocates_per_impact_not_per_step();
+    println!("allocations: the step loop allocates nothing; a run allocates per impact");
 }
 
 fn fixture(name: &str) -> Model {
