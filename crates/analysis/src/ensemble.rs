@@ -14,6 +14,15 @@ use crate::study::{Base, Criterion, Metric, ParamPath, evaluate};
 /// What one sample's run gave: its meshes' summaries, or why it failed.
 pub type Outcome = Result<Vec<MeshSummary>, String>;
 
+/// The run of `base` with the numbers `params` set to `values`: its meshes' summaries, or
+/// why it failed (a variant that does not validate, a step that does not converge, an
+/// unstable run).
+pub fn outcome(base: &Base, params: &[ParamPath], values: &[f64]) -> Outcome {
+    base.variant(params, values)
+        .map_err(|e| e.to_string())
+        .and_then(|sim| evaluate(sim).map_err(|e| e.to_string()))
+}
+
 /// Runs every row of `values` (one value per path of `params`) on `jobs` threads (default:
 /// the cores available), calling `on_run` after each; the outcomes in row order. Each run is
 /// deterministic and single-threaded, so the outcomes do not depend on `jobs`.
@@ -36,12 +45,9 @@ pub fn run(
         values
             .par_iter()
             .map(|v| {
-                let outcome = base
-                    .variant(params, v)
-                    .map_err(|e| e.to_string())
-                    .and_then(|sim| evaluate(sim).map_err(|e| e.to_string()));
+                let o = outcome(base, params, v);
                 on_run();
-                outcome
+                o
             })
             .collect()
     }))
@@ -120,41 +126,11 @@ pub struct Share {
 }
 
 impl Share {
-    /// The share of `outcomes` for which `condition` holds; a run without the output (a mesh
-    /// not in the model) is an error naming it.
-    ///
-    /// # Errors
-    /// [`Failure::Flag`] naming `criterion` when no completed run has the output.
-    pub fn of(outcomes: &[Outcome], condition: &Condition) -> Result<Self, Failure> {
-        let mut values = Vec::with_capacity(outcomes.len());
-        let mut failed = 0;
-        for outcome in outcomes {
-            let Ok(meshes) = outcome else {
-                failed += 1;
-                continue;
-            };
-            let value = outputs(meshes)
-                .into_iter()
-                .find(|(name, _)| *name == condition.output)
-                .ok_or_else(|| {
-                    let meshes: Vec<&str> = meshes.iter().map(|m| m.name.as_str()).collect();
-                    Failure::flag(
-                        "criterion",
-                        &condition.output,
-                        format!("a metric, or MESH.metric with MESH one of {meshes:?}"),
-                    )
-                })?
-                .1;
-            values.push(value);
-        }
-        Ok(Self::count(condition, &values, failed))
-    }
-
     /// The share of the completed samples whose output `values` meet `condition` (an output
     /// that a run did not have, such as the first contact of a run without one, does not meet
-    /// it), `failed` samples beside.
+    /// it), `failed` samples beside; `None` without a completed sample.
     #[must_use]
-    pub fn count(condition: &Condition, values: &[Option<f64>], failed: usize) -> Self {
+    pub fn count(condition: &Condition, values: &[Option<f64>], failed: usize) -> Option<Self> {
         let meeting = values
             .iter()
             .filter(|v| v.is_some_and(|x| condition.criterion.holds(x)))
@@ -162,20 +138,13 @@ impl Share {
         Self::wilson(meeting, values.len(), failed)
     }
 
-    /// Wilson's score interval for `k` of `n` at 95 % (Wilson, JASA 22(158), 1927; Agresti &
+    /// Wilson's score interval for `k` of `n > 0` at 95 % (Wilson, JASA 22(158), 1927; Agresti &
     /// Coull, Am. Stat. 52(2), 1998): centre `(k + z^2/2) / (n + z^2)`, half-width
     /// `z sqrt(p (1 - p) / n + z^2 / (4 n^2)) / (1 + z^2 / n)`, `z = Phi^-1(0.975)`.
     #[must_use]
-    pub fn wilson(k: usize, n: usize, failed: usize) -> Self {
-        if n == 0 {
-            return Self {
-                meeting: k,
-                samples: n,
-                failed,
-                share: f64::NAN,
-                low: 0.0,
-                high: 1.0,
-            };
+    pub fn wilson(k: usize, n: usize, failed: usize) -> Option<Self> {
+        if n == 0 || k > n {
+            return None;
         }
         let z = normal_quantile(0.975);
         let (kf, nf) = (k as f64, n as f64);
@@ -183,7 +152,7 @@ impl Share {
         let z2 = z * z;
         let centre = (kf + z2 / 2.0) / (nf + z2);
         let half = z * (p * (1.0 - p) / nf + z2 / (4.0 * nf * nf)).sqrt() / (1.0 + z2 / nf);
-        Self {
+        Some(Self {
             meeting: k,
             samples: n,
             failed,
@@ -199,7 +168,7 @@ impl Share {
             } else {
                 (centre + half).min(1.0)
             },
-        }
+        })
     }
 }
 
@@ -211,15 +180,19 @@ mod tests {
     fn wilson_intervals_match_their_closed_forms() {
         // 0 of 10: [0, z^2 / (n + z^2)] exactly (the centre and half-width coincide).
         let z2 = 1.959_963_984_540_054f64.powi(2);
-        let s = Share::wilson(0, 10, 0);
+        let s = Share::wilson(0, 10, 0).unwrap();
         assert_eq!(s.low, 0.0);
         assert!((s.high - z2 / (10.0 + z2)).abs() < 1e-15);
         // Symmetry: k of n and n - k of n mirror about 1/2.
-        let (a, b) = (Share::wilson(3, 40, 0), Share::wilson(37, 40, 0));
+        let (a, b) = (
+            Share::wilson(3, 40, 0).unwrap(),
+            Share::wilson(37, 40, 0).unwrap(),
+        );
         assert!((a.low - (1.0 - b.high)).abs() < 1e-15 && (a.high - (1.0 - b.low)).abs() < 1e-15);
         // 10 of 20: centre 1/2, half-width 1.96 sqrt(1/80 + 1.96^2/1600) / (1 + 1.96^2/20)
         // = 0.2007, worked by hand.
-        let h = Share::wilson(10, 20, 0);
+        let h = Share::wilson(10, 20, 0).unwrap();
+        assert!(Share::wilson(0, 0, 3).is_none());
         assert!(
             (h.low - 0.299_3).abs() < 1e-4 && (h.high - 0.700_7).abs() < 1e-4,
             "{h:?}"

@@ -7,7 +7,7 @@ use std::str::FromStr;
 use rayon::prelude::*;
 
 use crate::Failure;
-use crate::study::{Base, Metric, ParamPath, Totals, evaluate, select};
+use crate::study::{Base, Metric, ParamPath, Totals, select};
 
 /// `PATH=LO:HI:N`: `N` values from `LO` to `HI`, evenly spaced in decimal
 /// ([`crate::grid::even`]; `N = 1`: `LO` alone).
@@ -126,15 +126,11 @@ fn row(base: &Base, points: &Points, runs: usize, k: usize, mesh: Option<&str>) 
     let mut fields = vec![k.to_string(), runs.to_string()];
     fields.extend(values.iter().map(|&x| number(x)));
     // A failed run is a row whose last cell says why.
-    let outcome = base
-        .variant(&params, &values)
-        .map_err(|e| e.to_string())
-        .and_then(|sim| evaluate(sim).map_err(|e| e.to_string()))
-        .and_then(|meshes| {
-            select(&meshes, mesh)
-                .map(|m| Totals::of(&m))
-                .map_err(|e| e.to_string())
-        });
+    let outcome = crate::ensemble::outcome(base, &params, &values).and_then(|meshes| {
+        select(&meshes, mesh)
+            .map(|m| Totals::of(&m))
+            .map_err(|e| e.to_string())
+    });
     match outcome {
         Ok(t) => {
             fields.push("completed".into());

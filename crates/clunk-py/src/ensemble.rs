@@ -4,6 +4,7 @@
 use analysis::design::{Design, Method, Param};
 use analysis::ensemble::{self, Condition, Share};
 use analysis::study::{Base, ParamPath};
+use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 
 use crate::error::Error;
@@ -76,7 +77,8 @@ pub fn condition(criterion: &str) -> PyResult<String> {
 }
 
 /// The share of the completed samples whose output `values` meet `criterion`, with its
-/// Wilson 95 % interval, `failed` samples beside: a dict of `Share`'s fields.
+/// Wilson 95 % interval, `failed` samples beside: a dict of `Share`'s fields; `ValueError`
+/// when no sample completed.
 #[pyfunction]
 pub fn share<'py>(
     py: Python<'py>,
@@ -85,5 +87,10 @@ pub fn share<'py>(
     failed: usize,
 ) -> PyResult<Bound<'py, PyAny>> {
     let c: Condition = criterion.parse().map_err(Error::Analysis)?;
-    to_python(py, &Share::count(&c, &values, failed))
+    let share = Share::count(&c, &values, failed).ok_or_else(|| {
+        PyValueError::new_err(format!(
+            "criterion {criterion:?}: no sample completed ({failed} failed), so there is no share"
+        ))
+    })?;
+    to_python(py, &share)
 }

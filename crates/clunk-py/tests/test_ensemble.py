@@ -137,6 +137,11 @@ def test_failed_samples_are_recorded_and_the_others_complete():
         ens.probability("gear.back_impacts>=1")
     with pytest.raises(ValueError, match="saltelli"):
         ens.sobol("impacts")
+    # Every sample invalid: no share to give.
+    none = clunk.ensemble(model, {"meshes[0].backlash": clunk.Uniform(-2e-3, -1e-3)}, 4)
+    assert none.failed == [0, 1, 2, 3]
+    with pytest.raises(ValueError, match="no sample completed"):
+        none.probability("back_impacts>=1")
 
 
 def test_bad_designs_raise_naming_what_is_wrong():
