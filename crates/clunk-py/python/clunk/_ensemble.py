@@ -234,10 +234,6 @@ class Ensemble:
     def plot(self, output: str, path: Optional[str] = None) -> Any:
         """A matplotlib figure: ``output`` against each parameter (the completed samples), and
         the Sobol indices as bars for a ``saltelli`` design; saved to ``path`` if given."""
-        import matplotlib
-
-        if path is not None:
-            matplotlib.use("Agg")
         import matplotlib.pyplot as plt
 
         bars = self.method == "saltelli" and not self.failed
