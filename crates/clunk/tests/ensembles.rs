@@ -229,30 +229,23 @@ fn bad_designs_exit_2_naming_the_flag() {
 #[test]
 fn a_samples_file_that_is_not_one_exits_2_naming_samples() {
     let out = scratch("ensembles", "not_samples").join("s.csv");
-    std::fs::write(&out, "run,x\n0,1\n").unwrap();
-    let o = clunk(&[
-        "sweep",
-        MODEL,
-        "--samples",
-        out.to_str().unwrap(),
-        "--out",
-        "x.csv",
-    ]);
-    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
-    assert!(stderr(&o).contains("--samples"), "{}", stderr(&o));
-    std::fs::write(&out, "sample,meshes[0].backlash\n0,1e-3\n2,2e-3\n").unwrap();
-    let o = clunk(&[
-        "sweep",
-        MODEL,
-        "--samples",
-        out.to_str().unwrap(),
-        "--out",
-        "x.csv",
-    ]);
-    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
-    assert!(
-        stderr(&o).contains("row 2: expected sample 1"),
-        "{}",
-        stderr(&o)
-    );
+    for (content, says) in [
+        ("run,x\n0,1\n", "--samples"),
+        (
+            "sample,meshes[0].backlash\n0,1e-3\n2,2e-3\n",
+            "row 2: expected sample 1",
+        ),
+    ] {
+        std::fs::write(&out, content).unwrap();
+        let o = clunk(&[
+            "sweep",
+            MODEL,
+            "--samples",
+            out.to_str().unwrap(),
+            "--out",
+            "x.csv",
+        ]);
+        assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+        assert!(stderr(&o).contains(says), "{}", stderr(&o));
+    }
 }
