@@ -1,6 +1,7 @@
 //! The natives of `clunk.ensemble`: a design drawn by the same sampler as `clunk sample`, its
 //! samples run with the GIL released, and the share of them that meets a criterion.
 
+use analysis::Failure;
 use analysis::design::{Design, Method, Param};
 use analysis::ensemble::{self, Condition, Share};
 use analysis::study::{Base, ParamPath};
@@ -27,13 +28,33 @@ pub fn design(
         .iter()
         .map(|(path, dist)| format!("{path}={dist}").parse::<Param>())
         .collect::<Result<Vec<_>, _>>()
-        .map_err(Error::Analysis)?;
-    let method: Method = method.parse().map_err(Error::Analysis)?;
-    let design = Design::new(params, method, n, seed, &correlate).map_err(Error::Analysis)?;
+        .map_err(keyword)?;
+    let method: Method = method.parse().map_err(keyword)?;
+    let design = Design::new(params, method, n, seed, &correlate).map_err(keyword)?;
     design
         .check_paths(&Base::new(&parsed, &source))
-        .map_err(Error::Analysis)?;
-    Ok((design.draw(), design.warnings()))
+        .map_err(keyword)?;
+    let warnings = design.warnings().into_iter();
+    let warnings = warnings.map(|w| format!("n = {n}: {w}")).collect();
+    Ok((design.draw(), warnings))
+}
+
+/// A design's failure named after the keyword argument of `clunk.ensemble` it is about
+/// (`params`, `n`, `method`, `correlate`) instead of the flag of `clunk sample`.
+fn keyword(f: Failure) -> Error {
+    let name = |flag: &str| match flag {
+        "--param" => "params".to_owned(),
+        other => other.trim_start_matches("--").replace('-', "_"),
+    };
+    match f {
+        Failure::Flag {
+            flag,
+            value,
+            expected,
+        } => Error::argument(&name(&flag), expected, value),
+        Failure::Path { param, why } => Error::argument("params", why, param),
+        f => Error::Analysis(f),
+    }
 }
 
 /// Each sample's run: `(None, outputs)` with every output by name, or `(error, None)`.

@@ -146,15 +146,18 @@ def test_failed_samples_are_recorded_and_the_others_complete():
 
 def test_bad_designs_raise_naming_what_is_wrong():
     for params, n, says in [
-        ({"meshes[0].backlash": clunk.Uniform(2e-3, 1e-3)}, 8, "lo < hi"),
-        ({"meshes[0].backlash": clunk.LogUniform(0.0, 1e-3)}, 8, "lo > 0"),
-        ({"meshes[0].backlash": clunk.Normal(1e-3, 0.0)}, 8, "sd > 0"),
-        ({"meshes[9].backlash": clunk.Normal(1e-3, 1e-4)}, 8, "meshes[9]"),
-        ({"meshes[0].backlash": clunk.Normal(1e-3, 1e-4)}, 0, "--n"),
+        ({"meshes[0].backlash": clunk.Uniform(2e-3, 1e-3)}, 8, "params: expected lo < hi"),
+        ({"meshes[0].backlash": clunk.LogUniform(0.0, 1e-3)}, 8, "params: expected lo > 0"),
+        ({"meshes[0].backlash": clunk.Normal(1e-3, 0.0)}, 8, "params: expected sd > 0"),
+        ({"meshes[9].backlash": clunk.Normal(1e-3, 1e-4)}, 8, "params: expected"),
+        ({"meshes[0].backlash": clunk.Normal(1e-3, 1e-4)}, 0, "n: expected 1 to"),
     ]:
-        with pytest.raises(clunk.ModelError, match=re_escape(says)):
+        # Named as the keyword arguments of clunk.ensemble, not the flags of clunk sample.
+        with pytest.raises(clunk.ModelError, match=re_escape(says)) as raised:
             clunk.ensemble(str(IP_TIP), params, n)
-    with pytest.raises(clunk.ModelError, match="correlat"):
+        assert "--" not in str(raised.value)
+        assert raised.value.path == says.split(":")[0]
+    with pytest.raises(clunk.ModelError, match="correlate: expected"):
         clunk.ensemble(
             str(IP_TIP), TOLERANCES, 8,
             correlate={("meshes[0].backlash", "loads[0].signal.values[1]"): 1.5},

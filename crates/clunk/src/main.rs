@@ -467,7 +467,7 @@ fn run_sample(args: &SampleArgs) -> Result<(), Error> {
     )?;
     design.check_paths(&base)?;
     for warning in design.warnings() {
-        eprintln!("warning: {warning}");
+        eprintln!("warning: --n {}: {warning}", args.n);
     }
     let rows = design.table();
     tables::write_csv(&args.out, &design.header(), &rows)?;

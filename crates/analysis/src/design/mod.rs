@@ -152,7 +152,7 @@ impl Design {
                 "--n",
                 n,
                 format!(
-                    "at most {MAX_SOBOL} points of at most {} dimensions for --method {} \
+                    "at most {MAX_SOBOL} points of at most {} dimensions for method {} \
                      (saltelli takes two per parameter)",
                     sobol_burley::NUM_DIMENSIONS,
                     method.name()
@@ -167,7 +167,7 @@ impl Design {
             return Err(Failure::flag(
                 "--correlate",
                 &correlate[0],
-                "no correlation with --method saltelli: Sobol indices assume independent \
+                "no correlation with method saltelli: Sobol indices assume independent \
                  parameters",
             ));
         }
@@ -207,14 +207,14 @@ impl Design {
         }
     }
 
-    /// What the design's size does to its quality: a Sobol or Saltelli design of a base size
-    /// that is not a power of 2 loses the sequence's balance.
+    /// What the design's size `n` does to its quality, each warning to follow the flag or
+    /// argument that sets `n`: a Sobol or Saltelli design of a base size that is not a power
+    /// of 2 loses the sequence's balance.
     #[must_use]
     pub fn warnings(&self) -> Vec<String> {
         match self.method {
             Method::Sobol | Method::Saltelli if !self.n.is_power_of_two() => vec![format!(
-                "--n {}: a {} design is balanced at a power of 2 ({} or {})",
-                self.n,
+                "a {} design is balanced at a power of 2 ({} or {})",
                 self.method.name(),
                 self.n.next_power_of_two() / 2,
                 self.n.next_power_of_two()
@@ -296,9 +296,9 @@ impl Design {
 /// paths as written (a path may link numbers with commas itself).
 fn correlation(text: &str, params: &[Param]) -> Result<(usize, usize, f64), Failure> {
     let bad = |why: String| Failure::flag("--correlate", text, why);
-    let (pair, rho) = text
-        .rsplit_once('=')
-        .ok_or_else(|| bad("PATH1,PATH2=RHO, two --param paths and -1 < RHO < 1".into()))?;
+    let (pair, rho) = text.rsplit_once('=').ok_or_else(|| {
+        bad("PATH1,PATH2=RHO, two of the parameters' paths and -1 < RHO < 1".into())
+    })?;
     let rho: f64 = rho
         .trim()
         .parse()
@@ -313,7 +313,7 @@ fn correlation(text: &str, params: &[Param]) -> Result<(usize, usize, f64), Fail
     match found {
         Some((i, j)) if i != j => Ok((i, j, rho)),
         _ => Err(bad(format!(
-            "two different paths of the --param options, {paths:?}, separated by a comma"
+            "two different paths of the parameters, {paths:?}, separated by a comma"
         ))),
     }
 }

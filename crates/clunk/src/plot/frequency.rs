@@ -6,7 +6,7 @@ use std::path::Path;
 
 use plot::{Band, Curve, PALETTE, Panel};
 
-use super::table::describe_param;
+use super::table::{describe_param, open, unreadable};
 use super::{Table, curve};
 use crate::Error;
 
@@ -19,25 +19,13 @@ pub struct Text {
 impl Text {
     /// Reads `path`.
     pub fn read(path: &Path) -> Result<Self, Error> {
-        let bad = |why: String| Error::Content {
-            flag: None,
-            path: path.to_path_buf(),
-            why,
-        };
-        let mut r =
-            csv::Reader::from_path(path).map_err(|e| bad(format!("cannot read it: {e}")))?;
-        let names = r
-            .headers()
-            .map_err(|e| bad(e.to_string()))?
-            .iter()
-            .map(str::to_owned)
-            .collect();
+        let (mut r, names) = open(path)?;
         let rows = r
             .records()
             .enumerate()
             .map(|(i, rec)| {
                 rec.map(|r| r.iter().map(str::to_owned).collect())
-                    .map_err(|e| bad(format!("row {}: {e}", i + 1)))
+                    .map_err(|e| unreadable(path, format!("row {}: {e}", i + 1)))
             })
             .collect::<Result<Vec<Vec<String>>, _>>()?;
         Ok(Self { names, rows })

@@ -8,6 +8,28 @@ use drivetrain::{Model, Motion, columns};
 
 use crate::Error;
 
+/// A CSV file opened, with its header read: the reader at the first row, and the names.
+pub fn open(path: &Path) -> Result<(csv::Reader<std::fs::File>, Vec<String>), Error> {
+    let mut r = csv::Reader::from_path(path)
+        .map_err(|e| unreadable(path, format!("cannot read it: {e}")))?;
+    let names = r
+        .headers()
+        .map_err(|e| unreadable(path, e.to_string()))?
+        .iter()
+        .map(str::to_owned)
+        .collect();
+    Ok((r, names))
+}
+
+/// What is wrong with the CSV file `path`.
+pub fn unreadable(path: &Path, why: String) -> Error {
+    Error::Content {
+        flag: None,
+        path: path.to_path_buf(),
+        why,
+    }
+}
+
 /// A CSV file's columns by name, as numbers (`NaN` where a cell is empty or text).
 pub struct Table {
     pub names: Vec<String>,
@@ -29,28 +51,19 @@ impl Table {
 
     /// Reads a CSV file clunk wrote: its header and its cells as numbers.
     pub fn read(path: &Path) -> Result<Self, Error> {
-        let bad = |why: String| Error::Content {
-            flag: None,
-            path: path.to_path_buf(),
-            why,
-        };
-        let mut r =
-            csv::Reader::from_path(path).map_err(|e| bad(format!("cannot read it: {e}")))?;
-        let names: Vec<String> = r
-            .headers()
-            .map_err(|e| bad(e.to_string()))?
-            .iter()
-            .map(str::to_owned)
-            .collect();
+        let (mut r, names) = open(path)?;
         let mut columns = vec![Vec::new(); names.len()];
         for (line, record) in r.records().enumerate() {
-            let record = record.map_err(|e| bad(format!("row {}: {e}", line + 1)))?;
+            let record = record.map_err(|e| unreadable(path, format!("row {}: {e}", line + 1)))?;
             for (c, cell) in columns.iter_mut().zip(record.iter()) {
                 c.push(cell.parse().unwrap_or(f64::NAN));
             }
         }
         if columns.first().is_none_or(Vec::is_empty) {
-            return Err(bad("expected a header and at least one row".into()));
+            return Err(unreadable(
+                path,
+                "expected a header and at least one row".into(),
+            ));
         }
         Ok(Self::new(names, columns))
     }
