@@ -79,6 +79,10 @@ pub struct Drivetrain {
     event_count: usize,
     history_len: usize,
     loads: Vec<(usize, Signal)>,
+    /// The loads that depend on their DOF's own angle (`orders`, `angle_table`): forces of the
+    /// state, so they enter the internal force `P` as `-s(u_i)` with their tangent, and the
+    /// energy ledger books their work as a load's ([`Drivetrain::angle_load_work`]).
+    angle_loads: Vec<(usize, Signal)>,
     /// Loads set from outside between steps (a co-simulation's inputs), per DOF; `None` until
     /// one is set.
     pub(crate) inputs: Option<Vec<f64>>,
@@ -137,6 +141,13 @@ impl Drivetrain {
             loads: model
                 .loads
                 .iter()
+                .filter(|l| !l.signal.of_angle_kind())
+                .map(|l| (dof(&l.dof), l.signal.clone()))
+                .collect(),
+            angle_loads: model
+                .loads
+                .iter()
+                .filter(|l| l.signal.of_angle_kind())
                 .map(|l| (dof(&l.dof), l.signal.clone()))
                 .collect(),
             inputs: None,
@@ -454,6 +465,46 @@ impl Drivetrain {
         self.elements.meshes.items[m].half_clearance()
     }
 
+    /// The angle loads that act (those on a DOF whose loads an input has not replaced),
+    /// each with its value and slope at `u`.
+    fn angle_loads_at<'a>(
+        &'a self,
+        u: &'a [f64],
+    ) -> impl Iterator<Item = (usize, (f64, f64))> + 'a {
+        self.angle_loads
+            .iter()
+            .filter(|(i, _)| !self.replaced.get(*i).copied().unwrap_or(false))
+            .filter_map(|(i, s)| s.of_angle(u[*i]).map(|x| (*i, x)))
+    }
+
+    /// Whether a load depends on its DOF's angle (`orders`, `angle_table`).
+    #[must_use]
+    pub fn angle_loaded(&self) -> bool {
+        !self.angle_loads.is_empty()
+    }
+
+    /// The work of the angle loads over a step from `u0` to `u1` (J), by the trapezoidal rule
+    /// as the step balanced them: with average acceleration, the discrete energy identity
+    /// (see [`crate::EnergyLedger`]) then holds for them exactly.
+    #[must_use]
+    pub fn angle_load_work(&self, u0: &[f64], u1: &[f64]) -> f64 {
+        let at0 = self.angle_loads_at(u0);
+        let at1 = self.angle_loads_at(u1);
+        0.5 * at0
+            .zip(at1)
+            .map(|((i, (s0, _)), (_, (s1, _)))| (u1[i] - u0[i]) * (s0 + s1))
+            .sum::<f64>()
+    }
+
+    /// Takes the angle loads' tangent `-ds/du` back out of the stiffness `k` at `u`: the
+    /// modes are the driveline's, and a torque periodic in the angle averages out over a
+    /// revolution.
+    pub(crate) fn without_angle_tangent(&self, u: &[f64], k: &mut dyn FnMut(usize, f64)) {
+        for (i, (_, slope)) in self.angle_loads_at(u) {
+            k(i, slope);
+        }
+    }
+
     fn loads_into(&self, t: f64, side: Side, f: &mut [f64]) {
         match &self.steady {
             Some(steady) => f.copy_from_slice(steady),
@@ -500,6 +551,11 @@ impl Residual for Drivetrain {
         each_element!(self, at, u, v, |e, c, local| {
             c.distribute(e.force(&local, c.of(u), c.of(v)), p);
         });
+        if !self.angle_loads.is_empty() {
+            for (i, (s, _)) in self.angle_loads_at(u) {
+                p[i] -= s;
+            }
+        }
     }
 
     fn add_tangent(
@@ -514,6 +570,11 @@ impl Residual for Drivetrain {
         each_element!(self, at, u, v, |e, c, local| {
             c.couple(e.tangent(&local, c.of(u), c.of(v), cu, cv), add);
         });
+        if !self.angle_loads.is_empty() {
+            for (i, (_, slope)) in self.angle_loads_at(u) {
+                add(i, i, -cu * slope);
+            }
+        }
     }
 
     fn external_force(&self, t: f64, side: Side, f: &mut [f64]) {
@@ -605,9 +666,9 @@ impl Residual for Drivetrain {
     }
 
     /// Linear springs and dampers and backlash meshes are linear within each contact state;
-    /// a cubic spring is not.
+    /// a cubic spring and a load of the angle are not.
     fn linear_in_regime(&self) -> bool {
-        let mut linear = true;
+        let mut linear = self.angle_loads.is_empty();
         each_kind!(self.elements, |set| {
             linear &= set.items.iter().all(Element::linear_in_regime);
         });

@@ -19,8 +19,8 @@ pub struct Energy {
     pub elastic: f64,
     /// Dissipated by the dampers since the start.
     pub dissipated: f64,
-    /// Work done by the loads since the start, and by the meshes' own excitations (stiffness
-    /// variation, transmission error) where there are any.
+    /// Work done by the loads since the start (those of the angle among them), and by the
+    /// meshes' own excitations (stiffness variation, transmission error) where there are any.
     pub external_work: f64,
     /// The balance `kinetic + elastic + dissipated - external_work - E_0`, with `E_0` the
     /// kinetic and elastic energy at the start.
@@ -335,6 +335,9 @@ impl Observer<Drivetrain> for EnergyLedger {
         self.load1.copy_from_slice(step.load);
         system.damping_force(end, &mut self.damp1);
         self.now.external_work += work(start.u, end.u, &self.load0, &self.load1);
+        if system.angle_loaded() {
+            self.now.external_work += system.angle_load_work(start.u, end.u);
+        }
         if system.excited() {
             // The excitations' power by the trapezoidal rule: exact for a power linear over the
             // step, `O(dt^3)` a step otherwise.

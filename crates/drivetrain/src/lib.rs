@@ -65,7 +65,7 @@ pub use monitor::{
     ContactChange, Episode, MeshMonitor, MeshRecord, MeshSummary, MonitorState, StateTimes,
 };
 pub use output::{Columns, Csv, CsvWriter, EnergyWriter, HistoryWriter, Sink};
-pub use signal::Signal;
+pub use signal::{Order, Signal};
 pub use simulation::{Checkpoints, Outcome, Outputs, Simulation};
 pub use snapshot::{Checkpoint, SNAPSHOT_FORMAT, Snapshot, SnapshotError, Written};
 pub use stability::Stability;

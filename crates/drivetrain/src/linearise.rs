@@ -79,7 +79,9 @@ impl Drivetrain {
 
     /// `M`, `C_t` and `K_t` at `u`, at rest, on `regime` at time `t`: a mesh in contact
     /// contributes `k` and `c` along its line of action, one in its clearance `alpha k` and
-    /// `alpha c`; a cubic spring its tangent `k + 3 cubic x^2` at `u`.
+    /// `alpha c`; a cubic spring its tangent `k + 3 cubic x^2` at `u`. A load of the angle
+    /// (`orders`, `angle_table`) is left out: it turns with the shaft and averages out over
+    /// a revolution, so the modes are the driveline's.
     ///
     /// # Panics
     /// If `u` is not one entry per DOF or `regime` one per event function.
@@ -94,10 +96,12 @@ impl Drivetrain {
             regime,
             history: &history,
         };
+        let mut k = dense_tangent(self, &at, u, &zero, 1.0, 0.0);
+        self.without_angle_tangent(u, &mut |i, slope| k[(i, i)] += slope);
         Linearised {
             m: dense(n, self.mass_entries()),
             c: dense_tangent(self, &at, u, &zero, 0.0, 1.0),
-            k: dense_tangent(self, &at, u, &zero, 1.0, 0.0),
+            k,
             contacts: self.contacts(regime, u),
             sliders: self.sliders(u, regime),
         }

@@ -250,7 +250,17 @@ fn the_walk_finds_fields_at_every_depth() {
         .iter()
         .map(String::as_str)
         .collect();
-    assert_eq!(kinds, ["constant", "harmonic", "steps", "table"]);
+    assert_eq!(
+        kinds,
+        [
+            "angle_table",
+            "constant",
+            "harmonic",
+            "orders",
+            "steps",
+            "table"
+        ]
+    );
 }
 
 /// The problems the schema finds in `value` at `path`: an unknown or missing field, a value of

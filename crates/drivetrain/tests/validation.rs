@@ -311,6 +311,84 @@ fn signal_times_must_increase_and_match_values() {
 }
 
 #[test]
+fn loads_of_the_angle_need_orders_and_a_cycle_that_make_sense() {
+    let signal = |signal: Value| move |v: &mut Value| v["loads"][0]["signal"] = signal;
+    let orders = |order: f64, amplitude: f64| {
+        signal(json!({"kind": "orders", "harmonics": [
+            {"order": 2.0, "amplitude": 10.0},
+            {"order": order, "amplitude": amplitude, "phase": 0.1}
+        ]}))
+    };
+    assert_issue(
+        orders(0.0, 1.0),
+        "loads[0].signal.harmonics[1].order",
+        "> 0",
+    );
+    assert_issue(
+        orders(-0.5, 1.0),
+        "loads[0].signal.harmonics[1].order",
+        "> 0",
+    );
+    assert_issue(
+        orders(0.5, -1.0),
+        "loads[0].signal.harmonics[1].amplitude",
+        ">= 0",
+    );
+    assert_issue(
+        signal(json!({"kind": "orders", "offset": 5.0, "harmonics": []})),
+        "loads[0].signal.harmonics",
+        "at least one order",
+    );
+    let four_pi = 4.0 * std::f64::consts::PI;
+    let table = |period: f64, angles: Value, values: Value| {
+        signal(json!({"kind": "angle_table", "period": period, "angles": angles, "values": values}))
+    };
+    assert_issue(
+        table(0.0, json!([0.0, 1.0]), json!([1.0, 2.0])),
+        "loads[0].signal.period",
+        "> 0",
+    );
+    assert_issue(
+        table(four_pi, json!([0.0, 2.0, 1.0]), json!([1.0, 2.0, 3.0])),
+        "loads[0].signal.angles[2]",
+        "strictly increasing",
+    );
+    assert_issue(
+        table(four_pi, json!([0.0, 1.0]), json!([1.0])),
+        "loads[0].signal.values",
+        "2 values",
+    );
+    assert_issue(
+        table(four_pi, json!([0.0]), json!([1.0])),
+        "loads[0].signal.angles",
+        "at least two",
+    );
+    // More than one cycle, and a whole cycle that does not close.
+    assert_issue(
+        table(four_pi, json!([0.0, 5.0, 13.0]), json!([1.0, 2.0, 1.0])),
+        "loads[0].signal.angles",
+        "at most one period",
+    );
+    assert_issue(
+        table(four_pi, json!([0.0, 5.0, four_pi]), json!([1.0, 2.0, 3.0])),
+        "loads[0].signal.values[2]",
+        "the first value 1",
+    );
+    // A torque of the angle turns with a turning DOF only.
+    assert_issue(
+        |v: &mut Value| {
+            v["dofs"][0]["motion"] = json!("translation");
+            v["dofs"][1]["motion"] = json!("translation");
+            v["springs"][0]["from"] = json!("gear_out");
+            v["loads"][0]["signal"] =
+                json!({"kind": "orders", "harmonics": [{"order": 2.0, "amplitude": 1.0}]});
+        },
+        "loads[0].signal.kind",
+        "a signal of time on a sliding DOF",
+    );
+}
+
+#[test]
 fn shape_errors_name_their_field() {
     assert_parse_error(
         |v| v["meshes"][0]["backlash"] = json!("1mm"),

@@ -113,7 +113,7 @@ impl Gear {
     }
 }
 
-/// A load signal `s(t)` (`loads[i].signal`).
+/// A load signal `s(t)` (`loads[i].signal`), or a torque of the loaded DOF's angle.
 #[derive(Clone, Debug)]
 enum Load {
     Constant(f64),
@@ -125,6 +125,10 @@ enum Load {
     },
     Steps(Vec<f64>, Vec<f64>),
     Table(Vec<f64>, Vec<f64>),
+    /// `offset + sum a cos(k u + p)` over the terms `(k, a, p)`.
+    Orders(f64, Vec<(f64, f64, f64)>),
+    /// A cycle `(period, angles, values)` of a measured torque over the angle.
+    Cycle(f64, Vec<f64>, Vec<f64>),
 }
 
 impl Load {
@@ -145,6 +149,49 @@ impl Load {
             },
             Signal::Steps { times, values } => Self::Steps(times.clone(), values.clone()),
             Signal::Table { times, values } => Self::Table(times.clone(), values.clone()),
+            Signal::Orders { offset, harmonics } => Self::Orders(
+                *offset,
+                harmonics
+                    .iter()
+                    .map(|h| (h.order, h.amplitude, h.phase))
+                    .collect(),
+            ),
+            Signal::AngleTable {
+                period,
+                angles,
+                values,
+            } => Self::Cycle(*period, angles.clone(), values.clone()),
+        }
+    }
+
+    /// The torque of the angle `u` and its derivative, for a load of the angle.
+    fn of_angle(&self, u: f64) -> Option<(f64, f64)> {
+        match self {
+            Self::Orders(offset, terms) => {
+                Some(terms.iter().fold((*offset, 0.0), |(s, ds), &(k, a, p)| {
+                    (s + a * (k * u + p).cos(), ds - a * k * (k * u + p).sin())
+                }))
+            }
+            Self::Cycle(period, angles, values) => {
+                // The angle brought into the cycle that starts at the first angle, and the
+                // table closed by its first point one period on.
+                let cycles = ((u - angles[0]) / period).floor();
+                let x = u - cycles * period;
+                let closed_a: Vec<f64> =
+                    angles.iter().copied().chain([angles[0] + period]).collect();
+                let closed_v: Vec<f64> = values.iter().copied().chain([values[0]]).collect();
+                let i = (0..closed_a.len() - 1)
+                    .rev()
+                    .find(|&i| closed_a[i] <= x)
+                    .unwrap_or(0);
+                let width = closed_a[i + 1] - closed_a[i];
+                if width <= 0.0 {
+                    return Some((closed_v[i], 0.0));
+                }
+                let slope = (closed_v[i + 1] - closed_v[i]) / width;
+                Some((closed_v[i] + slope * (x - closed_a[i]), slope))
+            }
+            _ => None,
         }
     }
 
@@ -153,6 +200,8 @@ impl Load {
     fn at(&self, t: f64, side: Side) -> f64 {
         match self {
             Self::Constant(x) => *x,
+            // Forces of the state, in `P`.
+            Self::Orders(..) | Self::Cycle(..) => 0.0,
             Self::Harmonic {
                 amplitude,
                 omega,
@@ -449,6 +498,11 @@ impl Residual for Equations {
             p[g.driver] += g.r1 * force;
             p[g.driven] -= g.r2 * force;
         }
+        for (i, load) in &self.loads {
+            if let Some((torque, _)) = load.of_angle(u[*i]) {
+                p[*i] -= torque;
+            }
+        }
     }
 
     fn add_tangent(
@@ -484,6 +538,11 @@ impl Residual for Equations {
             let flank = g.flank(at.regime, d);
             let k = cu * k * g.law(flank, 0.0).1 + cv * g.c * g.gate(flank);
             block([(Some(g.driver), g.r1), (Some(g.driven), -g.r2)], k);
+        }
+        for (i, load) in &self.loads {
+            if let Some((_, slope)) = load.of_angle(u[*i]) {
+                add(*i, *i, -cu * slope);
+            }
         }
     }
 

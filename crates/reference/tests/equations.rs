@@ -20,7 +20,8 @@ fn fixture(name: &str) -> Model {
 
 /// Every element and signal kind in one model: shafts to and from ground, a cubic spring, a
 /// mesh with a clearance and `alpha > 0`, one without a clearance, harmonic, steps and table
-/// loads.
+/// loads, and loads of the angle (orders, and a cycle short enough that the random states
+/// visit several of its periods, from a first angle below 0).
 fn everything() -> Model {
     let json = serde_json::json!({
         "name": "everything",
@@ -46,7 +47,11 @@ fn everything() -> Model {
             {"dof": "c", "signal": {"kind": "steps", "times": [0.1, 0.3], "values": [1.0, -2.0]}},
             {"dof": "d", "signal": {"kind": "table", "times": [0.0, 0.2, 0.5],
              "values": [0.0, 1.5, -0.5]}},
-            {"dof": "a", "signal": {"kind": "constant", "value": -0.25}}
+            {"dof": "a", "signal": {"kind": "constant", "value": -0.25}},
+            {"dof": "b", "signal": {"kind": "orders", "offset": 0.3, "harmonics": [
+                {"order": 2.0, "amplitude": 1.2, "phase": 0.7}, {"order": 0.5, "amplitude": 0.4}]}},
+            {"dof": "c", "signal": {"kind": "angle_table", "period": 0.03,
+             "angles": [-0.011, -0.004, 0.002, 0.012], "values": [0.8, -0.6, 0.2, 1.4]}}
         ],
         "solver": {"t_end": 1.0, "dt": 1e-3}
     });

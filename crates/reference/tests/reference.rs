@@ -36,7 +36,7 @@ fn linear_sdof_matches_its_closed_form_to_1e_9() {
                 amplitude, omega, ..
             } => osc.harmonic(*amplitude, *omega, t),
             Signal::Steps { times, values } => osc.steps(times, values, t),
-            Signal::Table { .. } => unreachable!(),
+            _ => unreachable!("the SDOF fixtures load by constant, harmonic or steps"),
         };
         let scale = times.iter().map(|&t| exact(t).abs()).fold(0.0, f64::max);
         let worst = sol

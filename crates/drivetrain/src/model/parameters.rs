@@ -211,6 +211,31 @@ impl Load {
                     s.tunable(&format!("values[{k}]"), *v, "N.m", "load at that time");
                 }
             }
+            Signal::Orders { offset, harmonics } => {
+                s.tunable("offset", *offset, "N.m", "mean load of the angle");
+                for (k, h) in harmonics.iter().enumerate() {
+                    let mut o = s.inner(&format!("harmonics[{k}]"));
+                    o.add("order", h.order, "1", "order of the load's angle");
+                    o.tunable(
+                        "amplitude",
+                        h.amplitude,
+                        "N.m",
+                        "load amplitude of the order",
+                    );
+                    o.add("phase", h.phase, "rad", "phase of the order");
+                }
+            }
+            Signal::AngleTable {
+                period,
+                angles,
+                values,
+            } => {
+                s.add("period", *period, "rad", "cycle of the load's angle");
+                for (k, (a, v)) in angles.iter().zip(values).enumerate() {
+                    s.add(&format!("angles[{k}]"), *a, "rad", "angle of a load sample");
+                    s.tunable(&format!("values[{k}]"), *v, "N.m", "load at that angle");
+                }
+            }
         }
     }
 }

@@ -1,12 +1,13 @@
 //! The rules a model must keep before any step is taken.
 
 mod driveline;
+mod signal;
 
 use std::collections::HashMap;
 
 use crate::elements::{Record, each_record};
 use crate::model::GROUND;
-use crate::{Issue, Model, Scheme, Signal};
+use crate::{Issue, Model, Scheme};
 
 /// A model's DOFs with their names resolved once.
 pub(crate) struct Dofs<'a> {
@@ -220,23 +221,7 @@ impl Model {
             let p = Site("loads", i, "");
             c.dof_ref(|| format!("{p}.dof"), &l.dof, &dofs, false);
             let p = Site("loads", i, ".signal");
-            match &l.signal {
-                Signal::Constant { value } => c.finite(|| format!("{p}.value"), *value),
-                Signal::Harmonic {
-                    amplitude,
-                    omega,
-                    phase,
-                    offset,
-                } => {
-                    c.finite(|| format!("{p}.amplitude"), *amplitude);
-                    c.finite(|| format!("{p}.omega"), *omega);
-                    c.finite(|| format!("{p}.phase"), *phase);
-                    c.finite(|| format!("{p}.offset"), *offset);
-                }
-                Signal::Steps { times, values } | Signal::Table { times, values } => {
-                    c.times(&p, times, values);
-                }
-            }
+            c.signal(&p, &l.signal, dofs.motion(&l.dof));
         }
         let mut initial_seen: HashMap<&str, usize> = HashMap::new();
         for (i, init) in self.initial.iter().enumerate() {
