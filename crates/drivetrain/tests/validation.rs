@@ -361,7 +361,7 @@ fn loads_of_the_angle_need_orders_and_a_cycle_that_make_sense() {
     assert_issue(
         table(four_pi, json!([0.0]), json!([1.0])),
         "loads[0].signal.angles",
-        "at least two",
+        "at least 2 angles",
     );
     // More than one cycle, and a whole cycle that does not close.
     assert_issue(

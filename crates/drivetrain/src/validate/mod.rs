@@ -131,26 +131,47 @@ impl Checker {
     }
 
     fn times(&mut self, path: &dyn std::fmt::Display, times: &[f64], values: &[f64]) {
-        if times.is_empty() {
-            self.push(format!("{path}.times"), "at least one time", "[]");
+        self.samples(path, ("times", "time", 1), times, values);
+    }
+
+    /// The sample points `xs` of a table at `path.<field>` (each a `what`, at least `least`
+    /// of them), finite and strictly increasing, and its `values`, finite and one per point.
+    pub(crate) fn samples(
+        &mut self,
+        path: &dyn std::fmt::Display,
+        (field, what, least): (&str, &str, usize),
+        xs: &[f64],
+        values: &[f64],
+    ) {
+        if xs.len() < least {
+            let expected = match least {
+                1 => format!("at least one {what}"),
+                n => format!("at least {n} {what}s"),
+            };
+            let found = if xs.is_empty() {
+                "[]".to_owned()
+            } else {
+                format!("{} of them", xs.len())
+            };
+            self.push(format!("{path}.{field}"), expected, found);
         }
-        if times.len() != values.len() {
+        if xs.len() != values.len() {
             self.push(
                 format!("{path}.values"),
-                format!("{} values, one per time", times.len()),
+                format!("{} values, one per {what}", xs.len()),
                 format!("{}", values.len()),
             );
         }
-        for (i, t) in times.iter().enumerate() {
-            self.finite(|| format!("{path}.times[{i}]"), *t);
+        for (i, t) in xs.iter().enumerate() {
+            self.finite(|| format!("{path}.{field}[{i}]"), *t);
         }
-        for (i, w) in times.windows(2).enumerate() {
-            // Non-finite times are reported by the loop above.
+        for (i, w) in xs.windows(2).enumerate() {
+            // Non-finite points are reported by the loop above.
             if w[1] <= w[0] {
                 self.push(
-                    format!("{path}.times[{}]", i + 1),
+                    format!("{path}.{field}[{}]", i + 1),
                     format!(
-                        "a time > times[{i}] = {} (strictly increasing)",
+                        "a {what} > {field}[{i}] = {} (strictly increasing)",
                         fmt_num(w[0])
                     ),
                     fmt_num(w[1]),

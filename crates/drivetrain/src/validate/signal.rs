@@ -56,43 +56,12 @@ impl Checker {
         }
     }
 
-    /// A table over one cycle of the angle: period > 0; at least two angles, strictly
+    /// A table over one cycle of the angle: period > 0; at least two angles (rad), strictly
     /// increasing, spanning at most one period; a value per angle; where the table spans the
     /// whole period its last value is its first, as the next cycle starts there.
     fn angle_table(&mut self, p: &Site, period: f64, angles: &[f64], values: &[f64]) {
         self.positive(|| format!("{p}.period"), period);
-        if angles.len() < 2 {
-            self.push(
-                format!("{p}.angles"),
-                "at least two angles (rad)",
-                format!("{}", angles.len()),
-            );
-        }
-        if angles.len() != values.len() {
-            self.push(
-                format!("{p}.values"),
-                format!("{} values, one per angle", angles.len()),
-                format!("{}", values.len()),
-            );
-        }
-        for (i, a) in angles.iter().enumerate() {
-            self.finite(|| format!("{p}.angles[{i}]"), *a);
-        }
-        for (i, v) in values.iter().enumerate() {
-            self.finite(|| format!("{p}.values[{i}]"), *v);
-        }
-        for (i, w) in angles.windows(2).enumerate() {
-            if w[1] <= w[0] {
-                self.push(
-                    format!("{p}.angles[{}]", i + 1),
-                    format!(
-                        "an angle > angles[{i}] = {} (strictly increasing)",
-                        fmt_num(w[0])
-                    ),
-                    fmt_num(w[1]),
-                );
-            }
-        }
+        self.samples(p, ("angles", "angle", 2), angles, values);
         let (Some(&first), Some(&last)) = (angles.first(), angles.last()) else {
             return;
         };
