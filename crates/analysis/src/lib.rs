@@ -10,6 +10,7 @@
 //! runs, never numerics of the integration's own. It writes no file: the front ends do (the
 //! program's arguments, CSV and FMU files, plots and progress bars are in `crates/clunk`).
 
+pub mod campbell;
 pub mod design;
 pub mod ensemble;
 mod failure;

@@ -2,7 +2,7 @@
 
 use std::path::PathBuf;
 
-use analysis::{Failure, frf, modes, sweep};
+use analysis::{Failure, campbell, frf, modes, sweep};
 
 use crate::Error;
 use clap::ValueEnum;
@@ -25,6 +25,16 @@ pub struct ModesArgs {
     /// repeat for more.
     #[arg(long = "regime", allow_hyphen_values = true)]
     regimes: Vec<String>,
+    /// Also the Campbell diagram: where the order lines `f = k rpm / 60` of `--orders` cross
+    /// each regime's natural frequencies over `--rpm` (`campbell.crossings` in the JSON).
+    #[arg(long, requires_all = ["orders", "rpm"])]
+    campbell: bool,
+    /// The Campbell diagram's orders, per revolution of the reference shaft, as 2,4,0.5.
+    #[arg(long, requires = "campbell")]
+    orders: Option<String>,
+    /// The Campbell diagram's speed range LO:HI (rpm).
+    #[arg(long, requires = "campbell")]
+    rpm: Option<String>,
 }
 
 /// Arguments of `clunk frf`.
@@ -88,12 +98,27 @@ pub fn run_modes(args: &ModesArgs) -> Result<(), Error> {
         .iter()
         .map(|r| modes::parse_regime(r, &meshes))
         .collect::<Result<Vec<_>, _>>()?;
+    let diagram = match (&args.orders, &args.rpm) {
+        (Some(orders), Some(rpm)) if args.campbell => {
+            Some((campbell::parse_orders(orders)?, campbell::parse_range(rpm)?))
+        }
+        _ => None,
+    };
     let report = modes::analyse(&model, &source, &given)?;
+    let diagram = diagram.map(|(orders, rpm)| campbell::campbell(&report, &orders, rpm));
     if args.json {
-        let text = serde_json::to_string_pretty(&report).expect("a modal report is plain JSON");
+        let mut json = serde_json::to_value(&report).expect("a modal report is plain JSON");
+        if let Some(d) = &diagram {
+            json["campbell"] = serde_json::to_value(d).expect("a Campbell diagram is plain JSON");
+        }
+        let text = serde_json::to_string_pretty(&json).expect("plain JSON");
         print_out(&format!("{text}\n"))
     } else {
-        print_out(&report.table())
+        let mut text = report.table();
+        if let Some(d) = &diagram {
+            text.push_str(&d.table(&report));
+        }
+        print_out(&text)
     }
 }
 

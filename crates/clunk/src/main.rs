@@ -327,6 +327,9 @@ enum PlotKind {
     RegimeMap,
     /// Amplitude spectra of time-history columns (grid rows only, Hann window).
     Spectrum,
+    /// The Campbell diagram of a modal report (clunk modes --json --campbell): natural
+    /// frequencies and order lines against rpm.
+    Campbell,
 }
 
 /// The schemes of `solver.scheme`, in the command line's spelling or the file's.

@@ -1,6 +1,7 @@
 //! `clunk plot`: figures from the CSV files clunk writes: time histories with the contact state
 //! as bands, phase portraits, contact histories, sweeps.
 
+mod campbell;
 mod frequency;
 mod table;
 
@@ -402,6 +403,10 @@ fn read(args: &PlotArgs) -> Result<(Table, PlotKind), Error> {
 /// `clunk plot`: the figure of a result file, of the kind asked or recognised from its columns.
 pub fn run(args: &PlotArgs) -> Result<(), Error> {
     let path = &args.result;
+    if matches!(args.kind, Some(PlotKind::Campbell)) {
+        // A modal report, not a table.
+        return write(args, campbell::panels(path)?);
+    }
     let (table, kind) = read(args)?;
     if args.db && !matches!(kind, PlotKind::Spectrum | PlotKind::Frf) {
         return Err(Failure::flag("--db", "given", "--kind spectrum or frf").into());
@@ -436,7 +441,14 @@ pub fn run(args: &PlotArgs) -> Result<(), Error> {
             &chosen(vec!["impacts", "max_impact_velocity"]),
             &args.mark,
         )?,
+        PlotKind::Campbell => campbell::panels(path)?,
     };
+    write(args, panels)
+}
+
+/// Writes `panels` to `--out`, in decibels or on logarithmic axes where asked.
+fn write(args: &PlotArgs, panels: Vec<Panel>) -> Result<(), Error> {
+    let path = &args.result;
     let panels: Vec<Panel> = panels
         .into_iter()
         .map(|mut p| {
