@@ -227,14 +227,28 @@ fn regime(
     flags: &[bool],
 ) -> Result<Regime, Failure> {
     let lin = system.linearise(0.0, u, flags);
+    // A driven DOF is held: its rows and columns are left out, and it is still in every
+    // shape.
+    let driven: Vec<usize> = system.drive_dofs().collect();
+    let free: Vec<usize> = (0..u.len()).filter(|i| !driven.contains(i)).collect();
+    let part = |x: &faer::Mat<f64>| {
+        faer::Mat::from_fn(free.len(), free.len(), |i, j| x[(free[i], free[j])])
+    };
+    let (m, c, k) = (part(&lin.m), part(&lin.c), part(&lin.k));
     let found =
-        integrator::modes(lin.m.as_ref(), lin.c.as_ref(), lin.k.as_ref()).ok_or_else(|| {
-            Failure::Eigen {
-                regime: kind.to_owned(),
-            }
+        integrator::modes(m.as_ref(), c.as_ref(), k.as_ref()).ok_or_else(|| Failure::Eigen {
+            regime: kind.to_owned(),
         })?;
     let dofs = system.dof_names();
-    let shape = |x: &[f64]| Named(dofs.iter().cloned().zip(x.iter().copied()).collect());
+    let whole = |x: &[f64]| {
+        let mut all = vec![0.0; dofs.len()];
+        for (&i, v) in free.iter().zip(x) {
+            all[i] = *v;
+        }
+        all
+    };
+    let named = |x: &[f64]| Named(dofs.iter().cloned().zip(x.iter().copied()).collect());
+    let shape = |x: &[f64]| named(&whole(x));
     let tau = std::f64::consts::TAU;
     Ok(Regime {
         kind,
@@ -252,7 +266,7 @@ fn regime(
                 .map(|(name, stuck)| (name.clone(), if *stuck { "stuck" } else { "sliding" }))
                 .collect(),
         ),
-        at: shape(u),
+        at: named(u),
         modes: found
             .modes
             .iter()

@@ -183,3 +183,41 @@ fn the_diagram_is_drawn_from_the_report_and_a_report_without_one_is_refused() {
     assert_eq!(out.status.code(), Some(2));
     assert!(stderr(&out).contains("--campbell"), "{}", stderr(&out));
 }
+
+/// A driven DOF is held in the modes: a load on a shaft from a driven base has the one mode
+/// `sqrt(k / J) / 2 pi` of a load on a shaft to ground, no rigid-body mode, and the base
+/// still in its shape, at rest.
+#[test]
+fn a_driven_dof_is_held_in_the_modes_and_the_diagram() {
+    let path = scratch("campbell", "driven").join("driven.json");
+    let (j, k): (f64, f64) = (0.05, 2e4);
+    let model = json!({
+        "name": "driven",
+        "dofs": [{"name": "base", "inertia": 0.3}, {"name": "load", "inertia": j}],
+        "springs": [{"name": "shaft", "from": "base", "to": "load", "stiffness": k}],
+        "drives": [{"name": "dyno", "dof": "base", "speed": {"kind": "constant", "rpm": 1500.0}}],
+        "solver": {"t_end": 1.0, "dt": 1e-4}
+    });
+    std::fs::write(&path, model.to_string()).unwrap();
+    let f = (k / j).sqrt() / TAU;
+    let out = clunk(&[
+        "modes",
+        path.to_str().unwrap(),
+        "--json",
+        "--campbell",
+        "--orders",
+        "2",
+        "--rpm",
+        "100:6000",
+    ]);
+    let report = json_of(&out);
+    for regime in report["regimes"].as_array().unwrap() {
+        let modes = regime["modes"].as_array().unwrap();
+        assert_eq!(modes.len(), 1, "{regime}");
+        let found = modes[0]["frequency_hz"].as_f64().unwrap();
+        assert!((found - f).abs() <= 1e-9 * f, "{found} against {f}");
+        assert_eq!(modes[0]["shape"]["base"].as_f64(), Some(0.0));
+    }
+    let rpm = report["campbell"]["crossings"][0]["rpm"].as_f64().unwrap();
+    assert!((rpm - 30.0 * f).abs() <= 1e-9 * rpm);
+}

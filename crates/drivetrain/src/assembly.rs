@@ -83,6 +83,8 @@ pub struct Drivetrain {
     /// state, so they enter the internal force `P` as `-s(u_i)` with their tangent, and the
     /// energy ledger books their work as a load's ([`Drivetrain::angle_load_work`]).
     angle_loads: Vec<(usize, Signal)>,
+    /// The drives, each with its DOF: their motion is prescribed ([`Residual::prescribed`]).
+    drives: Vec<(usize, crate::Drive)>,
     /// Loads set from outside between steps (a co-simulation's inputs), per DOF; `None` until
     /// one is set.
     pub(crate) inputs: Option<Vec<f64>>,
@@ -150,6 +152,15 @@ impl Drivetrain {
                 .filter(|l| l.signal.of_angle_kind())
                 .map(|l| (dof(&l.dof), l.signal.clone()))
                 .collect(),
+            drives: {
+                let mut drives: Vec<_> = model
+                    .drives
+                    .iter()
+                    .map(|d| (dof(&d.dof), d.clone()))
+                    .collect();
+                drives.sort_by_key(|(i, _)| *i);
+                drives
+            },
             inputs: None,
             replaced: Vec::new(),
             declares_pattern: true,
@@ -477,6 +488,43 @@ impl Drivetrain {
             .filter_map(|(i, s)| s.of_angle(u[*i]).map(|x| (*i, x)))
     }
 
+    /// Whether a drive prescribes a DOF's motion.
+    #[must_use]
+    pub fn driven(&self) -> bool {
+        !self.drives.is_empty()
+    }
+
+    /// The driven DOFs, in the order of [`Drivetrain::drive_torques`].
+    pub fn drive_dofs(&self) -> impl Iterator<Item = usize> + '_ {
+        self.drives.iter().map(|(i, _)| *i)
+    }
+
+    /// The drives' names, in the order of [`Drivetrain::drive_torques`] (by DOF).
+    #[must_use]
+    pub fn drive_names(&self) -> Vec<&str> {
+        self.drives.iter().map(|(_, d)| d.name.as_str()).collect()
+    }
+
+    /// Each drive's reaction at `state` (N m), the torque its prescribed motion takes,
+    /// `J a_i + P_i(u, v) - F_i(t)` on its DOF `i` (seed eq. 1 solved for the missing torque),
+    /// into `out`; `p` is room for the internal force.
+    ///
+    /// # Panics
+    /// If `p` is shorter than [`Residual::dim`] or `out` than the drives.
+    pub fn drive_torques(&self, state: &State<'_>, p: &mut [f64], out: &mut [f64]) {
+        self.internal_force(&state.at(), state.u, state.v, p);
+        for (r, (i, _)) in out.iter_mut().zip(&self.drives) {
+            *r = self.inertia[*i] * state.a[*i] + p[*i];
+        }
+        // Loads on a driven DOF are refused by validation; an input set from outside on one
+        // is taken off its reaction.
+        if let Some(inputs) = &self.inputs {
+            for (r, (i, _)) in out.iter_mut().zip(&self.drives) {
+                *r -= inputs[*i];
+            }
+        }
+    }
+
     /// Whether a load depends on its DOF's angle (`orders`, `angle_table`).
     #[must_use]
     pub fn angle_loaded(&self) -> bool {
@@ -582,10 +630,19 @@ impl Residual for Drivetrain {
     }
 
     fn next_breakpoint(&self, t: f64) -> Option<f64> {
-        self.loads
-            .iter()
-            .filter_map(|(_, s)| s.next_breakpoint(t))
-            .reduce(f64::min)
+        let loads = self.loads.iter().filter_map(|(_, s)| s.next_breakpoint(t));
+        let ramps = self.drives.iter().filter_map(|(_, d)| d.speed.next_kink(t));
+        loads.chain(ramps).reduce(f64::min)
+    }
+
+    fn prescribed(&self) -> Vec<usize> {
+        self.drives.iter().map(|(i, _)| *i).collect()
+    }
+
+    fn prescribed_motion(&self, t: f64, u: &mut [f64], v: &mut [f64], a: &mut [f64]) {
+        for (i, d) in &self.drives {
+            (u[*i], v[*i], a[*i]) = d.motion(t);
+        }
     }
 
     fn event_count(&self) -> usize {

@@ -150,6 +150,10 @@ pub struct EnergyLedger {
     stale: bool,
     /// The run's end time: its last grid point is always evaluated.
     t_end: f64,
+    /// Room for the drives' reactions at a step's start and end, and the internal force they
+    /// are taken from (sized at the first step; nothing to keep).
+    #[serde(skip)]
+    drives: [Vec<f64>; 3],
 }
 
 impl Default for EnergyLedger {
@@ -173,6 +177,7 @@ impl EnergyLedger {
             balance: EnergyBalance::default(),
             supplied: 0.0,
             limit: RUNAWAY_FACTOR,
+            drives: Default::default(),
             runaway: None,
             stale: false,
             t_end: f64::INFINITY,
@@ -298,6 +303,25 @@ fn work(u0: &[f64], u1: &[f64], f0: &[f64], f1: &[f64]) -> f64 {
     0.5 * w
 }
 
+impl EnergyLedger {
+    /// The drives' work over a step, `(u1 - u0) (R0 + R1) / 2` on each driven DOF with its
+    /// reactions `R` at the step's ends: the trapezoidal rule, as for the loads.
+    fn drive_work(&mut self, system: &Drivetrain, start: &State<'_>, end: &State<'_>) -> f64 {
+        let [r0, r1, p] = &mut self.drives;
+        let k = system.drive_dofs().count();
+        r0.resize(k, 0.0);
+        r1.resize(k, 0.0);
+        p.resize(start.u.len(), 0.0);
+        system.drive_torques(start, p, r0);
+        system.drive_torques(end, p, r1);
+        system
+            .drive_dofs()
+            .zip(r0.iter().zip(r1.iter()))
+            .map(|(i, (a, b))| 0.5 * (end.u[i] - start.u[i]) * (a + b))
+            .sum()
+    }
+}
+
 impl Observer<Drivetrain> for EnergyLedger {
     fn initial(&mut self, system: &Drivetrain, run: &Run, state: &State<'_>) -> ControlFlow<()> {
         self.t_end = run.t_end;
@@ -337,6 +361,9 @@ impl Observer<Drivetrain> for EnergyLedger {
         self.now.external_work += work(start.u, end.u, &self.load0, &self.load1);
         if system.angle_loaded() {
             self.now.external_work += system.angle_load_work(start.u, end.u);
+        }
+        if system.driven() {
+            self.now.external_work += self.drive_work(system, start, end);
         }
         if system.excited() {
             // The excitations' power by the trapezoidal rule: exact for a power linear over the

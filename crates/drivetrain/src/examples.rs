@@ -75,6 +75,7 @@ pub fn chain(n: usize, dt: f64, t_end: f64) -> Model {
         meshes,
         clutches: Vec::new(),
         frictions: Vec::new(),
+        drives: Vec::new(),
         loads: vec![Load {
             dof: name(0),
             signal: Signal::Harmonic {

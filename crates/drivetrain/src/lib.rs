@@ -32,6 +32,7 @@
 
 mod assembly;
 pub mod columns;
+mod drive;
 pub mod elements;
 mod energy;
 mod error;
@@ -50,6 +51,7 @@ pub mod stability;
 mod validate;
 
 pub use assembly::{Drivetrain, EXACT_FREQUENCY_DOFS, Inputs};
+pub use drive::{Drive, Speed};
 pub use elements::{MeshReading, Traits};
 pub use energy::{
     BALANCE_EVERY, Energy, EnergyBalance, EnergyLedger, RUNAWAY_FACTOR, RUNAWAY_MARGIN, Runaway,

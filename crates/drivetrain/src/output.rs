@@ -275,6 +275,8 @@ pub struct HistoryWriter<S: Sink> {
     t_end: f64,
     /// Whether each column after `t` holds integers.
     integer: Vec<bool>,
+    /// Room for the internal force and the drives' reactions of a row.
+    drives: (Vec<f64>, Vec<f64>),
 }
 
 /// The time history as CSV text.
@@ -299,6 +301,7 @@ impl<S: Sink> HistoryWriter<S> {
             events: true,
             t_end: f64::INFINITY,
             integer: Vec::new(),
+            drives: (Vec::new(), Vec::new()),
         }
     }
 
@@ -330,6 +333,13 @@ impl<S: Sink> HistoryWriter<S> {
             values.extend([state.u[i], state.v[i], state.a[i]]);
         }
         system.element_values(state, &mut |x| values.push(x));
+        if system.driven() {
+            let (p, r) = &mut self.drives;
+            p.resize(state.u.len(), 0.0);
+            r.resize(system.drive_dofs().count(), 0.0);
+            system.drive_torques(state, p, r);
+            values.extend_from_slice(r);
+        }
         self.rows.write(state.t, &self.integer)
     }
 }
@@ -342,12 +352,19 @@ impl<S: Sink> HistoryWriter<S> {
             .iter()
             .flat_map(|d| columns::DOF.iter().map(move |q| columns::header(d, q)));
         let elements = system.element_columns();
+        let drives: Vec<String> = system
+            .drive_names()
+            .iter()
+            .map(|d| columns::header(d, &columns::TORQUE))
+            .collect();
         self.integer = std::iter::repeat_n(false, 3 * system.dof_names().len())
             .chain(elements.iter().map(|(_, q): &(String, Quantity)| q.integer))
+            .chain(drives.iter().map(|_| false))
             .collect();
         std::iter::once(columns::TIME.name.to_owned())
             .chain(dofs)
             .chain(elements.into_iter().map(|(name, _)| name))
+            .chain(drives)
             .collect()
     }
 

@@ -197,7 +197,9 @@ impl Groups {
                     .iter()
                     .map(|f| (f.from.as_str(), f.to.as_str())),
             );
-        let links: Vec<(&str, &str)> = links.collect();
+        // A drive holds its DOF as ground does.
+        let drives = model.drives.iter().map(|d| (d.dof.as_str(), GROUND));
+        let links: Vec<(&str, &str)> = links.chain(drives).collect();
         for (a, b) in links {
             let (ia, ib) = (g.index.get(a).copied(), g.index.get(b).copied());
             for i in [ia, ib].into_iter().flatten() {

@@ -75,6 +75,22 @@ pub trait Residual {
         None
     }
 
+    /// The DOFs whose motion the system prescribes (a speed source driving a shaft), in
+    /// increasing order: they stay in the state, but their displacement, velocity and
+    /// acceleration are [`Residual::prescribed_motion`]'s at every step, and their rows and
+    /// columns of the Newton matrix are left out, so that the step's unknowns are the others'
+    /// (their equations hold with the reaction the motion takes, which the system can
+    /// evaluate from the state). Defaults to none.
+    fn prescribed(&self) -> Vec<usize> {
+        Vec::new()
+    }
+
+    /// Writes the prescribed motion at `t` into the entries of [`Residual::prescribed`] of
+    /// `u`, `v` and `a`, leaving the others. Defaults to nothing.
+    fn prescribed_motion(&self, t: f64, u: &mut [f64], v: &mut [f64], a: &mut [f64]) {
+        let _ = (t, u, v, a);
+    }
+
     /// The number of event functions: functions of the state whose sign selects a branch of a
     /// piecewise force law, so that `P` has a kink or a jump where one changes sign (a backlash
     /// flank, say). Defaults to none.
@@ -195,6 +211,12 @@ impl<T: Residual + ?Sized> Residual for &T {
     }
     fn external_force(&self, t: f64, side: Side, f: &mut [f64]) {
         (**self).external_force(t, side, f);
+    }
+    fn prescribed(&self) -> Vec<usize> {
+        (**self).prescribed()
+    }
+    fn prescribed_motion(&self, t: f64, u: &mut [f64], v: &mut [f64], a: &mut [f64]) {
+        (**self).prescribed_motion(t, u, v, a);
     }
     fn next_breakpoint(&self, t: f64) -> Option<f64> {
         (**self).next_breakpoint(t)

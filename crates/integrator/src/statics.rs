@@ -81,7 +81,7 @@ pub fn equilibrium<R: Residual + ?Sized>(
     system.initial_history(u0, &zero, &mut history);
     let events = system.event_count();
     let mut g = vec![0.0; events];
-    let mut u = u0.to_vec();
+    let (mut u, held) = start(system, t, u0);
     let mut regime = vec![false; events];
     // The first branches: every event function's sign seen from every branch off.
     let off = vec![false; events];
@@ -108,7 +108,7 @@ pub fn equilibrium<R: Residual + ?Sized>(
             system.internal_force(&at, &u, &zero, &mut p);
             let scale = norm(&f).max(norm(&p)).max(f64::MIN_POSITIVE);
             for i in 0..n {
-                r[i] = f[i] - p[i];
+                r[i] = if held.contains(&i) { 0.0 } else { f[i] - p[i] };
             }
             let size = norm(&r);
             if !size.is_finite() {
@@ -117,7 +117,8 @@ pub fn equilibrium<R: Residual + ?Sized>(
             if size <= 1e-10 * scale {
                 break;
             }
-            let k = dense_tangent(system, &at, &u, &zero, 1.0, 0.0);
+            let mut k = dense_tangent(system, &at, &u, &zero, 1.0, 0.0);
+            hold(&mut k, &held);
             let (du, free) = split_solve(&k, &r).ok_or_else(|| not_finite.clone())?;
             for i in 0..n {
                 u[i] += du[i];
@@ -154,6 +155,26 @@ pub fn equilibrium<R: Residual + ?Sized>(
         regime = next;
     }
     Err(StaticError::NoConvergence { t, iterations })
+}
+
+/// Where the search starts: `u0` with the DOFs of prescribed motion where it puts them at `t`,
+/// and those DOFs, which the search holds there.
+fn start<R: Residual + ?Sized>(system: &R, t: f64, u0: &[f64]) -> (Vec<f64>, Vec<usize>) {
+    let mut u = u0.to_vec();
+    let (mut v, mut a) = (vec![0.0; u.len()], vec![0.0; u.len()]);
+    system.prescribed_motion(t, &mut u, &mut v, &mut a);
+    (u, system.prescribed())
+}
+
+/// `k` with the rows and columns of the DOFs `held` (prescribed) made the identity's: their
+/// displacements stay.
+fn hold(k: &mut Mat<f64>, held: &[usize]) {
+    for &i in held {
+        for j in 0..k.nrows() {
+            (k[(i, j)], k[(j, i)]) = (0.0, 0.0);
+        }
+        k[(i, i)] = 1.0;
+    }
 }
 
 /// The histories committed at `u` at rest on `at`'s branches: they follow the point to a

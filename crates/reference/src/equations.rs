@@ -346,7 +346,7 @@ impl Equations {
         // Memoryless laws only: what the elements declare of themselves decides (a slider's
         // stick and slip or hysteresis is memory; the restitution law's damping is set
         // through its inverse formula). Nothing else of the assembly is used.
-        let refused: Vec<(String, &'static str)> = system
+        let mut refused: Vec<(String, &'static str)> = system
             .element_traits()
             .into_iter()
             .filter_map(|(name, t)| {
@@ -360,6 +360,13 @@ impl Equations {
                 Some((name.to_string(), why))
             })
             .collect();
+        // Its equations are those of free DOFs alone.
+        refused.extend(
+            model
+                .drives
+                .iter()
+                .map(|d| (d.name.clone(), "a prescribed motion (a drive)")),
+        );
         if !refused.is_empty() {
             return Err(ReferenceError::Unsupported {
                 model: model.name.clone(),

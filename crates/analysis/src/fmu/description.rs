@@ -7,25 +7,27 @@ use drivetrain::Model;
 use super::{Causality, Variable, Version};
 
 /// Every unit a variable may name, for the model description's unit definitions: the name
-/// and its SI base-unit exponents (kg, m, s, rad).
-const UNITS: [(&str, [i32; 4]); 17] = [
-    ("s", [0, 0, 1, 0]),
-    ("rad", [0, 0, 0, 1]),
-    ("rad/s", [0, 0, -1, 1]),
-    ("rad/s2", [0, 0, -2, 1]),
-    ("m", [0, 1, 0, 0]),
-    ("N", [1, 1, -2, 0]),
-    ("N.m", [1, 2, -2, 0]),
-    ("kg.m2", [1, 2, 0, 0]),
-    ("N.m/rad", [1, 2, -2, -1]),
-    ("N.m.s/rad", [1, 2, -1, -1]),
-    ("N.m/rad3", [1, 2, -2, -3]),
-    ("N/m", [1, 0, -2, 0]),
-    ("N.s/m", [1, 0, -1, 0]),
-    ("m/s", [0, 1, -1, 0]),
-    ("J", [1, 2, -2, 0]),
-    ("Hz", [0, 0, -1, 0]),
-    ("1", [0, 0, 0, 0]),
+/// and its SI base-unit exponents (kg, m, s, rad), with the factor to them.
+const UNITS: [(&str, [i32; 4], f64); 18] = [
+    ("s", [0, 0, 1, 0], 1.0),
+    ("rad", [0, 0, 0, 1], 1.0),
+    ("rad/s", [0, 0, -1, 1], 1.0),
+    ("rad/s2", [0, 0, -2, 1], 1.0),
+    ("m", [0, 1, 0, 0], 1.0),
+    ("N", [1, 1, -2, 0], 1.0),
+    ("N.m", [1, 2, -2, 0], 1.0),
+    ("kg.m2", [1, 2, 0, 0], 1.0),
+    ("N.m/rad", [1, 2, -2, -1], 1.0),
+    ("N.m.s/rad", [1, 2, -1, -1], 1.0),
+    ("N.m/rad3", [1, 2, -2, -3], 1.0),
+    ("N/m", [1, 0, -2, 0], 1.0),
+    ("N.s/m", [1, 0, -1, 0], 1.0),
+    ("m/s", [0, 1, -1, 0], 1.0),
+    ("J", [1, 2, -2, 0], 1.0),
+    ("Hz", [0, 0, -1, 0], 1.0),
+    ("1", [0, 0, 0, 0], 1.0),
+    // A drive's speed: pi / 30 rad/s.
+    ("rpm", [0, 0, -1, 1], std::f64::consts::PI / 30.0),
 ];
 
 /// `text` with XML's special characters escaped, for an attribute.
@@ -74,7 +76,7 @@ fn unit_and_start(v: &Variable) -> (String, String) {
 /// The unit definitions of every unit a variable names (and `s`, FMI 3's `time`).
 fn unit_definitions(x: &mut String, vars: &[Variable], version: Version) {
     x.push_str("  <UnitDefinitions>\n");
-    for (u, [kg, m, s, rad]) in &UNITS {
+    for (u, [kg, m, s, rad], factor) in &UNITS {
         let used =
             vars.iter().any(|v| v.unit == Some(u)) || (*u == "s" && version == Version::Fmi3);
         if !used {
@@ -85,6 +87,9 @@ fn unit_definitions(x: &mut String, vars: &[Variable], version: Version) {
             if *e != 0 {
                 let _ = write!(base, " {name}=\"{e}\"");
             }
+        }
+        if *factor != 1.0 {
+            let _ = write!(base, " factor=\"{}\"", number(*factor));
         }
         let _ = writeln!(
             x,

@@ -50,6 +50,9 @@ macro_rules! declare_model {
             /// External torques (or forces) (default: none).
             #[serde(default)]
             pub loads: Vec<Load>,
+            /// DOFs turned at a prescribed speed (default: none).
+            #[serde(default, skip_serializing_if = "Vec::is_empty")]
+            pub drives: Vec<crate::Drive>,
             /// Initial displacements and velocities; DOFs not listed start at rest at 0
             /// (default: all).
             #[serde(default)]

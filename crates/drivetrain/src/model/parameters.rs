@@ -120,6 +120,9 @@ impl Model {
         for (i, l) in self.loads.iter().enumerate() {
             l.parameters(&mut Gather::new(at("loads", i), &mut out));
         }
+        for (i, d) in self.drives.iter().enumerate() {
+            drive_parameters(d, &mut Gather::new(at("drives", i), &mut out));
+        }
         for (i, v) in self.initial.iter().enumerate() {
             v.parameters(&mut Gather::new(at("initial", i), &mut out));
         }
@@ -237,6 +240,45 @@ impl Load {
                 }
             }
         }
+    }
+}
+
+/// A drive's numbers: its speed and its irregularity's terms, fixed (the motion is the
+/// model's, not a level a run may change).
+fn drive_parameters(d: &crate::Drive, p: &mut Gather<'_>) {
+    let mut s = p.inner("speed");
+    match d.speed {
+        crate::Speed::Constant { rpm } => s.add("rpm", rpm, "rpm", "drive speed"),
+        crate::Speed::Ramp {
+            from_rpm,
+            to_rpm,
+            duration,
+        } => {
+            s.add(
+                "from_rpm",
+                from_rpm,
+                "rpm",
+                "drive speed at the start of its ramp",
+            );
+            s.add(
+                "to_rpm",
+                to_rpm,
+                "rpm",
+                "drive speed at the end of its ramp",
+            );
+            s.add("duration", duration, "s", "length of the drive's ramp");
+        }
+    }
+    for (k, h) in d.irregularity.iter().enumerate() {
+        let mut o = p.inner(&format!("irregularity[{k}]"));
+        o.add("order", h.order, "1", "order of the drive's irregularity");
+        o.add(
+            "amplitude",
+            h.amplitude,
+            "rad",
+            "angle amplitude of the order",
+        );
+        o.add("phase", h.phase, "rad", "phase of the order");
     }
 }
 

@@ -1,5 +1,6 @@
 //! The rules a model must keep before any step is taken.
 
+mod drive;
 mod driveline;
 mod signal;
 
@@ -238,6 +239,7 @@ impl Model {
         each_record!(self, |records| check_records(
             records, &mut c, &dofs, &mut names
         ));
+        c.drives(self, &dofs, &mut names);
         for (i, l) in self.loads.iter().enumerate() {
             let p = Site("loads", i, "");
             c.dof_ref(|| format!("{p}.dof"), &l.dof, &dofs, false);

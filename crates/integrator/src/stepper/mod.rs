@@ -132,6 +132,10 @@ pub struct Stepper<R> {
     /// An observer asked to stop at an event.
     stop: bool,
     stats: Stats,
+    /// The DOFs of prescribed motion ([`Residual::prescribed`]), and per DOF whether it is
+    /// one (empty when none is).
+    prescribed: Vec<usize>,
+    held: Vec<bool>,
 }
 
 /// Which event values at the committed state are known without evaluating them again.
@@ -313,6 +317,18 @@ impl<R: Residual> Stepper<R> {
         let n = system.dim();
         assert_eq!(u0.len(), n, "u0 has {} entries for {n} DOFs", u0.len());
         assert_eq!(v0.len(), n, "v0 has {} entries for {n} DOFs", v0.len());
+        // The prescribed DOFs start on their motion.
+        let prescribed = system.prescribed();
+        let mut held = Vec::new();
+        let (mut u0, mut v0) = (u0.to_vec(), v0.to_vec());
+        if !prescribed.is_empty() {
+            held = vec![false; n];
+            for &i in &prescribed {
+                held[i] = true;
+            }
+            system.prescribed_motion(t0, &mut u0, &mut v0, &mut vec![0.0; n]);
+        }
+        let (u0, v0) = (&u0[..], &v0[..]);
         if let Some(dof) = first_non_finite(&[u0, v0]).or((!t0.is_finite()).then_some(0)) {
             return Err(Error::InitialState { t: t0, dof });
         }
@@ -372,6 +388,8 @@ impl<R: Residual> Stepper<R> {
                 factorizations: 1,
                 ..Stats::default()
             },
+            prescribed,
+            held,
         };
         stepper
             .restart_acceleration()
@@ -432,6 +450,11 @@ impl<R: Residual> Stepper<R> {
             *ai = fi - pi;
         }
         self.matrices.solve(&mut self.mass_factor, &mut self.now.a);
+        if !self.prescribed.is_empty() {
+            let now = &mut self.now;
+            self.system
+                .prescribed_motion(now.t, &mut now.u, &mut now.v, &mut now.a);
+        }
         first_non_finite(&[&self.now.a]).map_or(Ok(()), Err)?;
         self.update_alpha_history();
         Ok(())

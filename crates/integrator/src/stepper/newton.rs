@@ -69,6 +69,11 @@ impl<R: Residual> Stepper<R> {
         let now = &self.now;
         self.trial
             .predict::<N>((&now.u, &now.v, &now.a), (gamma, beta, dt));
+        if !self.prescribed.is_empty() {
+            let tr = &mut self.trial;
+            self.system
+                .prescribed_motion(t1, &mut tr.u, &mut tr.v, &mut tr.a);
+        }
         self.system.external_force(t1, side, &mut self.trial.f);
         let mut measures = Measures {
             residual: f64::INFINITY,
@@ -133,6 +138,10 @@ impl<R: Residual> Stepper<R> {
             (wm, wf),
             &self.alpha_history,
         );
+        // A prescribed DOF's equation holds with its reaction: it has no increment.
+        for &i in &self.prescribed {
+            tr.x[i] = 0.0;
+        }
         let coeffs = [wm, wf * cu, wf * cv];
         let cached = self.cache.as_mut().filter(|_| plan.cache == Cache::Use);
         let own = (&mut self.lu, &mut self.lu_note);
@@ -140,11 +149,11 @@ impl<R: Residual> Stepper<R> {
         let (factor, note, fresh, slot) =
             select(cached, own, refactor, (at.regime, &coeffs), &mut self.stats);
         if fresh {
-            let (u, v) = (&tr.u, &tr.v);
+            let (u, v, held) = (&tr.u, &tr.v, &self.held);
             *note = self
                 .matrices
                 .factor(factor, wm, |add| {
-                    system.add_tangent(&at, u, v, wf * cu, wf * cv, add);
+                    tangent(system, &at, (u, v), (wf * cu, wf * cv), held, add);
                 })
                 .map_err(|z| Error::singular_tangent(plan.t1, plan.step, iter, z))?;
             self.stats.tangent_evals += 1;
@@ -183,6 +192,28 @@ impl<R: Residual> Stepper<R> {
                 small_increment(increment, disp_scale, residual, last, tol)
             },
         )
+    }
+}
+
+/// The system's tangent `cu K_t + cv C_t` at `(u, v)` into `add`, without the rows and
+/// columns of the DOFs `held` (prescribed; empty when none is), which keep their inertia alone.
+#[inline(always)]
+fn tangent<R: Residual>(
+    system: &R,
+    at: &At<'_>,
+    (u, v): (&[f64], &[f64]),
+    (cu, cv): (f64, f64),
+    held: &[bool],
+    add: &mut dyn FnMut(usize, usize, f64),
+) {
+    if held.is_empty() {
+        system.add_tangent(at, u, v, cu, cv, add);
+    } else {
+        system.add_tangent(at, u, v, cu, cv, &mut |i, j, x| {
+            if !held[i] && !held[j] {
+                add(i, j, x);
+            }
+        });
     }
 }
 
