@@ -10,6 +10,28 @@ mod common;
 
 use common::{clunk, scratch, stderr};
 
+/// `clunk plot REPORT --kind campbell --out FIG`.
+fn draw(report: &str, out: &str) -> std::process::Output {
+    clunk(&["plot", report, "--kind", "campbell", "--out", out])
+}
+
+/// `clunk modes MODEL --campbell --orders ORDERS --rpm RANGE`, as JSON or as the table.
+fn campbell(model: &str, orders: &str, rpm: &str, json: bool) -> std::process::Output {
+    let mut args = vec![
+        "modes",
+        model,
+        "--campbell",
+        "--orders",
+        orders,
+        "--rpm",
+        rpm,
+    ];
+    if json {
+        args.push("--json");
+    }
+    clunk(&args)
+}
+
 fn json_of(out: &std::process::Output) -> Value {
     assert!(out.status.success(), "{}", stderr(out));
     serde_json::from_slice(&out.stdout).unwrap()
@@ -30,16 +52,7 @@ fn a_single_mode_is_crossed_where_its_closed_form_says() {
     std::fs::write(&path, model.to_string()).unwrap();
     let f = (k / j).sqrt() / TAU;
     // Order 2 at 1510 rpm and order 6 at 503 rpm fall inside 500:2000; order 1 (3020) does not.
-    let out = clunk(&[
-        "modes",
-        path.to_str().unwrap(),
-        "--json",
-        "--campbell",
-        "--orders",
-        "1,2,6",
-        "--rpm",
-        "500:2000",
-    ]);
+    let out = campbell(path.to_str().unwrap(), "1,2,6", "500:2000", true);
     let report = json_of(&out);
     let crossings = report["campbell"]["crossings"].as_array().unwrap();
     let found: Vec<(f64, f64)> = crossings
@@ -54,15 +67,7 @@ fn a_single_mode_is_crossed_where_its_closed_form_says() {
         assert!((rpm - erpm).abs() <= 1e-9 * erpm, "{rpm} against {erpm}");
     }
     // The table says the same.
-    let text = clunk(&[
-        "modes",
-        path.to_str().unwrap(),
-        "--campbell",
-        "--orders",
-        "1,2,6",
-        "--rpm",
-        "500:2000",
-    ]);
+    let text = campbell(path.to_str().unwrap(), "1,2,6", "500:2000", false);
     let text = String::from_utf8(text.stdout).unwrap();
     assert!(text.contains("2 crossings"), "{text}");
 }
@@ -72,16 +77,12 @@ fn a_single_mode_is_crossed_where_its_closed_form_says() {
 /// frequency its regime's mode has in the same report.
 #[test]
 fn the_crossings_are_every_regimes_modes_met_by_every_order_in_the_range() {
-    let out = clunk(&[
-        "modes",
+    let out = campbell(
         "fixtures/driveline_tip_in.json",
-        "--json",
-        "--campbell",
-        "--orders",
         "0.5,2,4",
-        "--rpm",
         "600:6000",
-    ]);
+        true,
+    );
     let report = json_of(&out);
     let mut expected = Vec::new();
     for (r, regime) in report["regimes"].as_array().unwrap().iter().enumerate() {
@@ -152,14 +153,7 @@ fn the_diagram_is_drawn_from_the_report_and_a_report_without_one_is_refused() {
         "m.json",
     );
     let svg = dir.join("campbell.svg");
-    let out = clunk(&[
-        "plot",
-        report.to_str().unwrap(),
-        "--kind",
-        "campbell",
-        "--out",
-        svg.to_str().unwrap(),
-    ]);
+    let out = draw(report.to_str().unwrap(), svg.to_str().unwrap());
     assert!(out.status.success(), "{}", stderr(&out));
     let drawn = std::fs::read_to_string(&svg).unwrap();
     for text in [
@@ -172,14 +166,7 @@ fn the_diagram_is_drawn_from_the_report_and_a_report_without_one_is_refused() {
         assert!(drawn.contains(text), "{text} missing from the figure");
     }
     let plain = run(&[], "plain.json");
-    let out = clunk(&[
-        "plot",
-        plain.to_str().unwrap(),
-        "--kind",
-        "campbell",
-        "--out",
-        svg.to_str().unwrap(),
-    ]);
+    let out = draw(plain.to_str().unwrap(), svg.to_str().unwrap());
     assert_eq!(out.status.code(), Some(2));
     assert!(stderr(&out).contains("--campbell"), "{}", stderr(&out));
 }
@@ -200,16 +187,7 @@ fn a_driven_dof_is_held_in_the_modes_and_the_diagram() {
     });
     std::fs::write(&path, model.to_string()).unwrap();
     let f = (k / j).sqrt() / TAU;
-    let out = clunk(&[
-        "modes",
-        path.to_str().unwrap(),
-        "--json",
-        "--campbell",
-        "--orders",
-        "2",
-        "--rpm",
-        "100:6000",
-    ]);
+    let out = campbell(path.to_str().unwrap(), "2", "100:6000", true);
     let report = json_of(&out);
     for regime in report["regimes"].as_array().unwrap() {
         let modes = regime["modes"].as_array().unwrap();
