@@ -3,6 +3,7 @@
 
 use std::f64::consts::PI;
 
+use integrator::Side;
 use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 
@@ -49,9 +50,10 @@ pub enum Speed {
 const RPM: f64 = PI / 30.0;
 
 impl Speed {
-    /// The mean angle `phi(t)` (rad, 0 at t = 0), its speed and its acceleration.
+    /// The mean angle `phi(t)` (rad, 0 at t = 0), its speed and its acceleration; at the end
+    /// of a ramp, where the acceleration jumps, the ramp's on `Side::Before`.
     #[must_use]
-    pub fn mean(&self, t: f64) -> (f64, f64, f64) {
+    pub fn mean(&self, t: f64, side: Side) -> (f64, f64, f64) {
         match *self {
             Self::Constant { rpm } => (rpm * RPM * t, rpm * RPM, 0.0),
             Self::Ramp {
@@ -61,7 +63,7 @@ impl Speed {
             } => {
                 let (w0, w1) = (from_rpm * RPM, to_rpm * RPM);
                 let alpha = (w1 - w0) / duration;
-                if t < duration {
+                if t < duration || (t == duration && side == Side::Before) {
                     (w0 * t + 0.5 * alpha * t * t, w0 + alpha * t, alpha)
                 } else {
                     let at_end = w0 * duration + 0.5 * alpha * duration * duration;
@@ -85,8 +87,8 @@ impl Drive {
     /// The angle `theta(t) = phi(t) + sum a_k cos(k phi(t) + p_k)` (rad), its velocity and
     /// acceleration, by the chain rule through the mean angle `phi`.
     #[must_use]
-    pub fn motion(&self, t: f64) -> (f64, f64, f64) {
-        let (phi, w, alpha) = self.speed.mean(t);
+    pub fn motion(&self, t: f64, side: Side) -> (f64, f64, f64) {
+        let (phi, w, alpha) = self.speed.mean(t, side);
         let (mut u, mut du, mut ddu) = (phi, 1.0, 0.0);
         for h in &self.irregularity {
             let (sin, cos) = (h.order * phi + h.phase).sin_cos();
@@ -129,9 +131,9 @@ mod tests {
         };
         let h = 1e-5;
         for t in [0.1, 0.77, 1.9, 2.5] {
-            let (u, v, a) = drive.motion(t);
-            let (um, vm, _) = drive.motion(t - h);
-            let (up, vp, _) = drive.motion(t + h);
+            let (u, v, a) = drive.motion(t, Side::After);
+            let (um, vm, _) = drive.motion(t - h, Side::After);
+            let (up, vp, _) = drive.motion(t + h, Side::After);
             // |u'''| <= (k w)^3 a_k summed, about 0.004 * 630^3 = 1e6 rad/s^3 at 3000 rpm.
             assert!((v - (up - um) / (2.0 * h)).abs() <= 1e6 * h * h, "{t}");
             assert!(
@@ -141,8 +143,10 @@ mod tests {
             assert!(u.is_finite());
         }
         // The mean speed holds after the ramp, continuous at its end.
-        let end = drive.speed.mean(2.0);
-        let before = drive.speed.mean(2.0 - 1e-9);
+        let end = drive.speed.mean(2.0, Side::After);
+        let before = drive.speed.mean(2.0 - 1e-9, Side::After);
+        // At the end itself, the ramp's acceleration before and none after.
+        assert!(drive.speed.mean(2.0, Side::Before).2 > 0.0 && end.2 == 0.0);
         assert!((end.0 - before.0).abs() < 1e-6 && (end.1 - 3000.0 * RPM).abs() < 1e-9);
         assert_eq!(drive.speed.next_kink(1.0), Some(2.0));
         assert_eq!(drive.speed.next_kink(2.0), None);

@@ -110,6 +110,23 @@ fn the_energy_ledger_closes_with_the_drives_work() {
     assert!(e.external_work > 0.5 * J * OMEGA * OMEGA, "{e:?}");
 }
 
+/// A ramp is quadratic in time, so Newmark's relations hold for the driven angle exactly, and
+/// the balance stays at round-off across the ramp's end, where the acceleration jumps: the
+/// step that lands there sees the ramp's, the next one starts on none.
+#[test]
+fn a_ramped_drive_keeps_the_balance_at_round_off_across_the_ramps_end() {
+    let mut model = driven(0.0);
+    model.drives[0].speed = drivetrain::Speed::Ramp {
+        from_rpm: 800.0,
+        to_rpm: 2000.0,
+        duration: 0.25,
+    };
+    let mut sim = Simulation::new(model).unwrap();
+    sim.run(Outputs::default(), ()).result.unwrap();
+    let b = sim.energy().balance();
+    assert!(b.relative < 1e-9, "{b:?}");
+}
+
 #[track_caller]
 fn refused(edit: impl FnOnce(&mut Value), path: &str, expected: &str) {
     let mut v = serde_json::to_value(driven(RIPPLE)).unwrap();

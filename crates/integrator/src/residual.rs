@@ -86,9 +86,11 @@ pub trait Residual {
     }
 
     /// Writes the prescribed motion at `t` into the entries of [`Residual::prescribed`] of
-    /// `u`, `v` and `a`, leaving the others. Defaults to nothing.
-    fn prescribed_motion(&self, t: f64, u: &mut [f64], v: &mut [f64], a: &mut [f64]) {
-        let _ = (t, u, v, a);
+    /// `u`, `v` and `a`, leaving the others; on `side` of a breakpoint where the acceleration
+    /// jumps (`Side::Before` for a step that ends on it, as for the loads). Defaults to
+    /// nothing.
+    fn prescribed_motion(&self, t: f64, side: Side, u: &mut [f64], v: &mut [f64], a: &mut [f64]) {
+        let _ = (t, side, u, v, a);
     }
 
     /// The number of event functions: functions of the state whose sign selects a branch of a
@@ -215,8 +217,8 @@ impl<T: Residual + ?Sized> Residual for &T {
     fn prescribed(&self) -> Vec<usize> {
         (**self).prescribed()
     }
-    fn prescribed_motion(&self, t: f64, u: &mut [f64], v: &mut [f64], a: &mut [f64]) {
-        (**self).prescribed_motion(t, u, v, a);
+    fn prescribed_motion(&self, t: f64, side: Side, u: &mut [f64], v: &mut [f64], a: &mut [f64]) {
+        (**self).prescribed_motion(t, side, u, v, a);
     }
     fn next_breakpoint(&self, t: f64) -> Option<f64> {
         (**self).next_breakpoint(t)

@@ -162,7 +162,7 @@ pub fn equilibrium<R: Residual + ?Sized>(
 fn start<R: Residual + ?Sized>(system: &R, t: f64, u0: &[f64]) -> (Vec<f64>, Vec<usize>) {
     let mut u = u0.to_vec();
     let (mut v, mut a) = (vec![0.0; u.len()], vec![0.0; u.len()]);
-    system.prescribed_motion(t, &mut u, &mut v, &mut a);
+    system.prescribed_motion(t, Side::After, &mut u, &mut v, &mut a);
     (u, system.prescribed())
 }
 

@@ -527,9 +527,9 @@ impl Residual for Drivetrain {
         self.drives.iter().map(|(i, _)| *i).collect()
     }
 
-    fn prescribed_motion(&self, t: f64, u: &mut [f64], v: &mut [f64], a: &mut [f64]) {
+    fn prescribed_motion(&self, t: f64, side: Side, u: &mut [f64], v: &mut [f64], a: &mut [f64]) {
         for (i, d) in &self.drives {
-            (u[*i], v[*i], a[*i]) = d.motion(t);
+            (u[*i], v[*i], a[*i]) = d.motion(t, side);
         }
     }
 

@@ -326,7 +326,7 @@ impl<R: Residual> Stepper<R> {
             for &i in &prescribed {
                 held[i] = true;
             }
-            system.prescribed_motion(t0, &mut u0, &mut v0, &mut vec![0.0; n]);
+            system.prescribed_motion(t0, Side::After, &mut u0, &mut v0, &mut vec![0.0; n]);
         }
         let (u0, v0) = (&u0[..], &v0[..]);
         if let Some(dof) = first_non_finite(&[u0, v0]).or((!t0.is_finite()).then_some(0)) {
@@ -453,7 +453,7 @@ impl<R: Residual> Stepper<R> {
         if !self.prescribed.is_empty() {
             let now = &mut self.now;
             self.system
-                .prescribed_motion(now.t, &mut now.u, &mut now.v, &mut now.a);
+                .prescribed_motion(now.t, Side::After, &mut now.u, &mut now.v, &mut now.a);
         }
         first_non_finite(&[&self.now.a]).map_or(Ok(()), Err)?;
         self.update_alpha_history();

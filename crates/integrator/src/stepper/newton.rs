@@ -72,7 +72,7 @@ impl<R: Residual> Stepper<R> {
         if !self.prescribed.is_empty() {
             let tr = &mut self.trial;
             self.system
-                .prescribed_motion(t1, &mut tr.u, &mut tr.v, &mut tr.a);
+                .prescribed_motion(t1, side, &mut tr.u, &mut tr.v, &mut tr.a);
         }
         self.system.external_force(t1, side, &mut self.trial.f);
         let mut measures = Measures {
