@@ -19,6 +19,7 @@ pub mod frf;
 pub mod grid;
 pub mod modes;
 pub mod report;
+pub mod runup;
 pub mod settings;
 pub mod study;
 pub mod summary;

@@ -1,14 +1,13 @@
 //! The natives of `clunk.ensemble`: a design drawn by the same sampler as `clunk sample`, its
 //! samples run with the GIL released, and the share of them that meets a criterion.
 
-use analysis::Failure;
 use analysis::design::{Design, Method, Param};
 use analysis::ensemble::{self, Condition, Share};
 use analysis::study::{Base, ParamPath};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 
-use crate::error::Error;
+use crate::error::{Error, keyword};
 use crate::{read_model, to_python};
 
 /// The values of a design over `params` (`[(path, dist)]`, each dist as `clunk sample` takes
@@ -37,24 +36,6 @@ pub fn design(
     let warnings = design.warnings().into_iter();
     let warnings = warnings.map(|w| format!("n = {n}: {w}")).collect();
     Ok((design.draw(), warnings))
-}
-
-/// A design's failure named after the keyword argument of `clunk.ensemble` it is about
-/// (`params`, `n`, `method`, `correlate`) instead of the flag of `clunk sample`.
-fn keyword(f: Failure) -> Error {
-    let name = |flag: &str| match flag {
-        "--param" => "params".to_owned(),
-        other => other.trim_start_matches("--").replace('-', "_"),
-    };
-    match f {
-        Failure::Flag {
-            flag,
-            value,
-            expected,
-        } => Error::argument(&name(&flag), expected, value),
-        Failure::Path { param, why } => Error::argument("params", why, param),
-        f => Error::Analysis(f),
-    }
 }
 
 /// Each sample's run: `(None, outputs)` with every output by name, or `(error, None)`.

@@ -171,3 +171,22 @@ fn failure(py: Python<'_>, f: Failure) -> PyErr {
     };
     model_error(py, f.to_string(), &[issue])
 }
+
+/// An analysis's failure named after the keyword argument it is about instead of the flag
+/// of the command line: `--settle-tol` is `settle_tol`, `--param` is `params` (as
+/// `clunk.ensemble` and `clunk.runup` take them).
+pub(crate) fn keyword(f: Failure) -> Error {
+    let name = |flag: &str| match flag {
+        "--param" => "params".to_owned(),
+        other => other.trim_start_matches("--").replace('-', "_"),
+    };
+    match f {
+        Failure::Flag {
+            flag,
+            value,
+            expected,
+        } => Error::argument(&name(&flag), expected, value),
+        Failure::Path { param, why } => Error::argument("params", why, param),
+        f => Error::Analysis(f),
+    }
+}

@@ -22,6 +22,7 @@ use pyo3::types::{PyDict, PyList};
 
 mod ensemble;
 mod error;
+mod runup;
 mod simulation;
 
 use error::Error;
@@ -407,6 +408,8 @@ fn frf<'py>(
 mod _native {
     #[pymodule_export]
     use super::ensemble::{condition, design, run_samples, share};
+    #[pymodule_export]
+    use super::runup::runup;
     #[pymodule_export]
     use super::{
         _unpickle_simulation, ModelError, PlausibilityWarning, PySimulation, PySnapshot,

@@ -8,6 +8,7 @@ mod frequency;
 mod package;
 mod plot;
 mod progress;
+mod runup;
 mod simulate;
 mod tables;
 
@@ -48,6 +49,9 @@ enum Command {
     /// The steady-state response to a harmonic load stepped through frequency (up, down or
     /// both), with its rattle regimes and the jumps between branches.
     Frf(frequency::FrfArgs),
+    /// A driveline across its speed range: the amplitudes of engine orders and the rattle
+    /// metrics at each of a set of constant speeds, or along a ramp of its drive.
+    Runup(runup::RunupArgs),
     /// Package a model as an FMI co-simulation unit (FMU) for Simulink, Modelica tools and
     /// Python.
     Fmu(FmuArgs),
@@ -261,7 +265,8 @@ struct MergeArgs {
 #[derive(clap::Args, Debug)]
 struct PlotArgs {
     /// A CSV written by clunk: a time history (simulate --out), an energy account
-    /// (simulate --energy), a sweep (sweep --out) or a frequency response (frf --out).
+    /// (simulate --energy), a sweep (sweep --out), a frequency response (frf --out) or a
+    /// run-up (runup --out); the JSON of `modes --campbell` or `runup --json`.
     result: PathBuf,
     /// The figure: `.svg` or `.png`.
     #[arg(long)]
@@ -299,6 +304,10 @@ struct PlotArgs {
     /// N m).
     #[arg(long)]
     model: Option<PathBuf>,
+    /// Order-cut and rattle: a second run-up CSV drawn dashed over the first, each curve
+    /// labelled with its file's name (a design against its baseline).
+    #[arg(long = "with", value_name = "CSV")]
+    with: Option<PathBuf>,
     /// History, phase, contact and spectrum: only the rows with T0 <= t <= T1 (s).
     #[arg(long, value_name = "T0:T1", allow_hyphen_values = true)]
     window: Option<String>,
@@ -330,6 +339,13 @@ enum PlotKind {
     /// The Campbell diagram of a modal report (clunk modes --json --campbell): natural
     /// frequencies and order lines against rpm.
     Campbell,
+    /// A run-up's order amplitudes against rpm (clunk runup), one panel per signal.
+    OrderCut,
+    /// A run-up's rattle metrics against rpm, a curve per mesh.
+    Rattle,
+    /// One signal's order spectrum over rpm as a colour map, with the order lines (clunk
+    /// runup --json).
+    Waterfall,
 }
 
 /// The schemes of `solver.scheme`, in the command line's spelling or the file's.
@@ -373,6 +389,7 @@ fn main() -> ExitCode {
         Command::Fmu(args) => run_fmu(&args),
         Command::Modes(args) => frequency::run_modes(&args),
         Command::Frf(args) => frequency::run_frf(&args),
+        Command::Runup(args) => runup::run(&args),
         Command::Schema(args) => run_schema(&args),
     };
     match result {

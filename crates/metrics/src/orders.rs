@@ -109,13 +109,15 @@ pub fn order_cut(
     // Samples per window: 16 per period of the highest order, and at least 64.
     let points = ((16.0 * highest).ceil() as usize * cycles.max(1) as usize).max(64);
     let turned = angle[n - 1] - angle[0];
-    if turned < window {
+    // A record of exactly whole windows ends on its last window's end to round-off.
+    let whole = turned / window * (1.0 + 1e-12);
+    if whole < 1.0 {
         return Err(OrderError::TooShort {
             needed: window,
             found: turned,
         });
     }
-    let windows = (turned / window).floor() as usize;
+    let windows = whole.floor() as usize;
     let mut out = Vec::with_capacity(windows);
     let mut at = 0; // the sample at or below the angle being resampled
     let mut resampled = vec![0.0; points];

@@ -158,6 +158,44 @@ pub struct Band {
     pub color: RGBColor,
 }
 
+/// A filled rectangle of a colour map (a waterfall's cell), behind the curves.
+#[derive(Clone, Debug)]
+pub struct Tile {
+    /// Its x extent, in x units.
+    pub x: [f64; 2],
+    /// Its y extent, in y units.
+    pub y: [f64; 2],
+    /// Its colour ([`heat`]).
+    pub color: RGBColor,
+}
+
+/// The colour of `level` in `[0, 1]` on a dark-to-bright map (black, blue, red, yellow,
+/// white): equal steps of level read as equal steps of brightness.
+#[must_use]
+pub fn heat(level: f64) -> RGBColor {
+    const STOPS: [(f64, [f64; 3]); 5] = [
+        (0.0, [0.0, 0.0, 0.0]),
+        (0.3, [40.0, 40.0, 200.0]),
+        (0.6, [210.0, 40.0, 40.0]),
+        (0.85, [250.0, 210.0, 40.0]),
+        (1.0, [255.0, 255.0, 255.0]),
+    ];
+    let x = if level.is_finite() {
+        level.clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    let k = STOPS
+        .iter()
+        .rposition(|(at, _)| *at <= x)
+        .unwrap_or(0)
+        .min(STOPS.len() - 2);
+    let ((a, ca), (b, cb)) = (STOPS[k], STOPS[k + 1]);
+    let f = (x - a) / (b - a);
+    let mix = |i: usize| (ca[i] + f * (cb[i] - ca[i])).round() as u8;
+    RGBColor(mix(0), mix(1), mix(2))
+}
+
 /// A panel: title, axis descriptions with units, curves, shaded bands and vertical marks.
 #[derive(Clone, Debug, Default)]
 pub struct Panel {
@@ -171,6 +209,8 @@ pub struct Panel {
     pub curves: Vec<Curve>,
     /// Shaded stretches of x, behind the curves.
     pub bands: Vec<Band>,
+    /// Filled rectangles of a colour map, behind the bands and curves (linear axes only).
+    pub tiles: Vec<Tile>,
     /// Labelled vertical lines (a threshold, say): position and legend text.
     pub marks: Vec<(f64, String)>,
     /// Draw the points as markers too (for sparse data such as a sweep).
@@ -318,7 +358,18 @@ pub fn draw<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, p: &Panel) -> Res
         x0 = x0.min(b.x0);
         x1 = x1.max(b.x1);
     }
-    let (y0, y1) = bounds(curves, |p| p.1);
+    let (mut y0, mut y1) = bounds(curves, |p| p.1);
+    if !p.tiles.is_empty() {
+        let fold = |f: fn(&Tile) -> [f64; 2]| {
+            p.tiles
+                .iter()
+                .map(f)
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), [a, b]| {
+                    (lo.min(a), hi.max(b))
+                })
+        };
+        ((x0, x1), (y0, y1)) = (fold(|t| t.x), fold(|t| t.y));
+    }
     let mut chart = ChartBuilder::on(area)
         .caption(title, ("sans-serif", 16))
         .margin(8)
@@ -336,6 +387,13 @@ pub fn draw<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, p: &Panel) -> Res
         .y_label_formatter(&|y| axis_tick(*y, y0, y1, p.log_y))
         .light_line_style(WHITE.mix(0.0))
         .draw()
+        .map_err(err)?;
+    chart
+        .draw_series(
+            p.tiles
+                .iter()
+                .map(|t| Rectangle::new([(t.x[0], t.y[0]), (t.x[1], t.y[1])], t.color.filled())),
+        )
         .map_err(err)?;
     for b in &p.bands {
         chart

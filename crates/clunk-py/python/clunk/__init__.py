@@ -38,6 +38,7 @@ __all__ = [
     "Normal",
     "PlausibilityWarning",
     "Result",
+    "Runup",
     "Simulation",
     "SimulationError",
     "Snapshot",
@@ -46,6 +47,7 @@ __all__ = [
     "ensemble",
     "frf",
     "modes",
+    "runup",
     "simulate",
     "sweep",
     "threshold",
@@ -256,24 +258,10 @@ def modes(
     return _native.modes(_model(model), regimes=given)
 
 
-class Frf(Mapping[str, Any]):
-    """A frequency response: ``clunk frf``'s CSV columns by name (``direction``,
-    ``frequency_hz``, ``regime``, ``period`` (NaN where ``aperiodic``), ``periods_to_settle``,
-    ``steps_per_period``, ``<dof>.u_amplitude``, ``<mesh>.regime``, ``<mesh>.delta_min`` ...
-    ``<mesh>.delta_h1_phase``; ``<mesh>.poincare_delta`` as a list of arrays), every point
-    with its Poincaré states (``points``) and the ``hysteresis`` bands where the up and down
-    sweeps differ."""
+class _Table(Mapping[str, Any]):
+    """Columns by name: a CSV of the program's read into arrays."""
 
-    def __init__(self, header: List[str], rows: List[List[str]], document: Dict[str, Any]) -> None:
-        self._columns = _columns(header, rows, text=("direction", "regime"))
-        for name in header:
-            if name.endswith(".poincare_delta"):
-                self._columns[name] = [
-                    np.array([float(x) for x in row[header.index(name)].split()]) for row in rows
-                ]
-        self.points: List[Dict[str, Any]] = document["points"]
-        self.hysteresis: List[Dict[str, Any]] = document["hysteresis"]
-        self.document = document
+    _columns: Dict[str, Any]
 
     @property
     def columns(self) -> List[str]:
@@ -292,17 +280,37 @@ class Frf(Mapping[str, Any]):
     def __len__(self) -> int:
         return len(self._columns)
 
-    def __repr__(self) -> str:
-        return (
-            f"<clunk.Frf {self.document['model']}: {len(self.points)} points, "
-            f"{len(self.hysteresis)} hysteresis band(s)>"
-        )
-
     def to_pandas(self) -> Any:
         """The columns as a ``pandas.DataFrame`` (pandas is imported here, only when asked)."""
         import pandas as pd
 
         return pd.DataFrame(dict(self._columns))
+
+
+class Frf(_Table):
+    """A frequency response: ``clunk frf``'s CSV columns by name (``direction``,
+    ``frequency_hz``, ``regime``, ``period`` (NaN where ``aperiodic``), ``periods_to_settle``,
+    ``steps_per_period``, ``<dof>.u_amplitude``, ``<mesh>.regime``, ``<mesh>.delta_min`` ...
+    ``<mesh>.delta_h1_phase``; ``<mesh>.poincare_delta`` as a list of arrays), every point
+    with its Poincaré states (``points``) and the ``hysteresis`` bands where the up and down
+    sweeps differ."""
+
+    def __init__(self, header: List[str], rows: List[List[str]], document: Dict[str, Any]) -> None:
+        self._columns = _columns(header, rows, text=("direction", "regime"))
+        for name in header:
+            if name.endswith(".poincare_delta"):
+                self._columns[name] = [
+                    np.array([float(x) for x in row[header.index(name)].split()]) for row in rows
+                ]
+        self.points: List[Dict[str, Any]] = document["points"]
+        self.hysteresis: List[Dict[str, Any]] = document["hysteresis"]
+        self.document = document
+
+    def __repr__(self) -> str:
+        return (
+            f"<clunk.Frf {self.document['model']}: {len(self.points)} points, "
+            f"{len(self.hysteresis)} hysteresis band(s)>"
+        )
 
 
 def frf(
@@ -334,6 +342,82 @@ def frf(
         _attach_partial(e, lambda partial: Frf(*partial))
         raise
     return Frf(header, rows, document)
+
+
+class Runup(_Table):
+    """A run-up: ``clunk runup``'s CSV columns by name (``rpm``, ``settled`` (bool),
+    ``settled_by``, ``cycles_to_settle``, ``<signal>_order<k>`` for every torque, force,
+    velocity and acceleration and every order (``0_5`` for 0.5), ``<mesh>.impacts_per_s``,
+    ``<mesh>.impact_energy_per_s``, ``<mesh>.contact_fraction``, ``<mesh>.force_rms``,
+    ``<mesh>.force_std``, ``<mesh>.rattle_index``, ``<dof>.a_rms``, ``failure``), with every
+    row's order spectra in ``document`` (docs/runup.md)."""
+
+    def __init__(self, header: List[str], rows: List[List[str]], document: Dict[str, Any]) -> None:
+        self._columns = _columns(header, rows, text=("settled", "settled_by", "failure"))
+        self._columns["settled"] = np.array([x == "true" for x in self._columns["settled"]])
+        self.document = document
+        self.signals: List[str] = document["signals"]
+        self.spectrum_orders = np.array(document["spectrum_orders"])
+
+    def spectrum(self, signal: str) -> np.ndarray:
+        """The order spectrum of ``signal`` (``"shaft.torque"``) at every row: an array of
+        rows by :attr:`spectrum_orders`, NaN where a row has none (its run failed)."""
+        try:
+            k = self.signals.index(signal)
+        except ValueError:
+            raise KeyError(f"{signal!r}: expected one of {self.signals}") from None
+        width = len(self.spectrum_orders)
+        return np.array(
+            [r["spectra"][k] if r.get("spectra") else [np.nan] * width for r in self.document["rows"]]
+        )
+
+    def __repr__(self) -> str:
+        d = self.document
+        return f"<clunk.Runup {d['model']}: {d['mode']}, {len(d['rows'])} rows, orders {d['orders']}>"
+
+
+def runup(
+    model: Model,
+    *,
+    orders: Sequence[float],
+    rpm: Optional[Union[Sequence[float], tuple]] = None,
+    mode: str = "steps",
+    bins: int = 40,
+    drive: Optional[str] = None,
+    reference: Optional[str] = None,
+    settle_tol: float = 1e-4,
+    settle_max: float = 30.0,
+    measure_cycles: int = 10,
+    measure_min: float = 1.0,
+) -> Runup:
+    """A driveline across its speed range, as ``clunk runup`` (docs/runup.md): with
+    ``mode="steps"``, one run at each reference speed of ``rpm`` (``(LO, HI, N)`` or a list of
+    speeds, rpm), each from the steady rigid rotation, settled (``settle_tol``, at most
+    ``settle_max`` s) and measured over ``measure_cycles`` cycles (at least ``measure_min`` s),
+    the speeds in parallel; with ``mode="ramp"``, one run along the drive's ramp, order-tracked
+    in ``bins`` speed bins. ``orders`` are per revolution of ``reference`` (default: the
+    drive's DOF). A bad argument raises :class:`ModelError` naming it."""
+    grid = None
+    speeds: Optional[List[float]] = None
+    if isinstance(rpm, tuple) and len(rpm) == 3 and isinstance(rpm[2], int):
+        grid = (float(rpm[0]), float(rpm[1]), rpm[2])
+    elif rpm is not None:
+        speeds = [float(x) for x in rpm]
+    header, rows, document = _native.runup(
+        _model(model),
+        [float(k) for k in orders],
+        rpm=speeds,
+        rpm_grid=grid,
+        mode=mode,
+        bins=bins,
+        drive=drive,
+        reference=reference,
+        settle_tol=settle_tol,
+        settle_max=settle_max,
+        measure_cycles=measure_cycles,
+        measure_min=measure_min,
+    )
+    return Runup(header, rows, document)
 
 
 def _attach_partial(error: SimulationError, wrap: Any) -> None:

@@ -96,6 +96,21 @@ def frf(
     max_periods: int = 1000,
     min_steps: int = 64,
 ) -> Tuple[List[str], List[List[str]], Dict[str, Any]]: ...
+def runup(
+    model: _Model,
+    orders: Sequence[float],
+    *,
+    rpm: Optional[Sequence[float]] = None,
+    rpm_grid: Optional[Tuple[float, float, int]] = None,
+    mode: str = "steps",
+    bins: int = 40,
+    drive: Optional[str] = None,
+    reference: Optional[str] = None,
+    settle_tol: float = 1e-4,
+    settle_max: float = 30.0,
+    measure_cycles: int = 10,
+    measure_min: float = 1.0,
+) -> Tuple[List[str], List[List[str]], Dict[str, Any]]: ...
 
 class Simulation:
     """A model simulated piece by piece: ``advance_to(t)``, read ``state``, ``set_load``."""

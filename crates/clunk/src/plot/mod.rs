@@ -3,6 +3,7 @@
 
 mod campbell;
 mod frequency;
+mod runup;
 mod table;
 
 use std::path::Path;
@@ -386,6 +387,8 @@ fn read(args: &PlotArgs) -> Result<(Table, PlotKind), Error> {
         PlotKind::Sweep
     } else if frequency::is_frf(&table.names) {
         PlotKind::Frf
+    } else if runup::is_runup(&table.names) {
+        PlotKind::OrderCut
     } else {
         PlotKind::History
     });
@@ -403,11 +406,18 @@ fn read(args: &PlotArgs) -> Result<(Table, PlotKind), Error> {
 /// `clunk plot`: the figure of a result file, of the kind asked or recognised from its columns.
 pub fn run(args: &PlotArgs) -> Result<(), Error> {
     let path = &args.result;
-    if matches!(args.kind, Some(PlotKind::Campbell)) {
-        // A modal report, not a table.
-        return write(args, campbell::panels(path)?);
+    match args.kind {
+        // A modal report or a run-up's JSON, not a table.
+        Some(PlotKind::Campbell) => return write(args, campbell::panels(path)?),
+        Some(PlotKind::Waterfall) => {
+            return write(args, runup::waterfall_panels(path, &args.columns)?);
+        }
+        _ => {}
     }
     let (table, kind) = read(args)?;
+    if args.with.is_some() && !matches!(kind, PlotKind::OrderCut | PlotKind::Rattle) {
+        return Err(Failure::flag("--with", "given", "--kind order-cut or rattle").into());
+    }
     if args.db && !matches!(kind, PlotKind::Spectrum | PlotKind::Frf) {
         return Err(Failure::flag("--db", "given", "--kind spectrum or frf").into());
     }
@@ -441,7 +451,18 @@ pub fn run(args: &PlotArgs) -> Result<(), Error> {
             &chosen(vec!["impacts", "max_impact_velocity"]),
             &args.mark,
         )?,
-        PlotKind::Campbell => campbell::panels(path)?,
+        PlotKind::OrderCut | PlotKind::Rattle => {
+            let draw = |table: &Table, path: &Path| match kind {
+                PlotKind::OrderCut => runup::order_cut_panels(table, path, &args.columns),
+                _ => runup::rattle_panels(table, path),
+            };
+            let mut panels = draw(&table, path)?;
+            if let Some(other) = &args.with {
+                runup::overlay(&mut panels, path, draw(&Table::read(other)?, other)?, other);
+            }
+            panels
+        }
+        PlotKind::Campbell | PlotKind::Waterfall => unreachable!("drawn from their JSON above"),
     };
     write(args, panels)
 }

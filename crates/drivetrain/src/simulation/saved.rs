@@ -124,6 +124,26 @@ impl Simulation {
     /// # Panics
     /// If this simulation has already been run or advanced.
     pub fn continue_from(&mut self, from: &Simulation) -> Result<(), SnapshotError> {
+        self.continue_turned(from, &[])
+    }
+
+    /// [`Simulation::continue_from`] with every displacement `u_i` of `from`'s state moved by
+    /// `turn[i]` (rad or m; none when `turn` is empty): a rigid rotation, which moves no
+    /// element's deflection, that brings the state to where this model's drives start (a
+    /// ramp that goes on from the steady state a constant speed settled on, its angles
+    /// turned back by whole cycles of the excitation).
+    ///
+    /// # Errors
+    /// As [`Simulation::continue_from`].
+    ///
+    /// # Panics
+    /// If this simulation has already been run or advanced, or `turn` is neither empty nor
+    /// one entry per DOF.
+    pub fn continue_turned(
+        &mut self,
+        from: &Simulation,
+        turn: &[f64],
+    ) -> Result<(), SnapshotError> {
         assert_eq!(
             self.progress,
             Progress::Fresh,
@@ -131,12 +151,20 @@ impl Simulation {
         );
         let mismatch = |why: String| SnapshotError::Mismatch { why };
         let s = from.state();
+        let mut u = s.u.to_vec();
+        if !turn.is_empty() {
+            assert_eq!(turn.len(), u.len(), "one turn per DOF");
+            for (x, d) in u.iter_mut().zip(turn) {
+                *x += d;
+            }
+        }
         let mut history = s.history.to_vec();
         self.stepper
             .system()
-            .carry_history(from.system(), s.u, &mut history)?;
+            .carry_history(from.system(), &u, &mut history)?;
         let t = self.stepper.state().t;
         let carried = State {
+            u: &u,
             history: &history,
             ..s
         };
