@@ -225,6 +225,67 @@ fn the_loose_gear_rattles_above_the_speed_where_its_drag_no_longer_holds_it_on_i
     );
 }
 
+#[test]
+fn a_speed_whose_run_fails_is_a_row_that_says_why_and_the_others_go_on() {
+    // A softening shaft (its force peaks at 0.01 rad) on the linear driveline with an
+    // irregularity of 20 mrad: at a quarter of the flywheel's frequency the shaft twists by
+    // about a r^2 / (1 - r^2) = 1.3 mrad, at three times it by a r^2 / (r^2 - 1) = 22 mrad, past
+    // its peak, and the flywheel runs away.
+    let mut json = linear(&json!({"kind": "constant", "rpm": 1000.0}));
+    json["springs"][0]["cubic"] = json!(-K / (3.0 * 0.01f64.powi(2)));
+    json["drives"][0]["irregularity"][0]["amplitude"] = json!(0.02);
+    let wn = (K / J).sqrt();
+    let rpm: Vec<f64> = [0.25, 3.0]
+        .iter()
+        .map(|r| r * wn / 2.0 * 30.0 / PI)
+        .collect();
+    let mut s = spec(Mode::Steps(rpm), &[2.0]);
+    s.settle_max = 5.0;
+    let r = run(&valid(&json), "softening", &s, &|| {}).unwrap();
+    assert!(r.rows[0].failure.is_none(), "{:?}", r.rows[0].failure);
+    assert_eq!(r.rows[0].values.len(), r.columns.len());
+    let why = r.rows[1]
+        .failure
+        .as_deref()
+        .expect("the run at resonance fails");
+    assert!(why.starts_with("at 2864.7"), "{why}");
+    assert!(r.rows[1].values.is_empty());
+    assert_eq!(r.failures(), 1);
+    let csv = r.rows();
+    assert_eq!(csv[1].last().map(String::as_str), Some(why));
+    assert!(csv[1][4..csv[1].len() - 1].iter().all(String::is_empty));
+}
+
+#[test]
+fn a_ramp_that_fails_part_way_keeps_the_bins_it_reached_and_says_where_it_stopped() {
+    // The softening shaft of the test above, ramped from a quarter of the flywheel's
+    // frequency to three times it over 4 s: it runs away on the way up.
+    let wn = (K / J).sqrt();
+    let rpm = |r: f64| r * wn / 2.0 * 30.0 / PI;
+    let mut json = linear(
+        &json!({"kind": "ramp", "from_rpm": rpm(0.25), "to_rpm": rpm(3.0),
+                                  "duration": 4.0}),
+    );
+    json["springs"][0]["cubic"] = json!(-K / (3.0 * 0.01f64.powi(2)));
+    json["drives"][0]["irregularity"][0]["amplitude"] = json!(0.02);
+    let mut s = spec(Mode::Ramp(11), &[2.0]);
+    s.settle_max = 5.0;
+    let r = run(&valid(&json), "softening", &s, &|| {}).unwrap();
+    let stopped = r
+        .rows
+        .iter()
+        .position(|row| row.failure.is_some())
+        .expect("it stops");
+    assert!(stopped >= 1, "the first bins are reached");
+    for row in &r.rows[..stopped] {
+        assert_eq!(row.values.len(), r.columns.len(), "{} rpm", row.rpm);
+    }
+    for row in &r.rows[stopped..] {
+        let why = row.failure.as_deref().unwrap();
+        assert!(why.starts_with("the ramp stopped at t = "), "{why}");
+    }
+}
+
 fn refused(model: &Valid, s: &Spec) -> String {
     match run(model, "test", s, &|| {}) {
         Err(e @ (Failure::Flag { .. } | Failure::Field { .. })) => e.to_string(),

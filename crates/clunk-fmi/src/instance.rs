@@ -79,6 +79,8 @@ pub struct Instance {
     sim: Option<Simulation>,
     /// The element columns at the state, refreshed after each step.
     values: Vec<f64>,
+    /// The drives' reaction torques at the state, refreshed with them.
+    drives: Vec<f64>,
     phase: Phase,
     /// The model's name, for messages.
     name: String,
@@ -141,6 +143,7 @@ impl Instance {
             stop: None,
             sim: None,
             values: Vec::new(),
+            drives: Vec::new(),
             phase: Phase::Instantiated,
         })
     }
@@ -255,10 +258,14 @@ impl Instance {
 
     fn refresh(&mut self) {
         self.values.clear();
+        self.drives.clear();
         if let Some(sim) = &self.sim {
+            let (system, state) = (sim.system(), sim.state());
             let values = &mut self.values;
-            sim.system()
-                .element_values(&sim.state(), &mut |x| values.push(x));
+            system.element_values(&state, &mut |x| values.push(x));
+            self.drives.resize(system.drive_names().len(), 0.0);
+            let mut p = vec![0.0; state.u.len()];
+            system.drive_torques(&state, &mut p, &mut self.drives);
         }
     }
 
@@ -284,6 +291,7 @@ impl Instance {
         Ok(match &v.source {
             Source::Dof { dof, q } => [state.u, state.v, state.a][*q][*dof],
             Source::Element(column) => self.values[*column],
+            Source::Drive(d) => self.drives[*d],
             // The impact report starts with the first step.
             Source::Report { mesh, total } => sim.report().get(*mesh).map_or(0.0, |m| total.of(m)),
             Source::Input(_) | Source::Parameter(_) => self.set[k],
@@ -458,6 +466,7 @@ impl Instance {
         self.applied = vec![None; self.vars.len()];
         self.sim = None;
         self.values.clear();
+        self.drives.clear();
         self.start = 0.0;
         self.stop = None;
         self.phase = Phase::Instantiated;

@@ -446,3 +446,23 @@ def test_a_friction_level_tuned_mid_run_is_the_level_the_slider_slides_at(tmp_pa
     b.fmu.setFMUState(loaded)
     assert b.steps(1000, 1100, h) == first
     b.close()
+
+
+@pytest.mark.parametrize("fmi", ["2", "3"])
+def test_a_drives_reaction_torque_is_the_programs_column(tmp_path, fmi):
+    """The rattle rig's motor, as an output in N m, equals ``motor.torque`` of the program's
+    time history at every communication point on its grid."""
+    bench = ROOT / "fixtures" / "rattle_bench.json"
+    model = json.loads(bench.read_text())
+    model["solver"]["t_end"] = 0.2
+    model["output"]["every"] = 1
+    path = write(tmp_path, "bench", model)
+    fmu = package(path, tmp_path / "bench.fmu", "--fmi", fmi)
+    description = fmpy.read_model_description(str(fmu))
+    names = {v.name: v for v in description.modelVariables}
+    assert names["motor.torque"].causality == "output"
+    assert names["motor.torque"].unit == "N.m"
+    result = simulate_fmu(str(fmu), output_interval=1e-3, stop_time=0.2)
+    history = simulated(path, tmp_path)
+    expected = at_points(history, "motor.torque", result["time"])
+    assert np.abs(result["motor.torque"] - expected).max() <= TOL * max(1.0, np.abs(expected).max())

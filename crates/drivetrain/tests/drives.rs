@@ -215,3 +215,49 @@ fn the_reference_refuses_a_drive_by_name() {
         other => panic!("expected the drive refused, got {:?}", other.map(|_| ())),
     }
 }
+
+/// Adaptive steps follow the integrated DOFs alone: an oscillator beside a drive that turns a
+/// DOF joined to nothing, with a large ripple (whose acceleration changes by 1e4 rad/s^2 in a
+/// step), takes exactly the steps of the oscillator alone, to the bit. Counting the drive's
+/// acceleration (or its ever-growing angle in the displacement scale) would change them.
+#[test]
+fn adaptive_steps_leave_a_prescribed_motion_out_of_their_error_estimate() {
+    let solver = json!({"t_end": 0.5, "dt": 1e-4, "tol": 1e-12,
+                        "adaptive": {"tol": 1e-6, "dt_min": 1e-8, "dt_max": 1e-2}});
+    let alone = model(json!({
+        "name": "alone",
+        "dofs": [{"name": "mass", "inertia": J}],
+        "springs": [{"name": "spring", "from": "mass", "to": "ground", "stiffness": K, "damping": C}],
+        "initial": [{"dof": "mass", "u": 0.01, "v": 0.0}],
+        "solver": solver
+    }));
+    let mut beside = alone.clone();
+    let extra = model(json!({
+        "name": "beside",
+        "dofs": [{"name": "mass", "inertia": J}, {"name": "shaft", "inertia": 0.1}],
+        "drives": [{"name": "dyno", "dof": "shaft", "speed": {"kind": "constant", "rpm": RPM},
+                    "irregularity": [{"order": 6.0, "amplitude": 0.05}]}],
+        "solver": {"t_end": 1.0, "dt": 1e-4}
+    }));
+    beside.dofs = extra.dofs;
+    beside.drives = extra.drives;
+    let history = |m: Model| {
+        let mut record = integrator::History::new();
+        let mut sim = Simulation::new(m).unwrap();
+        sim.integrate(&mut record).unwrap();
+        (0..record.len())
+            .map(|k| {
+                let s = record.state(k);
+                (s.t, s.u[0], s.v[0])
+            })
+            .collect::<Vec<_>>()
+    };
+    let (a, b) = (history(alone), history(beside));
+    assert!(a.len() > 50, "{} steps", a.len());
+    assert_eq!(a.len(), b.len());
+    for (x, y) in a.iter().zip(&b) {
+        assert_eq!(x.0.to_bits(), y.0.to_bits());
+        assert_eq!(x.1.to_bits(), y.1.to_bits());
+        assert_eq!(x.2.to_bits(), y.2.to_bits());
+    }
+}

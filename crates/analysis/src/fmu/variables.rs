@@ -31,6 +31,8 @@ pub enum Source {
     },
     /// Element column `column` of [`Drivetrain::element_values`].
     Element(usize),
+    /// The reaction torque of drive `drive` ([`Drivetrain::drive_torques`]).
+    Drive(usize),
     /// A running total of mesh `mesh`'s impact report.
     Report {
         /// The mesh's index.
@@ -203,8 +205,8 @@ pub fn variables(
     Ok(all)
 }
 
-/// The outputs: every DOF's `u`, `v`, `a`, every element's columns and every mesh's report
-/// totals; only those named in `chosen`, when it names any.
+/// The outputs: every DOF's `u`, `v`, `a`, every element's columns, every drive's reaction
+/// torque and every mesh's report totals; only those named in `chosen`, when it names any.
 fn outputs(
     model: &Model,
     system: &Drivetrain,
@@ -244,6 +246,15 @@ fn outputs(
             unit_of(&quantity),
             what,
             source,
+        ));
+    }
+    for (d, name) in system.drive_names().iter().enumerate() {
+        outputs.push(output(
+            format!("{name}.torque"),
+            false,
+            Some("N.m"),
+            format!("the torque drive {name} takes to hold its motion (N m)"),
+            Source::Drive(d),
         ));
     }
     for (m, mesh) in model.meshes.iter().enumerate() {
@@ -303,6 +314,7 @@ mod tests {
             .filter(|v| v.causality == Causality::Output)
             .count();
         // u, v, a per DOF, the element columns and the report's totals per mesh
+        assert!(system.drive_names().is_empty());
         let expected =
             3 * 2 + system.element_columns().len() + Total::ALL.len() * model.meshes.len();
         assert_eq!(outputs, expected);
@@ -312,5 +324,33 @@ mod tests {
         };
         let e = variables(&model, &system, &bad).unwrap_err().to_string();
         assert!(e.starts_with("--input flywheel: expected one of"), "{e}");
+    }
+
+    /// A drive's reaction torque is an output, in N m, after the element columns.
+    #[test]
+    fn a_drive_is_an_output_of_its_reaction_torque() {
+        let (mut model, _) = pair();
+        model.drives.push(drivetrain::Drive {
+            name: "dyno".into(),
+            dof: model.dofs[0].name.clone(),
+            speed: drivetrain::Speed::Constant { rpm: 1000.0 },
+            irregularity: Vec::new(),
+        });
+        model.loads.retain(|l| l.dof != model.dofs[0].name);
+        model.initial.retain(|i| i.dof != model.dofs[0].name);
+        let system = Drivetrain::new(&model).expect("valid");
+        let interface = Interface {
+            inputs: vec![],
+            outputs: vec![],
+        };
+        let vars = variables(&model, &system, &interface).unwrap();
+        let dyno = vars
+            .iter()
+            .find(|v| v.name == "dyno.torque")
+            .expect("an output");
+        assert_eq!(
+            (dyno.causality, dyno.unit, &dyno.source),
+            (Causality::Output, Some("N.m"), &Source::Drive(0))
+        );
     }
 }

@@ -1,7 +1,7 @@
 //! `clunk runup`: a driveline across its speed range. At each of a set of constant speeds
 //! (`steps`), or along one ramp of the model's drive (`ramp`), the amplitudes of the
 //! requested orders of every torque, force, speed and acceleration (computed order
-//! tracking, [`metrics::orders`]) and the rattle metrics of every mesh: impacts and impact
+//! tracking as the run goes, [`metrics::OrderTracker`]) and the rattle metrics of every mesh: impacts and impact
 //! energy per second, the time in contact, the force's RMS and spread, and each DOF's
 //! acceleration RMS, the loose gear's being the rattle index.
 //!
@@ -168,27 +168,7 @@ fn check(model: &Model, system: &Drivetrain, source: &str, spec: &Spec) -> Resul
             .dof_index(name)
             .ok_or_else(|| Failure::flag("--reference", name, format!("a DOF of {source}")))?,
     };
-    let field = |field: String, expected: String| Failure::Field {
-        model: source.to_owned(),
-        field,
-        expected,
-    };
-    let share = rigid::shares(system, model, dof).map_err(|why| {
-        field(
-            format!("drives[{drive}].dof"),
-            format!("a DOF that can turn: {why}"),
-        )
-    })?;
-    if share[reference].abs() <= 1e-9 {
-        return Err(Failure::flag(
-            "--reference",
-            &system.dof_names()[reference],
-            format!(
-                "a DOF that drive {} turns through springs, clutches or meshes",
-                model.drives[drive].name
-            ),
-        ));
-    }
+    let share = kinematics(model, system, source, drive, reference)?;
     let bad_orders = |e: metrics::orders::OrderError| {
         Failure::flag("--orders", format!("{:?}", spec.orders), e.to_string())
     };
@@ -198,10 +178,11 @@ fn check(model: &Model, system: &Drivetrain, source: &str, spec: &Spec) -> Resul
     if matches!(spec.mode, Mode::Ramp(_))
         && !matches!(model.drives[drive].speed, Speed::Ramp { .. })
     {
-        return Err(field(
-            format!("drives[{drive}].speed"),
-            "a ramp (kind \"ramp\") for --mode ramp".into(),
-        ));
+        return Err(Failure::Field {
+            model: source.to_owned(),
+            field: format!("drives[{drive}].speed"),
+            expected: "a ramp (kind \"ramp\") for --mode ramp".into(),
+        });
     }
     let drive_dofs = model
         .drives
@@ -216,6 +197,65 @@ fn check(model: &Model, system: &Drivetrain, source: &str, spec: &Spec) -> Resul
         cycle,
         order_revolutions,
     })
+}
+
+/// Each DOF's kinematic share of drive `drive`'s speed ([`rigid::shares`]), checked: the
+/// reference turns, the drive turns it, and every other drive turns forward with it.
+///
+/// # Errors
+/// [`Failure::Field`] naming the drive, [`Failure::Flag`] naming `--reference`.
+fn kinematics(
+    model: &Model,
+    system: &Drivetrain,
+    source: &str,
+    drive: usize,
+    reference: usize,
+) -> Result<Vec<f64>, Failure> {
+    let dof = system.dof_index(&model.drives[drive].dof).unwrap_or(0);
+    let field = |field: String, expected: String| Failure::Field {
+        model: source.to_owned(),
+        field,
+        expected,
+    };
+    let share = rigid::shares(system, model, dof).map_err(|why| {
+        field(
+            format!("drives[{drive}].dof"),
+            format!("a DOF that can turn: {why}"),
+        )
+    })?;
+    if model.dofs[reference].motion != drivetrain::Motion::Rotation {
+        return Err(Failure::flag(
+            "--reference",
+            &system.dof_names()[reference],
+            "a DOF that turns: its speed is the rpm axis",
+        ));
+    }
+    if let Some((j, d)) = model
+        .drives
+        .iter()
+        .enumerate()
+        .find(|(_, d)| system.dof_index(&d.dof).is_some_and(|i| share[i] < -1e-9))
+    {
+        return Err(field(
+            format!("drives[{j}].dof"),
+            format!(
+                "a DOF that turns forward when drive {} does ({} turns backward in the \
+                 rigid rotation, and a drive's speed is >= 0)",
+                model.drives[drive].name, d.dof
+            ),
+        ));
+    }
+    if share[reference].abs() <= 1e-9 {
+        return Err(Failure::flag(
+            "--reference",
+            &system.dof_names()[reference],
+            format!(
+                "a DOF that drive {} turns through springs, clutches or meshes",
+                model.drives[drive].name
+            ),
+        ));
+    }
+    Ok(share)
 }
 
 fn flags(spec: &Spec) -> Result<(), Failure> {
@@ -275,9 +315,10 @@ pub struct Row {
     pub settled_by: Option<&'static str>,
     /// The excitation cycles integrated before measuring.
     pub cycles_to_settle: u64,
-    /// Why this speed has no values, if it has none (its run failed).
+    /// Why this speed has no values (its run failed), or, in a ramp, where its run stopped.
     pub failure: Option<String>,
-    /// The values, one per column of [`Runup::columns`] after `rpm` and `settled`.
+    /// The values, one per column of [`Runup::columns`]; none when the run failed before
+    /// them.
     pub values: Vec<f64>,
     /// Each signal's amplitude at each order of [`Runup::spectrum_orders`], signal by
     /// signal in the order of [`Runup::signals`].
@@ -305,11 +346,11 @@ pub struct Runup {
     pub periodic_inputs: bool,
     /// The signals whose orders are cut (`<owner>.<quantity>`).
     pub signals: Vec<String>,
-    /// The value columns, after `rpm` and `settled`.
+    /// The value columns, between `cycles_to_settle` and `failure` in the CSV.
     pub columns: Vec<String>,
     /// The orders of the spectra (per revolution of the reference).
     pub spectrum_orders: Vec<f64>,
-    /// One row per speed or bin, by speed.
+    /// One row per speed, in the order given, or per bin, by speed.
     pub rows: Vec<Row>,
 }
 
@@ -319,7 +360,8 @@ pub struct Runup {
 ///
 /// # Errors
 /// [`Failure::Flag`] or [`Failure::Field`] for a bad spec, [`Failure::Model`] for a bad
-/// model, a [`Failure::Step`] for a ramp whose run fails (before any row).
+/// model. A speed's run that fails, or a ramp's, is not an error: its rows say where and why
+/// (a ramp keeps the bins it reached).
 pub fn run(
     model: &Valid,
     source: &str,
@@ -502,7 +544,10 @@ fn ramp(
         let (start, plan) = steady_model(model, spec, setup, spectrum, lo, false);
         let mut first = Simulation::with_source(start, source)?;
         let mut watch = Monitored::new(SteadyWatch::new(first.system(), &plan));
-        first.integrate(&mut watch).map_err(Failure::Step)?;
+        if let Err(e) = first.integrate(&mut watch) {
+            let why = format!("the ramp's settling at {lo} rpm failed: {e}");
+            return Ok(output::failed_rows((lo, hi, bins), &why));
+        }
         let steady = watch.watch.finish();
         settled = steady.settled;
         cycles_to_settle = steady.cycles_to_settle;
@@ -518,16 +563,25 @@ fn ramp(
         (lo, hi, bins),
         (spectrum, window),
     ));
-    sim.integrate(&mut watch).map_err(Failure::Step)?;
+    // A run that fails part way keeps the bins it reached; the rest say where and why.
+    let stopped = sim
+        .integrate(&mut watch)
+        .err()
+        .map(|e| format!("the ramp stopped at t = {} s: {e}", sim.state().t));
+    let reached = watch.watch.bin(sim.state().t);
     watch.watch.close(sim.state().t, &watch.monitor);
-    Ok(output::ramp_rows(
+    let mut rows = output::ramp_rows(
         sim.system(),
         watch.watch.finish(),
         spec,
         spectrum,
         (lo, hi, bins),
         (settled, cycles_to_settle),
-    ))
+    );
+    if let Some(why) = stopped {
+        output::mark_stopped(&mut rows, reached, lo > hi, &why);
+    }
+    Ok(rows)
 }
 
 /// The turn that brings `settled`'s end state to the ramp's start: the rigid rotation that

@@ -143,6 +143,34 @@ pub(super) fn ramp_rows(
         .collect()
 }
 
+/// The rows of a ramp that has none to show: every bin's with `why`.
+pub(super) fn failed_rows((lo, hi, bins): (f64, f64, usize), why: &str) -> Vec<Row> {
+    let (low, high) = (lo.min(hi), lo.max(hi));
+    let width = (high - low) / bins as f64;
+    (0..bins)
+        .map(|b| Row {
+            rpm: low + (b as f64 + 0.5) * width,
+            settled: false,
+            settled_by: None,
+            cycles_to_settle: 0,
+            failure: Some(why.to_owned()),
+            values: Vec::new(),
+            spectra: Vec::new(),
+        })
+        .collect()
+}
+
+/// A ramp that stopped in bin `reached`: that bin (its values are over the part it ran) and
+/// every bin beyond it, in the ramp's direction (`down`: decreasing speed), say why.
+pub(super) fn mark_stopped(rows: &mut [Row], reached: usize, down: bool, why: &str) {
+    for (b, row) in rows.iter_mut().enumerate() {
+        let beyond = if down { b <= reached } else { b >= reached };
+        if beyond {
+            row.failure = Some(why.to_owned());
+        }
+    }
+}
+
 fn number(x: f64) -> String {
     ryu::Buffer::new().format(x).to_owned()
 }

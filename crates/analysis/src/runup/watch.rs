@@ -471,7 +471,8 @@ impl RampWatch {
         }
     }
 
-    fn bin(&self, t: f64) -> usize {
+    /// The bin of the speed at `t`.
+    pub(super) fn bin(&self, t: f64) -> usize {
         let rpm = self.ratio * self.speed.mean(t, Side::After).1 * 30.0 / std::f64::consts::PI;
         let k = ((rpm - self.lo) / self.width).floor();
         (k.max(0.0) as usize).min(self.count - 1)

@@ -257,7 +257,8 @@ fn default_max_steps() -> f64 {
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct AdaptiveOptions {
-    /// Local displacement error per step, relative to the largest |u| (-), in (0, 1).
+    /// Local displacement error per step, relative to the largest |u| of the integrated DOFs
+    /// (-), in (0, 1).
     pub tol: f64,
     /// The smallest step (s), > 0.
     pub dt_min: f64,

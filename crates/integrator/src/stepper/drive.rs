@@ -268,19 +268,28 @@ impl<R: Residual> Stepper<R> {
 
     /// The local error estimate of the trial step of length `h` (Zienkiewicz & Xie 1991,
     /// `|weight dt^2 (a_{n+1} - a_n)|_inf`, `weight = |beta - 1/6|`) against `tol` times the
-    /// displacement scale `max(|u_n|_inf, |u_{n+1}|_inf)`: accepted at most 1.
+    /// displacement scale `max(|u_n|_inf, |u_{n+1}|_inf)`: accepted at most 1. The DOFs of
+    /// prescribed motion are left out of both: their motion is exact, not integrated.
     #[inline]
     fn local_error(&self, weight: f64, h: f64, tol: f64) -> f64 {
-        let scale = norm_inf(&self.now.u)
-            .max(norm_inf(&self.trial.u))
-            .max(f64::MIN_POSITIVE);
-        let change = self
-            .trial
-            .a
-            .iter()
-            .zip(&self.now.a)
-            .fold(0.0f64, |m, (a1, a0)| m.max((a1 - a0).abs()));
-        change * weight * h * h / (tol * scale)
+        let (scale, change) = if self.held.is_empty() {
+            let scale = norm_inf(&self.now.u).max(norm_inf(&self.trial.u));
+            let change = self
+                .trial
+                .a
+                .iter()
+                .zip(&self.now.a)
+                .fold(0.0f64, |m, (a1, a0)| m.max((a1 - a0).abs()));
+            (scale, change)
+        } else {
+            let free = |i: &usize| !self.held[*i];
+            let n = self.now.u.len();
+            (0..n).filter(free).fold((0.0f64, 0.0f64), |(s, c), i| {
+                let scale = self.now.u[i].abs().max(self.trial.u[i].abs());
+                (s.max(scale), c.max((self.trial.a[i] - self.now.a[i]).abs()))
+            })
+        };
+        change * weight * h * h / (tol * scale.max(f64::MIN_POSITIVE))
     }
 
     /// Shows the committed state to the observer as step `k`; whether the run should stop.
