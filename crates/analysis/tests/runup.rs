@@ -286,6 +286,46 @@ fn a_ramp_that_fails_part_way_keeps_the_bins_it_reached_and_says_where_it_stoppe
     }
 }
 
+#[test]
+fn a_ramp_moves_the_rattle_threshold_by_the_flank_force_its_acceleration_takes() {
+    // Ramped at alpha, the pinion's mean acceleration adds J alpha to what the flank must
+    // push: the loose gear stays on it while c Omega + J alpha >= 2 a Omega
+    // sqrt(4 Omega^2 J^2 + c^2), up to 174.3 rad/s (1664 rpm) for 2400 rpm in 10 s, where
+    // the steady threshold is 1492 rpm.
+    let (c, a, j): (f64, f64, f64) = (2.5e-4, 2e-3, 2e-4);
+    let (from, to, duration) = (600.0, 3000.0, 10.0);
+    let alpha = (to - from) / duration * PI / 30.0;
+    let holds = |w: f64| c * w + j * alpha - 2.0 * a * w * (4.0 * w * w * j * j + c * c).sqrt();
+    let (mut lo, mut hi) = (100.0, 400.0);
+    for _ in 0..60 {
+        let mid = 0.5 * (lo + hi);
+        if holds(mid) > 0.0 { lo = mid } else { hi = mid }
+    }
+    let threshold = lo * 30.0 / PI;
+    let mut json: Value = serde_json::from_str(
+        &std::fs::read_to_string(format!(
+            "{}/../../fixtures/rattle_bench.json",
+            env!("CARGO_MANIFEST_DIR")
+        ))
+        .unwrap(),
+    )
+    .unwrap();
+    json["drives"][0]["speed"] =
+        json!({"kind": "ramp", "from_rpm": from, "to_rpm": to, "duration": duration});
+    let mut s = spec(Mode::Ramp(24), &[2.0]);
+    s.settle_tol = 1e-4;
+    let r = run(&valid(&json), "ramp", &s, &|| {}).unwrap();
+    let width = (to - from) / 24.0;
+    for (i, row) in r.rows.iter().enumerate() {
+        let impacts = cell(&r, i, "mesh.impacts_per_s");
+        if row.rpm + width / 2.0 <= threshold - 20.0 {
+            assert_eq!(impacts, 0.0, "{} rpm", row.rpm);
+        } else if row.rpm - width / 2.0 >= threshold + 20.0 {
+            assert!(impacts > 0.0, "{} rpm", row.rpm);
+        }
+    }
+}
+
 fn refused(model: &Valid, s: &Spec) -> String {
     match run(model, "test", s, &|| {}) {
         Err(e @ (Failure::Flag { .. } | Failure::Field { .. })) => e.to_string(),

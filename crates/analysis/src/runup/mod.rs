@@ -1,9 +1,9 @@
 //! `clunk runup`: a driveline across its speed range. At each of a set of constant speeds
 //! (`steps`), or along one ramp of the model's drive (`ramp`), the amplitudes of the
 //! requested orders of every torque, force, speed and acceleration (computed order
-//! tracking as the run goes, [`metrics::OrderTracker`]) and the rattle metrics of every mesh: impacts and impact
-//! energy per second, the time in contact, the force's RMS and spread, and each DOF's
-//! acceleration RMS, the loose gear's being the rattle index.
+//! tracking as the run goes, [`metrics::OrderTracker`]) and the rattle metrics of every
+//! mesh: impacts and impact energy per second, the time in contact, the force's RMS and
+//! spread, and each DOF's acceleration RMS, the loose gear's being the rattle index.
 //!
 //! Orders are per revolution of the reference DOF, whose speed is the rpm axis; the drive's
 //! speed follows from it through the kinematic shares of the steady rigid rotation

@@ -1,6 +1,7 @@
-//! Watching a run-up's run: the rattle metrics over a window (`Meter`), the signals whose
-//! orders are tracked as the run goes (`Signals`, `Tracking`), and, at a constant speed, whether the response has settled,
-//! cycle by cycle (`Settle`).
+//! Watching a run-up's run: the rattle metrics over a window (`Meter`, in `rattle.rs`), the
+//! signals whose orders are tracked as the run goes (`Signals`, `Tracking`), at a constant
+//! speed whether the response has settled, cycle by cycle (`Settle`), and the two watches,
+//! of a constant speed and of a ramp, each with the impact monitor it reads (`Monitored`).
 
 use std::ops::ControlFlow;
 
