@@ -5,7 +5,7 @@
 
 use std::fmt::Write as _;
 
-use drivetrain::{Drivetrain, Valid};
+use drivetrain::{Drivetrain, Model, Valid};
 use nonlin::Contact;
 use serde::Serialize;
 use serde::ser::{SerializeMap, Serializer};
@@ -133,7 +133,7 @@ pub fn analyse(model: &Valid, source: &str, given: &[Vec<Contact>]) -> Result<Re
     let mut no_static = None;
     let mut at = u0.clone();
     if given.is_empty() {
-        match system.static_point(0.0, &u0) {
+        match static_point(model, &system, &u0) {
             Ok(eq) => {
                 // Small vibrations about a point at rest hold every slider on its bond.
                 let held = system.held(&eq.regime);
@@ -360,5 +360,29 @@ impl Report {
             }
         }
         out
+    }
+}
+
+/// The static operating point of `model` (assembled as `system`) searched from `u0`, with
+/// each load of the angle (`orders`, `angle_table`) at its mean over its period: such a load
+/// turns with its shaft, and the shaft's operating point is where the mean holds it (the
+/// modes leave the load's tangent out for the same reason).
+fn static_point(
+    model: &Model,
+    system: &Drivetrain,
+    u0: &[f64],
+) -> Result<integrator::Equilibrium, integrator::StaticError> {
+    if !model.loads.iter().any(|l| l.signal.of_angle_kind()) {
+        return system.static_point(0.0, u0);
+    }
+    let mut mean = model.clone();
+    for load in &mut mean.loads {
+        if let (true, Some(value)) = (load.signal.of_angle_kind(), load.signal.periodic_mean()) {
+            load.signal = drivetrain::Signal::Constant { value };
+        }
+    }
+    match Drivetrain::new(&mean) {
+        Ok(at_mean) => at_mean.static_point(0.0, u0),
+        Err(_) => system.static_point(0.0, u0),
     }
 }

@@ -81,6 +81,37 @@ pub struct Order {
 }
 
 impl Signal {
+    /// The mean of a periodic signal over its period: a harmonic's or an order sum's offset,
+    /// an angle table's mean over its period by the trapezoidal rule (exact for its linear
+    /// pieces, the closing one from the last point to the first a period on); `None` for a
+    /// constant (its value is its mean) and for the signals of time that do not repeat
+    /// (steps, tables).
+    #[must_use]
+    pub fn periodic_mean(&self) -> Option<f64> {
+        match self {
+            Self::Constant { .. } | Self::Steps { .. } | Self::Table { .. } => None,
+            Self::Harmonic { offset, .. } | Self::Orders { offset, .. } => Some(*offset),
+            Self::AngleTable {
+                period,
+                angles,
+                values,
+            } => {
+                let n = angles.len();
+                let area: f64 = (0..n)
+                    .map(|i| {
+                        let (a1, v1) = if i + 1 < n {
+                            (angles[i + 1], values[i + 1])
+                        } else {
+                            (angles[0] + period, values[0])
+                        };
+                        0.5 * (values[i] + v1) * (a1 - angles[i])
+                    })
+                    .sum();
+                Some(area / period)
+            }
+        }
+    }
+
     /// Whether the signal is a function of the loaded DOF's angle ([`Signal::of_angle`])
     /// rather than of time.
     #[must_use]

@@ -74,33 +74,6 @@ fn least_energy_rotation(m: &Mat<f64>, k: &Mat<f64>, drive: usize) -> Option<Vec
     Some(w)
 }
 
-/// A periodic signal's mean: its offset, or a table's mean over its period (the trapezoidal
-/// rule, exact for the linear interpolation); `None` for a signal that is constant already
-/// or not periodic (steps, tables of time).
-fn mean(signal: &Signal) -> Option<f64> {
-    match signal {
-        Signal::Constant { .. } | Signal::Steps { .. } | Signal::Table { .. } => None,
-        Signal::Harmonic { offset, .. } | Signal::Orders { offset, .. } => Some(*offset),
-        Signal::AngleTable {
-            period,
-            angles,
-            values,
-        } => {
-            let n = angles.len();
-            let mut area = 0.0;
-            for i in 0..n {
-                let (a1, v1) = if i + 1 < n {
-                    (angles[i + 1], values[i + 1])
-                } else {
-                    (angles[0] + period, values[0])
-                };
-                area += 0.5 * (values[i] + v1) * (a1 - angles[i]);
-            }
-            Some(area / period)
-        }
-    }
-}
-
 /// `model` with its drive `drive` at `rpm` and every other drive at its kinematic share of
 /// it (`share` per DOF, `dofs` each drive's DOF), each keeping its irregularity.
 pub(super) fn with_speeds(
@@ -136,7 +109,7 @@ pub(super) fn steady_start(model: &Model, share: &[f64], omega: f64) -> Vec<Init
     let driven: Vec<bool> = (0..n).map(|i| system.prescribed().contains(&i)).collect();
     let mut loads = model.clone();
     for load in &mut loads.loads {
-        if let Some(value) = mean(&load.signal) {
+        if let Some(value) = load.signal.periodic_mean() {
             load.signal = Signal::Constant { value };
         }
     }
