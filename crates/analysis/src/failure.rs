@@ -56,6 +56,19 @@ pub enum Failure {
         /// Why the run stopped.
         source: Box<drivetrain::RunError>,
     },
+    /// Shooting found no periodic orbit: its Newton iterations left this residual: exit 1.
+    #[error(
+        "no periodic orbit at {frequency_hz} Hz: the shooting residual is {residual:.3e} of the \
+         state after {iterations} Newton iterations"
+    )]
+    NoOrbit {
+        /// The frequency (Hz).
+        frequency_hz: f64,
+        /// The residual left, relative to the state.
+        residual: f64,
+        /// The iterations taken.
+        iterations: u32,
+    },
     /// The threads of a parallel study cannot start: exit 1.
     #[error("cannot start {jobs} threads: {why}")]
     Threads {
@@ -93,6 +106,7 @@ impl Failure {
             Self::Step(_)
             | Self::Continuation(_)
             | Self::Undecided { .. }
+            | Self::NoOrbit { .. }
             | Self::Threads { .. }
             | Self::Eigen { .. } => false,
         }

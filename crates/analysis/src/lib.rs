@@ -3,7 +3,8 @@
 //! path, runs reduced to their impact report and criteria over it (`study`), threshold
 //! searches, parameter sweeps over grids or the samples of a design of experiments (`design`:
 //! Latin hypercube, Sobol, Monte Carlo and Saltelli designs over tolerances), natural frequencies per contact regime (`modes`), frequency
-//! responses with continuation (`frf`), the impact report as a table, and an FMU's variables
+//! responses with continuation (`frf`), run-ups over a drive's speed range (`runup`), periodic
+//! orbits by shooting with their Floquet multipliers (`orbits`), the impact report as a table, and an FMU's variables
 //! and model description (`fmu`).
 //!
 //! Every run goes through [`drivetrain::Simulation`]; this crate adds the studies made of many
@@ -18,6 +19,7 @@ pub mod fmu;
 pub mod frf;
 pub mod grid;
 pub mod modes;
+pub mod orbits;
 pub mod report;
 pub mod runup;
 pub mod settings;

@@ -26,6 +26,7 @@ mod error;
 mod linear;
 mod lu;
 mod modal;
+mod monodromy;
 mod newmark;
 mod observer;
 mod residual;
@@ -37,6 +38,7 @@ mod tangent_cache;
 
 pub use error::Error;
 pub use modal::{Decay, Mode, Modes, RIGID_FRACTION, modes};
+pub use monodromy::Monodromy;
 pub use newmark::{Newmark, Newton};
 pub use observer::{Event, History, Observer, Run, RunEnd, Substep};
 pub use residual::{At, LinearSystem, Residual, Side, classify, dense, dense_tangent};

@@ -1,0 +1,250 @@
+//! Periodic orbits of a drivetrain under a harmonic load, by shooting: the state at the start
+//! of a period that one period of the run returns to, found by Newton's method on the
+//! shooting residual with the monodromy matrix of the discrete Newmark map as its Jacobian
+//! ([`integrator::Monodromy`]), and the orbit's Floquet multipliers, that matrix's eigenvalues.
+//!
+//! This first part covers orbits that meet no located event (no contact switch, no
+//! stick-slip) and models without element histories: smooth orbits such as a linear
+//! driveline's or a Duffing oscillator's. Crossing an event needs the switch's saltation
+//! matrix, which is not in the map yet; an orbit that meets one is refused, with its time.
+
+use drivetrain::{Initial, Model, Signal, Simulation, Valid};
+use faer::Mat;
+use faer::linalg::solvers::Solve;
+use serde::Serialize;
+
+use crate::Failure;
+
+use integrator::Monodromy;
+
+/// What a shooting solve looks for.
+#[derive(Clone, Debug)]
+pub struct Shooting {
+    /// The index of the harmonic load in `loads`.
+    pub load: usize,
+    /// The load's frequency (Hz).
+    pub frequency_hz: f64,
+    /// Grid steps per period (the step is also at most `solver.dt`).
+    pub min_steps: u32,
+    /// The shooting residual's size, relative to the orbit's state, below which it is
+    /// periodic.
+    pub tol: f64,
+    /// Newton iterations at most.
+    pub max_iter: u32,
+}
+
+/// A periodic orbit.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Orbit {
+    /// The frequency (Hz).
+    pub frequency_hz: f64,
+    /// The free DOFs, in the order of the state.
+    pub dofs: Vec<String>,
+    /// The state at the start of the period: displacements (rad or m).
+    pub u: Vec<f64>,
+    /// Velocities (rad/s or m/s).
+    pub v: Vec<f64>,
+    /// The Floquet multipliers `[re, im]`, by decreasing modulus.
+    pub multipliers: Vec<[f64; 2]>,
+    /// Whether every multiplier lies inside the unit circle.
+    pub stable: bool,
+    /// The Newton iterations taken.
+    pub iterations: u32,
+    /// The shooting residual at the end, relative to the state.
+    pub residual: f64,
+}
+
+/// The model at `spec`'s frequency over one period on a grid of at least `min_steps` steps,
+/// starting from `(u, v)` on its free DOFs.
+fn one_period(model: &Model, spec: &Shooting, free: &[String], y: &[f64]) -> Model {
+    let mut m = model.clone();
+    if let Signal::Harmonic { omega, .. } = &mut m.loads[spec.load].signal {
+        *omega = std::f64::consts::TAU * spec.frequency_hz;
+    }
+    let period = 1.0 / spec.frequency_hz;
+    let steps = ((period / model.solver.dt).ceil() as u64).max(u64::from(spec.min_steps));
+    m.solver.dt = period / steps as f64;
+    m.solver.adaptive = None;
+    m.solver.t_end = period;
+    m.output.every = 0;
+    let k = free.len();
+    m.initial = free
+        .iter()
+        .enumerate()
+        .map(|(i, dof)| Initial {
+            dof: dof.clone(),
+            u: y[i],
+            v: y[k + i],
+        })
+        .collect();
+    m
+}
+
+/// One period from `y`: the end state and the monodromy.
+fn shoot_once(
+    model: &Model,
+    source: &str,
+    spec: &Shooting,
+    free: &[String],
+    y: &[f64],
+) -> Result<(Vec<f64>, Mat<f64>), Failure> {
+    let m = one_period(model, spec, free, y);
+    let scheme = m.solver.newmark();
+    let mut sim = Simulation::with_source(m, source)?;
+    let mut chain = Monodromy::new(sim.system(), scheme.beta, scheme.gamma);
+    sim.integrate(&mut chain).map_err(Failure::Step)?;
+    if let Some(t) = chain.event {
+        return Err(Failure::Field {
+            model: source.to_owned(),
+            field: format!("loads[{}]", spec.load),
+            expected: format!(
+                "an orbit that meets no contact switch or stick-slip (one is located at \
+                 t = {t} s of the period; orbits across events are not computed yet)"
+            ),
+        });
+    }
+    let s = sim.state();
+    let index = |d: &String| sim.system().dof_index(d).unwrap_or(0);
+    let mut end: Vec<f64> = free.iter().map(|d| s.u[index(d)]).collect();
+    end.extend(free.iter().map(|d| s.v[index(d)]));
+    Ok((end, chain.matrix()))
+}
+
+/// The periodic orbit of `model` under its harmonic `loads[spec.load]` at
+/// `spec.frequency_hz`, by Newton's method on `R(y) = Phi_T(y) - y` from `start` (default:
+/// the model's initial state), with `dR/dy = M - I`, `M` the monodromy.
+///
+/// # Errors
+/// [`Failure::Field`] for a load that is not harmonic, an alpha scheme, a model with element
+/// histories, a start of the wrong length, or an orbit that meets an event; [`Failure::Step`] for a run that fails; [`Failure::Undecided`]
+/// when Newton does not converge.
+pub fn shoot(
+    model: &Valid,
+    source: &str,
+    spec: &Shooting,
+    start: Option<(&[f64], &[f64])>,
+) -> Result<Orbit, Failure> {
+    let field = |field: String, expected: &str| Failure::Field {
+        model: source.to_owned(),
+        field,
+        expected: expected.to_owned(),
+    };
+    if !matches!(
+        model.loads.get(spec.load).map(|l| &l.signal),
+        Some(Signal::Harmonic { .. })
+    ) {
+        return Err(field(
+            format!("loads[{}].signal", spec.load),
+            "a harmonic signal (kind \"harmonic\") whose frequency the orbit follows",
+        ));
+    }
+    let scheme = model.solver.newmark();
+    if scheme.alpha_m != 0.0 || scheme.alpha_f != 0.0 {
+        return Err(field(
+            "solver.scheme".into(),
+            "a scheme of the Newmark family (average_acceleration, linear_acceleration, \
+             newmark): the alpha schemes' map carries the last step's forces, which the \
+             monodromy does not yet",
+        ));
+    }
+    let sim = Simulation::of(model.clone(), source)?;
+    let system = sim.system();
+    if integrator::Residual::history_len(system) > 0 {
+        return Err(field(
+            "frictions".into(),
+            "a model without element histories (sliders): orbits with them are not computed yet",
+        ));
+    }
+    let (free, mut y) = free_start(model, system, start);
+    let k = free.len();
+    if y.len() != 2 * k {
+        return Err(field(
+            "start".into(),
+            "one displacement and one velocity per DOF without a prescribed motion",
+        ));
+    }
+    let mut iterations = 0;
+    loop {
+        let (end, mono) = shoot_once(model, source, spec, &free, &y)?;
+        let r: Vec<f64> = end.iter().zip(&y).map(|(a, b)| a - b).collect();
+        let scale = y
+            .iter()
+            .chain(&end)
+            .fold(0.0f64, |m, x| m.max(x.abs()))
+            .max(1e-300);
+        let size = r.iter().fold(0.0f64, |m, x| m.max(x.abs())) / scale;
+        if size <= spec.tol || iterations >= spec.max_iter {
+            if size > spec.tol {
+                return Err(Failure::NoOrbit {
+                    frequency_hz: spec.frequency_hz,
+                    residual: size,
+                    iterations,
+                });
+            }
+            let multipliers = multipliers(&mono);
+            let stable = multipliers.iter().all(|[re, im]| re.hypot(*im) < 1.0);
+            return Ok(Orbit {
+                frequency_hz: spec.frequency_hz,
+                dofs: free,
+                u: y[..k].to_vec(),
+                v: y[k..].to_vec(),
+                multipliers,
+                stable,
+                iterations,
+                residual: size,
+            });
+        }
+        let mut j = mono;
+        for i in 0..2 * k {
+            j[(i, i)] -= 1.0;
+        }
+        let rhs = Mat::from_fn(2 * k, 1, |i, _| -r[i]);
+        let dy = j.partial_piv_lu().solve(&rhs);
+        for i in 0..2 * k {
+            y[i] += dy[(i, 0)];
+        }
+        iterations += 1;
+    }
+}
+
+/// The free DOFs (those without a prescribed motion) and the start `(u, v)` on them: `start`,
+/// or the model's initial state.
+fn free_start(
+    model: &Model,
+    system: &drivetrain::Drivetrain,
+    start: Option<(&[f64], &[f64])>,
+) -> (Vec<String>, Vec<f64>) {
+    let held = integrator::Residual::prescribed(system);
+    let free: Vec<String> = system
+        .dof_names()
+        .iter()
+        .enumerate()
+        .filter(|(i, _)| !held.contains(i))
+        .map(|(_, n)| n.clone())
+        .collect();
+    let y: Vec<f64> = match start {
+        Some((u, v)) => u.iter().chain(v).copied().collect(),
+        None => {
+            let (u0, v0) = model.initial_state(system.dof_map());
+            let index = |d: &String| system.dof_index(d).unwrap_or(0);
+            free.iter()
+                .map(|d| u0[index(d)])
+                .chain(free.iter().map(|d| v0[index(d)]))
+                .collect()
+        }
+    };
+    (free, y)
+}
+
+/// The eigenvalues of `m`, `[re, im]` by decreasing modulus.
+fn multipliers(m: &Mat<f64>) -> Vec<[f64; 2]> {
+    let mut out: Vec<[f64; 2]> = m
+        .eigen()
+        .map(|e| (0..m.nrows()).map(|j| [e.S()[j].re, e.S()[j].im]).collect())
+        .unwrap_or_default();
+    out.sort_by(|a, b| b[0].hypot(b[1]).total_cmp(&a[0].hypot(a[1])));
+    out
+}
+
+#[cfg(test)]
+mod tests;
