@@ -124,29 +124,12 @@ pub fn shoot(
     spec: &Shooting,
     start: Option<(&[f64], &[f64])>,
 ) -> Result<Orbit, Failure> {
+    check(model, source, spec)?;
     let field = |field: String, expected: &str| Failure::Field {
         model: source.to_owned(),
         field,
         expected: expected.to_owned(),
     };
-    if !matches!(
-        model.loads.get(spec.load).map(|l| &l.signal),
-        Some(Signal::Harmonic { .. })
-    ) {
-        return Err(field(
-            format!("loads[{}].signal", spec.load),
-            "a harmonic signal (kind \"harmonic\") whose frequency the orbit follows",
-        ));
-    }
-    let scheme = model.solver.newmark();
-    if scheme.alpha_m != 0.0 || scheme.alpha_f != 0.0 {
-        return Err(field(
-            "solver.scheme".into(),
-            "a scheme of the Newmark family (average_acceleration, linear_acceleration, \
-             newmark): the alpha schemes' map carries the last step's forces, which the \
-             monodromy does not yet",
-        ));
-    }
     let sim = Simulation::of(model.clone(), source)?;
     let system = sim.system();
     if integrator::Residual::history_len(system) > 0 {
@@ -205,6 +188,35 @@ pub fn shoot(
         }
         iterations += 1;
     }
+}
+
+/// Checks that `spec` applies to `model`: its load is harmonic, its scheme of the Newmark
+/// family.
+fn check(model: &Model, source: &str, spec: &Shooting) -> Result<(), Failure> {
+    let field = |field: String, expected: &str| Failure::Field {
+        model: source.to_owned(),
+        field,
+        expected: expected.to_owned(),
+    };
+    if !matches!(
+        model.loads.get(spec.load).map(|l| &l.signal),
+        Some(Signal::Harmonic { .. })
+    ) {
+        return Err(field(
+            format!("loads[{}].signal", spec.load),
+            "a harmonic signal (kind \"harmonic\") whose frequency the orbit follows",
+        ));
+    }
+    let scheme = model.solver.newmark();
+    if scheme.alpha_m != 0.0 || scheme.alpha_f != 0.0 {
+        return Err(field(
+            "solver.scheme".into(),
+            "a scheme of the Newmark family (average_acceleration, linear_acceleration, \
+             newmark): the alpha schemes' map carries the last step's forces, which the \
+             monodromy does not yet",
+        ));
+    }
+    Ok(())
 }
 
 /// The free DOFs (those without a prescribed motion) and the start `(u, v)` on them: `start`,
