@@ -1,4 +1,4 @@
-//! A sweep's scaling with the cores: 32 runs of `fixtures/ip_b1mm.json` to 1 s (10,000
+//! A sweep's scaling with the cores: 32 runs of `fixtures/ip_b1mm.json` over its 5 s (50,000
 //! located steps each) over a grid of the input torque, on one job and on two
 //! (docs/performance.md, "Scaling with the cores": the ratio of the two).
 
@@ -12,8 +12,7 @@ use drivetrain::Model;
 
 fn sweeps(c: &mut Criterion) {
     let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../fixtures/ip_b1mm.json");
-    let mut model = Model::from_path(&path).expect("fixture");
-    model.solver.t_end = 1.0;
+    let model = Model::from_path(&path).expect("fixture");
     let source = path.display().to_string();
     let base = Base::new(&model, &source);
     let axis: Axis = "loads[0].signal.value=0.3:0.6:32".parse().expect("axis");
