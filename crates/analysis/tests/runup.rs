@@ -21,6 +21,12 @@ fn fixture(name: &str) -> Valid {
     Valid::read(std::path::Path::new(&path)).expect("the fixture")
 }
 
+/// A fixture's JSON, to edit.
+fn fixture_json(name: &str) -> Value {
+    let path = format!("{}/../../fixtures/{name}.json", env!("CARGO_MANIFEST_DIR"));
+    serde_json::from_str(&std::fs::read_to_string(path).expect("the fixture")).expect("JSON")
+}
+
 fn spec(mode: Mode, orders: &[f64]) -> Spec {
     Spec {
         mode,
@@ -62,6 +68,13 @@ fn linear(speed: &Value) -> Value {
                     "irregularity": [{"order": 2.0, "amplitude": A, "phase": 0.4}]}],
         "solver": {"t_end": 1.0, "dt": DT, "scheme": "average_acceleration", "tol": 1e-12, "max_iter": 30}
     })
+}
+
+/// The shaft of [`linear`] made softening, its force peaking at 0.01 rad, under an
+/// irregularity of 20 mrad.
+fn soften(json: &mut Value) {
+    json["springs"][0]["cubic"] = json!(-K / (3.0 * 0.01f64.powi(2)));
+    json["drives"][0]["irregularity"][0]["amplitude"] = json!(0.02);
 }
 
 /// The flywheel's ripple at the crank's frequency `w` (rad/s): `X / a = (K + i C w) /
@@ -232,8 +245,7 @@ fn a_speed_whose_run_fails_is_a_row_that_says_why_and_the_others_go_on() {
     // about a r^2 / (1 - r^2) = 1.3 mrad, at three times it by a r^2 / (r^2 - 1) = 22 mrad, past
     // its peak, and the flywheel runs away.
     let mut json = linear(&json!({"kind": "constant", "rpm": 1000.0}));
-    json["springs"][0]["cubic"] = json!(-K / (3.0 * 0.01f64.powi(2)));
-    json["drives"][0]["irregularity"][0]["amplitude"] = json!(0.02);
+    soften(&mut json);
     let wn = (K / J).sqrt();
     let rpm: Vec<f64> = [0.25, 3.0]
         .iter()
@@ -266,8 +278,7 @@ fn a_ramp_that_fails_part_way_keeps_the_bins_it_reached_and_says_where_it_stoppe
         &json!({"kind": "ramp", "from_rpm": rpm(0.25), "to_rpm": rpm(3.0),
                                   "duration": 4.0}),
     );
-    json["springs"][0]["cubic"] = json!(-K / (3.0 * 0.01f64.powi(2)));
-    json["drives"][0]["irregularity"][0]["amplitude"] = json!(0.02);
+    soften(&mut json);
     let mut s = spec(Mode::Ramp(11), &[2.0]);
     s.settle_max = 5.0;
     let r = run(&valid(&json), "softening", &s, &|| {}).unwrap();
@@ -302,14 +313,7 @@ fn a_ramp_moves_the_rattle_threshold_by_the_flank_force_its_acceleration_takes()
         if holds(mid) > 0.0 { lo = mid } else { hi = mid }
     }
     let threshold = lo * 30.0 / PI;
-    let mut json: Value = serde_json::from_str(
-        &std::fs::read_to_string(format!(
-            "{}/../../fixtures/rattle_bench.json",
-            env!("CARGO_MANIFEST_DIR")
-        ))
-        .unwrap(),
-    )
-    .unwrap();
+    let mut json = fixture_json("rattle_bench");
     json["drives"][0]["speed"] =
         json!({"kind": "ramp", "from_rpm": from, "to_rpm": to, "duration": duration});
     let mut s = spec(Mode::Ramp(24), &[2.0]);
@@ -360,14 +364,7 @@ fn bad_input_is_refused_naming_the_field_or_flag() {
     ));
     assert!(refused(&ramp, &spec(Mode::Ramp(0), &[2.0])).starts_with("--bins"));
     // A DOF the drive does not turn is no reference.
-    let mut json: Value = serde_json::from_str(
-        &std::fs::read_to_string(format!(
-            "{}/../../fixtures/rattle_bench.json",
-            env!("CARGO_MANIFEST_DIR")
-        ))
-        .unwrap(),
-    )
-    .unwrap();
+    let mut json = fixture_json("rattle_bench");
     json["dofs"]
         .as_array_mut()
         .unwrap()
