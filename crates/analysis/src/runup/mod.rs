@@ -368,8 +368,10 @@ pub fn run(
     spec: &Spec,
     progress: &(dyn Fn() + Sync),
 ) -> Result<Runup, Failure> {
-    let sim = Simulation::of(model.clone(), source)?;
-    let system = sim.system();
+    let system = &Drivetrain::of(model).map_err(|issues| drivetrain::LoadError::Invalid {
+        source_name: source.to_owned(),
+        issues,
+    })?;
     let setup = check(model, system, source, spec)?;
     let highest = spec.orders.iter().copied().fold(0.0, f64::max);
     let per = f64::from(setup.order_revolutions);
