@@ -13,7 +13,11 @@
 //! da = (du - du~) / (beta h^2),   dv = dv~ + gamma h da,
 //! ```
 //!
-//! with `K_t = dP/du` and `C_t = dP/dv` at the step's end. The run starts on its equilibrium,
+//! with `K_t = dP/du` and `C_t = dP/dv` at the step's end. The same differentiation by the
+//! step `h` at fixed loads gives the map's derivative by the period: the column of
+//! [`Monodromy::step_column`], with the explicit terms `du~/dh = v_n + 2 h (1/2 - beta) a_n`,
+//! `dv~/dh = (1 - gamma) a_n`, `da/dh = -2 a / h` and `dv/dh = gamma a` at fixed `u`, for the
+//! continuation of an orbit in frequency. The run starts on its equilibrium,
 //! `a_0 = M^-1 (F - P(u_0, v_0))`, so `da_0 = -M^-1 (K_t du_0 + C_t dv_0)`, and the map is one
 //! of `(u, v)`: its `2 n` eigenvalues are the Floquet multipliers of the discrete orbit
 //! (Seydel, Practical Bifurcation and Stability Analysis, 3rd ed., 2010, sec. 7.4, for the
@@ -27,8 +31,8 @@ use faer::linalg::solvers::Solve;
 
 use crate::{Event, Observer, Residual, Run, State, Substep, dense, dense_tangent};
 
-/// The sensitivities of the current `u`, `v`, `a` to the start's free `(u_0, v_0)`: each
-/// `n x 2 m`, `m` the free DOFs, as a run goes.
+/// The sensitivities of the current `u`, `v`, `a` to the start's free `(u_0, v_0)` and to the
+/// grid's step `h`: each `n x (2 m + 1)`, `m` the free DOFs, as a run goes.
 pub struct Monodromy {
     beta: f64,
     gamma: f64,
@@ -62,9 +66,9 @@ impl Monodromy {
             gamma,
             m: dense(n, system.mass_entries()),
             free,
-            du: Mat::zeros(n, 2 * k),
-            dv: Mat::zeros(n, 2 * k),
-            da: Mat::zeros(n, 2 * k),
+            du: Mat::zeros(n, 2 * k + 1),
+            dv: Mat::zeros(n, 2 * k + 1),
+            da: Mat::zeros(n, 2 * k + 1),
             event: None,
         }
     }
@@ -72,7 +76,7 @@ impl Monodromy {
     /// The number of free DOFs.
     #[must_use]
     pub fn free(&self) -> usize {
-        self.du.ncols() / 2
+        (self.du.ncols() - 1) / 2
     }
 
     /// The monodromy so far: `[du; dv]` of the free DOFs against the start's free `(u, v)`,
@@ -90,6 +94,27 @@ impl Monodromy {
             }
         }
         out
+    }
+
+    /// The derivative of the free DOFs' `[u; v]` by the grid's step `h`, every step of the run
+    /// a grid step of that `h` and the loads at each step the same whatever `h` (a harmonic
+    /// load over a period of `N` steps is `A sin(2 pi n / N + p)` at step `n`): the period
+    /// map's derivative by the period, `dh/dT = 1 / N`. `None` with a prescribed motion, which
+    /// moves with time itself.
+    #[must_use]
+    pub fn step_column(&self) -> Option<Vec<f64>> {
+        if self.free.iter().any(Option::is_none) {
+            return None;
+        }
+        let (m, last) = (self.free(), 2 * self.free());
+        let mut out = vec![0.0; 2 * m];
+        for (i, f) in self.free.iter().enumerate() {
+            if let Some(r) = f {
+                out[*r] = self.du[(i, last)];
+                out[m + r] = self.dv[(i, last)];
+            }
+        }
+        Some(out)
     }
 
     /// `K_t` and `C_t` at `state` on its regime.
@@ -137,13 +162,26 @@ impl<R: Residual + ?Sized> Observer<R> for Monodromy {
             return;
         }
         let (beta, gamma) = (self.beta, self.gamma);
-        let du_p = &self.du + h * &self.dv + (h * h * (0.5 - beta)) * &self.da;
-        let dv_p = &self.dv + (h * (1.0 - gamma)) * &self.da;
-        let (k, c) = Self::tangents(system, &step.end);
+        let last = 2 * self.free();
+        let (start, end) = (&step.start, &step.end);
+        let mut du_p = &self.du + h * &self.dv + (h * h * (0.5 - beta)) * &self.da;
+        let mut dv_p = &self.dv + (h * (1.0 - gamma)) * &self.da;
+        // The step's own dependence on h, in its column: the predictor's (eq. 3), then
+        // a = (u - u~) / (beta h^2) and v = v~ + gamma h a (eq. 7) at fixed u.
+        for i in 0..start.u.len() {
+            du_p[(i, last)] += start.v[i] + 2.0 * h * (0.5 - beta) * start.a[i];
+            dv_p[(i, last)] += (1.0 - gamma) * start.a[i];
+        }
+        let (k, c) = Self::tangents(system, end);
         let a4 = 1.0 / (beta * h * h);
         let a3 = gamma / (beta * h);
         let mut s = a4 * &self.m + a3 * &c + &k;
         let mut rhs = a4 * (&self.m * &du_p) + &c * (a3 * &du_p - &dv_p);
+        let ma = &self.m * Mat::from_fn(end.a.len(), 1, |i, _| end.a[i]);
+        let ca = &c * Mat::from_fn(end.a.len(), 1, |i, _| end.a[i]);
+        for i in 0..end.a.len() {
+            rhs[(i, last)] += 2.0 / h * ma[(i, 0)] + gamma * ca[(i, 0)];
+        }
         // A prescribed DOF's row is its own: du = 0.
         for (i, f) in self.free.iter().enumerate() {
             if f.is_none() {
@@ -158,8 +196,14 @@ impl<R: Residual + ?Sized> Observer<R> for Monodromy {
         }
         let du = s.partial_piv_lu().solve(&rhs);
         let mut da = a4 * (&du - &du_p);
+        for i in 0..end.a.len() {
+            da[(i, last)] -= 2.0 / h * end.a[i];
+        }
         self.hold_rows(&mut da);
         let mut dv = &dv_p + (gamma * h) * &da;
+        for i in 0..end.a.len() {
+            dv[(i, last)] += gamma * end.a[i];
+        }
         self.hold_rows(&mut dv);
         (self.du, self.dv, self.da) = (du, dv, da);
     }

@@ -80,14 +80,14 @@ fn one_period(model: &Model, spec: &Shooting, free: &[String], y: &[f64]) -> Mod
     m
 }
 
-/// One period from `y`: the end state and the monodromy.
+/// One period from `y`: the end state and its derivatives.
 fn shoot_once(
     model: &Model,
     source: &str,
     spec: &Shooting,
     free: &[String],
     y: &[f64],
-) -> Result<(Vec<f64>, Mat<f64>), Failure> {
+) -> Result<Period, Failure> {
     let m = one_period(model, spec, free, y);
     let scheme = m.solver.newmark();
     let mut sim = Simulation::with_source(m, source)?;
@@ -107,7 +107,28 @@ fn shoot_once(
     let index = |d: &String| sim.system().dof_index(d).unwrap_or(0);
     let mut end: Vec<f64> = free.iter().map(|d| s.u[index(d)]).collect();
     end.extend(free.iter().map(|d| s.v[index(d)]));
-    Ok((end, chain.matrix()))
+    // dh/dT = 1 / N on a grid of N steps over the period.
+    let steps = (s.t / sim.model().solver.dt).round();
+    let by_period = chain
+        .step_column()
+        .map(|c| c.into_iter().map(|x| x / steps).collect());
+    Ok(Period {
+        end,
+        monodromy: chain.matrix(),
+        by_period,
+    })
+}
+
+/// One period of the run from a start: where it ends, and the derivatives of the end by the
+/// start and by the period.
+struct Period {
+    /// The free DOFs' `[u; v]` at the period's end.
+    end: Vec<f64>,
+    /// `d end / d start`.
+    monodromy: Mat<f64>,
+    /// `d end / dT` at the same start and grid of steps (none with a prescribed motion): with
+    /// `T = 1 / f`, the continuation's derivative by frequency is `-by_period / f^2`.
+    by_period: Option<Vec<f64>>,
 }
 
 /// The periodic orbit of `model` under its harmonic `loads[spec.load]` at
@@ -148,7 +169,11 @@ pub fn shoot(
     }
     let mut iterations = 0;
     loop {
-        let (end, mono) = shoot_once(model, source, spec, &free, &y)?;
+        let Period {
+            end,
+            monodromy: mono,
+            ..
+        } = shoot_once(model, source, spec, &free, &y)?;
         let r: Vec<f64> = end.iter().zip(&y).map(|(a, b)| a - b).collect();
         let scale = y
             .iter()

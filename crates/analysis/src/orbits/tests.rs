@@ -104,14 +104,16 @@ fn the_monodromy_is_the_derivative_of_the_period_map() {
     let orbit = shoot(&model, "duffing", &s, None).unwrap();
     let free = orbit.dofs.clone();
     let y: Vec<f64> = orbit.u.iter().chain(&orbit.v).copied().collect();
-    let (_, mono) = shoot_once(&model, "duffing", &s, &free, &y).unwrap();
+    let mono = shoot_once(&model, "duffing", &s, &free, &y)
+        .unwrap()
+        .monodromy;
     for c in 0..y.len() {
         let e = 1e-6 * y[c].abs().max(1e-3);
         let (mut up, mut down) = (y.clone(), y.clone());
         up[c] += e;
         down[c] -= e;
-        let (yu, _) = shoot_once(&model, "duffing", &s, &free, &up).unwrap();
-        let (yd, _) = shoot_once(&model, "duffing", &s, &free, &down).unwrap();
+        let yu = shoot_once(&model, "duffing", &s, &free, &up).unwrap().end;
+        let yd = shoot_once(&model, "duffing", &s, &free, &down).unwrap().end;
         for r in 0..y.len() {
             let fd = (yu[r] - yd[r]) / (2.0 * e);
             let scale = mono[(r, c)].abs().max(1.0);
@@ -123,6 +125,37 @@ fn the_monodromy_is_the_derivative_of_the_period_map() {
         }
     }
     assert!(orbit.residual <= 1e-12);
+}
+
+/// The period map's derivative by the period, for continuation in frequency: against central
+/// differences of the run over the load's frequency on the same grid of steps (the load at each
+/// step the same), on the Duffing orbit.
+#[test]
+fn the_period_column_is_the_derivative_of_the_period_map_by_its_period() {
+    let model = oscillator(4e6);
+    let (f, steps) = (30.0, 1000);
+    let s = spec(f, steps);
+    let orbit = shoot(&model, "duffing", &s, None).unwrap();
+    let y: Vec<f64> = orbit.u.iter().chain(&orbit.v).copied().collect();
+    let period = shoot_once(&model, "duffing", &s, &orbit.dofs, &y).unwrap();
+    let by_period = period.by_period.expect("no drive");
+    let e = 1e-6 * f;
+    let at = |g: f64| {
+        shoot_once(&model, "duffing", &spec(g, steps), &orbit.dofs, &y)
+            .unwrap()
+            .end
+    };
+    let (up, down) = (at(f + e), at(f - e));
+    for r in 0..y.len() {
+        // dT/df = -1 / f^2.
+        let fd = (up[r] - down[r]) / (2.0 * e);
+        let chained = -by_period[r] / (f * f);
+        let scale = chained.abs().max(1e-3);
+        assert!(
+            (fd - chained).abs() <= 1e-5 * scale,
+            "{r}: {fd} against {chained}"
+        );
+    }
 }
 
 #[test]
