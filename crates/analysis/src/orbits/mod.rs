@@ -52,6 +52,11 @@ pub struct Orbit {
     pub iterations: u32,
     /// The shooting residual at the end, relative to the state.
     pub residual: f64,
+    /// How the orbit's start moves with the frequency, `d(u, v)/df` (rad/Hz, rad/s/Hz): from
+    /// `(M - I) dy + (dPhi/df) df = 0`, the branch's tangent in frequency; none with a
+    /// prescribed motion, and not finite at a fold (a multiplier at 1), where `M - I` is
+    /// singular and the branch turns.
+    pub slope: Option<Vec<f64>>,
 }
 
 /// The model at `spec`'s frequency over one period on a grid of at least `min_steps` steps,
@@ -172,7 +177,7 @@ pub fn shoot(
         let Period {
             end,
             monodromy: mono,
-            ..
+            by_period,
         } = shoot_once(model, source, spec, &free, &y)?;
         let r: Vec<f64> = end.iter().zip(&y).map(|(a, b)| a - b).collect();
         let scale = y
@@ -191,6 +196,7 @@ pub fn shoot(
             }
             let multipliers = multipliers(&mono);
             let stable = multipliers.iter().all(|[re, im]| re.hypot(*im) < 1.0);
+            let slope = by_period.map(|c| slope(&mono, &c, spec.frequency_hz));
             return Ok(Orbit {
                 frequency_hz: spec.frequency_hz,
                 dofs: free,
@@ -200,6 +206,7 @@ pub fn shoot(
                 stable,
                 iterations,
                 residual: size,
+                slope,
             });
         }
         let mut j = mono;
@@ -271,6 +278,19 @@ fn free_start(
         }
     };
     (free, y)
+}
+
+/// `dy/df = -(M - I)^-1 dPhi/df` at an orbit of frequency `f`, with
+/// `dPhi/df = -dPhi/dT / f^2` (non-finite where `M - I` is singular, at a fold).
+fn slope(mono: &Mat<f64>, by_period: &[f64], f: f64) -> Vec<f64> {
+    let n = by_period.len();
+    let mut j = mono.clone();
+    for i in 0..n {
+        j[(i, i)] -= 1.0;
+    }
+    let rhs = Mat::from_fn(n, 1, |i, _| by_period[i] / (f * f));
+    let dy = j.partial_piv_lu().solve(&rhs);
+    (0..n).map(|i| dy[(i, 0)]).collect()
 }
 
 /// The eigenvalues of `m`, `[re, im]` by decreasing modulus.

@@ -158,6 +158,36 @@ fn the_period_column_is_the_derivative_of_the_period_map_by_its_period() {
     }
 }
 
+/// The orbit's slope in frequency against central differences of the orbits themselves at
+/// `f +- e` (each shot on the same grid of steps): the branch tangent a continuation follows.
+#[test]
+fn the_orbits_slope_is_its_start_moving_with_the_frequency() {
+    let model = oscillator(4e6);
+    let (f, steps) = (30.0, 1000);
+    let orbit = shoot(&model, "duffing", &spec(f, steps), None).unwrap();
+    let slope = orbit.slope.clone().expect("no drive");
+    let e = 1e-5 * f;
+    let at = |g: f64| {
+        let o = shoot(
+            &model,
+            "duffing",
+            &spec(g, steps),
+            Some((&orbit.u, &orbit.v)),
+        )
+        .unwrap();
+        [o.u[0], o.v[0]]
+    };
+    let (up, down) = (at(f + e), at(f - e));
+    for r in 0..2 {
+        let fd = (up[r] - down[r]) / (2.0 * e);
+        assert!(
+            (fd - slope[r]).abs() <= 1e-4 * slope[r].abs().max(1e-6),
+            "{r}: {fd} against {}",
+            slope[r]
+        );
+    }
+}
+
 #[test]
 fn what_the_shooting_cannot_take_is_refused_by_its_field() {
     let mut s = spec(25.0, 100);
