@@ -39,6 +39,7 @@ fn curve(
         label,
         color,
         dashed,
+        dots: false,
         points: if dashed || points.len() > 2 * BUCKETS {
             thin(&points, BUCKETS)
         } else {
@@ -466,6 +467,7 @@ fn convergence(dir: &Path, results: &[CaseResult]) -> Result<Written, Error> {
                         c.name.clone()
                     },
                     color: CONVERGENCE_PALETTE[curves.len() % CONVERGENCE_PALETTE.len()],
+                    dots: false,
                     dashed: false,
                     points: pts,
                 });

@@ -209,6 +209,7 @@ fn scaling() -> Result<(), Error> {
         label: label.to_owned(),
         color: plot::PALETTE[color],
         dashed,
+        dots: false,
         points,
     };
     let panel = plot::Panel {

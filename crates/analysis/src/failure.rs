@@ -69,6 +69,15 @@ pub enum Failure {
         /// The iterations taken.
         iterations: u32,
     },
+    /// A continuation step that was not taken: exit 1 (a branch records it and goes on with a
+    /// shorter step).
+    #[error("the step to {frequency_hz} Hz was not taken: {why}")]
+    Untaken {
+        /// The frequency reached (Hz).
+        frequency_hz: f64,
+        /// Why.
+        why: String,
+    },
     /// The threads of a parallel study cannot start: exit 1.
     #[error("cannot start {jobs} threads: {why}")]
     Threads {
@@ -107,6 +116,7 @@ impl Failure {
             | Self::Continuation(_)
             | Self::Undecided { .. }
             | Self::NoOrbit { .. }
+            | Self::Untaken { .. }
             | Self::Threads { .. }
             | Self::Eigen { .. } => false,
         }

@@ -22,6 +22,7 @@ use pyo3::types::{PyDict, PyList};
 
 mod ensemble;
 mod error;
+mod orbits;
 mod runup;
 mod simulation;
 
@@ -408,6 +409,8 @@ fn frf<'py>(
 mod _native {
     #[pymodule_export]
     use super::ensemble::{condition, design, run_samples, share};
+    #[pymodule_export]
+    use super::orbits::orbits;
     #[pymodule_export]
     use super::runup::runup;
     #[pymodule_export]

@@ -229,17 +229,7 @@ fn spec(args: &FrfArgs) -> Result<frf::Spec, Error> {
 
 /// The table to `--out` (or standard output) and the JSON to `--json`.
 fn write_responses(args: &FrfArgs, r: &Responses) -> Result<(), Error> {
-    match &args.out {
-        Some(out) => crate::tables::write_csv(out, &r.header, &r.rows)?,
-        None => {
-            let mut w = csv::Writer::from_writer(Vec::new());
-            for row in std::iter::once(&r.header).chain(&r.rows) {
-                w.write_record(row).expect("a table in memory is written");
-            }
-            let bytes = w.into_inner().expect("a table in memory is flushed");
-            print_out(&String::from_utf8_lossy(&bytes))?;
-        }
-    }
+    crate::tables::write_table(args.out.as_deref(), &r.header, &r.rows)?;
     if let Some(path) = &args.json {
         files::write_atomic(path, format!("{}\n", r.json).as_bytes())?;
     }

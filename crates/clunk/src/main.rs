@@ -5,6 +5,7 @@
 mod error;
 mod files;
 mod frequency;
+mod orbits;
 mod package;
 mod plot;
 mod progress;
@@ -49,6 +50,10 @@ enum Command {
     /// The steady-state response to a harmonic load stepped through frequency (up, down or
     /// both), with its rattle regimes and the jumps between branches.
     Frf(frequency::FrfArgs),
+    /// The branches of periodic orbits under a harmonic load over a frequency range, stable
+    /// and unstable, by shooting and pseudo-arclength continuation, with their Floquet
+    /// multipliers and bifurcations (folds, period doublings, Neimark-Sacker, grazing).
+    Orbits(orbits::OrbitsArgs),
     /// A driveline across its speed range: the amplitudes of engine orders and the rattle
     /// metrics at each of a set of constant speeds, or along a ramp of its drive.
     Runup(runup::RunupArgs),
@@ -265,8 +270,9 @@ struct MergeArgs {
 #[derive(clap::Args, Debug)]
 struct PlotArgs {
     /// A CSV written by clunk: a time history (simulate --out), an energy account
-    /// (simulate --energy), a sweep (sweep --out), a frequency response (frf --out) or a
-    /// run-up (runup --out); the JSON of `modes --campbell` or `runup --json`.
+    /// (simulate --energy), a sweep (sweep --out), a frequency response (frf --out), a
+    /// run-up (runup --out) or branches of orbits (orbits --out); the JSON of
+    /// `modes --campbell`, `runup --json` or `orbits --json`.
     result: PathBuf,
     /// The figure: `.svg` or `.png`.
     #[arg(long)]
@@ -305,7 +311,8 @@ struct PlotArgs {
     #[arg(long)]
     model: Option<PathBuf>,
     /// Order-cut and rattle: a second run-up CSV drawn dashed over the first, each curve
-    /// labelled with its file's name (a design against its baseline).
+    /// labelled with its file's name (a design against its baseline). Orbits: a clunk frf
+    /// CSV whose stepped-sine points are drawn over the branches.
     #[arg(long = "with", value_name = "CSV")]
     with: Option<PathBuf>,
     /// History, phase, contact and spectrum: only the rows with T0 <= t <= T1 (s).
@@ -346,6 +353,12 @@ enum PlotKind {
     /// One signal's order spectrum over rpm as a colour map, with the order lines (clunk
     /// runup --json).
     Waterfall,
+    /// The branches of clunk orbits against frequency: stable parts solid, unstable dashed,
+    /// the bifurcations marked, a clunk frf CSV's points over them with --with.
+    Orbits,
+    /// The Floquet multipliers of clunk orbits --json in the complex plane, with the unit
+    /// circle.
+    Multipliers,
 }
 
 /// The schemes of `solver.scheme`, in the command line's spelling or the file's.
@@ -390,6 +403,7 @@ fn main() -> ExitCode {
         Command::Modes(args) => frequency::run_modes(&args),
         Command::Frf(args) => frequency::run_frf(&args),
         Command::Runup(args) => runup::run(&args),
+        Command::Orbits(args) => orbits::run(&args),
         Command::Schema(args) => run_schema(&args),
     };
     match result {

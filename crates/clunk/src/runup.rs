@@ -6,7 +6,7 @@ use analysis::{campbell, runup};
 use clap::ValueEnum;
 use drivetrain::Valid;
 
-use crate::{Error, files, print_out};
+use crate::{Error, files};
 
 /// Arguments of `clunk runup`.
 #[derive(clap::Args, Debug)]
@@ -104,17 +104,7 @@ pub fn run(args: &RunupArgs) -> Result<(), Error> {
     let result = runup::run(&model, &source, &spec, &|| progress.inc(1))?;
     progress.finish_and_clear();
     let (header, rows) = (result.header(), result.rows());
-    match &args.out {
-        Some(out) => crate::tables::write_csv(out, &header, &rows)?,
-        None => {
-            let mut w = csv::Writer::from_writer(Vec::new());
-            for row in std::iter::once(&header).chain(&rows) {
-                w.write_record(row).expect("a table in memory is written");
-            }
-            let bytes = w.into_inner().expect("a table in memory is flushed");
-            print_out(&String::from_utf8_lossy(&bytes))?;
-        }
-    }
+    crate::tables::write_table(args.out.as_deref(), &header, &rows)?;
     if let Some(path) = &args.json {
         let text = serde_json::to_string_pretty(&result).expect("a run-up is plain JSON");
         files::write_atomic(path, format!("{text}\n").as_bytes())?;

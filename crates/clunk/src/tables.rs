@@ -87,6 +87,26 @@ pub fn write_csv(out: &Path, header: &[String], rows: &[Vec<String>]) -> Result<
     std::fs::rename(&partial, out).map_err(Error::moving(&partial, out))
 }
 
+/// Writes the table to `out` ([`write_csv`]), or to standard output without one.
+///
+/// # Errors
+/// Those of [`write_csv`], or a closed standard output.
+pub fn write_table(
+    out: Option<&Path>,
+    header: &[String],
+    rows: &[Vec<String>],
+) -> Result<(), Error> {
+    if let Some(out) = out {
+        return write_csv(out, header, rows);
+    }
+    let mut w = csv::Writer::from_writer(Vec::new());
+    for row in std::iter::once(header).chain(rows.iter().map(Vec::as_slice)) {
+        w.write_record(row).expect("a table in memory is written");
+    }
+    let bytes = w.into_inner().expect("a table in memory is flushed");
+    crate::print_out(&String::from_utf8_lossy(&bytes))
+}
+
 /// Joins the shards of a sweep into one table in run order, checking that no run is
 /// missing or duplicated and that all shards have the same columns.
 ///

@@ -38,7 +38,7 @@ mod tangent_cache;
 
 pub use error::Error;
 pub use modal::{Decay, Mode, Modes, RIGID_FRACTION, modes};
-pub use monodromy::Monodromy;
+pub use monodromy::{LoadRate, Monodromy};
 pub use newmark::{Newmark, Newton};
 pub use observer::{Event, History, Observer, Run, RunEnd, Substep};
 pub use residual::{At, LinearSystem, Residual, Side, classify, dense, dense_tangent};

@@ -63,6 +63,8 @@ pub struct Curve {
     pub color: RGBColor,
     /// Dashed (Newmark) or solid (reference).
     pub dashed: bool,
+    /// Drawn as points alone, without a line (measured or stepped points over a curve).
+    pub dots: bool,
     /// The points, in data units.
     pub points: Vec<(f64, f64)>,
 }
@@ -450,23 +452,25 @@ fn draw_curve<DB: DrawingBackend>(
     let color = if c.dashed { darker(c.color) } else { c.color };
     let style = ShapeStyle::from(&color).stroke_width(if c.dashed { 2 } else { 1 });
     let legend = move |(x, y): (i32, i32)| PathElement::new(vec![(x, y), (x + 16, y)], color);
-    if p.scatter {
-        chart
-            .draw_series(c.points.iter().map(|&q| Circle::new(q, 2, color.filled())))?
-            .label(c.label.clone())
-            .legend(move |(x, y)| Circle::new((x + 8, y), 3, color.filled()));
+    // A curve without a label (a later stretch of a branch, say) stays out of the legend.
+    let labelled = !c.label.is_empty();
+    if p.scatter || c.dots {
+        let series =
+            chart.draw_series(c.points.iter().map(|&q| Circle::new(q, 2, color.filled())))?;
+        if labelled {
+            series
+                .label(c.label.clone())
+                .legend(move |(x, y)| Circle::new((x + 8, y), 3, color.filled()));
+        }
         return Ok(());
     }
-    if c.dashed {
-        chart
-            .draw_series(DashedLineSeries::new(c.points.iter().copied(), 6, 4, style))?
-            .label(c.label.clone())
-            .legend(legend);
+    let series = if c.dashed {
+        chart.draw_series(DashedLineSeries::new(c.points.iter().copied(), 6, 4, style))?
     } else {
-        chart
-            .draw_series(LineSeries::new(c.points.iter().copied(), style))?
-            .label(c.label.clone())
-            .legend(legend);
+        chart.draw_series(LineSeries::new(c.points.iter().copied(), style))?
+    };
+    if labelled {
+        series.label(c.label.clone()).legend(legend);
     }
     if p.markers {
         chart.draw_series(c.points.iter().map(|&q| Circle::new(q, 3, color.filled())))?;

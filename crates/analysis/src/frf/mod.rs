@@ -411,7 +411,7 @@ fn sweep(
 
 /// Where a frequency of a sweep starts.
 #[derive(Clone, Copy)]
-enum Start<'a> {
+pub(crate) enum Start<'a> {
     /// The first: at this state (the mean load's equilibrium), or at the model's initial one.
     At(Option<&'a Section>),
     /// Any other: from where the previous frequency's run ended, its whole state carried
@@ -424,7 +424,7 @@ enum Start<'a> {
 /// where the first frequency starts, so that the mean load applied at once does not ring the
 /// lightly damped low modes (which would take many periods to die out). `None` without one (a
 /// free body under a net mean load), and the model's initial state is used.
-fn mean_equilibrium(model: &Model, load: usize) -> Option<Section> {
+pub(crate) fn mean_equilibrium(model: &Model, load: usize) -> Option<Section> {
     let mut mean = model.clone();
     if let Signal::Harmonic { offset, .. } = mean.loads[load].signal {
         mean.loads[load].signal = Signal::Constant { value: offset };
@@ -468,7 +468,7 @@ fn at_frequency(model: &Model, spec: &Spec, f: f64, start: Option<&Section>) -> 
 
 /// Integrates at frequency `f` until the response is periodic or the period limit; the point
 /// and the end state (a period boundary, where the next frequency starts).
-fn settle(
+pub(crate) fn settle(
     model: &Model,
     source: &str,
     spec: &Spec,

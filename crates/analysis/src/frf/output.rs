@@ -1,7 +1,7 @@
 //! What a frequency response reports beside its points: the hysteresis bands where the two
 //! sweeps differ, and the CSV of `clunk frf`.
 
-use super::{BRANCH_DIFFERENCE, Band, Direction, Frf, Map, Point};
+use super::{BRANCH_DIFFERENCE, Band, Direction, Frf, Map, MeshResponse, Point};
 
 /// The bands of consecutive frequencies where the up and down sweeps differ: in regime, in
 /// period, or in a mesh's first-harmonic amplitude or a DOF's amplitude by more than
@@ -103,21 +103,7 @@ impl Frf {
                 ];
                 r.extend(p.dofs.iter().map(|d| d.u_amplitude.to_string()));
                 for m in &p.meshes {
-                    r.extend([
-                        m.regime.name().to_owned(),
-                        m.delta_min.to_string(),
-                        m.delta_max.to_string(),
-                        m.delta_rms.to_string(),
-                        m.force_max.to_string(),
-                        m.impacts_per_period.to_string(),
-                        m.delta_h1_amplitude.to_string(),
-                        m.delta_h1_phase.to_string(),
-                        m.poincare_delta
-                            .iter()
-                            .map(f64::to_string)
-                            .collect::<Vec<_>>()
-                            .join(" "),
-                    ]);
+                    r.extend(m.cells());
                 }
                 r
             })
@@ -137,6 +123,37 @@ pub const MESH_COLUMNS: [&str; 9] = [
     "delta_h1_phase",
     "poincare_delta",
 ];
+
+impl MeshResponse {
+    /// The numbers of [`MESH_COLUMNS`], between the regime and the Poincaré deltas, by name.
+    #[must_use]
+    pub fn numbers(&self) -> [(&'static str, f64); 7] {
+        [
+            ("delta_min", self.delta_min),
+            ("delta_max", self.delta_max),
+            ("delta_rms", self.delta_rms),
+            ("force_max", self.force_max),
+            ("impacts_per_period", self.impacts_per_period),
+            ("delta_h1_amplitude", self.delta_h1_amplitude),
+            ("delta_h1_phase", self.delta_h1_phase),
+        ]
+    }
+
+    /// Its CSV cells under [`MESH_COLUMNS`]: the Poincaré deltas separated by spaces.
+    #[must_use]
+    pub fn cells(&self) -> Vec<String> {
+        let mut r = vec![self.regime.name().to_owned()];
+        r.extend(self.numbers().iter().map(|(_, x)| x.to_string()));
+        r.push(
+            self.poincare_delta
+                .iter()
+                .map(f64::to_string)
+                .collect::<Vec<_>>()
+                .join(" "),
+        );
+        r
+    }
+}
 
 impl Map {
     /// The CSV header: the number's path, then [`Frf::header`].

@@ -3,10 +3,10 @@
 //! shooting residual with the monodromy matrix of the discrete Newmark map as its Jacobian
 //! ([`integrator::Monodromy`]), and the orbit's Floquet multipliers, that matrix's eigenvalues.
 //!
-//! This first part covers orbits that meet no located event (no contact switch, no
-//! stick-slip) and models without element histories: smooth orbits such as a linear
-//! driveline's or a Duffing oscillator's. Crossing an event needs the switch's saltation
-//! matrix, which is not in the map yet; an orbit that meets one is refused, with its time.
+//! The chain crosses located events (contact switches) with their saltation, so impacting
+//! orbits are shot as smooth ones are. Models with element histories (sliders) are not
+//! covered: their state would have to carry the anchors. [`follow`] continues an orbit in
+//! frequency by pseudo-arclength ([`branch`]), with its bifurcations ([`detect`]).
 
 use drivetrain::{Initial, Model, Signal, Simulation, Valid};
 use faer::Mat;
@@ -17,6 +17,14 @@ use crate::Failure;
 
 use integrator::Monodromy;
 
+mod branch;
+mod detect;
+mod measure;
+mod output;
+mod run;
+pub use branch::{Bifurcation, Branch, Continuation, Point, follow};
+pub use run::{Orbits, Spec, check as check_spec, run};
+
 /// What a shooting solve looks for.
 #[derive(Clone, Debug)]
 pub struct Shooting {
@@ -24,8 +32,10 @@ pub struct Shooting {
     pub load: usize,
     /// The load's frequency (Hz).
     pub frequency_hz: f64,
-    /// Grid steps per period (the step is also at most `solver.dt`).
+    /// Grid steps per period of the load (the step is also at most `solver.dt`).
     pub min_steps: u32,
+    /// The orbit's period in periods of the load (1; 2 for a period-doubled orbit).
+    pub periods: u32,
     /// The shooting residual's size, relative to the orbit's state, below which it is
     /// periodic.
     pub tol: f64,
@@ -57,6 +67,10 @@ pub struct Orbit {
     /// prescribed motion, and not finite at a fold (a multiplier at 1), where `M - I` is
     /// singular and the branch turns.
     pub slope: Option<Vec<f64>>,
+    /// The events located over the period (contact switches).
+    pub events: usize,
+    /// Half the peak-to-peak over the period of each coordinate of `[u; v]`, at the steps.
+    pub amplitudes: Vec<f64>,
 }
 
 /// The model at `spec`'s frequency over one period on a grid of at least `min_steps` steps,
@@ -70,7 +84,7 @@ fn one_period(model: &Model, spec: &Shooting, free: &[String], y: &[f64]) -> Mod
     let steps = ((period / model.solver.dt).ceil() as u64).max(u64::from(spec.min_steps));
     m.solver.dt = period / steps as f64;
     m.solver.adaptive = None;
-    m.solver.t_end = period;
+    m.solver.t_end = period * f64::from(spec.periods.max(1));
     m.output.every = 0;
     let k = free.len();
     m.initial = free
@@ -96,15 +110,23 @@ fn shoot_once(
     let m = one_period(model, spec, free, y);
     let scheme = m.solver.newmark();
     let mut sim = Simulation::with_source(m, source)?;
-    let mut chain = Monodromy::new(sim.system(), scheme.beta, scheme.gamma);
-    sim.integrate(&mut chain).map_err(Failure::Step)?;
-    if let Some(t) = chain.event {
+    let period = 1.0 / spec.frequency_hz;
+    let rate = load_rate(sim.model(), sim.system(), spec.load);
+    let chain = Monodromy::new(sim.system(), scheme.beta, scheme.gamma).with_loads(period, rate);
+    let index: Vec<usize> = free
+        .iter()
+        .map(|d| sim.system().dof_index(d).unwrap_or(0))
+        .collect();
+    let mut watch = (chain, Span::new(index));
+    sim.integrate(&mut watch).map_err(Failure::Step)?;
+    let (chain, span) = watch;
+    if let Some((t, why)) = chain.unresolved {
         return Err(Failure::Field {
             model: source.to_owned(),
             field: format!("loads[{}]", spec.load),
             expected: format!(
-                "an orbit that meets no contact switch or stick-slip (one is located at \
-                 t = {t} s of the period; orbits across events are not computed yet)"
+                "an orbit whose events the monodromy can follow (at t = {t} s of the period: \
+                 {why})"
             ),
         });
     }
@@ -112,21 +134,92 @@ fn shoot_once(
     let index = |d: &String| sim.system().dof_index(d).unwrap_or(0);
     let mut end: Vec<f64> = free.iter().map(|d| s.u[index(d)]).collect();
     end.extend(free.iter().map(|d| s.v[index(d)]));
-    // dh/dT = 1 / N on a grid of N steps over the period.
-    let steps = (s.t / sim.model().solver.dt).round();
-    let by_period = chain
-        .step_column()
-        .map(|c| c.into_iter().map(|x| x / steps).collect());
+    let by_period = chain.period_column();
     Ok(Period {
+        amplitudes: span.amplitudes(),
+        events: chain.events,
         end,
         monodromy: chain.matrix(),
         by_period,
     })
 }
 
+/// The lowest and highest value of each free coordinate over a run, at its steps.
+struct Span {
+    index: Vec<usize>,
+    low: Vec<f64>,
+    high: Vec<f64>,
+}
+
+impl Span {
+    fn new(index: Vec<usize>) -> Self {
+        let n = 2 * index.len();
+        Self {
+            index,
+            low: vec![f64::INFINITY; n],
+            high: vec![f64::NEG_INFINITY; n],
+        }
+    }
+
+    fn add(&mut self, state: &integrator::State<'_>) {
+        let k = self.index.len();
+        for (j, &i) in self.index.iter().enumerate() {
+            for (c, x) in [(j, state.u[i]), (k + j, state.v[i])] {
+                self.low[c] = self.low[c].min(x);
+                self.high[c] = self.high[c].max(x);
+            }
+        }
+    }
+
+    fn amplitudes(&self) -> Vec<f64> {
+        self.high
+            .iter()
+            .zip(&self.low)
+            .map(|(h, l)| 0.5 * (h - l))
+            .collect()
+    }
+}
+
+impl integrator::Observer<drivetrain::Drivetrain> for Span {
+    fn initial(
+        &mut self,
+        _system: &drivetrain::Drivetrain,
+        _run: &integrator::Run,
+        state: &integrator::State<'_>,
+    ) -> std::ops::ControlFlow<()> {
+        self.add(state);
+        std::ops::ControlFlow::Continue(())
+    }
+
+    fn substep(&mut self, _system: &drivetrain::Drivetrain, step: &integrator::Substep<'_>) {
+        self.add(&step.end);
+    }
+}
+
+/// `F'(t)` of the harmonic `loads[load]` of `model` (the others constant, as [`check`] asks):
+/// `A omega cos(omega t + phase)` on its DOF.
+fn load_rate(model: &Model, system: &drivetrain::Drivetrain, load: usize) -> integrator::LoadRate {
+    let l = &model.loads[load];
+    let dof = system.dof_index(&l.dof).unwrap_or(0);
+    let Signal::Harmonic {
+        amplitude,
+        omega,
+        phase,
+        ..
+    } = l.signal
+    else {
+        return Box::new(|_, _| {});
+    };
+    Box::new(move |t, f| f[dof] += amplitude * omega * (omega * t + phase).cos())
+}
+
 /// One period of the run from a start: where it ends, and the derivatives of the end by the
 /// start and by the period.
-struct Period {
+pub(crate) struct Period {
+    /// Half the peak-to-peak of each coordinate over the period.
+    amplitudes: Vec<f64>,
+    /// The events crossed.
+    events: usize,
     /// The free DOFs' `[u; v]` at the period's end.
     end: Vec<f64>,
     /// `d end / d start`.
@@ -174,18 +267,9 @@ pub fn shoot(
     }
     let mut iterations = 0;
     loop {
-        let Period {
-            end,
-            monodromy: mono,
-            by_period,
-        } = shoot_once(model, source, spec, &free, &y)?;
-        let r: Vec<f64> = end.iter().zip(&y).map(|(a, b)| a - b).collect();
-        let scale = y
-            .iter()
-            .chain(&end)
-            .fold(0.0f64, |m, x| m.max(x.abs()))
-            .max(1e-300);
-        let size = r.iter().fold(0.0f64, |m, x| m.max(x.abs())) / scale;
+        let period = shoot_once(model, source, spec, &free, &y)?;
+        let r: Vec<f64> = period.end.iter().zip(&y).map(|(a, b)| a - b).collect();
+        let size = relative(&r, &y, &period.end);
         if size <= spec.tol || iterations >= spec.max_iter {
             if size > spec.tol {
                 return Err(Failure::NoOrbit {
@@ -194,22 +278,9 @@ pub fn shoot(
                     iterations,
                 });
             }
-            let multipliers = multipliers(&mono);
-            let stable = multipliers.iter().all(|[re, im]| re.hypot(*im) < 1.0);
-            let slope = by_period.map(|c| slope(&mono, &c, spec.frequency_hz));
-            return Ok(Orbit {
-                frequency_hz: spec.frequency_hz,
-                dofs: free,
-                u: y[..k].to_vec(),
-                v: y[k..].to_vec(),
-                multipliers,
-                stable,
-                iterations,
-                residual: size,
-                slope,
-            });
+            return Ok(orbit(spec, free, y, period, iterations, size));
         }
-        let mut j = mono;
+        let mut j = period.monodromy;
         for i in 0..2 * k {
             j[(i, i)] -= 1.0;
         }
@@ -219,6 +290,48 @@ pub fn shoot(
             y[i] += dy[(i, 0)];
         }
         iterations += 1;
+    }
+}
+
+/// `|r|_inf` relative to the larger of the start's and the end's `|.|_inf`.
+fn relative(r: &[f64], start: &[f64], end: &[f64]) -> f64 {
+    let scale = start
+        .iter()
+        .chain(end)
+        .fold(0.0f64, |m, x| m.max(x.abs()))
+        .max(1e-300);
+    r.iter().fold(0.0f64, |m, x| m.max(x.abs())) / scale
+}
+
+/// The orbit starting at `y` on `free`, from its period's run.
+fn orbit(
+    spec: &Shooting,
+    free: Vec<String>,
+    y: Vec<f64>,
+    period: Period,
+    iterations: u32,
+    residual: f64,
+) -> Orbit {
+    let k = free.len();
+    let events = period.events;
+    let amplitudes = period.amplitudes.clone();
+    let multipliers = multipliers(&period.monodromy);
+    let stable = multipliers.iter().all(|[re, im]| re.hypot(*im) < 1.0);
+    let slope = period
+        .by_period
+        .map(|c| slope(&period.monodromy, &c, spec.frequency_hz));
+    Orbit {
+        frequency_hz: spec.frequency_hz,
+        dofs: free,
+        u: y[..k].to_vec(),
+        v: y[k..].to_vec(),
+        multipliers,
+        stable,
+        iterations,
+        residual,
+        slope,
+        events,
+        amplitudes,
     }
 }
 

@@ -32,6 +32,7 @@ fn spec(f: f64, steps: u32) -> Shooting {
         load: 0,
         frequency_hz: f,
         min_steps: steps,
+        periods: 1,
         tol: 1e-12,
         max_iter: 20,
     }
@@ -218,22 +219,68 @@ fn what_the_shooting_cannot_take_is_refused_by_its_field() {
     assert!(e.contains("start: expected one displacement"), "{e}");
 }
 
-/// An orbit that meets a contact switch is refused with the switch's time: the chain does not
-/// cross one yet.
+fn fixture(name: &str) -> Valid {
+    let path = format!("{}/../../fixtures/{name}.json", env!("CARGO_MANIFEST_DIR"));
+    let text = std::fs::read_to_string(&path).unwrap();
+    Valid::new(Model::from_json(&text, name).unwrap(), name).unwrap()
+}
+
+/// The settled response of `model` at `f` from the stepped sine (`clunk frf`), on its grid.
+fn settled(model: &Valid, f: f64, steps: u32) -> Vec<f64> {
+    let spec = crate::frf::Spec {
+        load: 0,
+        frequencies: vec![f],
+        directions: vec![crate::frf::Direction::Up],
+        tol: 1e-9,
+        max_periods: 2000,
+        min_steps: steps,
+    };
+    let frf = crate::frf::run(model, "ip_frf", &spec, &|| {}).unwrap();
+    let p = &frf.points[0].poincare[0];
+    p.u.iter().chain(&p.v).copied().collect()
+}
+
+/// On an impacting orbit the chain crosses each contact switch: the event's time moves with
+/// the start, and the force law changes there (the mesh's damping acts in contact only, so
+/// the acceleration jumps). Against central differences of the located run, whose events are
+/// located to 1e-10 of a step: the differences err by the map's curvature times `e^2` and by
+/// the location's width over `e`, both far below the `1e-5` relative asked.
 #[test]
-fn an_orbit_across_a_contact_switch_is_refused_with_its_time() {
-    let json = json!({
-        "name": "pair",
-        "dofs": [{"name": "a", "inertia": 0.5}, {"name": "b", "inertia": 0.5}],
-        "springs": [{"name": "s", "from": "b", "to": "ground", "stiffness": 10.0}],
-        "meshes": [{"name": "mesh", "driver": "a", "driven": "b", "driver_radius": 0.01,
-                    "driven_radius": 0.01, "stiffness": 1e8, "damping": 5e4, "backlash": 1e-3}],
-        "loads": [{"dof": "a", "signal": {"kind": "harmonic", "amplitude": 1.0, "omega": 10.0}}],
-        "solver": {"t_end": 1.0, "dt": 1e-4}
-    });
-    let model = Valid::new(Model::from_json(&json.to_string(), "pair").unwrap(), "pair").unwrap();
-    let e = shoot(&model, "pair", &spec(2.0, 1000), None)
-        .unwrap_err()
-        .to_string();
-    assert!(e.contains("one is located at t = "), "{e}");
+fn the_monodromy_crosses_contact_switches_with_their_saltation() {
+    let model = fixture("ip_frf");
+    let s = spec(30.0, 100);
+    let start = settled(&model, 30.0, 100);
+    let orbit = shoot(&model, "ip_frf", &s, Some((&start[..2], &start[2..]))).unwrap();
+    let free = orbit.dofs.clone();
+    let y: Vec<f64> = orbit.u.iter().chain(&orbit.v).copied().collect();
+    let once = shoot_once(&model, "ip_frf", &s, &free, &y).unwrap();
+    assert!(
+        once.events >= 2,
+        "{} events: not an impacting orbit",
+        once.events
+    );
+    let mono = once.monodromy;
+    for c in 0..y.len() {
+        let e = 1e-7 * y[c].abs().max(1e-3);
+        let (mut up, mut down) = (y.clone(), y.clone());
+        up[c] += e;
+        down[c] -= e;
+        let yu = shoot_once(&model, "ip_frf", &s, &free, &up).unwrap().end;
+        let yd = shoot_once(&model, "ip_frf", &s, &free, &down).unwrap().end;
+        for r in 0..y.len() {
+            let fd = (yu[r] - yd[r]) / (2.0 * e);
+            let scale = (0..y.len())
+                .map(|k| mono[(r, k)].abs())
+                .fold(1e-3, f64::max);
+            assert!(
+                (fd - mono[(r, c)]).abs() <= 1e-5 * scale,
+                "({r}, {c}): {fd} against {}",
+                mono[(r, c)]
+            );
+        }
+    }
+    // Without the switches' terms the chain would not be the map's derivative: the residual
+    // would not fall quadratically, and the shooting from the settled state would take more
+    // than a few iterations.
+    assert!(orbit.iterations <= 4, "{} iterations", orbit.iterations);
 }

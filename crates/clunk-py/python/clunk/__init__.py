@@ -38,6 +38,7 @@ __all__ = [
     "Normal",
     "PlausibilityWarning",
     "Result",
+    "Orbits",
     "Runup",
     "Simulation",
     "SimulationError",
@@ -47,6 +48,7 @@ __all__ = [
     "ensemble",
     "frf",
     "modes",
+    "orbits",
     "runup",
     "simulate",
     "sweep",
@@ -418,6 +420,74 @@ def runup(
         measure_min=measure_min,
     )
     return Runup(header, rows, document)
+
+
+class Orbits(_Table):
+    """Branches of periodic orbits: ``clunk orbits``'s CSV columns by name (``branch``,
+    ``point``, ``frequency_hz``, ``grid`` and ``stable`` (bool), ``spectral_radius``,
+    ``bifurcation`` (``""`` or ``fold``, ``period_doubling``, ``neimark_sacker``,
+    ``grazing``), ``bifurcation_hz``, ``regime``, ``<dof>.u_amplitude``, ``<mesh>.regime``,
+    ``<mesh>.delta_min`` ... as ``clunk frf`` names them), one row per point in the order of
+    the arclength, and the branches with every point's multipliers and state in
+    ``branches`` (docs/orbits.md)."""
+
+    def __init__(self, header: List[str], rows: List[List[str]], document: Dict[str, Any]) -> None:
+        text = ("grid", "stable", "bifurcation", "regime", "poincare_delta")
+        self._columns = _columns(header, rows, text=text)
+        for name in ("grid", "stable"):
+            self._columns[name] = np.array([x == "true" for x in self._columns[name]])
+        self.branches: List[Dict[str, Any]] = document["branches"]
+        self.document = document
+
+    def multipliers(self, branch: int = 0) -> List[np.ndarray]:
+        """The Floquet multipliers of every point of ``branch``, each a complex array."""
+        return [
+            np.array([complex(re, im) for re, im in p["multipliers"]])
+            for p in self.branches[branch]["points"]
+        ]
+
+    def __repr__(self) -> str:
+        points = sum(len(b["points"]) for b in self.branches)
+        return f"<clunk.Orbits {self.document['model']}: {len(self.branches)} branch(es), {points} points>"
+
+
+def orbits(
+    model: Model,
+    load: int,
+    freq: Sequence[float],
+    *,
+    start: Optional[Union[float, Sequence[float]]] = None,
+    period_multiple: int = 1,
+    min_steps: int = 64,
+    tol: float = 1e-10,
+    max_points: int = 400,
+    settle_periods: int = 1000,
+) -> Orbits:
+    """The branches of periodic orbits under the harmonic ``loads[load]`` over
+    ``freq = (LO, HI)`` (Hz), or ``(LO, HI, N)`` to also land on N evenly spaced frequencies,
+    stable and unstable, with their Floquet multipliers and bifurcations, as ``clunk orbits``
+    (docs/orbits.md): one branch per ``start`` frequency (default: LO), each from the stepped
+    sine settled there. A bad argument raises :class:`ModelError` naming it."""
+    if len(freq) not in (2, 3):
+        raise ModelError(f"freq: expected (LO, HI) or (LO, HI, N), got {freq!r}")
+    n = int(freq[2]) if len(freq) == 3 else None
+    starts = None
+    if start is not None:
+        starts = [float(start)] if isinstance(start, (int, float)) else [float(f) for f in start]
+    header, rows, document = _native.orbits(
+        _model(model),
+        load,
+        float(freq[0]),
+        float(freq[1]),
+        n,
+        start=starts,
+        period_multiple=period_multiple,
+        min_steps=min_steps,
+        tol=tol,
+        max_points=max_points,
+        settle_periods=settle_periods,
+    )
+    return Orbits(header, rows, document)
 
 
 def _attach_partial(error: SimulationError, wrap: Any) -> None:

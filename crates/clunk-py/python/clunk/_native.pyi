@@ -96,6 +96,20 @@ def frf(
     max_periods: int = 1000,
     min_steps: int = 64,
 ) -> Tuple[List[str], List[List[str]], Dict[str, Any]]: ...
+def orbits(
+    model: _Model,
+    load: int,
+    lo: float,
+    hi: float,
+    n: Optional[int] = None,
+    *,
+    start: Optional[Sequence[float]] = None,
+    period_multiple: int = 1,
+    min_steps: int = 64,
+    tol: float = 1e-10,
+    max_points: int = 400,
+    settle_periods: int = 1000,
+) -> Tuple[List[str], List[List[str]], Dict[str, Any]]: ...
 def runup(
     model: _Model,
     orders: Sequence[float],

@@ -51,6 +51,7 @@ pub fn panels(path: &Path) -> Result<Vec<Panel>, Error> {
             label: format!("order {k}"),
             color: PALETTE[i % PALETTE.len()],
             dashed: false,
+            dots: false,
             points: vec![(lo, k * lo / 60.0), (hi, k * hi / 60.0)],
         });
     }
@@ -99,6 +100,7 @@ fn mode_lines(
                     label: format!("{kind} mode {}: {f:.1} Hz", i + 1),
                     color: PALETTE[r % PALETTE.len()],
                     dashed: true,
+                    dots: false,
                     points: vec![(lo, f), (hi, f)],
                 });
             }

@@ -12,8 +12,8 @@ use crate::Error;
 
 /// A CSV read as text, for the columns that hold words or lists.
 pub struct Text {
-    names: Vec<String>,
-    rows: Vec<Vec<String>>,
+    pub(super) names: Vec<String>,
+    pub(super) rows: Vec<Vec<String>>,
 }
 
 impl Text {
@@ -31,7 +31,7 @@ impl Text {
         Ok(Self { names, rows })
     }
 
-    fn column(&self, name: &str, path: &Path) -> Result<usize, Error> {
+    pub(super) fn column(&self, name: &str, path: &Path) -> Result<usize, Error> {
         self.names
             .iter()
             .position(|n| n == name)
@@ -39,14 +39,14 @@ impl Text {
                 flag: None,
                 path: path.to_path_buf(),
                 why: format!(
-                    "expected a column {name:?} (a clunk frf file), found {:?}",
+                    "expected a column {name:?} (a clunk frf or orbits file), found {:?}",
                     self.names
                 ),
             })
     }
 
     /// The meshes of an FRF file, from its `<mesh>.regime` columns.
-    fn meshes(&self) -> Vec<&str> {
+    pub(super) fn meshes(&self) -> Vec<&str> {
         self.names
             .iter()
             .filter_map(|n| n.strip_suffix(".regime"))
@@ -54,7 +54,7 @@ impl Text {
     }
 
     /// The rows of one sweep direction, in file order.
-    fn sweep<'a>(&'a self, dir: usize, direction: &str) -> Vec<&'a Vec<String>> {
+    pub(super) fn sweep<'a>(&'a self, dir: usize, direction: &str) -> Vec<&'a Vec<String>> {
         self.rows.iter().filter(|r| r[dir] == direction).collect()
     }
 
@@ -79,13 +79,13 @@ pub fn is_frf(names: &[String]) -> bool {
     names.iter().take(2).any(|n| n == "direction") && names.iter().any(|n| n == "frequency_hz")
 }
 
-fn number(cell: &str) -> f64 {
+pub(super) fn number(cell: &str) -> f64 {
     cell.parse().unwrap_or(f64::NAN)
 }
 
 /// The default columns of an frf figure: each mesh's `delta_h1_amplitude`, or without
 /// meshes each DOF's `u_amplitude`.
-fn default_columns(text: &Text, meshes: &[&str]) -> Vec<String> {
+pub(super) fn default_columns(text: &Text, meshes: &[&str]) -> Vec<String> {
     let c: Vec<String> = meshes
         .iter()
         .map(|m| format!("{m}.delta_h1_amplitude"))
@@ -215,7 +215,7 @@ fn regime_bands(f: &[f64], regime: &[&str]) -> Vec<Band> {
         .collect()
 }
 
-fn describe_frf(column: &str) -> String {
+pub(super) fn describe_frf(column: &str) -> String {
     let quantity = column.rsplit('.').next().unwrap_or(column);
     let unit = match quantity {
         "u_amplitude" => "rad",
@@ -259,6 +259,7 @@ pub fn regime_map_panels(path: &Path) -> Result<Vec<Panel>, Error> {
                     label: (*name).to_owned(),
                     color: *color,
                     dashed: false,
+                    dots: false,
                     points: text
                         .sweep(dir, d)
                         .iter()
@@ -316,6 +317,7 @@ pub fn bifurcation_panels(path: &Path, asked: &[String]) -> Result<Vec<Panel>, E
                         label: format!("{d} sweep"),
                         color: PALETTE[i],
                         dashed: false,
+                        dots: false,
                         points,
                     })
                 })

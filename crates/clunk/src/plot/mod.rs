@@ -3,6 +3,7 @@
 
 mod campbell;
 mod frequency;
+mod orbits;
 mod runup;
 mod table;
 
@@ -59,6 +60,7 @@ fn curve(label: &str, i: usize, x: &[f64], y: &[f64]) -> Curve {
         label: label.to_owned(),
         color: PALETTE[i % PALETTE.len()],
         dashed: false,
+        dots: false,
         points: thin(&points, 2000),
     }
 }
@@ -387,6 +389,8 @@ fn read(args: &PlotArgs) -> Result<(Table, PlotKind), Error> {
         PlotKind::Sweep
     } else if frequency::is_frf(&table.names) {
         PlotKind::Frf
+    } else if orbits::is_orbits(&table.names) {
+        PlotKind::Orbits
     } else if runup::is_runup(&table.names) {
         PlotKind::OrderCut
     } else {
@@ -412,11 +416,17 @@ pub fn run(args: &PlotArgs) -> Result<(), Error> {
         Some(PlotKind::Waterfall) => {
             return write(args, runup::waterfall_panels(path, &args.columns)?);
         }
+        Some(PlotKind::Multipliers) => return write(args, orbits::multipliers_panels(path)?),
         _ => {}
     }
     let (table, kind) = read(args)?;
-    if args.with.is_some() && !matches!(kind, PlotKind::OrderCut | PlotKind::Rattle) {
-        return Err(Failure::flag("--with", "given", "--kind order-cut or rattle").into());
+    if args.with.is_some()
+        && !matches!(
+            kind,
+            PlotKind::OrderCut | PlotKind::Rattle | PlotKind::Orbits
+        )
+    {
+        return Err(Failure::flag("--with", "given", "--kind order-cut, rattle or orbits").into());
     }
     if args.db && !matches!(kind, PlotKind::Spectrum | PlotKind::Frf) {
         return Err(Failure::flag("--db", "given", "--kind spectrum or frf").into());
@@ -462,7 +472,10 @@ pub fn run(args: &PlotArgs) -> Result<(), Error> {
             }
             panels
         }
-        PlotKind::Campbell | PlotKind::Waterfall => unreachable!("drawn from their JSON above"),
+        PlotKind::Orbits => orbits::panels(path, &args.columns, args.with.as_deref())?,
+        PlotKind::Campbell | PlotKind::Waterfall | PlotKind::Multipliers => {
+            unreachable!("drawn from their JSON above")
+        }
     };
     write(args, panels)
 }

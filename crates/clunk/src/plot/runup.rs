@@ -221,6 +221,7 @@ pub fn waterfall_panels(path: &Path, asked: &[String]) -> Result<Vec<Panel>, Err
             label: format!("order {order}"),
             color: PALETTE[(i + 1) % PALETTE.len()],
             dashed: true,
+            dots: false,
             points: vec![(lo, order * lo / 60.0), (hi, order * hi / 60.0)],
         })
         .collect();
