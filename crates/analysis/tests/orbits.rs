@@ -341,3 +341,71 @@ fn a_linear_drivelines_multipliers_are_the_exponentials_of_its_eigenvalues() {
     }
     assert!(orbit.stable);
 }
+
+/// The impact pair at a lower mean torque (0.1 N m against the 0.2 N m alternating part)
+/// doubles its period on the way to chaos, as gear pairs with backlash do under a light mean
+/// load (Kahraman & Singh, J. Sound Vib. 142, 1990): a multiplier of the period-1 branch leaves
+/// the unit circle through -1 and comes back. Where it is outside, the stepped sine settles on
+/// period 2 (or does not settle); where every multiplier is inside, on period 1. The doubled
+/// branch, followed with two load periods a period from a stepped-sine start, is the stepped
+/// sine's period-2 response at the same frequency, within 1e-3 of the mesh's peak-to-peak.
+#[test]
+fn the_lightly_loaded_pair_doubles_its_period_where_the_stepped_sine_does() {
+    let mut json: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(format!(
+            "{}/../../fixtures/ip_frf.json",
+            env!("CARGO_MANIFEST_DIR")
+        ))
+        .unwrap(),
+    )
+    .unwrap();
+    json["loads"][0]["signal"]["offset"] = json!(0.1);
+    let model = Valid::new(
+        Model::from_json(&json.to_string(), "light").unwrap(),
+        "light",
+    )
+    .unwrap();
+    let once = orbits::run(&model, "light", &spec((10.0, 11.5), Vec::new()), &|| {}).unwrap();
+    let pd = bifurcations(&once, Bifurcation::PeriodDoubling);
+    assert_eq!(pd.len(), 2, "{pd:?}");
+    let (enter, leave) = (pd[0].min(pd[1]), pd[0].max(pd[1]));
+    let sine = frf::Spec {
+        load: 0,
+        frequencies: frf::frequencies(10.5, 11.5, 11, false).unwrap(),
+        directions: vec![frf::Direction::Up],
+        tol: 1e-6,
+        max_periods: 3000,
+        min_steps: 64,
+    };
+    let stepped = frf::run(&model, "light", &sine, &|| {}).unwrap();
+    for p in &stepped.points {
+        let inside = (enter..=leave).contains(&p.frequency_hz);
+        match p.period {
+            Some(1) => assert!(
+                !inside,
+                "period 1 at {} Hz in {enter}..{leave}",
+                p.frequency_hz
+            ),
+            _ => assert!(inside, "period {:?} at {} Hz", p.period, p.frequency_hz),
+        }
+    }
+    let f = 10.9;
+    let doubled = orbits::Spec {
+        starts: vec![f],
+        periods: 2,
+        ..spec((10.8, 11.0), vec![f])
+    };
+    let twice = orbits::run(&model, "light", &doubled, &|| {}).unwrap();
+    let at = points(&twice)
+        .iter()
+        .find(|p| p.grid && p.orbit.frequency_hz == f)
+        .expect("the grid point");
+    assert!(at.orbit.stable);
+    let s = stepped.points.iter().find(|p| p.frequency_hz == f).unwrap();
+    assert_eq!(s.period, Some(2));
+    let (m, n) = (&at.meshes[0], &s.meshes[0]);
+    let p2p = n.delta_max - n.delta_min;
+    for (a, b) in [(m.delta_min, n.delta_min), (m.delta_max, n.delta_max)] {
+        assert!((a - b).abs() <= 1e-3 * p2p, "{a} against {b}");
+    }
+}

@@ -41,11 +41,21 @@ pub(super) fn between(
         ));
     }
     let (ma, mb) = (&a.orbit.multipliers, &b.orbit.multipliers);
+    // The multiplier nearest -1, its real part: a real one where there is one (a pair that
+    // has just met on the negative axis, or is about to, stands for it otherwise).
     let flip = |m: &[[f64; 2]]| {
-        m.iter()
+        let real = m
+            .iter()
             .filter(|[re, im]| im.abs() <= REAL * re.hypot(*im))
             .map(|[re, _]| *re)
-            .min_by(|x, y| (x + 1.0).abs().total_cmp(&(y + 1.0).abs()))
+            .min_by(|x, y| (x + 1.0).abs().total_cmp(&(y + 1.0).abs()));
+        real.or_else(|| {
+            m.iter()
+                .map(|[re, im]| (re + 1.0).hypot(*im))
+                .zip(m)
+                .min_by(|x, y| x.0.total_cmp(&y.0))
+                .map(|(_, [re, _])| *re)
+        })
     };
     let sign = |m: &[[f64; 2]]| {
         m.iter()
