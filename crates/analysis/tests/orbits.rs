@@ -54,10 +54,20 @@ fn ip_frf_branch() -> Orbits {
 }
 
 fn stepped_sine(lo: f64, hi: f64, n: usize, tol: f64) -> frf::Frf {
+    swept(
+        lo,
+        hi,
+        n,
+        tol,
+        vec![frf::Direction::Up, frf::Direction::Down],
+    )
+}
+
+fn swept(lo: f64, hi: f64, n: usize, tol: f64, directions: Vec<frf::Direction>) -> frf::Frf {
     let spec = frf::Spec {
         load: 0,
         frequencies: frf::frequencies(lo, hi, n, false).unwrap(),
-        directions: vec![frf::Direction::Up, frf::Direction::Down],
+        directions,
         tol,
         max_periods: 5000,
         min_steps: 64,
@@ -70,9 +80,9 @@ fn stepped_sine(lo: f64, hi: f64, n: usize, tol: f64) -> frf::Frf {
 /// of the mesh's peak-to-peak (or of the DOF's). The stepped sine stops once the Poincaré
 /// map changes by less than `tol` of the peak-to-peak a period; what is left of a transient
 /// decaying by the spectral radius `rho` a period is then at most `tol rho / (1 - rho)`,
-/// 5e-5 at `tol = 1e-6` and the largest radius here, 0.985. Every stable grid point the
-/// sweeps reach is one of theirs, and the hysteresis band has its three orbits at each grid
-/// frequency.
+/// 5e-5 at `tol = 1e-6` and the largest radius here, 0.985. Every stable grid point is a
+/// stepped sine's too (the impacting ones the 2 Hz down sweep leaves early, a 0.1 Hz one's),
+/// and the hysteresis band has its three orbits at each grid frequency.
 #[test]
 fn the_stepped_sine_lands_on_the_stable_grid_points_of_the_branch() {
     let branch = ip_frf_branch();
@@ -106,6 +116,23 @@ fn the_stepped_sine_lands_on_the_stable_grid_points_of_the_branch() {
             s.direction
         );
     }
+    // The other way round: every stable grid point is a stepped sine's, the impacting ones
+    // below the 2 Hz down sweep's jump reached by a down sweep at 0.1 Hz steps.
+    let fine = swept(12.9, 34.0, 212, 1e-6, vec![frf::Direction::Down]);
+    for o in grid.iter().filter(|o| o.orbit.stable) {
+        let f = o.orbit.frequency_hz;
+        let best = sine
+            .points
+            .iter()
+            .chain(&fine.points)
+            .filter(|s| (s.frequency_hz - f).abs() <= 1e-9 * f)
+            .map(|s| distance(o, s))
+            .fold(f64::INFINITY, f64::min);
+        assert!(
+            best <= 1e-3,
+            "the stable orbit at {f} Hz: nearest stepped sine {best}"
+        );
+    }
     for f in frf::frequencies(14.0, 28.0, 8, false).unwrap() {
         let at: Vec<&&Point> = grid.iter().filter(|o| o.orbit.frequency_hz == f).collect();
         let stable = at.iter().filter(|o| o.orbit.stable).count();
@@ -116,7 +143,7 @@ fn the_stepped_sine_lands_on_the_stable_grid_points_of_the_branch() {
 /// The folds bound the hysteresis: the up sweep leaves the no-impact branch where it ends, so
 /// the upper fold lies inside the up sweep's jump interval, at 2 Hz steps and at 0.25 Hz; the
 /// down sweep cannot stay on the impacting branch past its lower fold, so that fold lies at
-/// or below the down sweep's jump interval at either step.
+/// or below the down sweep's jump interval at either step, and inside it at 0.1 Hz.
 #[test]
 fn the_folds_bound_the_stepped_sines_jumps() {
     let branch = ip_frf_branch();
@@ -134,6 +161,20 @@ fn the_folds_bound_the_stepped_sines_jumps() {
             band.down_jump_hz
         );
     }
+    // At 0.1 Hz steps the down sweep holds the impacting branch down to its fold: the jump
+    // interval contains it. (At 0.25 Hz the basin of the impacting orbit, which narrows as
+    // the unstable orbit closes in towards the fold, is missed one step early.)
+    let down = swept(12.9, 34.0, 212, 1e-4, vec![frf::Direction::Down]);
+    let jump = down
+        .points
+        .windows(2)
+        .find(|w| w[0].regime != w[1].regime)
+        .map(|w| (w[1].frequency_hz, w[0].frequency_hz))
+        .expect("a jump");
+    assert!(
+        jump.0 < low && low < jump.1,
+        "lower fold {low} outside {jump:?}"
+    );
     // Between the folds the middle of the branch is unstable, and only there.
     for p in points(&branch) {
         let f = p.orbit.frequency_hz;

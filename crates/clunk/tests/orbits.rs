@@ -92,7 +92,16 @@ fn every_bad_flag_or_field_exits_2_naming_it() {
     );
     std::fs::write(&two, model.to_string()).unwrap();
     let two = two.to_str().unwrap();
-    let cases: [(&[&str], &str); 8] = [
+    let free = dir.join("free.json");
+    let mut model = read_json(&common::root().join(PAIR));
+    model["springs"] = serde_json::json!([]);
+    std::fs::write(&free, model.to_string()).unwrap();
+    let free = free.to_str().unwrap();
+    let cases: [(&[&str], &str); 9] = [
+        (
+            &[free, "--load", "0", "--freq", "4:34"],
+            "springs: expected a model held to ground",
+        ),
         (&[PAIR, "--load", "3", "--freq", "4:34"], "--load 3"),
         (&[PAIR, "--load", "0", "--freq", "34:4"], "--freq 34:4"),
         (&[PAIR, "--load", "0", "--freq", "0:4:3"], "--freq 0:4:3"),

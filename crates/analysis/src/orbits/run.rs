@@ -90,7 +90,45 @@ pub fn check(model: &Valid, source: &str, spec: &Spec) -> Result<(), Failure> {
             "a model without element histories (sliders): orbits with them are not computed yet",
         ));
     }
+    if let Some(dof) = free_rotation(sim.system()) {
+        return Err(field(
+            "springs".into(),
+            &format!(
+                "a model held to ground: {dof} turns freely with every mesh in contact, and a \
+                 free rigid rotation's orbit needs a phase condition on its angle, which is not \
+                 built"
+            ),
+        ));
+    }
     Ok(())
+}
+
+/// The DOF with the largest share of a rigid-body motion of the model with every element on
+/// its stiffest branch, if it has one: `K_t` singular against its largest entries.
+fn free_rotation(system: &drivetrain::Drivetrain) -> Option<String> {
+    let n = integrator::Residual::dim(system);
+    let regime = system.stiffest_regime();
+    let zero = vec![0.0; n];
+    let history = vec![0.0; integrator::Residual::history_len(system)];
+    let at = integrator::At {
+        t: 0.0,
+        regime: &regime,
+        history: &history,
+    };
+    let k = integrator::dense_tangent(system, &at, &zero, &zero, 1.0, 0.0);
+    let e = k.self_adjoint_eigen(faer::Side::Lower).ok()?;
+    let values: Vec<f64> = (0..n).map(|i| e.S()[i].abs()).collect();
+    let top = values.iter().fold(0.0f64, |m, x| m.max(*x));
+    let (i, low) = values
+        .iter()
+        .enumerate()
+        .min_by(|a, b| a.1.total_cmp(b.1))?;
+    if *low > 1e-12 * top {
+        return None;
+    }
+    let shape = e.U().col(i);
+    let dof = (0..n).max_by(|a, b| shape[*a].abs().total_cmp(&shape[*b].abs()))?;
+    Some(system.dof_names()[dof].clone())
 }
 
 /// The flags' values in range.

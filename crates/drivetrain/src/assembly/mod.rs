@@ -408,6 +408,18 @@ impl Drivetrain {
         columns
     }
 
+    /// Every element on its stiffest branch: the drive flank of every mesh that switches.
+    #[must_use]
+    pub fn stiffest_regime(&self) -> Vec<bool> {
+        let mut regime = vec![false; self.event_count];
+        each_kind!(self.elements, |set| {
+            for (k, e) in set.items.iter().enumerate() {
+                e.stiffest(&mut regime[set.events(k)]);
+            }
+        });
+        regime
+    }
+
     /// The highest natural frequency (rad/s) with every element on its stiffest branch (every
     /// mesh in contact), and whether it is exact: for up to [`EXACT_FREQUENCY_DOFS`] DOFs the
     /// eigenvalue ([`integrator::max_frequency`] of `M` and the tangent stiffness at `u = 0`),
@@ -419,13 +431,7 @@ impl Drivetrain {
     #[must_use]
     pub fn max_frequency(&self) -> Option<(f64, bool)> {
         let n = self.dim();
-        // Every element on its stiffest branch (the drive flank of every mesh that switches).
-        let mut regime = vec![false; self.event_count];
-        each_kind!(self.elements, |set| {
-            for (k, e) in set.items.iter().enumerate() {
-                e.stiffest(&mut regime[set.events(k)]);
-            }
-        });
+        let regime = self.stiffest_regime();
         let zero = vec![0.0; n];
         let history = vec![0.0; self.history_len];
         let at = At {
