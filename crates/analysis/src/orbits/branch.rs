@@ -23,6 +23,7 @@ use drivetrain::{Model, Valid};
 use faer::Mat;
 use faer::linalg::solvers::Solve;
 
+use super::landing::{Segment, segment};
 use super::{Orbit, Shooting, shoot, shoot_once};
 use crate::Failure;
 use crate::frf::{DofResponse, MeshResponse, Regime};
@@ -196,7 +197,18 @@ impl Node {
         self.tangent[self.tangent.len() - 1]
     }
 
-    fn z(&self) -> Vec<f64> {
+    /// The step to `b` in this node's scaling, and both tangents' frequency components in it.
+    pub(super) fn step_to(&self, b: &Node) -> (f64, (f64, f64)) {
+        let d: Vec<f64> = b.z().iter().zip(self.z()).map(|(x, y)| x - y).collect();
+        let mut tb = b.tangent.clone();
+        self.scale.normalise(&mut tb);
+        (
+            self.scale.dot(&d, &d).sqrt(),
+            (self.frequency_rate(), tb[tb.len() - 1]),
+        )
+    }
+
+    pub(super) fn z(&self) -> Vec<f64> {
         let o = &self.orbit;
         o.u.iter()
             .chain(&o.v)
@@ -502,132 +514,4 @@ fn assemble(
         }
     }
     Ok(points)
-}
-
-/// What one step of the continuation adds to the branch: the points landed on between its
-/// nodes (grid frequencies, a grazing), the bifurcation marked on its end node, and the grid
-/// points that could not be landed on.
-#[derive(Default)]
-struct Segment {
-    points: Vec<Point>,
-    bifurcation: Option<(Bifurcation, f64)>,
-    failures: Vec<String>,
-}
-
-/// The step from node `a` to node `b` (measured as `pa`, `pb`): see [`Segment`]. A grazing
-/// is located by the secant method on the extreme `delta`'s distance to the flank, each
-/// iterate an orbit shot at its frequency, and reported on a point of its own at the
-/// frequency found; the other bifurcations are marked on `b`.
-#[allow(clippy::too_many_arguments)]
-fn segment(
-    model: &Valid,
-    source: &str,
-    spec: &Continuation,
-    system: &drivetrain::Drivetrain,
-    (a, b): (&Node, &Node),
-    (pa, pb): (&Point, &Point),
-) -> Segment {
-    let (fa, fb) = (a.orbit.frequency_hz, b.orbit.frequency_hz);
-    let (lo, hi) = spec.range;
-    let mut out = Segment::default();
-    let mut between: Vec<f64> = spec
-        .grid
-        .iter()
-        .copied()
-        .filter(|g| (fa - g) * (fb - g) < 0.0)
-        .collect();
-    between.sort_by(|x, y| (x - fa).abs().total_cmp(&(y - fa).abs()));
-    for g in between {
-        match land(model, source, spec, a, b, g, true) {
-            Ok(p) => out.points.push(p),
-            Err(why) => out
-                .failures
-                .push(format!("the grid point at {g} Hz was not landed on: {why}")),
-        }
-    }
-    let d: Vec<f64> = b.z().iter().zip(a.z()).map(|(x, y)| x - y).collect();
-    let ds = a.scale.dot(&d, &d).sqrt();
-    // Both tangents in the scaling of the step's start.
-    let mut tb = b.tangent.clone();
-    a.scale.normalise(&mut tb);
-    let rates = (a.frequency_rate(), tb[tb.len() - 1]);
-    let mut found = super::detect::between(a, b, rates, ds);
-    if let Some(test) = super::detect::grazing(pa, pb, system) {
-        let hz = locate_grazing(model, source, spec, (a, b), test);
-        if (lo..=hi).contains(&hz)
-            && let Ok(mut p) = land(model, source, spec, a, b, hz, false)
-        {
-            p.bifurcation = Some(Bifurcation::Grazing);
-            p.bifurcation_hz = Some(hz);
-            out.points.push(p);
-            out.points.sort_by(|x, y| {
-                (x.orbit.frequency_hz - fa)
-                    .abs()
-                    .total_cmp(&(y.orbit.frequency_hz - fa).abs())
-            });
-        } else {
-            found = found.or(Some((Bifurcation::Grazing, hz)));
-        }
-    }
-    out.bifurcation = found;
-    out
-}
-
-/// The frequency where `test` (a mesh's extreme `delta` against a flank) is zero between
-/// `a` and `b`, by the secant method with a bracket (regula falsi, Illinois), each value from
-/// the orbit shot at its frequency; the linear interpolation if a shot fails.
-fn locate_grazing(
-    model: &Valid,
-    source: &str,
-    spec: &Continuation,
-    (a, b): (&Node, &Node),
-    test: super::detect::Graze,
-) -> f64 {
-    let (mut f0, mut f1) = (a.orbit.frequency_hz, b.orbit.frequency_hz);
-    let (mut g0, mut g1) = (test.at_a, test.at_b);
-    let mut f = f0 + (f1 - f0) * g0 / (g0 - g1);
-    for _ in 0..8 {
-        let Ok(p) = land(model, source, spec, a, b, f, false) else {
-            break;
-        };
-        let g = test.value(&p);
-        if g.abs() <= 1e-9 * test.scale() {
-            break;
-        }
-        if (g > 0.0) == (g0 > 0.0) {
-            (f0, g0) = (f, g);
-            g1 *= 0.5;
-        } else {
-            (f1, g1) = (f, g);
-            g0 *= 0.5;
-        }
-        f = f0 + (f1 - f0) * g0 / (g0 - g1);
-    }
-    f
-}
-
-/// The orbit at frequency `g` (a grid point if `grid`), between nodes `a` and `b`: shot at
-/// `g` from the state interpolated between theirs.
-fn land(
-    model: &Valid,
-    source: &str,
-    spec: &Continuation,
-    a: &Node,
-    b: &Node,
-    g: f64,
-    grid: bool,
-) -> Result<Point, Failure> {
-    let (fa, fb) = (a.orbit.frequency_hz, b.orbit.frequency_hz);
-    let x = (g - fa) / (fb - fa);
-    let mix = |p: &[f64], q: &[f64]| -> Vec<f64> {
-        p.iter().zip(q).map(|(p, q)| p + x * (q - p)).collect()
-    };
-    let u = mix(&a.orbit.u, &b.orbit.u);
-    let v = mix(&a.orbit.v, &b.orbit.v);
-    let shooting = Shooting {
-        frequency_hz: g,
-        ..spec.shooting.clone()
-    };
-    let orbit = shoot(model, source, &shooting, Some((&u, &v)))?;
-    super::measure::point(model, source, &spec.shooting, &orbit, grid)
 }

@@ -19,6 +19,7 @@ use integrator::Monodromy;
 
 mod branch;
 mod detect;
+mod landing;
 mod measure;
 mod output;
 mod run;
