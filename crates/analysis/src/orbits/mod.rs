@@ -252,12 +252,7 @@ pub fn shoot(
     };
     let sim = Simulation::of(model.clone(), source)?;
     let system = sim.system();
-    if integrator::Residual::history_len(system) > 0 {
-        return Err(field(
-            "frictions".into(),
-            "a model without element histories (sliders): orbits with them are not computed yet",
-        ));
-    }
+    without_histories(system, source)?;
     let (free, mut y) = free_start(model, system, start);
     let k = free.len();
     if y.len() != 2 * k {
@@ -334,6 +329,21 @@ fn orbit(
         events,
         amplitudes,
     }
+}
+
+/// Refuses a model with element histories (sliders): the shooting state does not carry their
+/// anchors.
+fn without_histories(system: &drivetrain::Drivetrain, source: &str) -> Result<(), Failure> {
+    if integrator::Residual::history_len(system) > 0 {
+        return Err(Failure::Field {
+            model: source.to_owned(),
+            field: "frictions".into(),
+            expected: "a model without element histories (sliders): orbits with them are not \
+                       computed yet"
+                .into(),
+        });
+    }
+    Ok(())
 }
 
 /// Checks that `spec` applies to `model`: its load is harmonic, its scheme of the Newmark

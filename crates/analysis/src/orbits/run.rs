@@ -84,12 +84,7 @@ pub fn check(model: &Valid, source: &str, spec: &Spec) -> Result<(), Failure> {
     let shooting = shooting(spec, spec.range.0);
     super::check(model, source, &shooting)?;
     let sim = drivetrain::Simulation::of(model.clone(), source)?;
-    if integrator::Residual::history_len(sim.system()) > 0 {
-        return Err(field(
-            "frictions".into(),
-            "a model without element histories (sliders): orbits with them are not computed yet",
-        ));
-    }
+    super::without_histories(sim.system(), source)?;
     if let Some(dof) = free_rotation(sim.system()) {
         return Err(field(
             "springs".into(),
@@ -148,38 +143,41 @@ fn flags(spec: &Spec) -> Result<(), Failure> {
             format!("a frequency in the range {lo} to {hi} Hz"),
         ));
     }
+    // Each flag: whether it is in range, its value, what it takes.
     let flags = [
         (
             "--period-multiple",
             spec.periods >= 1,
+            spec.periods.to_string(),
             "a whole number of load periods, at least 1",
         ),
         (
             "--min-steps",
             spec.min_steps >= 8,
+            spec.min_steps.to_string(),
             "at least 8 steps per period",
         ),
         (
             "--tol",
             spec.tol > 0.0 && spec.tol < 1e-3,
+            spec.tol.to_string(),
             "a relative tolerance in (0, 1e-3)",
         ),
-        ("--max-points", spec.max_points >= 2, "at least 2 points"),
+        (
+            "--max-points",
+            spec.max_points >= 2,
+            spec.max_points.to_string(),
+            "at least 2 points",
+        ),
         (
             "--settle-periods",
             spec.settle_periods >= 2,
+            spec.settle_periods.to_string(),
             "at least 2 periods",
         ),
     ];
-    if let Some((flag, _, expected)) = flags.iter().find(|(_, ok, _)| !ok) {
-        let value = match *flag {
-            "--period-multiple" => spec.periods.to_string(),
-            "--min-steps" => spec.min_steps.to_string(),
-            "--tol" => spec.tol.to_string(),
-            "--max-points" => spec.max_points.to_string(),
-            _ => spec.settle_periods.to_string(),
-        };
-        return Err(Failure::flag(flag, value, *expected));
+    if let Some((flag, _, value, expected)) = flags.into_iter().find(|(_, ok, _, _)| !ok) {
+        return Err(Failure::flag(flag, value, expected));
     }
     Ok(())
 }
