@@ -436,21 +436,36 @@ pub(crate) fn mean_equilibrium(model: &Model, load: usize) -> Option<Section> {
     Some(Section { u: eq.u, v })
 }
 
+/// The model with `loads[load]` at frequency `f` (Hz) on the step rule of every frequency
+/// response (the orbits' too, so that the two compare point for point): a fixed grid that
+/// divides the period, at most `solver.dt` and at least `min_steps` per period, `periods`
+/// periods long, writing no time history (the response is reduced as it runs); and the steps
+/// per period.
+pub(crate) fn on_grid(
+    model: &Model,
+    load: usize,
+    f: f64,
+    min_steps: u32,
+    periods: u32,
+) -> (Model, u64) {
+    let mut m = model.clone();
+    if let Signal::Harmonic { omega, .. } = &mut m.loads[load].signal {
+        *omega = std::f64::consts::TAU * f;
+    }
+    let period = 1.0 / f;
+    let steps = ((period / model.solver.dt).ceil() as u64).max(u64::from(min_steps));
+    m.solver.dt = period / steps as f64;
+    m.solver.adaptive = None;
+    m.solver.t_end = period * f64::from(periods);
+    m.output.every = 0;
+    (m, steps)
+}
+
 /// The model at frequency `f` (Hz): the load's frequency set, a grid that divides the period
 /// (at most `solver.dt`, at least `min_steps` per period), the period limit as its end time,
 /// and `start`, if given, as its initial state.
 fn at_frequency(model: &Model, spec: &Spec, f: f64, start: Option<&Section>) -> (Model, u64) {
-    let mut m = model.clone();
-    if let Signal::Harmonic { omega, .. } = &mut m.loads[spec.load].signal {
-        *omega = std::f64::consts::TAU * f;
-    }
-    let period = 1.0 / f;
-    let steps = ((period / model.solver.dt).ceil() as u64).max(u64::from(spec.min_steps));
-    m.solver.dt = period / steps as f64;
-    m.solver.adaptive = None;
-    m.solver.t_end = period * f64::from(spec.max_periods);
-    // The response is reduced as it runs: no time history is written.
-    m.output.every = 0;
+    let (mut m, steps) = on_grid(model, spec.load, f, spec.min_steps, spec.max_periods);
     if let Some(s) = start {
         m.initial = m
             .dofs

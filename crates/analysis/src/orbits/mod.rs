@@ -77,16 +77,13 @@ pub struct Orbit {
 /// The model at `spec`'s frequency over one period on a grid of at least `min_steps` steps,
 /// starting from `(u, v)` on its free DOFs.
 fn one_period(model: &Model, spec: &Shooting, free: &[String], y: &[f64]) -> Model {
-    let mut m = model.clone();
-    if let Signal::Harmonic { omega, .. } = &mut m.loads[spec.load].signal {
-        *omega = std::f64::consts::TAU * spec.frequency_hz;
-    }
-    let period = 1.0 / spec.frequency_hz;
-    let steps = ((period / model.solver.dt).ceil() as u64).max(u64::from(spec.min_steps));
-    m.solver.dt = period / steps as f64;
-    m.solver.adaptive = None;
-    m.solver.t_end = period * f64::from(spec.periods.max(1));
-    m.output.every = 0;
+    let (mut m, _) = crate::frf::on_grid(
+        model,
+        spec.load,
+        spec.frequency_hz,
+        spec.min_steps,
+        spec.periods.max(1),
+    );
     let k = free.len();
     m.initial = free
         .iter()
@@ -118,7 +115,7 @@ fn shoot_once(
         .iter()
         .map(|d| sim.system().dof_index(d).unwrap_or(0))
         .collect();
-    let mut watch = (chain, Span::new(index));
+    let mut watch = (chain, Span::new(index.clone()));
     sim.integrate(&mut watch).map_err(Failure::Step)?;
     let (chain, span) = watch;
     if let Some((t, why)) = chain.unresolved {
@@ -132,9 +129,8 @@ fn shoot_once(
         });
     }
     let s = sim.state();
-    let index = |d: &String| sim.system().dof_index(d).unwrap_or(0);
-    let mut end: Vec<f64> = free.iter().map(|d| s.u[index(d)]).collect();
-    end.extend(free.iter().map(|d| s.v[index(d)]));
+    let mut end: Vec<f64> = index.iter().map(|&i| s.u[i]).collect();
+    end.extend(index.iter().map(|&i| s.v[i]));
     let by_period = chain.period_column();
     Ok(Period {
         amplitudes: span.amplitudes(),
