@@ -1,6 +1,7 @@
 //! The drivers that chain step attempts into a run: a single step, the fixed grid, adaptive
 //! steps, halving of failed steps, and the commit that both share.
 
+use super::ladder;
 use super::newton::Cache;
 use super::{Adaptive, Known, State, Stepper, TimeGrid, norm_inf};
 use crate::residual::{Side, classify};
@@ -136,7 +137,8 @@ impl<R: Residual> Stepper<R> {
     /// `e = (beta - 1/6) dt^2 (a_{n+1} - a_n)`: a step is accepted when
     /// `|e|_inf <= tol max(|u_n|_inf, |u_{n+1}|_inf)`, and the next is
     /// `dt (tol / err)^(1/3)` times 0.9, at most 5 times and at least a fifth of the last,
-    /// within `[dt_min, dt_max]`. Load breakpoints and (with [`super::Events::locate`]) events
+    /// taken down to the ladder `dt_max 2^(-k/4)` ([`ladder::next`]) and within
+    /// `[dt_min, dt_max]`. Load breakpoints and (with [`super::Events::locate`]) events
     /// are landed on as on a grid. `observer.step` sees every accepted step, numbered from 1;
     /// `dt0` is the first step tried.
     ///
@@ -229,15 +231,10 @@ impl<R: Residual> Stepper<R> {
                 Ok(_) => {}
             }
             let err = self.local_error(weight, h_try, adaptive.tol);
-            let factor = if err == 0.0 {
-                5.0
-            } else {
-                (0.9 * err.powf(-1.0 / 3.0)).clamp(0.2, 5.0)
-            };
             if err > 1.0 && may_shrink {
                 self.stats.rejected += 1;
                 self.stats.rejected_after_event += u64::from(c.after_event);
-                c.h = (h_try * factor.min(0.9)).max(adaptive.dt_min);
+                c.h = ladder::next(h_try, err, &adaptive);
                 continue;
             }
             // A step that leaves its regime ends at the crossing instead, which the observer
@@ -258,7 +255,7 @@ impl<R: Residual> Stepper<R> {
             if self.observe_step(&mut observer, c.k) {
                 return Ok(Some(RunEnd::Stopped { step: c.k }));
             }
-            c.h = (h_try * factor).clamp(adaptive.dt_min, adaptive.dt_max);
+            c.h = ladder::next(h_try, err, &adaptive);
             if self.now.t >= pause && self.now.t < t_end - snap {
                 return Ok(None);
             }

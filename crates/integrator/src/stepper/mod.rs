@@ -4,6 +4,7 @@
 
 mod drive;
 mod events;
+mod ladder;
 mod newton;
 mod options;
 mod snapshot;
