@@ -3,6 +3,7 @@
 //! (`crates/baseline`, the same steps to the bit; tests/baseline.rs) in the same group, so that
 //! the ratio of the two is measured in one run. Throughput is in steps: criterion's
 //! "elements/s" is steps per second. Set-up (validation, assembly) is outside the measurement.
+//! The `no_locate` groups put steps that switch the contact at their ends beside located ones.
 
 use std::path::PathBuf;
 
@@ -80,5 +81,25 @@ fn steps(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, steps);
+/// Steps that switch the contact at their ends (`solver.locate_events = false`) beside located
+/// ones on the same grid: one Newton iteration a step where the regime holds, as located steps
+/// take (docs/performance.md, `--no-locate` at one iteration a step).
+fn unlocated(c: &mut Criterion) {
+    // ip_b1mm at 1e-5 s (500,000 steps), the driveline at its own 1.5e-5 s (200,000 steps).
+    for (name, dt) in [("ip_b1mm", Some(1e-5)), ("driveline_tip_in", None)] {
+        let mut group = c.benchmark_group(format!("no_locate/{name}"));
+        group.sample_size(10);
+        let mut model = fixture(name);
+        if let Some(dt) = dt {
+            model.solver.dt = dt;
+        }
+        let dt = model.solver.dt;
+        bench(&mut group, BenchmarkId::new("located", dt), &model);
+        model.solver.locate_events = false;
+        bench(&mut group, BenchmarkId::new("unlocated", dt), &model);
+        group.finish();
+    }
+}
+
+criterion_group!(benches, steps, unlocated);
 criterion_main!(benches);

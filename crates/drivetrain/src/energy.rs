@@ -305,14 +305,21 @@ fn work(u0: &[f64], u1: &[f64], f0: &[f64], f1: &[f64]) -> f64 {
 
 impl EnergyLedger {
     /// The drives' work over a step, `(u1 - u0) (R0 + R1) / 2` on each driven DOF with its
-    /// reactions `R` at the step's ends: the trapezoidal rule, as for the loads.
-    fn drive_work(&mut self, system: &Drivetrain, start: &State<'_>, end: &State<'_>) -> f64 {
+    /// reactions `R` at the step's ends: the trapezoidal rule, as for the loads. With `carry`
+    /// the step starts where the last one ended, on the same forces, and its reactions there
+    /// are those the last step ended on.
+    fn drive_work(&mut self, system: &Drivetrain, step: &Substep<'_>, carry: bool) -> f64 {
+        let (start, end) = (&step.start, &step.end);
         let [r0, r1, p] = &mut self.drives;
         let k = system.drive_dofs().count();
-        r0.resize(k, 0.0);
-        r1.resize(k, 0.0);
         p.resize(start.u.len(), 0.0);
-        system.drive_torques(start, p, r0);
+        if carry && r1.len() == k {
+            std::mem::swap(r0, r1);
+        } else {
+            r0.resize(k, 0.0);
+            r1.resize(k, 0.0);
+            system.drive_torques(start, p, r0);
+        }
         system.drive_torques(end, p, r1);
         system
             .drive_dofs()
@@ -349,7 +356,8 @@ impl Observer<Drivetrain> for EnergyLedger {
     /// The forces at the step's start and end on the regimes they followed there.
     fn substep(&mut self, system: &Drivetrain, step: &Substep<'_>) {
         let (start, end) = (&step.start, &step.end);
-        if self.last.continues(step) {
+        let carry = self.last.continues(step);
+        if carry {
             std::mem::swap(&mut self.load0, &mut self.load1);
             std::mem::swap(&mut self.damp0, &mut self.damp1);
         } else {
@@ -363,7 +371,7 @@ impl Observer<Drivetrain> for EnergyLedger {
             self.now.external_work += system.angle_load_work(start.u, end.u);
         }
         if system.driven() {
-            self.now.external_work += self.drive_work(system, start, end);
+            self.now.external_work += self.drive_work(system, step, carry);
         }
         if system.excited() {
             // The excitations' power by the trapezoidal rule: exact for a power linear over the

@@ -2,7 +2,7 @@
 //!
 //! Small systems (n <= [`SMALL`]) use a plain Doolittle elimination with row interchanges,
 //! whose loops cost less than the general kernels' dispatch at that size, with fixed-size
-//! copies of its loops for n <= 4 chosen by the dimension; larger ones use faer's blocked
+//! copies of its loops for n <= 8 chosen by the dimension; larger ones use faer's blocked
 //! in-place LU.
 
 use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
@@ -12,6 +12,24 @@ use faer::{MatMut, MatRef, Par};
 
 /// The largest dimension factorized by the plain elimination.
 const SMALL: usize = 16;
+
+/// Calls `$f::<N>(...)` with the const `N` equal to `$n` for `n <= 8` (the kernels at a
+/// constant length: unrolled, without bounds checks), else `$f::<0>(...)` (any length).
+macro_rules! at_size {
+    ($n:expr, $f:ident($($arg:expr),* $(,)?)) => {
+        match $n {
+            1 => $f::<1>($($arg),*),
+            2 => $f::<2>($($arg),*),
+            3 => $f::<3>($($arg),*),
+            4 => $f::<4>($($arg),*),
+            5 => $f::<5>($($arg),*),
+            6 => $f::<6>($($arg),*),
+            7 => $f::<7>($($arg),*),
+            8 => $f::<8>($($arg),*),
+            _ => $f::<0>($($arg),*),
+        }
+    };
+}
 
 /// A square matrix, its in-place LU factors, the row permutation and the scratch memory that
 /// factorizing and solving need, all sized at construction.
@@ -84,13 +102,7 @@ impl DenseLu {
             .iter()
             .fold(0.0f64, |m, x| if x.abs() > m { x.abs() } else { m });
         if n <= SMALL {
-            match n {
-                1 => eliminate::<1>(1, &mut self.a, &mut self.perm),
-                2 => eliminate::<2>(2, &mut self.a, &mut self.perm),
-                3 => eliminate::<3>(3, &mut self.a, &mut self.perm),
-                4 => eliminate::<4>(4, &mut self.a, &mut self.perm),
-                _ => eliminate::<0>(n, &mut self.a, &mut self.perm),
-            }
+            at_size!(n, eliminate(n, &mut self.a, &mut self.perm));
         } else {
             factor::lu_in_place(
                 MatMut::from_column_major_slice_mut(&mut self.a, n, n),
@@ -118,13 +130,7 @@ impl DenseLu {
         let n = self.n;
         if n <= SMALL {
             let (a, perm, inv) = (&self.a, &self.perm, &self.inv_diag);
-            match n {
-                1 => substitute::<1>(1, a, perm, inv, rhs),
-                2 => substitute::<2>(2, a, perm, inv, rhs),
-                3 => substitute::<3>(3, a, perm, inv, rhs),
-                4 => substitute::<4>(4, a, perm, inv, rhs),
-                _ => substitute::<0>(n, a, perm, inv, rhs),
-            }
+            at_size!(n, substitute(n, a, perm, inv, rhs));
             return;
         }
         let perm = PermRef::new_checked(&self.perm, &self.perm_inv, n);
@@ -272,30 +278,20 @@ mod tests {
         /// and solutions, bit for bit.
         #[test]
         fn fixed_size_kernels_equal_the_general_one(
-            n in 1usize..=4,
-            entries in proptest::collection::vec(-1.0..1.0f64, 16),
-            b in proptest::collection::vec(-1.0..1.0f64, 4),
+            n in 1usize..=8,
+            entries in proptest::collection::vec(-1.0..1.0f64, 64),
+            b in proptest::collection::vec(-1.0..1.0f64, 8),
         ) {
             let (mut a0, mut p0) = (entries[..n * n].to_vec(), vec![0; n]);
             let (mut a1, mut p1) = (a0.clone(), p0.clone());
             eliminate::<0>(n, &mut a0, &mut p0);
-            match n {
-                1 => eliminate::<1>(n, &mut a1, &mut p1),
-                2 => eliminate::<2>(n, &mut a1, &mut p1),
-                3 => eliminate::<3>(n, &mut a1, &mut p1),
-                _ => eliminate::<4>(n, &mut a1, &mut p1),
-            }
+            at_size!(n, eliminate(n, &mut a1, &mut p1));
             prop_assert_eq!(&a0, &a1);
             prop_assert_eq!(&p0, &p1);
             let inv: Vec<f64> = (0..n).map(|i| 1.0 / a0[i + i * n]).collect();
             let (mut x0, mut x1) = (b[..n].to_vec(), b[..n].to_vec());
             substitute::<0>(n, &a0, &p0, &inv, &mut x0);
-            match n {
-                1 => substitute::<1>(n, &a1, &p1, &inv, &mut x1),
-                2 => substitute::<2>(n, &a1, &p1, &inv, &mut x1),
-                3 => substitute::<3>(n, &a1, &p1, &inv, &mut x1),
-                _ => substitute::<4>(n, &a1, &p1, &inv, &mut x1),
-            }
+            at_size!(n, substitute(n, &a1, &p1, &inv, &mut x1));
             prop_assert_eq!(x0, x1);
         }
 

@@ -43,38 +43,49 @@ impl Row {
     }
 }
 
+impl Row {
+    /// A solver's run at `tol`: `recorded` measured against the reference, `run` to be timed.
+    fn new(
+        model: &Model,
+        solver: &'static str,
+        tol: f64,
+        recorded: &diffsol_bench::Run,
+        run: Box<dyn Fn()>,
+    ) -> Self {
+        Self {
+            solver,
+            tol,
+            error: max_delta_error(model, recorded),
+            steps: recorded.steps,
+            roots: recorded.roots,
+            times: Vec::new(),
+            repeat: 1,
+            run,
+        }
+    }
+}
+
 fn rows(model: &Model, pair: &Pair) -> Vec<Row> {
     let mut rows = Vec::new();
     for &tol in &TOLS {
-        let run = clunk_run(model, tol, true);
         let m = model.clone();
-        rows.push(Row {
-            solver: "clunk",
-            tol,
-            error: max_delta_error(model, &run),
-            steps: run.steps,
-            roots: run.roots,
-            times: Vec::new(),
-            repeat: 1,
-            run: Box::new(move || {
-                black_box(clunk_run(&m, tol, false));
-            }),
+        let timed = Box::new(move || {
+            black_box(clunk_run(&m, tol, false));
         });
+        rows.push(Row::new(
+            model,
+            "clunk",
+            tol,
+            &clunk_run(model, tol, true),
+            timed,
+        ));
         for method in Method::ALL {
-            let run = diffsol_run(pair, method, tol, true);
             let p = *pair;
-            rows.push(Row {
-                solver: method.name(),
-                tol,
-                error: max_delta_error(model, &run),
-                steps: run.steps,
-                roots: run.roots,
-                times: Vec::new(),
-                repeat: 1,
-                run: Box::new(move || {
-                    black_box(diffsol_run(&p, method, tol, false));
-                }),
+            let timed = Box::new(move || {
+                black_box(diffsol_run(&p, method, tol, false));
             });
+            let recorded = diffsol_run(pair, method, tol, true);
+            rows.push(Row::new(model, method.name(), tol, &recorded, timed));
         }
     }
     rows

@@ -46,6 +46,25 @@ macro_rules! each_event_element {
     };
 }
 
+/// Like `each_element!`, over the elements with a damper ([`crate::elements::Element::undamped`]
+/// false): a kind without any is passed over, and an element without one before its local view
+/// is built.
+macro_rules! each_damped_element {
+    ($self:expr, $at:expr, $u:expr, $v:expr, |$e:ident, $c:ident, $local:ident| $body:expr) => {
+        each_kind!($self.elements, |set| {
+            if set.damped {
+                for ($e, ranges) in set.items.iter().zip(&set.ranges) {
+                    if !$e.undamped() {
+                        let $c = $e.coordinate();
+                        let $local = set.local_of($e, ranges, $at, $u, $v);
+                        $body
+                    }
+                }
+            }
+        })
+    };
+}
+
 /// Sets `p` to zero before the elements add into it: for a few DOFs by stores of a constant
 /// length, which the loads of the element loop that follows read back at once (a call to
 /// `memset` leaves them waiting on its stores).
@@ -365,10 +384,8 @@ impl Drivetrain {
     pub fn damping_force(&self, state: &State<'_>, p: &mut [f64]) {
         zero(p);
         let (at, u, v) = (state.at(), state.u, state.v);
-        each_element!(self, &at, u, v, |e, c, local| {
-            if !e.undamped() {
-                c.distribute(e.damping_force(&local, c.of(u), c.of(v)), p);
-            }
+        each_damped_element!(self, &at, u, v, |e, c, local| {
+            c.distribute(e.damping_force(&local, c.of(u), c.of(v)), p);
         });
     }
 

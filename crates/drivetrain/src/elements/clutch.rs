@@ -211,6 +211,8 @@ pub struct ClutchElement {
     damping: f64,
     /// The drive and coast stages' ends (rad, positive), for the stage numbers.
     ends: [Vec<f64>; 2],
+    /// The curve's breakpoints below 0 (the coast side's), which come first.
+    coast_knees: usize,
 }
 
 /// One side of a clutch's curve, from the origin outwards: each stage's stiffness (N m/rad),
@@ -264,6 +266,7 @@ impl ClutchElement {
         Self {
             name,
             at: Coordinate::between(from, to),
+            coast_knees: curve.points().partition_point(|p| *p < 0.0),
             curve,
             sliders,
             damping,
@@ -276,18 +279,12 @@ impl ClutchElement {
         self.curve.points().len()
     }
 
-    /// The breakpoints on the coast side (below 0), which come first.
-    #[inline]
-    fn coast_knees(&self) -> usize {
-        self.curve.points().partition_point(|p| *p < 0.0)
-    }
-
     /// The region of the curve on the regime: the breakpoints below `x`. A breakpoint's flag
     /// is on beyond it, outwards from the origin: below a coast one, above a drive one (so that
     /// a mirrored curve's flags are the mirror of each other's).
     #[inline]
     fn region(&self, regime: &[bool]) -> usize {
-        let (coast, drive) = regime[..self.knees()].split_at(self.coast_knees());
+        let (coast, drive) = regime[..self.knees()].split_at(self.coast_knees);
         let on = |flags: &[bool]| flags.iter().filter(|f| **f).count();
         coast.len() - on(coast) + on(drive)
     }
@@ -366,7 +363,7 @@ impl Element for ClutchElement {
     /// `p - x` for a coast breakpoint `p < 0`, `x - p` for a drive one, then the slider's.
     fn events(&self, at: &Local<'_>, x: f64, xd: f64, g: &mut [f64]) {
         let m = self.knees();
-        let coast = self.coast_knees();
+        let coast = self.coast_knees;
         for (j, (gj, p)) in g[..m].iter_mut().zip(self.curve.points()).enumerate() {
             *gj = if j < coast { p - x } else { x - p };
         }
@@ -394,7 +391,7 @@ impl Element for ClutchElement {
     }
 
     fn event_rates(&self, at: &Local<'_>, _x: f64, xd: f64, xdd: f64, g_rate: &mut [f64]) {
-        let (m, coast) = (self.knees(), self.coast_knees());
+        let (m, coast) = (self.knees(), self.coast_knees);
         g_rate[..coast].fill(-xd);
         g_rate[coast..m].fill(xd);
         if let Some((s, phase)) = self.slider(at.regime) {
@@ -404,7 +401,7 @@ impl Element for ClutchElement {
 
     /// The stiffer end stage of the two sides, the slider stuck.
     fn stiffest(&self, regime: &mut [bool]) {
-        let (m, coast) = (self.knees(), self.coast_knees());
+        let (m, coast) = (self.knees(), self.coast_knees);
         let slopes = self.curve.slopes();
         let flags = &mut regime[..m];
         flags.fill(false);

@@ -393,6 +393,9 @@ pub struct Kind<E> {
     angle: bool,
     /// Whether any element has event functions: the event passes skip a kind without.
     pub(crate) has_events: bool,
+    /// Whether any element has a damper: the energy account's dampers' pass skips a kind
+    /// without.
+    pub(crate) damped: bool,
 }
 
 impl<E> Default for Kind<E> {
@@ -402,6 +405,7 @@ impl<E> Default for Kind<E> {
             ranges: Vec::new(),
             angle: false,
             has_events: false,
+            damped: false,
         }
     }
 }
@@ -419,11 +423,13 @@ impl<E: Element> Kind<E> {
         }
         let angle = items.iter().any(Element::reads_angle);
         let has_events = items.iter().any(|e| e.event_count() > 0);
+        let damped = items.iter().any(|e| !e.undamped());
         Self {
             items,
             ranges,
             angle,
             has_events,
+            damped,
         }
     }
 

@@ -45,6 +45,10 @@ impl<R: Residual> Stepper<R> {
             2 => self.try_step_n::<2>(t1, side, cache),
             3 => self.try_step_n::<3>(t1, side, cache),
             4 => self.try_step_n::<4>(t1, side, cache),
+            5 => self.try_step_n::<5>(t1, side, cache),
+            6 => self.try_step_n::<6>(t1, side, cache),
+            7 => self.try_step_n::<7>(t1, side, cache),
+            8 => self.try_step_n::<8>(t1, side, cache),
             _ => self.try_step_n::<0>(t1, side, cache),
         }
     }
