@@ -299,19 +299,17 @@ pub fn clunk_run(model: &Model, tol: f64, record: bool) -> Run {
     run
 }
 
-/// The reference's tolerances: the convergence study's.
-const REFERENCE: Options = Options {
-    rtol: 1e-12,
-    atol: 1e-14,
-    h_max: 1e-4,
-    max_steps: 100_000_000,
-};
-
 /// The largest `|delta - delta_ref|` (m) over a run's own time points.
 pub fn max_delta_error(model: &Model, run: &Run) -> f64 {
     let eq = Equations::new(model).expect("the reference's equations");
     let (u0, v0) = eq.initial();
-    let sol = reference::solve(&eq, 0.0, u0, v0, &run.t, &REFERENCE).expect("the reference");
+    // The convergence study's reference: the solver's own tolerances, its step capped below
+    // the shortest contact episode.
+    let options = Options {
+        h_max: 1e-4,
+        ..Options::default()
+    };
+    let sol = reference::solve(&eq, 0.0, u0, v0, &run.t, &options).expect("the reference");
     (0..sol.history.len())
         .map(|k| (eq.delta(0, sol.history.state(k).u) - run.delta[k]).abs())
         .fold(0.0, f64::max)

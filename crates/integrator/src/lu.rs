@@ -13,9 +13,23 @@ use faer::{MatMut, MatRef, Par};
 /// The largest dimension factorized by the plain elimination.
 const SMALL: usize = 16;
 
-/// Calls `$f::<N>(...)` with the const `N` equal to `$n` for `n <= 8` (the kernels at a
-/// constant length: unrolled, without bounds checks), else `$f::<0>(...)` (any length).
+/// Calls `$f::<N>(...)` (or the method `$recv.$f::<N>(...)`) with the const `N` equal to `$n`
+/// for `n <= 8` (the loops at a constant length: unrolled, without bounds checks), else
+/// `$f::<0>(...)` (any length): the small LU's kernels and the Newton step's vector loops.
 macro_rules! at_size {
+    ($n:expr, $recv:ident . $f:ident($($arg:expr),* $(,)?)) => {
+        match $n {
+            1 => $recv.$f::<1>($($arg),*),
+            2 => $recv.$f::<2>($($arg),*),
+            3 => $recv.$f::<3>($($arg),*),
+            4 => $recv.$f::<4>($($arg),*),
+            5 => $recv.$f::<5>($($arg),*),
+            6 => $recv.$f::<6>($($arg),*),
+            7 => $recv.$f::<7>($($arg),*),
+            8 => $recv.$f::<8>($($arg),*),
+            _ => $recv.$f::<0>($($arg),*),
+        }
+    };
     ($n:expr, $f:ident($($arg:expr),* $(,)?)) => {
         match $n {
             1 => $f::<1>($($arg),*),
@@ -30,6 +44,8 @@ macro_rules! at_size {
         }
     };
 }
+
+pub(crate) use at_size;
 
 /// A square matrix, its in-place LU factors, the row permutation and the scratch memory that
 /// factorizing and solving need, all sized at construction.

@@ -3,7 +3,7 @@
 use super::{Committed, Stepper, Trial, first_non_finite, norm_inf};
 use crate::Stats;
 use crate::linear::{Factor, Matrices};
-use crate::lu::size;
+use crate::lu::{at_size, size};
 use crate::residual::{At, Side, classify};
 use crate::tangent_cache::TangentCache;
 use crate::{Error, Newmark, Residual};
@@ -40,17 +40,7 @@ impl<R: Residual> Stepper<R> {
     pub(super) fn try_step(&mut self, t1: f64, side: Side, cache: Cache) -> Result<usize, Error> {
         // The vector loops of a small system at a constant length: unrolled, without bounds
         // checks (the same operations in the same order as the general loop).
-        match self.now.u.len() {
-            1 => self.try_step_n::<1>(t1, side, cache),
-            2 => self.try_step_n::<2>(t1, side, cache),
-            3 => self.try_step_n::<3>(t1, side, cache),
-            4 => self.try_step_n::<4>(t1, side, cache),
-            5 => self.try_step_n::<5>(t1, side, cache),
-            6 => self.try_step_n::<6>(t1, side, cache),
-            7 => self.try_step_n::<7>(t1, side, cache),
-            8 => self.try_step_n::<8>(t1, side, cache),
-            _ => self.try_step_n::<0>(t1, side, cache),
-        }
+        at_size!(self.now.u.len(), self.try_step_n(t1, side, cache))
     }
 
     /// [`Self::try_step`] for `N` DOFs (any number when `N` is 0).
