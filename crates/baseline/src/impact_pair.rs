@@ -4,6 +4,7 @@
 
 use serde_json::Value;
 
+use crate::crossing::{self, Search};
 use crate::{Scheme, number};
 
 /// Relative width of the bracket that locates a crossing, as a fraction of the step.
@@ -283,6 +284,9 @@ impl ImpactPair {
         let mismatch = |g: &[f64; 2], r: &[bool; 2]| (g[0] > 0.0) != r[0] || (g[1] > 0.0) != r[1];
         let mut span = t1 - s.t;
         let width = (EVENT_TOL * span).max(4.0 * f64::EPSILON * s.t.abs());
+        // The trial to the end of the earliest bracket past a crossing, and its time.
+        let mut kept: Option<(f64, Trial)> = None;
+        let mut rates = true;
         if !mismatch(&g1, &s.regime) {
             let h = excursion(g0, rate0, g1, rate1, s.regime, span).filter(|h| *h > width)?;
             let dt = (s.t + h) - s.t;
@@ -301,24 +305,30 @@ impl ImpactPair {
                     switched: 0,
                 });
             }
+            kept = Some((s.t + h, probe));
             span = h;
+            rates = false;
         }
-        let mut first = span;
-        for i in 0..2 {
-            if (g1[i] > 0.0) == s.regime[i] {
-                continue;
-            }
-            if (g0[i] > 0.0) == (g1[i] > 0.0) {
-                first = 0.0;
-                continue;
-            }
-            first = first.min(self.crossing(s, i, span.min(first), g0[i], g1[i], width));
-        }
+        let first = self.earliest(
+            s,
+            [g0, rate0],
+            (&mut g1, rate1),
+            span,
+            width,
+            rates,
+            &mut kept,
+        );
         let g = if first > 0.0 {
-            let dt = (s.t + first) - s.t;
-            let tr = self.trial(s, dt, &self.factor(s.regime, dt));
+            let t = s.t + first;
+            let tr = match kept {
+                Some((at, tr)) if at == t => tr,
+                _ => {
+                    let dt = t - s.t;
+                    self.trial(s, dt, &self.factor(s.regime, dt))
+                }
+            };
             *s = PairState {
-                t: s.t + first,
+                t,
                 u: tr.u,
                 v: tr.v,
                 a: tr.a,
@@ -342,52 +352,54 @@ impl ImpactPair {
         })
     }
 
-    /// The step length in `(0, hi]` at which event `i` changes sign on the frozen regime, by
-    /// regula falsi with the Illinois modification, bracketed to `width`: the bracket's end past
-    /// the crossing.
-    fn crossing(&self, s: &PairState, i: usize, hi: f64, g_lo: f64, g_hi: f64, width: f64) -> f64 {
-        let (mut lo, mut hi, mut g_lo, mut g_hi) = (0.0, hi, g_lo, g_hi);
-        let mut side = 0i8;
-        // Trials since the bracket last halved: past two, the next one bisects, so that the
-        // search ends even where the secant crawls (a crossing at zero slope, an end at g = 0).
-        let (mut slow, mut halved_at) = (0, hi - lo);
-        for _ in 0..200 {
-            if hi - lo <= width {
-                break;
+    /// The earliest crossing over the events that left their regime by `span` (`g1` there,
+    /// then at the end of the earliest bracket), as a step from `s`, located to `width`; `0`
+    /// when one is already past its flank at the start. With `rates`, a search over the whole
+    /// span is aimed first at the crossing of the events' cubic Hermite interpolant. The trial
+    /// to the bracket's end is kept in `kept`, with its time.
+    #[allow(clippy::too_many_arguments)]
+    fn earliest(
+        &self,
+        s: &PairState,
+        [g0, rate0]: [[f64; 2]; 2],
+        (g1, rate1): (&mut [f64; 2], [f64; 2]),
+        span: f64,
+        width: f64,
+        rates: bool,
+        kept: &mut Option<(f64, Trial)>,
+    ) -> f64 {
+        let mut first = span;
+        for i in 0..2 {
+            if (g1[i] > 0.0) == s.regime[i] {
+                continue;
             }
-            // The secant through the bracket's ends, kept half the target width inside them so
-            // that a trial next to the crossing closes the bracket; bisection if it is not a number.
-            let h = lo + (hi - lo) * g_lo / (g_lo - g_hi);
-            let h = if h.is_nan() || slow >= 2 {
-                0.5 * (lo + hi)
-            } else {
-                h.clamp(lo + 0.5 * width, hi - 0.5 * width)
-            };
-            let dt = (s.t + h) - s.t;
-            let tr = self.trial(s, dt, &self.factor(s.regime, dt));
-            let g = self.events(&tr.u, &tr.v).0[i];
-            if (g > 0.0) == (g_lo > 0.0) {
-                lo = h;
-                g_lo = g;
-                if side == -1 {
-                    g_hi *= 0.5;
+            if (g0[i] > 0.0) == (g1[i] > 0.0) {
+                first = 0.0;
+                continue;
+            }
+            if first == 0.0 {
+                continue;
+            }
+            let mut search = Search::new(first, g0[i], g1[i], width);
+            if rates && first == span {
+                let c = crossing::hermite(g0[i], span * rate0[i], g1[i], span * rate1[i]);
+                if let Some((x, slope)) = crossing::first_root(&c) {
+                    search.aim(x * span, slope / span);
                 }
-                side = -1;
-            } else {
-                hi = h;
-                g_hi = g;
-                if side == 1 {
-                    g_lo *= 0.5;
+            }
+            for _ in 0..200 {
+                let Some(h) = search.next() else { break };
+                let dt = (s.t + h) - s.t;
+                let tr = self.trial(s, dt, &self.factor(s.regime, dt));
+                let g = self.events(&tr.u, &tr.v).0;
+                if search.update(h, g[i]) {
+                    *g1 = g;
+                    *kept = Some((s.t + h, tr));
                 }
-                side = 1;
             }
-            if hi - lo <= 0.5 * halved_at {
-                (slow, halved_at) = (0, hi - lo);
-            } else {
-                slow += 1;
-            }
+            first = first.min(search.hi);
         }
-        hi
+        first
     }
 }
 

@@ -11,6 +11,7 @@
 //! for operation (the acceleration form of eqs. 5-7, the same LU with partial pivoting, the
 //! same crossing search), so the two agree to round-off and the benches compare equal work.
 
+mod crossing;
 mod cubic;
 mod impact_pair;
 

@@ -117,6 +117,34 @@ mod tests {
     use integrator::{History, Stepper};
 
     #[test]
+    fn the_tangent_by_value_assembles_what_the_entries_add() {
+        // The rattling chain on the sparse path, its tangent read by value and entry by
+        // entry: the same effective matrices, added in the same order, so the same history to
+        // the bit, with its contact events.
+        let model = rattling_chain(100, 1e-4, 0.2, 1e-4);
+        let run = |by_value: bool| {
+            let mut system = Drivetrain::new(&model).unwrap();
+            system.write_tangent_values(by_value);
+            let (u0, v0) = model.initial_state(&model.dof_map());
+            let solver = &model.solver;
+            let mut stepper =
+                Stepper::new(system, solver.newmark(), solver.newton(), 0.0, &u0, &v0).unwrap();
+            assert!(stepper.is_sparse());
+            stepper.set_events(solver.events()).unwrap();
+            let grid = integrator::TimeGrid::new(0.0, solver.t_end, solver.dt).unwrap();
+            let mut history = History::new();
+            stepper.run(&grid, &mut history).unwrap();
+            (history, stepper.stats().events)
+        };
+        let ((a, events), (b, same_events)) = (run(true), run(false));
+        assert!(events > 10, "{events} events: the chain rattles");
+        assert_eq!(events, same_events);
+        assert_eq!(a.t, b.t);
+        assert_eq!(a.u, b.u);
+        assert_eq!(a.v, b.v);
+    }
+
+    #[test]
     fn the_chain_is_valid_and_takes_the_sparse_path_at_the_same_result() {
         // 70 DOFs take the sparse path; the same model with its pattern hidden takes the dense
         // one. Both integrate the same equations: the histories agree to round-off at every

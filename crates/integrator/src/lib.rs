@@ -23,6 +23,7 @@
 //! ```
 
 mod error;
+mod ldl;
 mod linear;
 mod lu;
 mod modal;

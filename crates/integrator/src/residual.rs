@@ -188,6 +188,31 @@ pub trait Residual {
     fn tangent_pattern(&self) -> Option<Vec<(usize, usize)>> {
         None
     }
+
+    /// For a system on the sparse path: the entries `(i, j)` (either triangle, each standing
+    /// for itself and its mirror) that [`Residual::tangent_values`] writes, in its order, the
+    /// same in every regime. Defaults to none: the sparse path then assembles entry by entry
+    /// through [`Residual::add_tangent`].
+    fn tangent_sequence(&self) -> Option<Vec<(usize, usize)>> {
+        None
+    }
+
+    /// Writes `cu K_t + cv C_t` at `(u, v)` on the regime of `at` as one value per entry of
+    /// [`Residual::tangent_sequence`], in its order, into `values` (an entry and its mirror
+    /// once): what [`Residual::add_tangent`] adds, written where the sparse assembly reads it
+    /// without a call per entry. Called only for a system that gives a sequence; defaults to
+    /// writing nothing.
+    fn tangent_values(
+        &self,
+        at: &At<'_>,
+        u: &[f64],
+        v: &[f64],
+        cu: f64,
+        cv: f64,
+        values: &mut [f64],
+    ) {
+        let _ = (at, u, v, cu, cv, values);
+    }
 }
 
 impl<T: Residual + ?Sized> Residual for &T {
@@ -264,6 +289,20 @@ impl<T: Residual + ?Sized> Residual for &T {
     }
     fn tangent_pattern(&self) -> Option<Vec<(usize, usize)>> {
         (**self).tangent_pattern()
+    }
+    fn tangent_sequence(&self) -> Option<Vec<(usize, usize)>> {
+        (**self).tangent_sequence()
+    }
+    fn tangent_values(
+        &self,
+        at: &At<'_>,
+        u: &[f64],
+        v: &[f64],
+        cu: f64,
+        cv: f64,
+        values: &mut [f64],
+    ) {
+        (**self).tangent_values(at, u, v, cu, cv, values);
     }
 }
 

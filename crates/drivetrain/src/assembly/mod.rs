@@ -65,6 +65,8 @@ pub struct Drivetrain {
     /// Whether the system declares its sparsity pattern (large systems then take the sparse
     /// path).
     declares_pattern: bool,
+    /// Whether the sparse path reads the tangent by value ([`Residual::tangent_values`]).
+    writes_values: bool,
     /// Whether an element feeds energy in by itself ([`Element::excited`]).
     excited: bool,
     /// The model's loads per DOF when every one is constant, summed once (the step then copies
@@ -135,6 +137,7 @@ impl Drivetrain {
             inputs: None,
             replaced: Vec::new(),
             declares_pattern: true,
+            writes_values: true,
             dof_index: dof_index.clone(),
         };
         system.steady = system.steady_loads();
@@ -175,6 +178,12 @@ impl Drivetrain {
     /// take the sparse path; off, every size takes the dense one (for comparisons).
     pub fn declare_pattern(&mut self, on: bool) {
         self.declares_pattern = on;
+    }
+
+    /// Whether the sparse path reads the tangent by value (the default); off, it assembles
+    /// entry by entry through [`Residual::add_tangent`] (for comparisons).
+    pub fn write_tangent_values(&mut self, on: bool) {
+        self.writes_values = on;
     }
 
     /// Carries `history`, committed by `from` (the same model's drivetrain with other numbers:
@@ -591,6 +600,37 @@ impl Residual for Drivetrain {
             linear &= set.items.iter().all(Element::linear_in_regime);
         });
         linear
+    }
+
+    /// Each element's block, diagonal then coupling, as `tangent_values` writes it; none where
+    /// a load of the angle adds its slope (only where it has one: no fixed sequence).
+    fn tangent_sequence(&self) -> Option<Vec<(usize, usize)>> {
+        if !(self.declares_pattern && self.writes_values && self.angle_loads.is_empty()) {
+            return None;
+        }
+        let mut sequence = Vec::new();
+        each_kind!(self.elements, |set| {
+            for e in &set.items {
+                sequence.extend(e.coordinate().block_entries());
+            }
+        });
+        Some(sequence)
+    }
+
+    fn tangent_values(
+        &self,
+        at: &At<'_>,
+        u: &[f64],
+        v: &[f64],
+        cu: f64,
+        cv: f64,
+        values: &mut [f64],
+    ) {
+        let mut k = 0;
+        each_element!(self, at, u, v, |e, c, local| {
+            let stiffness = e.tangent(&local, c.of(u), c.of(v), cu, cv);
+            k += c.write_block(stiffness, &mut values[k..]);
+        });
     }
 
     /// Each element couples its two nodes: a chain's pattern is tridiagonal.

@@ -76,6 +76,40 @@ impl Coordinate {
         }
     }
 
+    /// The entries of the block `k grad(x) grad(x)^T` that [`Coordinate::write_block`]
+    /// writes, in its order: the diagonal, then the coupling once.
+    pub fn block_entries(&self) -> impl Iterator<Item = (usize, usize)> {
+        let [a, b] = self.dofs;
+        let coupling = a.zip(b);
+        a.map(|i| (i, i))
+            .into_iter()
+            .chain(b.map(|j| (j, j)))
+            .chain(coupling)
+    }
+
+    /// Writes the block `k grad(x) grad(x)^T` as [`Coordinate::block_entries`] lists it (the
+    /// values [`Coordinate::couple`] adds, the coupling once) into the front of `out`; returns
+    /// how many it wrote.
+    #[inline]
+    pub fn write_block(&self, k: f64, out: &mut [f64]) -> usize {
+        let [ga, gb] = self.gains;
+        match self.dofs {
+            [Some(_), Some(_)] => {
+                out[..3].copy_from_slice(&[k * ga * ga, k * gb * gb, k * ga * gb]);
+                3
+            }
+            [Some(_), None] => {
+                out[0] = k * ga * ga;
+                1
+            }
+            [None, Some(_)] => {
+                out[0] = k * gb * gb;
+                1
+            }
+            [None, None] => 0,
+        }
+    }
+
     /// Adds the block `k grad(x) grad(x)^T`, diagonal first.
     #[inline]
     pub fn couple(&self, k: f64, add: &mut dyn FnMut(usize, usize, f64)) {

@@ -75,8 +75,9 @@ const CACHE_ENTRIES: usize = 8;
 /// when the step's end disagrees with the regime (or, for a system that gives
 /// [`Residual::event_rates`], when the cubic Hermite interpolant of a `g_i` over the step crosses
 /// zero and comes back, and a shorter step to its turning point confirms it), the crossing
-/// `g_i = 0` is found by regula falsi (Illinois) on the step length, each trial a Newton solve
-/// of the frozen regime, the step is taken to it, the regime switched, the acceleration restarted, and observers told
+/// `g_i = 0` is found by a secant search on the step length (aimed first at the crossing of
+/// the step's cubic Hermite interpolant), each trial a Newton solve of the frozen regime, the
+/// step is taken to it, the regime switched, the acceleration restarted, and observers told
 /// ([`crate::Observer::event`]). Every step then integrates a smooth law, which keeps the
 /// scheme's order through impacts. Without location, every force evaluation follows the signs
 /// of the event functions at the state evaluated.
@@ -115,8 +116,10 @@ pub struct Stepper<R> {
     /// Event functions at the start and at the end of a step, and their rates there.
     g_start: Vec<f64>,
     g_end: Vec<f64>,
-    /// The event functions at the end of the earliest crossing's bracket found so far.
+    /// The event functions at the end of the earliest crossing's bracket found so far, and
+    /// the trial step there.
     g_first: Vec<f64>,
+    kept: events::Kept,
     rate_start: Vec<f64>,
     rate_end: Vec<f64>,
     /// Whether `g_start` and `rate_start` hold the values at the committed state: carried
@@ -196,9 +199,31 @@ impl Committed {
     }
 }
 
+/// Per DOF whether it is `prescribed` (empty when none is), and the initial state `(u0, v0)`
+/// with those DOFs on their motion at `t0`.
+fn on_motion<R: Residual>(
+    system: &R,
+    prescribed: &[usize],
+    t0: f64,
+    (u0, v0): (&[f64], &[f64]),
+) -> (Vec<bool>, Vec<f64>, Vec<f64>) {
+    let n = u0.len();
+    let (mut u0, mut v0) = (u0.to_vec(), v0.to_vec());
+    if prescribed.is_empty() {
+        return (Vec::new(), u0, v0);
+    }
+    let mut held = vec![false; n];
+    for &i in prescribed {
+        held[i] = true;
+    }
+    system.prescribed_motion(t0, Side::After, &mut u0, &mut v0, &mut vec![0.0; n]);
+    (held, u0, v0)
+}
+
 /// The system's mass matrix, on the dense path or (with a declared pattern, from
-/// [`SPARSE_FROM`] DOFs) the sparse one, with its factorization.
-fn mass_matrices<R: Residual>(system: &R) -> Result<(Matrices, Factor), Error> {
+/// [`SPARSE_FROM`] DOFs) the sparse one, with its factorization; the sparse path assembles by
+/// value where the system gives a sequence of tangent entries (the DOFs `held` left out).
+fn mass_matrices<R: Residual>(system: &R, held: &[bool]) -> Result<(Matrices, Factor), Error> {
     let n = system.dim();
     let pattern = if n >= SPARSE_FROM {
         system.tangent_pattern()
@@ -213,6 +238,11 @@ fn mass_matrices<R: Residual>(system: &R) -> Result<(Matrices, Factor), Error> {
         })?,
         None => Matrices::dense(&dense(n, mass)),
     };
+    if matrices.is_sparse()
+        && let Some(sequence) = system.tangent_sequence()
+    {
+        matrices.take_sequence(&sequence, held);
+    }
     let mut mass_factor = matrices.new_factor();
     matrices
         .factor(&mut mass_factor, 1.0, |_| {})
@@ -318,22 +348,13 @@ impl<R: Residual> Stepper<R> {
         let n = system.dim();
         assert_eq!(u0.len(), n, "u0 has {} entries for {n} DOFs", u0.len());
         assert_eq!(v0.len(), n, "v0 has {} entries for {n} DOFs", v0.len());
-        // The prescribed DOFs start on their motion.
         let prescribed = system.prescribed();
-        let mut held = Vec::new();
-        let (mut u0, mut v0) = (u0.to_vec(), v0.to_vec());
-        if !prescribed.is_empty() {
-            held = vec![false; n];
-            for &i in &prescribed {
-                held[i] = true;
-            }
-            system.prescribed_motion(t0, Side::After, &mut u0, &mut v0, &mut vec![0.0; n]);
-        }
+        let (held, u0, v0) = on_motion(&system, &prescribed, t0, (u0, v0));
         let (u0, v0) = (&u0[..], &v0[..]);
         if let Some(dof) = first_non_finite(&[u0, v0]).or((!t0.is_finite()).then_some(0)) {
             return Err(Error::InitialState { t: t0, dof });
         }
-        let (matrices, mass_factor) = mass_matrices(&system)?;
+        let (matrices, mass_factor) = mass_matrices(&system, &held)?;
         let ne = system.event_count();
         let nh = system.history_len();
         let linear_in_regime = system.linear_in_regime();
@@ -378,6 +399,7 @@ impl<R: Residual> Stepper<R> {
             g_start,
             g_end: vec![0.0; ne],
             g_first: vec![0.0; ne],
+            kept: events::Kept::new(n),
             rate_start: vec![0.0; ne],
             rate_end: vec![0.0; ne],
             start_known: Known::default(),

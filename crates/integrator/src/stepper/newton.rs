@@ -3,6 +3,7 @@
 use super::{Committed, Stepper, Trial, first_non_finite, norm_inf};
 use crate::Stats;
 use crate::linear::{Factor, Matrices};
+use crate::lu::ZeroPivot;
 use crate::lu::{at_size, size};
 use crate::residual::{At, Side, classify};
 use crate::tangent_cache::TangentCache;
@@ -144,12 +145,16 @@ impl<R: Residual> Stepper<R> {
             select(cached, own, refactor, (at.regime, &coeffs), &mut self.stats);
         if fresh {
             let (u, v, held) = (&tr.u, &tr.v, &self.held);
-            *note = self
-                .matrices
-                .factor(factor, wm, |add| {
-                    tangent(system, &at, (u, v), (wf * cu, wf * cv), held, add);
-                })
-                .map_err(|z| Error::singular_tangent(plan.t1, plan.step, iter, z))?;
+            *note = effective(
+                &mut self.matrices,
+                factor,
+                system,
+                &at,
+                (u, v),
+                coeffs,
+                held,
+            )
+            .map_err(|z| Error::singular_tangent(plan.t1, plan.step, iter, z))?;
             self.stats.tangent_evals += 1;
             self.stats.factorizations += 1;
         }
@@ -186,6 +191,31 @@ impl<R: Residual> Stepper<R> {
                 small_increment(increment, disp_scale, residual, last, tol)
             },
         )
+    }
+}
+
+/// Assembles and factorizes the effective matrix `c0 M + cu K_t + cv C_t` (`coeffs`) at
+/// `(u, v)` into `factor`, without the tangent's rows and columns of the DOFs `held`; the
+/// largest ratio of a diagonal entry to its inertia part ([`Matrices::factor`]). Kept out of
+/// line: a step that reuses its factorization, the usual one, does not carry its code.
+#[inline(never)]
+pub(super) fn effective<R: Residual>(
+    matrices: &mut Matrices,
+    factor: &mut Factor,
+    system: &R,
+    at: &At<'_>,
+    (u, v): (&[f64], &[f64]),
+    [c0, cu, cv]: [f64; 3],
+    held: &[bool],
+) -> Result<f64, ZeroPivot> {
+    if matrices.by_values() {
+        matrices.factor_values(factor, c0, |values| {
+            system.tangent_values(at, u, v, cu, cv, values);
+        })
+    } else {
+        matrices.factor(factor, c0, |add| {
+            tangent(system, at, (u, v), (cu, cv), held, add);
+        })
     }
 }
 

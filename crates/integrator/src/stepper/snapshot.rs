@@ -4,7 +4,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::{Committed, Known, Stepper};
+use super::{Committed, Known, Stepper, newton};
 use crate::residual::{At, classify};
 use crate::tangent_cache::CacheKeys;
 use crate::{Error, Residual, State, Stats};
@@ -144,17 +144,23 @@ impl<R: Residual> Stepper<R> {
         }
         if let (Some(cache), Some(keys)) = (self.cache.as_mut(), snapshot.cache.as_ref()) {
             let (system, matrices, now) = (&self.system, &mut self.matrices, &s);
+            let held = &self.held;
             let rebuilt = cache.restore(keys, |regime, coeffs, factor| {
                 let at = At {
                     t: now.t,
                     regime,
                     history: &now.history,
                 };
-                matrices
-                    .factor(factor, coeffs[0], |add| {
-                        system.add_tangent(&at, &now.u, &now.v, coeffs[1], coeffs[2], add);
-                    })
-                    .ok()
+                newton::effective(
+                    matrices,
+                    factor,
+                    system,
+                    &at,
+                    (&now.u, &now.v),
+                    *coeffs,
+                    held,
+                )
+                .ok()
             });
             if !rebuilt {
                 return Err(Error::Snapshot {

@@ -7,9 +7,13 @@
 //! supernodal one), computes the symbolic Cholesky factorization of that permuted pattern once,
 //! and refactorizes numerically (`L D L^T`) into storage allocated at construction, with no
 //! permutation or copy of the matrix at each factorization. Assembly adds each entry straight
-//! into its place in the permuted values: found once by a binary search within its column, then
-//! read from the positions recorded for the system's sequence of entries (an element adds the
-//! same entries in the same order at every assembly). Solves permute the right-hand side.
+//! into its place in the permuted values: for a system that writes its tangent by value
+//! ([`crate::Residual::tangent_values`]), each value into the place mapped once for its entry
+//! of the system's sequence; otherwise entry by entry, each found once by a binary search within
+//! its column, then read from the positions recorded for the system's sequence of entries (an
+//! element adds the same entries in the same order at every assembly). A simplicial factor is
+//! computed and solved by [`crate::ldl`]'s kernels (faer's arithmetic, with each row's pattern
+//! found once), a supernodal one by faer's. Solves permute the right-hand side.
 
 use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
 use faer::linalg::cholesky::ldlt::factor::LdltRegularization;
@@ -20,6 +24,7 @@ use faer::sparse::linalg::cholesky::{
 use faer::sparse::{SparseColMatRef, SymbolicSparseColMat, SymbolicSparseColMatRef};
 use faer::{Conj, Mat, MatMut, Par, Side};
 
+use crate::ldl::Simplicial;
 use crate::lu::{DenseLu, ZeroPivot};
 
 /// Systems with at least this many DOFs and a declared pattern take the sparse path.
@@ -99,6 +104,14 @@ struct Positions {
     recorded: bool,
 }
 
+/// The positions in the permuted values of the entries a system writes by value, in its order
+/// (the last position, past the matrix, for an entry of a held DOF's row or column), and the
+/// room it writes them into.
+struct Sequence {
+    slots: Vec<usize>,
+    values: Vec<f64>,
+}
+
 /// What the sparse path shares between its factorizations.
 pub(crate) struct Sparse {
     /// `P A P^T` in the triangle `side`.
@@ -108,6 +121,9 @@ pub(crate) struct Sparse {
     fwd: Vec<usize>,
     inv: Vec<usize>,
     symbolic: SymbolicCholesky<usize>,
+    /// The numeric kernels of a simplicial factorization, with its rows' patterns found once
+    /// (`None` for a supernodal one, which faer's kernels factorize and solve).
+    simplicial: Option<Simplicial>,
     /// The mass matrix's values in the permuted pattern.
     mass: Vec<f64>,
     /// The mass matrix's entries `(i, j, value)`, lower triangle, original numbering.
@@ -115,6 +131,9 @@ pub(crate) struct Sparse {
     /// The positions of the diagonal entries in the permuted pattern, by original index.
     diagonal: Vec<usize>,
     positions: Positions,
+    /// Where each value of the system's sequence of tangent entries goes
+    /// ([`crate::Residual::tangent_sequence`]), when it has one.
+    sequence: Option<Sequence>,
     /// The matrix being assembled.
     values: Vec<f64>,
     /// A permuted right-hand side.
@@ -198,10 +217,12 @@ impl Matrices {
             pattern = Pattern::new(n, &permuted, side);
             symbolic = symbolic_of(&pattern, side)?;
         }
+        let simplicial = Simplicial::of(&symbolic, (pattern.0.col_ptr(), pattern.0.row_idx()));
         let diagonal = (0..n)
             .map(|i| pattern.position(inv[i], inv[i], side))
             .collect::<Option<Vec<_>>>()?;
-        let mut values = vec![0.0; pattern.len()];
+        // One value past the matrix: where the entries of held DOFs go.
+        let mut values = vec![0.0; pattern.len() + 1];
         // A symmetric matrix lists both (i, j) and (j, i): keep the lower one.
         let mass_entries: Vec<_> = mass.iter().copied().filter(|&(i, j, _)| i >= j).collect();
         for &(i, j, x) in &mass_entries {
@@ -229,12 +250,74 @@ impl Matrices {
                 fwd,
                 inv,
                 symbolic,
+                simplicial,
                 diagonal,
                 positions: Positions::default(),
+                sequence: None,
                 work: vec![0.0; n],
                 mem: MemBuffer::new(req),
             })),
         })
+    }
+
+    /// On the sparse path: assembles the tangent terms from here on by value, one per entry of
+    /// `sequence` in its order (either triangle; each stands for itself and its mirror), those
+    /// in the row or column of a DOF `held` left out. Whether it does: not on the dense path,
+    /// nor for a sequence with an entry outside the pattern.
+    pub(crate) fn take_sequence(&mut self, sequence: &[(usize, usize)], held: &[bool]) -> bool {
+        let Storage::Sparse(sp) = &mut self.storage else {
+            return false;
+        };
+        let sink = sp.pattern.len();
+        let held = |i: usize| held.get(i).copied().unwrap_or(false);
+        let slots: Option<Vec<usize>> = sequence
+            .iter()
+            .map(|&(i, j)| {
+                if held(i) || held(j) {
+                    Some(sink)
+                } else {
+                    sp.pattern.position(sp.inv[i], sp.inv[j], sp.side)
+                }
+            })
+            .collect();
+        sp.sequence = slots.map(|slots| Sequence {
+            values: vec![0.0; slots.len()],
+            slots,
+        });
+        sp.sequence.is_some()
+    }
+
+    /// Whether [`Matrices::factor_values`] assembles (a sequence was taken).
+    pub(crate) fn by_values(&self) -> bool {
+        matches!(&self.storage, Storage::Sparse(sp) if sp.sequence.is_some())
+    }
+
+    /// As [`Matrices::factor`], with the terms written by `write` as one value per entry of
+    /// the sequence of [`Matrices::take_sequence`], added into their places in its order.
+    ///
+    /// # Errors
+    /// [`ZeroPivot`] for a singular matrix.
+    ///
+    /// # Panics
+    /// Unless [`Matrices::by_values`].
+    pub(crate) fn factor_values(
+        &mut self,
+        factor: &mut Factor,
+        c0: f64,
+        write: impl FnOnce(&mut [f64]),
+    ) -> Result<f64, ZeroPivot> {
+        let (Storage::Sparse(sp), Factor::Sparse(l)) = (&mut self.storage, factor) else {
+            unreachable!("values assemble on the sparse path only");
+        };
+        let sequence = sp.sequence.as_mut().expect("a sequence taken");
+        for (v, m) in sp.values.iter_mut().zip(sp.mass.iter()) {
+            *v = c0 * m;
+        }
+        write(&mut sequence.values);
+        for (&slot, x) in sequence.slots.iter().zip(&sequence.values) {
+            sp.values[slot] += x;
+        }
+        sp.numeric(l, c0)
     }
 
     /// Whether the storage is sparse.
@@ -311,38 +394,48 @@ impl Matrices {
     }
 
     /// Overwrites `rhs` with the solution of `factor`'s matrix.
+    #[inline]
     pub(crate) fn solve(&mut self, factor: &mut Factor, rhs: &mut [f64]) {
         match (&mut self.storage, factor) {
             (Storage::Dense { .. }, Factor::Dense(lu)) => lu.solve_in_place(rhs),
-            (Storage::Sparse(sp), Factor::Sparse(l)) => {
-                let n = rhs.len();
-                let Sparse {
-                    fwd,
-                    inv,
-                    symbolic,
-                    work,
-                    mem,
-                    ..
-                } = &mut **sp;
-                for (w, &old) in work.iter_mut().zip(fwd.iter()) {
-                    *w = rhs[old];
-                }
-                LdltRef::new(symbolic, l).solve_in_place_with_conj(
-                    Conj::No,
-                    MatMut::from_column_major_slice_mut(work, n, 1),
-                    Par::Seq,
-                    MemStack::new(mem),
-                );
-                for (r, &new) in rhs.iter_mut().zip(inv.iter()) {
-                    *r = work[new];
-                }
-            }
+            (Storage::Sparse(sp), Factor::Sparse(l)) => sp.solve(l, rhs),
             _ => unreachable!("a factor of the other path"),
         }
     }
 }
 
 impl Sparse {
+    /// [`Matrices::solve`] on the sparse path: the right-hand side permuted in, solved, and
+    /// permuted out.
+    #[inline(never)]
+    fn solve(&mut self, l: &mut [f64], rhs: &mut [f64]) {
+        let n = rhs.len();
+        let Sparse {
+            fwd,
+            inv,
+            symbolic,
+            simplicial,
+            work,
+            mem,
+            ..
+        } = self;
+        for (w, &old) in work.iter_mut().zip(fwd.iter()) {
+            *w = rhs[old];
+        }
+        match simplicial {
+            Some(kernel) => kernel.solve(l, work),
+            None => LdltRef::new(symbolic, l).solve_in_place_with_conj(
+                Conj::No,
+                MatMut::from_column_major_slice_mut(work, n, 1),
+                Par::Seq,
+                MemStack::new(mem),
+            ),
+        }
+        for (r, &new) in rhs.iter_mut().zip(inv.iter()) {
+            *r = work[new];
+        }
+    }
+
     /// [`Matrices::factor`] on the sparse path: `c0 M` and the terms' lower triangle
     /// assembled into the pattern (by the positions recorded at the first assembly while the
     /// sequence of terms repeats), then the numeric LDL^T of the symbolic factorization.
@@ -355,14 +448,10 @@ impl Sparse {
         let Sparse {
             pattern,
             side,
-            fwd,
             inv,
-            symbolic,
             mass,
-            diagonal,
             positions,
             values,
-            mem,
             ..
         } = self;
         for (v, m) in values.iter_mut().zip(mass.iter()) {
@@ -407,10 +496,37 @@ impl Sparse {
                 value: f64::NAN,
             });
         }
+        self.numeric(l, c0)
+    }
+
+    /// The numeric `L D L^T` of the assembled values into `l`; the largest ratio of a diagonal
+    /// entry to its `c0 M_ii`.
+    fn numeric(&mut self, l: &mut [f64], c0: f64) -> Result<f64, ZeroPivot> {
+        let Sparse {
+            pattern,
+            side,
+            fwd,
+            symbolic,
+            simplicial,
+            mass,
+            diagonal,
+            values,
+            mem,
+            ..
+        } = self;
         let ratio = diagonal
             .iter()
             .map(|&k| values[k].abs() / (c0 * mass[k]).abs())
             .fold(0.0, f64::max);
+        let values = &values[..pattern.len()];
+        if let Some(kernel) = simplicial {
+            let a = (pattern.0.col_ptr(), pattern.0.row_idx(), values);
+            kernel.factor(a, l).map_err(|k| ZeroPivot {
+                index: fwd[k],
+                value: 0.0,
+            })?;
+            return Ok(ratio);
+        }
         let a = SparseColMatRef::new(pattern.symbolic(), values);
         symbolic
             .factorize_numeric_ldlt(
@@ -440,104 +556,4 @@ impl Sparse {
 }
 
 #[cfg(test)]
-mod tests {
-    use super::*;
-
-    /// A tridiagonal SPD matrix (a chain of springs), solved by both paths.
-    #[test]
-    fn the_sparse_path_solves_as_the_dense_one() {
-        let n = 80;
-        let mass: Vec<(usize, usize, f64)> =
-            (0..n).map(|i| (i, i, 1.0 + i as f64 / n as f64)).collect();
-        let links: Vec<(usize, usize)> = (1..n).map(|i| (i, i - 1)).collect();
-        let stiff = |add: &mut dyn FnMut(usize, usize, f64)| {
-            for &(i, j) in &links {
-                let k = 3.0 + (i % 7) as f64;
-                add(i, i, k);
-                add(j, j, k);
-                add(i, j, -k);
-                add(j, i, -k);
-            }
-        };
-        let mut dense_mass = Mat::zeros(n, n);
-        for &(i, j, x) in &mass {
-            dense_mass[(i, j)] = x;
-        }
-        let mut dense = Matrices::dense(&dense_mass);
-        let mut sparse = Matrices::sparse(n, &mass, &links).unwrap();
-        let (mut fd, mut fs) = (dense.new_factor(), sparse.new_factor());
-        let rd = dense.factor(&mut fd, 0.5, |add| stiff(add)).unwrap();
-        let rs = sparse.factor(&mut fs, 0.5, |add| stiff(add)).unwrap();
-        assert!((rd - rs).abs() < 1e-12 * rd);
-        let b: Vec<f64> = (0..n).map(|i| (i as f64).sin()).collect();
-        let (mut xd, mut xs) = (b.clone(), b.clone());
-        dense.solve(&mut fd, &mut xd);
-        sparse.solve(&mut fs, &mut xs);
-        for (a, c) in xd.iter().zip(&xs) {
-            assert!((a - c).abs() < 1e-12 * a.abs().max(1.0), "{a} {c}");
-        }
-        let (mut yd, mut ys) = (vec![0.0; n], vec![0.0; n]);
-        dense.mass_product(&b, &mut yd);
-        sparse.mass_product(&b, &mut ys);
-        assert_eq!(yd, ys);
-        // An entry outside the pattern is refused.
-        let mut f = sparse.new_factor();
-        assert!(sparse.factor(&mut f, 1.0, |add| add(5, 0, 1.0)).is_err());
-    }
-
-    /// The recorded positions serve the sequence they were recorded for, and a system that adds
-    /// its entries in another order or adds others is assembled by search again: the same
-    /// matrix either way. A singular matrix names its pivot in the system's own numbering.
-    #[test]
-    fn recorded_positions_follow_the_sequence_and_pivots_keep_their_names() {
-        let n = 70;
-        let mass: Vec<(usize, usize, f64)> = (0..n).map(|i| (i, i, 1.0)).collect();
-        let links: Vec<(usize, usize)> = (1..n).map(|i| (i, i - 1)).chain([(n - 1, 0)]).collect();
-        let terms = |order: &[(usize, usize)], k: f64, add: &mut dyn FnMut(usize, usize, f64)| {
-            for &(i, j) in order {
-                add(i, i, k);
-                add(j, j, k);
-                add(i, j, -k);
-                add(j, i, -k);
-            }
-        };
-        let mut sparse = Matrices::sparse(n, &mass, &links).unwrap();
-        let b: Vec<f64> = (0..n).map(|i| (0.3 * i as f64).cos()).collect();
-        let solve = |m: &mut Matrices, order: &[(usize, usize)], k: f64| {
-            let mut f = m.new_factor();
-            m.factor(&mut f, 1.0, |add| terms(order, k, add)).unwrap();
-            let mut x = b.clone();
-            m.solve(&mut f, &mut x);
-            x
-        };
-        // Recorded at the first assembly, read at the second.
-        let first = solve(&mut sparse, &links, 2.0);
-        assert!(sparse_positions(&sparse).recorded);
-        assert_eq!(solve(&mut sparse, &links, 2.0), first);
-        // Reversed: another sequence, searched and recorded anew; the same matrix.
-        let reversed: Vec<_> = links.iter().rev().copied().collect();
-        let again = solve(&mut sparse, &reversed, 2.0);
-        for (a, c) in first.iter().zip(&again) {
-            assert!((a - c).abs() <= 1e-13 * a.abs().max(1.0), "{a} {c}");
-        }
-        assert!(!sparse_positions(&sparse).recorded);
-        assert_eq!(solve(&mut sparse, &reversed, 2.0), again);
-        // An entry outside the pattern after a recording is still refused.
-        let mut f = sparse.new_factor();
-        assert!(sparse.factor(&mut f, 1.0, |add| add(5, 0, 1.0)).is_err());
-        // The identity with a zero at DOF 17: the zero pivot is reported at 17, whatever place
-        // the ordering gave it.
-        let mut f = sparse.new_factor();
-        let err = sparse
-            .factor(&mut f, 1.0, |add| add(17, 17, -1.0))
-            .unwrap_err();
-        assert_eq!(err.index, 17);
-    }
-
-    fn sparse_positions(m: &Matrices) -> &Positions {
-        match &m.storage {
-            Storage::Sparse(s) => &s.positions,
-            Storage::Dense { .. } => unreachable!("a sparse matrix"),
-        }
-    }
-}
+mod tests;
