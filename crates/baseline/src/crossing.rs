@@ -99,8 +99,8 @@ impl Search {
     }
 }
 
-/// The cubic Hermite interpolant on `[0, 1]` with end values `p0`, `p1` (of opposite signs)
-/// and end slopes `d0`, `d1`: its coefficients.
+/// The cubic Hermite interpolant on `[0, 1]` with end values `p0`, `p1` and end slopes `d0`,
+/// `d1`: its coefficients.
 pub(crate) fn hermite(p0: f64, d0: f64, p1: f64, d1: f64) -> [f64; 4] {
     [
         p0,

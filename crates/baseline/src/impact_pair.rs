@@ -426,33 +426,10 @@ fn excursion(
         if hermite_stays(p0, d0, p1, d1, regime[i]) {
             continue;
         }
-        let c = [
-            p0,
-            d0,
-            3.0 * (p1 - p0) - 2.0 * d0 - d1,
-            2.0 * (p0 - p1) + d0 + d1,
-        ];
-        let at = |x: f64| c[0] + x * (c[1] + x * (c[2] + x * c[3]));
-        let (qa, qb, qc) = (3.0 * c[3], 2.0 * c[2], c[1]);
-        let mut roots = [f64::NAN; 2];
-        if qa == 0.0 {
-            if qb != 0.0 {
-                roots[0] = -qc / qb;
-            }
-        } else {
-            let disc = qb * qb - 4.0 * qa * qc;
-            if disc < 0.0 {
-                continue;
-            }
-            let q = -0.5 * (qb + qb.signum() * disc.sqrt());
-            roots = [q / qa, if q == 0.0 { f64::NAN } else { qc / q }];
-            if roots[1] < roots[0] {
-                roots.swap(0, 1);
-            }
-        }
-        if let Some(theta) = roots
+        let c = crossing::hermite(p0, d0, p1, d1);
+        if let Some(theta) = crossing::stationary_points(&c)
             .into_iter()
-            .find(|x| *x > 0.0 && *x < 1.0 && (at(*x) > 0.0) != regime[i])
+            .find(|x| *x > 0.0 && *x < 1.0 && (crossing::at(&c, *x) > 0.0) != regime[i])
         {
             first = Some(first.map_or(theta, |f| f.min(theta)));
         }

@@ -196,13 +196,7 @@ mod tests {
 
     #[test]
     fn the_kernels_factor_and_solve_as_faers_own_to_the_bit() {
-        let mut x = 0x9e37_79b9_7f4a_7c15u64;
-        let mut next = move || {
-            x ^= x << 13;
-            x ^= x >> 7;
-            x ^= x << 17;
-            (x >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
-        };
+        let mut next = crate::uniform(0x9e37_79b9_7f4a_7c15);
         let mut compared = 0;
         for case in 0..60 {
             let n = 2 + (case * 7) % 150;

@@ -49,3 +49,16 @@ pub use stats::Stats;
 pub use stepper::{
     Adapting, Adaptive, Events, OwnedState, State, Stepper, StepperSnapshot, TimeGrid,
 };
+
+/// Numbers uniform in `[-1, 1)` from Marsaglia's xorshift64 (Xorshift RNGs, J. Stat. Softw.
+/// 8, 2003) started at `seed`: the random cases of the tests, repeatable from run to run.
+#[cfg(test)]
+pub(crate) fn uniform(seed: u64) -> impl FnMut() -> f64 {
+    let mut x = seed;
+    move || {
+        x ^= x << 13;
+        x ^= x >> 7;
+        x ^= x << 17;
+        (x >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+    }
+}

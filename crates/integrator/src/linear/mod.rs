@@ -539,15 +539,11 @@ impl Sparse {
                 Default::default(),
             )
             .map_err(|e| {
+                // The pivot's index in the original numbering (a supernodal factor here: the
+                // simplicial ones are the kernels' above).
                 let faer::linalg::cholesky::ldlt::factor::LdltError::ZeroPivot { index } = e;
-                // The pivot's index in the original numbering. The simplicial
-                // kernel counts it from one (the pivots that succeeded, plus one).
-                let k = match symbolic.raw() {
-                    SymbolicCholeskyRaw::Simplicial(_) => index.saturating_sub(1),
-                    SymbolicCholeskyRaw::Supernodal(_) => index,
-                };
                 ZeroPivot {
-                    index: fwd[k.min(fwd.len() - 1)],
+                    index: fwd[index.min(fwd.len() - 1)],
                     value: 0.0,
                 }
             })?;

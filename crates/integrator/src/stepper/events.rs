@@ -596,13 +596,7 @@ mod tests {
     /// shows on the extreme case `h10 = 4/27` at `s = 1/3`.
     #[test]
     fn the_stay_bound_is_never_wrong() {
-        let mut x = 0x2545_f491_4f6c_dd1du64;
-        let mut next = || {
-            x ^= x << 13;
-            x ^= x >> 7;
-            x ^= x << 17;
-            (x >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
-        };
+        let mut next = crate::uniform(0x2545_f491_4f6c_dd1d);
         let mut settled = 0;
         for _ in 0..20_000 {
             let (p0, d0, p1, d1) = (next(), 4.0 * next(), next(), 4.0 * next());
