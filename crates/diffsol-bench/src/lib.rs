@@ -5,9 +5,14 @@
 //! and restarts the method from the new state's rate (the force law is discontinuous there: the
 //! damping acts in contact only), as the engine restarts its acceleration.
 //!
-//! [`clunk_run`] runs the engine's located adaptive step on the same file; [`max_delta_error`]
-//! compares either with the reference (`crates/reference`, DOP853 at rtol 1e-12, as the
-//! convergence study does) on the run's own time points.
+//! [`clunk_run`] runs the engine's located adaptive or fixed step on the same file;
+//! [`max_delta_error`] compares either with the reference (`crates/reference`, DOP853 at
+//! rtol 1e-12, as the convergence study does) on the run's own time points.
+//!
+//! [`driveline`] does the same for a driveline with clutch hysteresis and friction
+//! (`fixtures/driveline_tip_in.json`), which the reference crate does not model.
+
+pub mod driveline;
 
 use std::cell::Cell;
 use std::path::Path;
@@ -76,18 +81,29 @@ pub struct Pair {
 type Regime = [bool; 2];
 
 impl Pair {
-    /// The pair of a model file (`fixtures/ip_b1mm.json`'s fields).
+    /// The pair of a model file (`fixtures/ip_b1mm.json`'s fields): its two DOFs' initial
+    /// angles and rates from the `initial` entries that name them (0 where none does).
     pub fn from_path(path: &Path) -> Self {
         let text = std::fs::read_to_string(path).expect("the model file");
         let json: serde_json::Value = serde_json::from_str(&text).expect("JSON");
-        let u0 = |i: usize, f: &str| {
-            json.pointer(&format!("/initial/{i}/{f}"))
-                .and_then(serde_json::Value::as_f64)
+        let initial = |dof: usize, field: &str| {
+            let name = &json["dofs"][dof]["name"];
+            json["initial"]
+                .as_array()
+                .into_iter()
+                .flatten()
+                .find(|i| &i["dof"] == name)
+                .and_then(|i| i[field].as_f64())
                 .unwrap_or(0.0)
         };
         Self {
             p: ImpactPair::from_model(&json),
-            y0: [u0(0, "u"), 0.0, u0(0, "v"), 0.0],
+            y0: [
+                initial(0, "u"),
+                initial(1, "u"),
+                initial(0, "v"),
+                initial(1, "v"),
+            ],
             t_end: json["solver"]["t_end"].as_f64().expect("solver.t_end"),
         }
     }
@@ -157,12 +173,14 @@ impl Pair {
 pub struct Run {
     /// Step ends (s), the located contact switches among them.
     pub t: Vec<f64>,
-    /// `delta` at each (m).
+    /// `delta` at each (m), the meshes' in order.
     pub delta: Vec<f64>,
     /// Accepted steps.
     pub steps: u64,
     /// Contact switches located.
     pub roots: u64,
+    /// Why the run stopped before its end, if it did (the solver's error and its time).
+    pub failed: Option<String>,
 }
 
 fn four(v: &NalgebraVec<f64>) -> [f64; 4] {
@@ -255,6 +273,8 @@ where
                 for (i, x) in dy.into_iter().enumerate() {
                     state.dy.set_index(i, x);
                 }
+                // The implicit methods' Jacobian is the old state's: a checkpoint renews it.
+                solver.checkpoint();
                 run.roots += 1;
             }
             OdeSolverStopReason::TstopReached => {
@@ -269,15 +289,31 @@ where
     }
 }
 
-/// The engine's located adaptive run of the model at `tol`, recording every step when
-/// `record`.
-pub fn clunk_run(model: &Model, tol: f64, record: bool) -> Run {
+/// How the engine steps.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Stepping {
+    /// Located adaptive steps at this error tolerance.
+    Adaptive(f64),
+    /// Located fixed steps of this length (s).
+    Fixed(f64),
+}
+
+/// The engine's located run of the model, recording every step when `record`.
+pub fn clunk_run(model: &Model, stepping: Stepping, record: bool) -> Run {
     let mut model = model.clone();
-    model.solver.adaptive = Some(AdaptiveOptions {
-        tol,
-        dt_min: 1e-9,
-        dt_max: 1e-2,
-    });
+    match stepping {
+        Stepping::Adaptive(tol) => {
+            model.solver.adaptive = Some(AdaptiveOptions {
+                tol,
+                dt_min: 1e-9,
+                dt_max: 1e-2,
+            });
+        }
+        Stepping::Fixed(dt) => {
+            model.solver.adaptive = None;
+            model.solver.dt = dt;
+        }
+    }
     let mut sim = Simulation::new(model).expect("a valid model");
     let mut run = Run::default();
     if record {
@@ -286,9 +322,11 @@ pub fn clunk_run(model: &Model, tol: f64, record: bool) -> Run {
             .result
             .expect("the run");
         let system = drivetrain::Drivetrain::new(sim.model()).expect("valid");
+        let meshes = sim.model().meshes.len();
         run.t.clone_from(&history.t);
         run.delta = (0..history.len())
-            .map(|k| system.delta(0, history.state(k).u))
+            .flat_map(|k| (0..meshes).map(move |m| (k, m)))
+            .map(|(k, m)| system.delta(m, history.state(k).u))
             .collect();
     } else {
         sim.integrate(()).expect("the run");
@@ -337,7 +375,7 @@ mod tests {
         let run = diffsol_run(&pair, Method::Tsit45, 1e-9, true);
         let err = max_delta_error(&model, &run);
         assert!(err < 1e-9, "tsit45 at rtol 1e-9: {err:e} m");
-        let clunk = clunk_run(&model, 1e-8, false);
+        let clunk = clunk_run(&model, Stepping::Adaptive(1e-8), false);
         assert_eq!(run.roots, clunk.roots);
     }
 
@@ -348,13 +386,13 @@ mod tests {
         let (model, pair) = ip_b1mm();
         for (solver, tol) in SETTINGS {
             let run = match solver {
-                None => clunk_run(&model, tol, true),
+                None => clunk_run(&model, Stepping::Adaptive(tol), true),
                 Some(m) => diffsol_run(&pair, m, tol, true),
             };
             let err = max_delta_error(&model, &run);
             assert!(err <= TARGET, "{solver:?} at {tol:e}: {err:e} m");
         }
-        let loose = clunk_run(&model, 3e-7, true);
+        let loose = clunk_run(&model, Stepping::Adaptive(3e-7), true);
         assert!(max_delta_error(&model, &loose) > TARGET);
     }
 }

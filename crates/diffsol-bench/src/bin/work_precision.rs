@@ -1,23 +1,38 @@
-//! Work-precision of clunk's located adaptive step and diffsol's methods on ip_b1mm over the
-//! tolerances 1e-4 to 1e-8: the largest |delta - delta_ref| on each run's own points, its
-//! steps, and the median time of a run without recording, every run timed in the same rounds
-//! (interleaved, so that the machine's drift reaches all alike). Times are given as ratios to
-//! clunk's cheapest run that reaches 5e-7 m, and the cheapest run of each solver at that
-//! accuracy is compared.
+//! Work-precision of clunk's located adaptive step and diffsol's methods: the largest
+//! |delta - delta_ref| on each run's own points, its steps, and the median time of a run
+//! without recording, every run timed in the same rounds (interleaved, so that the machine's
+//! drift reaches all alike). Times are given as ratios to clunk's cheapest run that reaches
+//! the case's accuracy, and the cheapest run of each solver at that accuracy is compared.
 //!
-//! `cargo run --release --bin work_precision -- [CSV] [FIGURE]` from `crates/diffsol-bench`
-//! (FIGURE an `.svg` or `.png` file).
+//! - `ip_b1mm` (the default): tolerances 1e-4 to 1e-8, accuracy 5e-7 m, the reference crate's
+//!   DOP853 as the reference.
+//! - `driveline`: `fixtures/driveline_tip_in.json` over its 3 s, clunk's tolerances 1e-8 to
+//!   1e-12 and diffsol's 1e-4 to 1e-9, accuracy 5e-8 m (1e-3 of the second gear's
+//!   half-clearance) on either mesh, diffsol's tsit45 at rtol 1e-11 as the reference
+//!   ([`diffsol_bench::driveline`]).
+//!
+//! `cargo run --release --bin work_precision -- [ip_b1mm|driveline] [CSV] [FIGURE]` from
+//! `crates/diffsol-bench` (FIGURE an `.svg` or `.png` file).
 
 use std::hint::black_box;
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
-use diffsol_bench::{Method, Pair, TARGET, clunk_run, diffsol_run, max_delta_error};
+use diffsol_bench::driveline::{self, Driveline};
+use diffsol_bench::{Method, Pair, Stepping, TARGET, clunk_run, diffsol_run, max_delta_error};
 use drivetrain::Model;
 use plot::{Curve, PALETTE, Panel};
 
-/// Tolerances swept, each solver's own (clunk's `tol`, diffsol's `rtol`).
+/// Tolerances swept on ip_b1mm, each solver's own (clunk's `tol`, diffsol's `rtol`).
 const TOLS: [f64; 9] = [1e-4, 3e-5, 1e-5, 3e-6, 1e-6, 3e-7, 1e-7, 3e-8, 1e-8];
+
+/// The driveline's: clunk's, then diffsol's.
+const DRIVELINE_TOLS: ([f64; 9], [f64; 11]) = (
+    [1e-8, 3e-9, 1e-9, 3e-10, 1e-10, 3e-11, 1e-11, 3e-12, 1e-12],
+    [
+        1e-4, 3e-5, 1e-5, 3e-6, 1e-6, 3e-7, 1e-7, 3e-8, 1e-8, 3e-9, 1e-9,
+    ],
+);
 
 /// Timing rounds; in each, every run is timed once (repeated to at least [`BATCH`]).
 const ROUNDS: usize = 15;
@@ -44,18 +59,19 @@ impl Row {
 }
 
 impl Row {
-    /// A solver's run at `tol`: `recorded` measured against the reference, `run` to be timed.
+    /// A solver's run at `tol`: `recorded` and its `error` against the reference, `run` to be
+    /// timed.
     fn new(
-        model: &Model,
         solver: &'static str,
         tol: f64,
+        error: f64,
         recorded: &diffsol_bench::Run,
         run: Box<dyn Fn()>,
     ) -> Self {
         Self {
             solver,
             tol,
-            error: max_delta_error(model, recorded),
+            error,
             steps: recorded.steps,
             roots: recorded.roots,
             times: Vec::new(),
@@ -70,22 +86,49 @@ fn rows(model: &Model, pair: &Pair) -> Vec<Row> {
     for &tol in &TOLS {
         let m = model.clone();
         let timed = Box::new(move || {
-            black_box(clunk_run(&m, tol, false));
+            black_box(clunk_run(&m, Stepping::Adaptive(tol), false));
         });
-        rows.push(Row::new(
-            model,
-            "clunk",
-            tol,
-            &clunk_run(model, tol, true),
-            timed,
-        ));
+        let recorded = clunk_run(model, Stepping::Adaptive(tol), true);
+        let error = max_delta_error(model, &recorded);
+        rows.push(Row::new("clunk", tol, error, &recorded, timed));
         for method in Method::ALL {
             let p = *pair;
             let timed = Box::new(move || {
                 black_box(diffsol_run(&p, method, tol, false));
             });
             let recorded = diffsol_run(pair, method, tol, true);
-            rows.push(Row::new(model, method.name(), tol, &recorded, timed));
+            let error = max_delta_error(model, &recorded);
+            rows.push(Row::new(method.name(), tol, error, &recorded, timed));
+        }
+    }
+    rows
+}
+
+/// The driveline's rows; diffsol's runs that stop early are reported, not timed.
+fn driveline_rows(model: &Model, line: &Driveline) -> Vec<Row> {
+    let mut rows = Vec::new();
+    for &tol in &DRIVELINE_TOLS.0 {
+        let m = model.clone();
+        let timed = Box::new(move || {
+            black_box(clunk_run(&m, Stepping::Adaptive(tol), false));
+        });
+        let recorded = clunk_run(model, Stepping::Adaptive(tol), true);
+        let error = driveline::max_delta_error(line, &recorded);
+        rows.push(Row::new("clunk", tol, error, &recorded, timed));
+    }
+    for &tol in &DRIVELINE_TOLS.1 {
+        for method in Method::ALL {
+            let recorded = driveline::driveline_run(line, method, tol, true);
+            if let Some(why) = &recorded.failed {
+                println!("{} at rtol {tol:e} stopped {why}", method.name());
+                continue;
+            }
+            let l = line.clone();
+            let timed = Box::new(move || {
+                black_box(driveline::driveline_run(&l, method, tol, false));
+            });
+            let error = driveline::max_delta_error(line, &recorded);
+            rows.push(Row::new(method.name(), tol, error, &recorded, timed));
         }
     }
     rows
@@ -111,14 +154,21 @@ fn time(rows: &mut [Row]) {
     }
 }
 
-/// The cheapest run of `solver` within [`TARGET`].
-fn cheapest<'a>(rows: &'a [Row], solver: &str) -> Option<&'a Row> {
+/// The cheapest run of `solver` within `target`.
+fn cheapest<'a>(rows: &'a [Row], solver: &str, target: f64) -> Option<&'a Row> {
     rows.iter()
-        .filter(|r| r.solver == solver && r.error <= TARGET)
+        .filter(|r| r.solver == solver && r.error <= target)
         .min_by(|a, b| a.median().total_cmp(&b.median()))
 }
 
-fn figure(rows: &[Row], path: &std::path::Path) {
+/// What the figure says of its case: its title and accuracy mark.
+struct Case {
+    title: &'static str,
+    target: f64,
+    mark: &'static str,
+}
+
+fn figure(rows: &[Row], case: &Case, path: &std::path::Path) {
     let solvers = ["clunk", "tsit45", "tr_bdf2", "esdirk34", "bdf"];
     let black = {
         let mut c = PALETTE[0];
@@ -140,17 +190,17 @@ fn figure(rows: &[Row], path: &std::path::Path) {
             dots: false,
             points: rows
                 .iter()
-                .filter(|r| r.solver == s)
+                .filter(|r| r.solver == s && r.error.is_finite())
                 .map(|r| (r.error, r.median() * 1e3))
                 .collect(),
         })
         .collect();
     let panel = Panel {
-        title: "ip_b1mm over 5 s: time against accuracy, tolerances 1e-4 to 1e-8".into(),
+        title: case.title.into(),
         x_desc: "max |delta - delta_ref| on the run's own points (m)".into(),
         y_desc: "median time of a run (ms)".into(),
         curves,
-        marks: vec![(TARGET, "5e-7 m".into())],
+        marks: vec![(case.target, case.mark.into())],
         markers: true,
         log_x: true,
         log_y: true,
@@ -165,18 +215,54 @@ fn figure(rows: &[Row], path: &std::path::Path) {
 }
 
 fn main() {
-    let mut args = std::env::args().skip(1);
-    let (csv, svg) = (args.next(), args.next());
-    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../fixtures/ip_b1mm.json");
+    let mut args: Vec<String> = std::env::args().skip(1).collect();
+    let driveline = args.first().is_some_and(|a| a == "driveline");
+    if args
+        .first()
+        .is_some_and(|a| a == "driveline" || a == "ip_b1mm")
+    {
+        args.remove(0);
+    }
+    let (csv, svg) = (args.first(), args.get(1));
+    let fixture = if driveline {
+        "driveline_tip_in"
+    } else {
+        "ip_b1mm"
+    };
+    let path =
+        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join(format!("../../fixtures/{fixture}.json"));
     let model = Model::from_path(&path).expect("the model file");
-    let pair = Pair::from_path(&path);
-    let mut rows = rows(&model, &pair);
+    let (mut rows, case) = if driveline {
+        let case = Case {
+            title: "driveline_tip_in over 3 s: time against accuracy",
+            target: driveline::TARGET,
+            mark: "5e-8 m",
+        };
+        (driveline_rows(&model, &Driveline::new(&model)), case)
+    } else {
+        let case = Case {
+            title: "ip_b1mm over 5 s: time against accuracy, tolerances 1e-4 to 1e-8",
+            target: TARGET,
+            mark: "5e-7 m",
+        };
+        (rows(&model, &Pair::from_path(&path)), case)
+    };
     time(&mut rows);
-    let base = cheapest(&rows, "clunk").map_or(f64::NAN, Row::median);
-    println!("| solver | tol | max error (m) | steps | roots | median (us) | / clunk at 5e-7 |");
+    report(&rows, case.target, csv);
+    if let Some(svg) = svg {
+        figure(&rows, &case, std::path::Path::new(svg));
+    }
+}
+
+/// The table on standard output and in `csv`.
+fn report(rows: &[Row], target: f64, csv: Option<&String>) {
+    let base = cheapest(rows, "clunk", target).map_or(f64::NAN, Row::median);
+    println!(
+        "| solver | tol | max error (m) | steps | roots | median (us) | / clunk at {target:e} |"
+    );
     println!("|---|---|---|---|---|---|---|");
     let mut out = String::from("solver,tol,max_delta_error_m,steps,roots,median_s\n");
-    for r in &rows {
+    for r in rows {
         let t = r.median();
         println!(
             "| {} | {:.0e} | {:.2e} | {} | {} | {:.1} | {:.2} |",
@@ -193,9 +279,9 @@ fn main() {
             r.solver, r.tol, r.error, r.steps, r.roots, t
         ));
     }
-    println!("\nthe cheapest run of each within {TARGET:e} m:");
+    println!("\nthe cheapest run of each within {target:e} m:");
     for s in ["clunk", "tsit45", "tr_bdf2", "esdirk34", "bdf"] {
-        if let Some(r) = cheapest(&rows, s) {
+        if let Some(r) = cheapest(rows, s, target) {
             let t = r.median();
             println!(
                 "  {s}: tol {:.0e}, {:.2e} m, {} steps, {:.1} us, {:.2}x clunk's",
@@ -208,9 +294,6 @@ fn main() {
         }
     }
     if let Some(csv) = csv {
-        std::fs::write(&csv, out).expect("the CSV");
-    }
-    if let Some(svg) = svg {
-        figure(&rows, std::path::Path::new(&svg));
+        std::fs::write(csv, out).expect("the CSV");
     }
 }
