@@ -117,12 +117,12 @@ impl Drivetrain {
         let (at, v) = (state.at(), state.v);
         let mut found = None;
         each_kind!(self.elements(), |set| {
-            for (e, ranges) in set.items.iter().zip(&set.ranges) {
+            for ((e, ranges), name) in set.items.iter().zip(&set.ranges).zip(&set.names) {
                 let local = set.local_of(e, ranges, &at, u, v);
                 let (x, xd) = (e.coordinate().of(u), e.coordinate().of(v));
                 let k = e.tangent(&local, x, xd, 1.0, 0.0);
                 if found.is_none() && k < 0.0 {
-                    found = Some((e.name().to_owned(), k, x));
+                    found = Some((name.clone(), k, x));
                 }
             }
         });
@@ -142,9 +142,9 @@ impl Drivetrain {
         };
         let mut out = Vec::new();
         each_kind!(self.elements(), |set| {
-            for (e, ranges) in set.items.iter().zip(&set.ranges) {
+            for ((e, ranges), name) in set.items.iter().zip(&set.ranges).zip(&set.names) {
                 if let Some(stuck) = e.stuck(&set.local_of(e, ranges, at, u, &rest)) {
-                    out.push((e.name().to_owned(), stuck));
+                    out.push((name.clone(), stuck));
                 }
             }
         });

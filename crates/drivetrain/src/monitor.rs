@@ -170,6 +170,10 @@ pub struct MeshMonitor {
     /// from unless a contact event came in between.
     step_end: LastStep,
     force: Vec<f64>,
+    /// The meshes read at the end of the last step (`substep`, those in contact during it)
+    /// and that end's time, which the step's report (`step`) would otherwise read again.
+    ends: Vec<Option<MeshReading>>,
+    ends_at: Option<f64>,
 }
 
 impl Default for MeshMonitor {
@@ -187,6 +191,8 @@ impl MeshMonitor {
             last: Vec::new(),
             step_end: LastStep::default(),
             force: Vec::new(),
+            ends: Vec::new(),
+            ends_at: None,
         }
     }
 
@@ -279,12 +285,21 @@ impl MeshMonitor {
         self.last.clone_from(&state.last);
         self.step_end = state.step_end;
         self.force.clone_from(&state.force);
+        self.ends_at = None;
         Ok(())
     }
 
+    /// Books what the meshes show at `state`: read there, or taken from the last step's end
+    /// when `state` is that end (`ends_at`). A mesh that stays in a clearance where it
+    /// transmits nothing has nothing to book and is not read.
     fn see(&mut self, system: &Drivetrain, state: &State<'_>) {
+        let at_end = self.ends_at == Some(state.t);
         for m in 0..self.summaries.len() {
-            let r = system.mesh(m, state);
+            let r = match self.ends.get(m).copied().flatten().filter(|_| at_end) {
+                Some(r) => r,
+                None if self.last[m] == Contact::Free && system.mesh_quiet(m, state) => continue,
+                None => system.mesh(m, state),
+            };
             let summary = &mut self.summaries[m];
             summary.max_force = summary.max_force.max(r.force.abs());
             if r.contact.is_engaged() && summary.first_contact_time.is_none() {
@@ -374,6 +389,7 @@ impl Episode {
 impl Observer<Drivetrain> for MeshMonitor {
     fn initial(&mut self, system: &Drivetrain, _run: &Run, state: &State<'_>) -> ControlFlow<()> {
         self.step_end.reset(state);
+        self.ends_at = None;
         self.force.clear();
         self.force.resize(system.mesh_names().len(), 0.0);
         self.summaries.clear();
@@ -412,10 +428,12 @@ impl Observer<Drivetrain> for MeshMonitor {
         let end = &step.end;
         let dt = end.t - step.start.t;
         let carry = self.step_end.continues(step);
+        self.ends.clear();
         for m in 0..self.summaries.len() {
             let state = self.last[m];
             self.summaries[m].time_in_state.add(state, dt);
             if !state.is_engaged() {
+                self.ends.push(None);
                 continue;
             }
             let f0 = if carry {
@@ -423,7 +441,9 @@ impl Observer<Drivetrain> for MeshMonitor {
             } else {
                 system.mesh(m, &step.start).force
             };
-            let f1 = system.mesh(m, end).force;
+            let r = system.mesh(m, end);
+            self.ends.push(Some(r));
+            let f1 = r.force;
             self.force[m] = f1;
             if let Some(e) = self.summaries[m]
                 .episodes
@@ -437,6 +457,7 @@ impl Observer<Drivetrain> for MeshMonitor {
         }
         // Mesh forces do not depend on the loads: they carry over load breakpoints.
         self.step_end.advance(step, true);
+        self.ends_at = Some(end.t);
     }
 
     fn step(&mut self, system: &Drivetrain, _step: u64, state: &State<'_>) -> ControlFlow<()> {
@@ -444,7 +465,9 @@ impl Observer<Drivetrain> for MeshMonitor {
         ControlFlow::Continue(())
     }
 
+    /// The regimes switched: the meshes are read again.
     fn event(&mut self, system: &Drivetrain, _event: &Event, state: &State<'_>) -> ControlFlow<()> {
+        self.ends_at = None;
         self.see(system, state);
         ControlFlow::Continue(())
     }

@@ -4,14 +4,14 @@
 use std::collections::HashMap;
 
 use integrator::{At, Residual, Side, State, dense, dense_tangent};
-use nonlin::Contact;
 
-use crate::elements::{Element, Elements, MeshReading, Traits, each_kind, each_kind_pair};
+use crate::elements::{Element, Elements, Traits, each_kind, each_kind_pair};
 use crate::{Issue, Model, Signal, SnapshotError, Valid};
 
 #[macro_use]
 mod passes;
 mod loads;
+mod meshes;
 
 pub use crate::inputs::Inputs;
 
@@ -227,63 +227,10 @@ impl Drivetrain {
     pub fn element_traits(&self) -> Vec<(&str, Traits)> {
         let mut out = Vec::new();
         each_kind!(self.elements, |set| {
-            out.extend(set.items.iter().map(|e| (e.name(), e.traits())));
+            let names = set.names.iter().map(String::as_str);
+            out.extend(names.zip(set.items.iter().map(Element::traits)));
         });
         out
-    }
-
-    /// The state of mesh `m` at `state`, on its regime: at a located event the contact state
-    /// is the one switched to, whatever round-off says of `|delta| - b`.
-    ///
-    /// # Panics
-    /// If `m` is not a mesh index or the state is not of this system.
-    #[must_use]
-    pub fn mesh(&self, m: usize, state: &State<'_>) -> MeshReading {
-        let set = &self.elements.meshes;
-        let local = set.local(m, &state.at(), state.u, state.v);
-        set.items[m].read(&local, state.u, state.v)
-    }
-
-    /// The state of mesh `m` at `t`, `u`, `v` with its contact state from the sign of
-    /// `|delta - e| - b`: for states that carry no regime (an independent solver's).
-    ///
-    /// # Panics
-    /// If `m` is not a mesh index.
-    #[must_use]
-    pub fn mesh_by_delta(&self, m: usize, t: f64, u: &[f64], v: &[f64]) -> MeshReading {
-        let e = &self.elements.meshes.items[m];
-        let driver = e.gears()[0].0;
-        let local = crate::elements::Local {
-            t,
-            regime: &[],
-            history: &[],
-            angle: u[driver],
-            angle_rate: v[driver],
-        };
-        e.read(&local, u, v)
-    }
-
-    /// The deflection `delta` of mesh `m` along its line of action at `u` (m), seed eq. 8.
-    ///
-    /// # Panics
-    /// If `m` is not a mesh index.
-    #[must_use]
-    pub fn delta(&self, m: usize, u: &[f64]) -> f64 {
-        self.elements.meshes.items[m].coordinate().of(u)
-    }
-
-    /// The mesh and flank of event function `event` ([`Residual::events`]), if a mesh owns it:
-    /// the drive flank (`Contact::Positive`), then the back flank.
-    #[must_use]
-    pub fn event_owner(&self, event: usize) -> Option<(usize, Contact)> {
-        let set = &self.elements.meshes;
-        let m = (0..set.items.len()).position(|m| set.events(m).contains(&event))?;
-        let flank = if event == set.events(m).start {
-            Contact::Positive
-        } else {
-            Contact::Negative
-        };
-        Some((m, flank))
     }
 
     /// Kinetic energy `v^T M v / 2` (J).
@@ -375,9 +322,9 @@ impl Drivetrain {
     pub fn element_columns(&self) -> Vec<(String, crate::columns::Quantity)> {
         let mut columns = Vec::new();
         each_kind!(self.elements, |set| {
-            for e in &set.items {
+            for (e, name) in set.items.iter().zip(&set.names) {
                 for q in e.quantities() {
-                    columns.push((crate::columns::header(e.name(), q), *q));
+                    columns.push((crate::columns::header(name, q), *q));
                 }
             }
         });
@@ -641,7 +588,7 @@ impl Residual for Drivetrain {
         let mut pattern = Vec::new();
         each_kind!(self.elements, |set| {
             pattern.extend(set.items.iter().filter_map(|e| {
-                let [a, b] = e.coordinate().dofs;
+                let [a, b] = e.coordinate().dofs();
                 a.zip(b)
             }));
         });

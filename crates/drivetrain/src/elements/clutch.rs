@@ -110,7 +110,6 @@ impl Record for Clutch {
         let most = drive.iter().chain(&coast).fold(0.0f64, |m, s| m.max(s.2));
         let bond = at.bond(self.stick_stiffness, most, (&self.from, &self.to));
         Ok(ClutchElement::new(
-            self.name.clone(),
             (at.end(&self.from), at.end(&self.to)),
             [drive, coast],
             bond,
@@ -203,7 +202,6 @@ fn check_stages(c: &mut Checker, path: &str, stages: &[Stage]) {
 /// with hysteresis, the slider's two; its history variable is the slider's anchor.
 #[derive(Clone, Debug)]
 pub struct ClutchElement {
-    pub(crate) name: String,
     pub(crate) at: Coordinate,
     curve: Stages,
     /// The slider on each region of the curve; `None` without hysteresis anywhere.
@@ -229,7 +227,6 @@ impl ClutchElement {
     /// If a side has no stage.
     #[must_use]
     pub fn new(
-        name: String,
         (from, to): (Option<usize>, Option<usize>),
         [drive, coast]: [Side; 2],
         (stick_stiffness, stick_damping): (f64, f64),
@@ -264,7 +261,6 @@ impl ClutchElement {
                 .collect()
         });
         Self {
-            name,
             at: Coordinate::between(from, to),
             coast_knees: curve.points().partition_point(|p| *p < 0.0),
             curve,
@@ -311,10 +307,6 @@ impl ClutchElement {
 }
 
 impl Element for ClutchElement {
-    fn name(&self) -> &str {
-        &self.name
-    }
-
     fn coordinate(&self) -> &Coordinate {
         &self.at
     }

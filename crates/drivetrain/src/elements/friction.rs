@@ -79,7 +79,6 @@ impl Record for Friction {
             damping,
         };
         Ok(FrictionElement::new(
-            self.name.clone(),
             at.end(&self.from),
             at.end(&self.to),
             slider,
@@ -117,7 +116,6 @@ impl Record for Friction {
 /// reversal while sliding); its history variable is the bond's anchor.
 #[derive(Clone, Debug)]
 pub struct FrictionElement {
-    pub(crate) name: String,
     pub(crate) at: Coordinate,
     pub(crate) slider: Slider,
     /// Viscous drag (N m s/rad or N s/m).
@@ -127,15 +125,8 @@ pub struct FrictionElement {
 impl FrictionElement {
     /// Friction between `from` and `to` (`None`: ground).
     #[must_use]
-    pub fn new(
-        name: String,
-        from: Option<usize>,
-        to: Option<usize>,
-        slider: Slider,
-        viscous: f64,
-    ) -> Self {
+    pub fn new(from: Option<usize>, to: Option<usize>, slider: Slider, viscous: f64) -> Self {
         Self {
-            name,
             at: Coordinate::between(from, to),
             slider,
             viscous,
@@ -144,10 +135,6 @@ impl FrictionElement {
 }
 
 impl Element for FrictionElement {
-    fn name(&self) -> &str {
-        &self.name
-    }
-
     fn coordinate(&self) -> &Coordinate {
         &self.at
     }

@@ -171,7 +171,6 @@ impl Record for Mesh {
             _ => self.damping,
         };
         let mut mesh = MeshElement::new(
-            self.name.clone(),
             (driver, self.driver_radius),
             (driven, self.driven_radius),
             self.stiffness,
@@ -284,7 +283,6 @@ impl Mesh {
 /// `+r_driven F`.
 #[derive(Clone, Debug)]
 pub struct MeshElement {
-    pub(crate) name: String,
     pub(crate) at: Coordinate,
     /// Mean stiffness along the line of action (N/m).
     pub(crate) stiffness: f64,
@@ -320,7 +318,6 @@ impl MeshElement {
     /// law and neither stiffness variation nor transmission error.
     #[must_use]
     pub fn new(
-        name: String,
         (driver, driver_radius): (usize, f64),
         (driven, driven_radius): (usize, f64),
         stiffness: f64,
@@ -328,11 +325,10 @@ impl MeshElement {
         law: Backlash,
     ) -> Self {
         Self {
-            name,
-            at: Coordinate {
-                dofs: [Some(driver), Some(driven)],
-                gains: [driver_radius, -driven_radius],
-            },
+            at: Coordinate::new(
+                [Some(driver), Some(driven)],
+                [driver_radius, -driven_radius],
+            ),
             stiffness,
             damping,
             law,
@@ -351,7 +347,7 @@ impl MeshElement {
     /// The driver's and the driven gear's DOF and base radius (m).
     #[must_use]
     pub fn gears(&self) -> [(usize, f64); 2] {
-        let [Some(i), Some(j)] = self.at.dofs else {
+        let [Some(i), Some(j)] = self.at.dofs() else {
             unreachable!("a mesh joins two DOFs");
         };
         [(i, self.at.gains[0]), (j, -self.at.gains[1])]
@@ -379,6 +375,14 @@ impl MeshElement {
             }
             _ => self.law.contact(d),
         }
+    }
+
+    /// Whether the mesh transmits nothing inside its clearance: a clearance with `alpha = 0`,
+    /// where neither eq. 9's clearance branch `alpha k delta` nor the damping `alpha c delta'`
+    /// pushes.
+    #[must_use]
+    pub fn silent_when_free(&self) -> bool {
+        self.law.alpha() == 0.0 && self.law.half_clearance() > 0.0
     }
 
     /// The damping coefficient on a contact state (N s/m): full in contact, with the ratio
@@ -451,10 +455,6 @@ impl Element for MeshElement {
             memory: false,
             restitution: self.restitution.is_some(),
         }
-    }
-
-    fn name(&self) -> &str {
-        &self.name
     }
 
     fn coordinate(&self) -> &Coordinate {

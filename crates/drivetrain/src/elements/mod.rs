@@ -35,28 +35,56 @@ use crate::columns::Quantity;
 /// with `None` for ground (which does not move).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Coordinate {
-    /// The two nodes, `None` for ground.
-    pub dofs: [Option<usize>; 2],
+    /// The two nodes, [`GROUND_NODE`] for ground: four bytes each, so that the passes over a
+    /// long chain's elements stream less.
+    nodes: [u32; 2],
     /// `dx/du` at each node.
     pub gains: [f64; 2],
 }
 
+/// A coordinate's node that is ground.
+const GROUND_NODE: u32 = u32::MAX;
+
 impl Coordinate {
+    /// The coordinate of `gains` on the nodes `dofs` (`None`: ground).
+    ///
+    /// # Panics
+    /// If a DOF index does not fit in 32 bits.
+    #[must_use]
+    pub fn new(dofs: [Option<usize>; 2], gains: [f64; 2]) -> Self {
+        let node = |d: Option<usize>| {
+            d.map_or(GROUND_NODE, |i| {
+                u32::try_from(i)
+                    .ok()
+                    .filter(|&i| i != GROUND_NODE)
+                    .expect("a DOF index below 2^32 - 1")
+            })
+        };
+        Self {
+            nodes: [node(dofs[0]), node(dofs[1])],
+            gains,
+        }
+    }
+
     /// The relative displacement `x = u_from - u_to` of two nodes (`None`: ground): a shaft's
     /// twist, a clutch's wind-up, a friction contact's slip.
     #[must_use]
     pub fn between(from: Option<usize>, to: Option<usize>) -> Self {
-        Self {
-            dofs: [from, to],
-            gains: [1.0, -1.0],
-        }
+        Self::new([from, to], [1.0, -1.0])
+    }
+
+    /// The two nodes, `None` for ground.
+    #[inline]
+    #[must_use]
+    pub fn dofs(&self) -> [Option<usize>; 2] {
+        self.nodes.map(|i| (i != GROUND_NODE).then_some(i as usize))
     }
 
     /// `x` of the displacements `u` (or `x'` of the velocities).
     #[inline]
     #[must_use]
     pub fn of(&self, u: &[f64]) -> f64 {
-        let [a, b] = self.dofs;
+        let [a, b] = self.dofs();
         let [ga, gb] = self.gains;
         match (a, b) {
             (Some(i), Some(j)) => ga * u[i] + gb * u[j],
@@ -69,8 +97,8 @@ impl Coordinate {
     /// Adds the generalized force of a force `f` along the coordinate: `f grad(x)`.
     #[inline]
     pub fn distribute(&self, f: f64, p: &mut [f64]) {
-        for (dof, g) in self.dofs.iter().zip(self.gains) {
-            if let Some(i) = *dof {
+        for (dof, g) in self.dofs().into_iter().zip(self.gains) {
+            if let Some(i) = dof {
                 p[i] += g * f;
             }
         }
@@ -79,7 +107,7 @@ impl Coordinate {
     /// The entries of the block `k grad(x) grad(x)^T` that [`Coordinate::write_block`]
     /// writes, in its order: the diagonal, then the coupling once.
     pub fn block_entries(&self) -> impl Iterator<Item = (usize, usize)> {
-        let [a, b] = self.dofs;
+        let [a, b] = self.dofs();
         let coupling = a.zip(b);
         a.map(|i| (i, i))
             .into_iter()
@@ -93,7 +121,7 @@ impl Coordinate {
     #[inline]
     pub fn write_block(&self, k: f64, out: &mut [f64]) -> usize {
         let [ga, gb] = self.gains;
-        match self.dofs {
+        match self.dofs() {
             [Some(_), Some(_)] => {
                 out[..3].copy_from_slice(&[k * ga * ga, k * gb * gb, k * ga * gb]);
                 3
@@ -113,7 +141,7 @@ impl Coordinate {
     /// Adds the block `k grad(x) grad(x)^T`, diagonal first.
     #[inline]
     pub fn couple(&self, k: f64, add: &mut dyn FnMut(usize, usize, f64)) {
-        let [a, b] = self.dofs;
+        let [a, b] = self.dofs();
         let [ga, gb] = self.gains;
         if let Some(i) = a {
             add(i, i, k * ga * ga);
@@ -152,9 +180,6 @@ pub struct Local<'a> {
 /// slices of the system's, handed in through [`Local`]; it keeps no mutable state, so that a
 /// rejected step needs no undo (see `integrator::Residual` on history).
 pub trait Element {
-    /// The element's name in the model file.
-    fn name(&self) -> &str;
-
     /// The coordinate it acts along.
     fn coordinate(&self) -> &Coordinate;
 
@@ -335,7 +360,12 @@ macro_rules! declare_elements {
                 history: &mut usize,
             ) -> Result<Self, Vec<crate::Issue>> {
                 Ok(Self {
-                    $( $field: Kind::new(at.elements(&at.model.$field)?, events, history), )*
+                    $( $field: Kind::new(
+                        at.elements(&at.model.$field)?,
+                        at.model.$field.iter().map(|r| Record::name(r).to_owned()).collect(),
+                        events,
+                        history,
+                    ), )*
                 })
             }
         }
@@ -421,12 +451,16 @@ pub struct Traits {
 pub struct Kind<E> {
     /// The elements, in model order.
     pub items: Vec<E>,
+    /// Their names, beside them rather than in them: the passes stream the laws alone.
+    pub names: Vec<String>,
     /// Each element's event functions and history variables, as ranges of the system's.
     pub(crate) ranges: Vec<[Range<usize>; 2]>,
     /// Whether any element reads its first node's angle ([`Element::reads_angle`]).
     angle: bool,
     /// Whether any element has event functions: the event passes skip a kind without.
     pub(crate) has_events: bool,
+    /// Whether any element has history variables.
+    has_history: bool,
     /// Whether any element has a damper: the energy account's dampers' pass skips a kind
     /// without.
     pub(crate) damped: bool,
@@ -436,18 +470,25 @@ impl<E> Default for Kind<E> {
     fn default() -> Self {
         Self {
             items: Vec::new(),
+            names: Vec::new(),
             ranges: Vec::new(),
             angle: false,
             has_events: false,
+            has_history: false,
             damped: false,
         }
     }
 }
 
 impl<E: Element> Kind<E> {
-    /// The elements with their offsets counted on from `events` and `history`, which are
-    /// advanced past them.
-    pub(crate) fn new(items: Vec<E>, events: &mut usize, history: &mut usize) -> Self {
+    /// The elements and their names with their offsets counted on from `events` and
+    /// `history`, which are advanced past them.
+    pub(crate) fn new(
+        items: Vec<E>,
+        names: Vec<String>,
+        events: &mut usize,
+        history: &mut usize,
+    ) -> Self {
         let mut ranges = Vec::with_capacity(items.len());
         for e in &items {
             let (r, h) = (*events, *history);
@@ -457,12 +498,15 @@ impl<E: Element> Kind<E> {
         }
         let angle = items.iter().any(Element::reads_angle);
         let has_events = items.iter().any(|e| e.event_count() > 0);
+        let has_history = items.iter().any(|e| e.history_len() > 0);
         let damped = items.iter().any(|e| !e.undamped());
         Self {
             items,
+            names,
             ranges,
             angle,
             has_events,
+            has_history,
             damped,
         }
     }
@@ -501,14 +545,24 @@ impl<E: Element> Kind<E> {
         v: &[f64],
     ) -> Local<'a> {
         let first = if self.angle {
-            e.coordinate().dofs[0]
+            e.coordinate().dofs()[0]
         } else {
             None
         };
+        // A kind without events or history leaves its elements' empty ranges unread: the
+        // passes over a long chain of shafts then stream the elements alone.
         Local {
             t: at.t,
-            regime: &at.regime[r.clone()],
-            history: &at.history[h.clone()],
+            regime: if self.has_events {
+                &at.regime[r.clone()]
+            } else {
+                &[]
+            },
+            history: if self.has_history {
+                &at.history[h.clone()]
+            } else {
+                &[]
+            },
             angle: first.map_or(0.0, |i| u[i]),
             angle_rate: first.map_or(0.0, |i| v[i]),
         }

@@ -53,7 +53,6 @@ impl Record for Spring {
 
     fn element(&self, _: usize, at: &Assembly<'_>) -> Result<SpringElement, Issue> {
         Ok(SpringElement::new(
-            self.name.clone(),
             at.end(&self.from),
             at.end(&self.to),
             CubicSpring {
@@ -75,7 +74,6 @@ impl Record for Spring {
 /// twist `x = u_from - u_to`: force `k x + alpha x^3 + c x'` (the seed's cubic spring).
 #[derive(Clone, Debug)]
 pub struct SpringElement {
-    pub(crate) name: String,
     pub(crate) at: Coordinate,
     pub(crate) law: CubicSpring,
     /// Viscous damping (N m s/rad or N s/m).
@@ -85,15 +83,8 @@ pub struct SpringElement {
 impl SpringElement {
     /// A spring-damper between `from` and `to` (`None`: ground).
     #[must_use]
-    pub fn new(
-        name: String,
-        from: Option<usize>,
-        to: Option<usize>,
-        law: CubicSpring,
-        damping: f64,
-    ) -> Self {
+    pub fn new(from: Option<usize>, to: Option<usize>, law: CubicSpring, damping: f64) -> Self {
         Self {
-            name,
             at: Coordinate::between(from, to),
             law,
             damping,
@@ -108,10 +99,6 @@ impl SpringElement {
 }
 
 impl Element for SpringElement {
-    fn name(&self) -> &str {
-        &self.name
-    }
-
     fn coordinate(&self) -> &Coordinate {
         &self.at
     }
