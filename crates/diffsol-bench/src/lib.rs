@@ -12,6 +12,31 @@
 //! [`driveline`] does the same for a driveline with clutch hysteresis and friction
 //! (`fixtures/driveline_tip_in.json`), which the reference crate does not model.
 
+/// Builds `method`'s solver from `problem` and evaluates `body` with it bound to `solver`:
+/// each method's solver is a type of its own, so the dispatch is written once here.
+macro_rules! with_method {
+    ($method:expr, $problem:expr, |$solver:ident| $body:expr) => {
+        match $method {
+            Method::Tsit45 => {
+                let $solver = $problem.tsit45().expect("tsit45");
+                $body
+            }
+            Method::TrBdf2 => {
+                let $solver = $problem.tr_bdf2::<NalgebraLU<f64>>().expect("tr_bdf2");
+                $body
+            }
+            Method::Esdirk34 => {
+                let $solver = $problem.esdirk34::<NalgebraLU<f64>>().expect("esdirk34");
+                $body
+            }
+            Method::Bdf => {
+                let $solver = $problem.bdf::<NalgebraLU<f64>>().expect("bdf");
+                $body
+            }
+        }
+    };
+}
+
 pub mod driveline;
 
 use std::cell::Cell;
@@ -216,27 +241,9 @@ pub fn diffsol_run(pair: &Pair, method: Method, rtol: f64, record: bool) -> Run 
         )
         .build()
         .expect("the problem");
-    match method {
-        Method::Tsit45 => march(pair, &regime, problem.tsit45().expect("tsit45"), record),
-        Method::TrBdf2 => march(
-            pair,
-            &regime,
-            problem.tr_bdf2::<NalgebraLU<f64>>().expect("tr_bdf2"),
-            record,
-        ),
-        Method::Esdirk34 => march(
-            pair,
-            &regime,
-            problem.esdirk34::<NalgebraLU<f64>>().expect("esdirk34"),
-            record,
-        ),
-        Method::Bdf => march(
-            pair,
-            &regime,
-            problem.bdf::<NalgebraLU<f64>>().expect("bdf"),
-            record,
-        ),
-    }
+    with_method!(method, problem, |solver| march(
+        pair, &regime, solver, record
+    ))
 }
 
 /// Steps a solver to the end, switching the contact state at each root.

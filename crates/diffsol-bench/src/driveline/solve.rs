@@ -44,27 +44,9 @@ pub fn driveline_run(line: &Driveline, method: Method, rtol: f64, record: bool) 
         )
         .build()
         .expect("the problem");
-    match method {
-        Method::Tsit45 => march(line, &regime, problem.tsit45().expect("tsit45"), record),
-        Method::TrBdf2 => march(
-            line,
-            &regime,
-            problem.tr_bdf2::<NalgebraLU<f64>>().expect("tr_bdf2"),
-            record,
-        ),
-        Method::Esdirk34 => march(
-            line,
-            &regime,
-            problem.esdirk34::<NalgebraLU<f64>>().expect("esdirk34"),
-            record,
-        ),
-        Method::Bdf => march(
-            line,
-            &regime,
-            problem.bdf::<NalgebraLU<f64>>().expect("bdf"),
-            record,
-        ),
-    }
+    with_method!(method, problem, |solver| march(
+        line, &regime, solver, record
+    ))
 }
 
 /// Moves the solver back to the root at `t`, switches the contact state and restarts the
