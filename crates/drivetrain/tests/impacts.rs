@@ -5,7 +5,7 @@ use std::ops::ControlFlow;
 use std::path::PathBuf;
 
 use drivetrain::{Drivetrain, MeshSummary, Model, Outputs, Simulation};
-use integrator::{Event, Observer, State};
+use integrator::{Event, Observer, Residual, State};
 use reference::closed_form::tip_in_impact_velocity;
 
 fn fixture(name: &str) -> Model {
@@ -229,4 +229,84 @@ fn the_peak_contact_force_of_an_undamped_impact_is_the_closed_form() {
         "peak {} against {peak} (sampling {sampling})",
         first.peak_force
     );
+}
+
+/// At every grid point and located event, for each mesh: whether the system calls it quiet,
+/// and whether its reading there transmits nothing from free flight.
+#[derive(Default)]
+struct Quiet {
+    seen: usize,
+    quiet: usize,
+    wrong: Vec<(f64, usize)>,
+}
+
+impl Quiet {
+    fn check(&mut self, system: &Drivetrain, state: &State<'_>) {
+        for m in 0..system.mesh_names().len() {
+            self.seen += 1;
+            if system.mesh_quiet(m, state) {
+                self.quiet += 1;
+                let r = system.mesh(m, state);
+                if r.force != 0.0 || r.contact != nonlin::Contact::Free {
+                    self.wrong.push((state.t, m));
+                }
+            }
+        }
+    }
+}
+
+impl Observer<Drivetrain> for Quiet {
+    fn step(&mut self, system: &Drivetrain, _: u64, state: &State<'_>) -> ControlFlow<()> {
+        self.check(system, state);
+        ControlFlow::Continue(())
+    }
+    fn event(&mut self, system: &Drivetrain, _: &Event, state: &State<'_>) -> ControlFlow<()> {
+        self.check(system, state);
+        ControlFlow::Continue(())
+    }
+}
+
+fn quiet(model: &Model) -> Quiet {
+    let mut sim = Simulation::new(model.clone()).unwrap();
+    let mut quiet = Quiet::default();
+    sim.run(Outputs::default(), &mut quiet).result.unwrap();
+    quiet
+}
+
+/// A mesh the monitor skips as quiet (in its clearance, `alpha = 0`) reads as free with no
+/// force wherever it is skipped, located or not, so that skipping it books nothing less; a
+/// mesh with a clearance stiffness is never skipped, nor a state without a regime.
+#[test]
+fn a_quiet_mesh_reads_free_and_without_force() {
+    for (name, locate) in [
+        ("ip_b1mm", true),
+        ("ip_b1mm", false),
+        ("driveline_tip_in", true),
+    ] {
+        let mut model = fixture(name);
+        model.solver.locate_events = locate;
+        let q = quiet(&model);
+        assert!(q.wrong.is_empty(), "{name}: {:?}", q.wrong);
+        assert!(
+            q.quiet > 0 && q.quiet < q.seen,
+            "{name}: {} of {}",
+            q.quiet,
+            q.seen
+        );
+    }
+    let mut model = fixture("ip_b1mm");
+    model.meshes[0].alpha = 0.05;
+    assert_eq!(quiet(&model).quiet, 0);
+    let system = Simulation::new(fixture("ip_b1mm")).unwrap();
+    let system = system.system();
+    let zeros = vec![0.0; system.dim()];
+    let no_regime = State {
+        t: 0.0,
+        u: &zeros,
+        v: &zeros,
+        a: &zeros,
+        regime: &[],
+        history: &[],
+    };
+    assert!(!system.mesh_quiet(0, &no_regime));
 }

@@ -67,11 +67,12 @@ impl Drivetrain {
     /// contact changes can skip, without reading the mesh's motion.
     ///
     /// # Panics
-    /// If `m` is not a mesh index or the state is not of this system.
+    /// If `m` is not a mesh index.
     #[must_use]
     pub fn mesh_quiet(&self, m: usize, state: &State<'_>) -> bool {
         let set = &self.elements.meshes;
         let e = &set.items[m];
-        e.silent_when_free() && e.contact(&state.regime[set.events(m)], 0.0) == Contact::Free
+        // Both flanks open on the regime itself: a state without one says nothing.
+        e.silent_when_free() && matches!(state.regime.get(set.events(m)), Some([false, false]))
     }
 }
