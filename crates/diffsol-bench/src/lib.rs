@@ -246,6 +246,21 @@ pub fn diffsol_run(pair: &Pair, method: Method, rtol: f64, record: bool) -> Run 
     ))
 }
 
+/// Restarts `solver` at its current state with the rate `dy` of the state switched to: the
+/// method's stored rate is the old state's, and so is the implicit methods' Jacobian, which a
+/// checkpoint renews.
+fn restart_with_rate<'a, Eqn, S>(solver: &mut S, dy: &[f64])
+where
+    Eqn: OdeEquations<T = f64, V = NalgebraVec<f64>> + 'a,
+    S: OdeSolverMethod<'a, Eqn>,
+{
+    let state = solver.state_mut();
+    for (i, &x) in dy.iter().enumerate() {
+        state.dy.set_index(i, x);
+    }
+    solver.checkpoint();
+}
+
 /// Steps a solver to the end, switching the contact state at each root.
 fn march<'a, Eqn, S>(pair: &Pair, regime: &Cell<Regime>, mut solver: S, record: bool) -> Run
 where
@@ -275,13 +290,7 @@ where
                 let rate = pair.delta(y[2], y[3]);
                 now[flank] = if flank == 0 { rate > 0.0 } else { rate < 0.0 };
                 regime.set(now);
-                let dy = pair.rhs(regime.get(), y);
-                let state = solver.state_mut();
-                for (i, x) in dy.into_iter().enumerate() {
-                    state.dy.set_index(i, x);
-                }
-                // The implicit methods' Jacobian is the old state's: a checkpoint renews it.
-                solver.checkpoint();
+                restart_with_rate(&mut solver, &pair.rhs(regime.get(), y));
                 run.roots += 1;
             }
             OdeSolverStopReason::TstopReached => {

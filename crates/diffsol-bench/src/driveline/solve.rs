@@ -8,7 +8,7 @@ use diffsol::{
 };
 
 use super::{Driveline, Regime};
-use crate::{Method, Run};
+use crate::{Method, Run, restart_with_rate};
 
 fn state(v: &NalgebraVec<f64>) -> Vec<f64> {
     (0..v.len()).map(|i| v.get_index(i)).collect()
@@ -67,12 +67,7 @@ fn restart<'a, Eqn, S>(
     line.switch(&mut regime.borrow_mut(), index, &y);
     let mut dy = vec![0.0; y.len()];
     line.rhs(&regime.borrow(), t, &y, &mut dy);
-    let state = solver.state_mut();
-    for (i, x) in dy.into_iter().enumerate() {
-        state.dy.set_index(i, x);
-    }
-    // The implicit methods' Jacobian is the old state's: a checkpoint renews it.
-    solver.checkpoint();
+    restart_with_rate(solver, &dy);
 }
 
 /// Steps a solver to the end, switching the contact state at each root.
