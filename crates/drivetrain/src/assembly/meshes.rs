@@ -47,8 +47,9 @@ impl Drivetrain {
         self.elements.meshes.items[m].coordinate().of(u)
     }
 
-    /// The mesh and flank of event function `event` ([`Residual::events`]), if a mesh owns it:
-    /// the drive flank (`Contact::Positive`), then the back flank.
+    /// The mesh and flank of event function `event`
+    /// ([`Residual::events`](integrator::Residual::events)), if a mesh owns it: the drive
+    /// flank (`Contact::Positive`), then the back flank.
     #[must_use]
     pub fn event_owner(&self, event: usize) -> Option<(usize, Contact)> {
         let set = &self.elements.meshes;

@@ -31,8 +31,9 @@ use integrator::At;
 
 use crate::columns::Quantity;
 
-/// The coordinate an element acts along: `x = gains[0] u[dofs[0]] + gains[1] u[dofs[1]]`,
-/// with `None` for ground (which does not move).
+/// The coordinate an element acts along: `x = gains[0] u[dofs[0]] + gains[1] u[dofs[1]]`
+/// over its two nodes ([`Coordinate::dofs`]), ground (which does not move) contributing
+/// nothing.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Coordinate {
     /// The two nodes, [`GROUND_NODE`] for ground: four bytes each, so that the passes over a
