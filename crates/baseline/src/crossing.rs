@@ -6,8 +6,11 @@
 /// `h`: the bracket, the last trial and the slope of `g` there. Each trial is aimed at the root
 /// of the line through the last trial with that slope (the secant of the last two trials), or
 /// at the bracket's secant where that leaves the bracket, and placed `0.4 width` past the aim,
-/// away from the last trial's side; it bisects where the bracket has not halved in two trials
-/// and `|g|` did not halve in the last, or has not halved in four.
+/// away from the last trial's side (past it while the secant converges); it bisects where the
+/// bracket has not halved in two trials and `|g|` did not halve in the last, or has not halved
+/// in four. It ends once the bracket is `width` wide, or at a trial past the crossing whose
+/// secant correction is within `width`, when `|g|` fell to at most `SHRINK` of the value
+/// before it at the trial before and at one of its neighbours.
 pub(crate) struct Search {
     lo: f64,
     /// The bracket's end past the crossing.
@@ -21,7 +24,13 @@ pub(crate) struct Search {
     g_before: f64,
     slow: u32,
     halved_at: f64,
+    g_last: f64,
+    /// Whether `|g|` fell to `SHRINK` of the value before it: bit 0 the last trial.
+    falls: u8,
+    converged: bool,
 }
+
+const SHRINK: f64 = 0.01;
 
 impl Search {
     pub(crate) fn new(hi: f64, g_lo: f64, g_hi: f64, width: f64) -> Self {
@@ -37,6 +46,9 @@ impl Search {
             g_before: f64::INFINITY,
             slow: 0,
             halved_at: hi,
+            g_last: g_hi.abs(),
+            falls: 0,
+            converged: false,
         }
     }
 
@@ -47,10 +59,10 @@ impl Search {
         }
     }
 
-    /// The next trial's step length, `None` once the bracket is `width` wide.
+    /// The next trial's step length, `None` once the search has ended.
     pub(crate) fn next(&self) -> Option<f64> {
         let (lo, hi, w) = (self.lo, self.hi, self.width);
-        if hi - lo <= w {
+        if hi - lo <= w || self.converged {
             return None;
         }
         let (x, g) = self.last;
@@ -64,7 +76,7 @@ impl Search {
         if aim.is_nan() || (self.slow >= 2 && !converging) {
             return Some(0.5 * (lo + hi));
         }
-        let past = if self.aimed || (g > 0.0) == (self.g_lo > 0.0) {
+        let past = if self.aimed || self.falls & 1 == 1 || (g > 0.0) == (self.g_lo > 0.0) {
             0.4 * w
         } else {
             -0.4 * w
@@ -75,6 +87,8 @@ impl Search {
     /// Takes the trial `g(h)` in; whether it is the bracket's new end past the crossing.
     pub(crate) fn update(&mut self, h: f64, g: f64) -> bool {
         let past = (g > 0.0) != (self.g_lo > 0.0);
+        self.falls = (self.falls << 1 | u8::from(g.abs() <= SHRINK * self.g_last)) & 0b111;
+        self.g_last = g.abs();
         if past {
             (self.hi, self.g_hi) = (h, g);
         } else {
@@ -94,6 +108,11 @@ impl Search {
             (self.slow, self.halved_at) = (0, self.hi - self.lo);
         } else {
             self.slow += 1;
+        }
+        if past && (self.falls & 0b011 == 0b011 || self.falls & 0b110 == 0b110) {
+            let correction = g / self.slope;
+            self.converged =
+                correction >= 0.0 && correction <= self.width && h - correction > self.lo;
         }
         past
     }

@@ -72,8 +72,9 @@ impl Drivetrain {
     #[must_use]
     pub fn mesh_quiet(&self, m: usize, state: &State<'_>) -> bool {
         let set = &self.elements.meshes;
-        let e = &set.items[m];
-        // Both flanks open on the regime itself: a state without one says nothing.
-        e.silent_when_free() && matches!(state.regime.get(set.events(m)), Some([false, false]))
+        state
+            .regime
+            .get(set.events(m))
+            .is_some_and(|regime| set.items[m].quiet_on(regime))
     }
 }

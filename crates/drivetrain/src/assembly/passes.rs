@@ -36,8 +36,9 @@ macro_rules! each_event_element {
 }
 
 /// Like `each_element!`, over the elements with a damper ([`crate::elements::Element::undamped`]
-/// false): a kind without any is passed over, and an element without one before its local view
-/// is built.
+/// false): a kind without any is passed over, an element without one before its local view is
+/// built, and one whose damper is idle on its regime
+/// ([`crate::elements::Element::undamped_at`]) after.
 macro_rules! each_damped_element {
     ($self:expr, $at:expr, $u:expr, $v:expr, |$e:ident, $c:ident, $local:ident| $body:expr) => {
         each_kind!($self.elements, |set| {
@@ -46,7 +47,9 @@ macro_rules! each_damped_element {
                     if !$e.undamped() {
                         let $c = $e.coordinate();
                         let $local = set.local_of($e, ranges, $at, $u, $v);
-                        $body
+                        if !$e.undamped_at(&$local) {
+                            $body
+                        }
                     }
                 }
             }

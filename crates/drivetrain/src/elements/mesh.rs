@@ -385,6 +385,14 @@ impl MeshElement {
         self.law.alpha() == 0.0 && self.law.half_clearance() > 0.0
     }
 
+    /// Whether the mesh transmits nothing on `regime`, its own events' branches: both flanks
+    /// open, in a clearance where it is silent ([`MeshElement::silent_when_free`]). An empty
+    /// regime (a state that follows the signs of the event functions) says nothing.
+    #[must_use]
+    pub fn quiet_on(&self, regime: &[bool]) -> bool {
+        self.silent_when_free() && matches!(regime, [false, false])
+    }
+
     /// The damping coefficient on a contact state (N s/m): full in contact, with the ratio
     /// alpha inside the clearance; without a clearance the mesh is a linear spring-damper
     /// (full at `delta = 0` too).
@@ -487,6 +495,10 @@ impl Element for MeshElement {
 
     fn undamped(&self) -> bool {
         self.damping == 0.0
+    }
+
+    fn undamped_at(&self, at: &Local<'_>) -> bool {
+        self.quiet_on(at.regime)
     }
 
     /// `k s` times the piecewise-quadratic potential of eq. 9 at `d`

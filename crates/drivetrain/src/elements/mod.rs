@@ -199,6 +199,13 @@ pub trait Element {
         false
     }
 
+    /// Whether [`Element::damping_force`] is zero on `at`'s regime whatever the motion (a
+    /// mesh in a clearance without damping): the energy account passes the element over
+    /// there. Defaults to no.
+    fn undamped_at(&self, _at: &Local<'_>) -> bool {
+        false
+    }
+
     /// The energy stored in the element (J) at `x`.
     fn potential(&self, at: &Local<'_>, x: f64) -> f64;
 

@@ -137,7 +137,7 @@ impl<R: Residual> Stepper<R> {
     /// `e = (beta - 1/6) dt^2 (a_{n+1} - a_n)`: a step is accepted when
     /// `|e|_inf <= tol max(|u_n|_inf, |u_{n+1}|_inf)`, and the next is
     /// `dt (tol / err)^(1/3)` times 0.9, at most 5 times and at least a fifth of the last,
-    /// taken down to the ladder `dt_max 2^(-k/4)` ([`ladder::next`]) and within
+    /// taken down to the ladder `dt_max 2^(-k/4)` (`ladder::next`) and within
     /// `[dt_min, dt_max]`. Load breakpoints and (with [`super::Events::locate`]) events
     /// are landed on as on a grid. `observer.step` sees every accepted step, numbered from 1;
     /// `dt0` is the first step tried.

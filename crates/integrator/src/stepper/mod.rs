@@ -1,7 +1,9 @@
 //! The nonlinear Newmark stepper (seed eqs. 3-7): its state and buffers here, the Newton solve
-//! of one step in `newton.rs`, event location in `events.rs`, the drivers that chain steps
-//! (fixed grid, adaptive, halving) in `drive.rs`, and the run options in `options.rs`.
+//! of one step in `newton.rs`, event location in `events.rs` (the secant search and the cubic
+//! Hermite interpolant it uses in `crossing.rs`), the drivers that chain steps (fixed grid,
+//! adaptive, halving) in `drive.rs`, and the run options in `options.rs`.
 
+mod crossing;
 mod drive;
 mod events;
 mod ladder;
