@@ -369,6 +369,25 @@ pub fn max_delta_error(model: &Model, run: &Run) -> f64 {
         .fold(0.0, f64::max)
 }
 
+/// Asserts that each benchmarked setting (`None` clunk's, else a diffsol method's), run by
+/// `run`, reaches `target` by `error`, and that clunk at the looser tolerance `loose` does
+/// not: the settings are the cheap end of what reaches it.
+#[cfg(test)]
+fn assert_settings_reach(
+    settings: &[(Option<Method>, f64)],
+    target: f64,
+    loose: f64,
+    run: impl Fn(Option<Method>, f64) -> Run,
+    error: impl Fn(&Run) -> f64,
+) {
+    for &(solver, tol) in settings {
+        let err = error(&run(solver, tol));
+        assert!(err <= target, "{solver:?} at {tol:e}: {err:e} m");
+    }
+    let err = error(&run(None, loose));
+    assert!(err > target, "clunk at {loose:e}: {err:e} m");
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -400,15 +419,15 @@ mod tests {
     #[test]
     fn each_setting_reaches_the_accuracy() {
         let (model, pair) = ip_b1mm();
-        for (solver, tol) in SETTINGS {
-            let run = match solver {
+        assert_settings_reach(
+            &SETTINGS,
+            TARGET,
+            3e-7,
+            |solver, tol| match solver {
                 None => clunk_run(&model, Stepping::Adaptive(tol), true),
                 Some(m) => diffsol_run(&pair, m, tol, true),
-            };
-            let err = max_delta_error(&model, &run);
-            assert!(err <= TARGET, "{solver:?} at {tol:e}: {err:e} m");
-        }
-        let loose = clunk_run(&model, Stepping::Adaptive(3e-7), true);
-        assert!(max_delta_error(&model, &loose) > TARGET);
+            },
+            |run| max_delta_error(&model, run),
+        );
     }
 }

@@ -1,7 +1,7 @@
 //! The driveline model against the engine, and the benchmarked settings at their accuracy.
 
 use super::*;
-use crate::{Stepping, clunk_run};
+use crate::{Stepping, assert_settings_reach, clunk_run};
 use std::path::PathBuf;
 
 fn tip_in() -> (Model, Driveline) {
@@ -35,15 +35,14 @@ fn the_engine_converges_to_the_diffsol_model_at_second_order() {
 #[test]
 fn each_setting_reaches_the_accuracy() {
     let (model, line) = tip_in();
-    for (solver, tol) in SETTINGS {
-        let run = match solver {
+    assert_settings_reach(
+        &SETTINGS,
+        TARGET,
+        SETTINGS[0].1 * 10.0,
+        |solver, tol| match solver {
             None => clunk_run(&model, Stepping::Adaptive(tol), true),
             Some(m) => driveline_run(&line, m, tol, true),
-        };
-        let err = max_delta_error(&line, &run);
-        assert!(err <= TARGET, "{solver:?} at {tol:e}: {err:e} m");
-    }
-    let loose = SETTINGS[0].1 * 10.0;
-    let run = clunk_run(&model, Stepping::Adaptive(loose), true);
-    assert!(max_delta_error(&line, &run) > TARGET);
+        },
+        |run| max_delta_error(&line, run),
+    );
 }

@@ -377,20 +377,15 @@ impl MeshElement {
         }
     }
 
-    /// Whether the mesh transmits nothing inside its clearance: a clearance with `alpha = 0`,
-    /// where neither eq. 9's clearance branch `alpha k delta` nor the damping `alpha c delta'`
-    /// pushes.
-    #[must_use]
-    pub fn silent_when_free(&self) -> bool {
-        self.law.alpha() == 0.0 && self.law.half_clearance() > 0.0
-    }
-
     /// Whether the mesh transmits nothing on `regime`, its own events' branches: both flanks
-    /// open, in a clearance where it is silent ([`MeshElement::silent_when_free`]). An empty
-    /// regime (a state that follows the signs of the event functions) says nothing.
+    /// open, inside a clearance with `alpha = 0`, where neither eq. 9's clearance branch
+    /// `alpha k delta` nor the damping `alpha c delta'` pushes. An empty regime (a state that
+    /// follows the signs of the event functions) says nothing.
     #[must_use]
     pub fn quiet_on(&self, regime: &[bool]) -> bool {
-        self.silent_when_free() && matches!(regime, [false, false])
+        self.law.alpha() == 0.0
+            && self.law.half_clearance() > 0.0
+            && matches!(regime, [false, false])
     }
 
     /// The damping coefficient on a contact state (N s/m): full in contact, with the ratio
