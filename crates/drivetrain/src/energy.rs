@@ -2,7 +2,7 @@
 
 use std::ops::ControlFlow;
 
-use integrator::{Event, Observer, Residual, Run, Side, State, Substep};
+use integrator::{Event, Observer, Residual, Run, Side, State, Substep, same_regime};
 use serde::{Deserialize, Serialize};
 
 use crate::Drivetrain;
@@ -154,6 +154,14 @@ pub struct EnergyLedger {
     /// are taken from (sized at the first step; nothing to keep).
     #[serde(skip)]
     drives: [Vec<f64>; 3],
+    /// A regime on which every damper was found idle ([`Drivetrain::damping_force`]): the
+    /// damping force of any state on it is zero without a pass over the elements (empty when
+    /// none is known).
+    #[serde(skip)]
+    idle_regime: Vec<bool>,
+    /// Whether `damp0` and `damp1` are known to be zero.
+    #[serde(skip)]
+    idle: [bool; 2],
 }
 
 impl Default for EnergyLedger {
@@ -178,6 +186,8 @@ impl EnergyLedger {
             supplied: 0.0,
             limit: RUNAWAY_FACTOR,
             drives: Default::default(),
+            idle_regime: Vec::new(),
+            idle: [false; 2],
             runaway: None,
             stale: false,
             t_end: f64::INFINITY,
@@ -249,6 +259,7 @@ impl EnergyLedger {
     pub(crate) fn retuned(&mut self, jump: f64) {
         self.now.external_work += jump;
         self.last.drop_carry();
+        self.idle_regime.clear();
         self.stale = true;
     }
 
@@ -292,6 +303,31 @@ impl EnergyLedger {
             0.0
         };
     }
+}
+
+/// The dampers' forces at `state` into `p`; whether every damper is idle there (`p` zero). A
+/// regime on which the pass over the elements found them all idle is kept in `idle_regime`,
+/// and a state on it is not evaluated again: idleness depends on the regime alone
+/// ([`crate::elements::Element::idle_at`]). A state without a regime (one that follows the
+/// signs of the event functions) is always evaluated.
+#[inline]
+fn damping_into(
+    system: &Drivetrain,
+    state: &State<'_>,
+    idle_regime: &mut Vec<bool>,
+    p: &mut [f64],
+) -> bool {
+    let known = !state.regime.is_empty();
+    if known && same_regime(state.regime, idle_regime) {
+        p.fill(0.0);
+        return true;
+    }
+    let idle = !system.damping_force(state, p);
+    if idle && known {
+        idle_regime.clear();
+        idle_regime.extend_from_slice(state.regime);
+    }
+    idle
 }
 
 /// The trapezoidal work `(u1 - u0)^T (f0 + f1) / 2` of a force over a step.
@@ -343,6 +379,8 @@ impl Observer<Drivetrain> for EnergyLedger {
             x.resize(n, 0.0);
         }
         self.last.reset(state);
+        self.idle_regime.clear();
+        self.idle = [false; 2];
         self.now = Energy::default();
         self.balance = EnergyBalance::default();
         self.supplied = 0.0;
@@ -360,12 +398,13 @@ impl Observer<Drivetrain> for EnergyLedger {
         if carry {
             std::mem::swap(&mut self.load0, &mut self.load1);
             std::mem::swap(&mut self.damp0, &mut self.damp1);
+            self.idle.swap(0, 1);
         } else {
             system.external_force(start.t, Side::After, &mut self.load0);
-            system.damping_force(start, &mut self.damp0);
+            self.idle[0] = damping_into(system, start, &mut self.idle_regime, &mut self.damp0);
         }
         self.load1.copy_from_slice(step.load);
-        system.damping_force(end, &mut self.damp1);
+        self.idle[1] = damping_into(system, end, &mut self.idle_regime, &mut self.damp1);
         self.now.external_work += work(start.u, end.u, &self.load0, &self.load1);
         if system.angle_loaded() {
             self.now.external_work += system.angle_load_work(start.u, end.u);
@@ -379,7 +418,9 @@ impl Observer<Drivetrain> for EnergyLedger {
             let power = system.excitation_power(start) + system.excitation_power(end);
             self.now.external_work += 0.5 * (end.t - start.t) * power;
         }
-        self.now.dissipated += work(start.u, end.u, &self.damp0, &self.damp1);
+        if self.idle != [true; 2] {
+            self.now.dissipated += work(start.u, end.u, &self.damp0, &self.damp1);
+        }
         // After a load breakpoint the next step starts from the load just after it.
         self.last.advance(step, step.side == Side::After);
         self.stale = true;

@@ -248,6 +248,40 @@ impl MeshMonitor {
             .collect()
     }
 
+    /// Tracks the episode of mesh `m`, in contact over `step`: its impulse by the trapezoidal
+    /// rule on the forces at the step's ends (the start's carried from the last step's end
+    /// when `carry`), its peak force and its duration; the reading at the step's end. Kept out
+    /// of line, as [`Self::book`].
+    #[inline(never)]
+    fn track(
+        &mut self,
+        system: &Drivetrain,
+        m: usize,
+        step: &Substep<'_>,
+        carry: bool,
+    ) -> MeshReading {
+        let end = &step.end;
+        let dt = end.t - step.start.t;
+        let f0 = if carry {
+            self.force[m]
+        } else {
+            system.mesh(m, &step.start).force
+        };
+        let r = system.mesh(m, end);
+        let f1 = r.force;
+        self.force[m] = f1;
+        if let Some(e) = self.summaries[m]
+            .episodes
+            .last_mut()
+            .filter(|e| e.end.is_none())
+        {
+            e.impulse += 0.5 * (f0 + f1) * dt;
+            e.peak_force = e.peak_force.max(f1.abs());
+            e.duration = end.t - e.start;
+        }
+        r
+    }
+
     /// Goes back to `state`. The lists before it come from `records` when given (one per
     /// mesh, cut to the state's counts); otherwise this monitor's own lists are kept up to
     /// those counts: the same run's past when the state was taken from this run, and only
@@ -292,58 +326,77 @@ impl MeshMonitor {
     /// Books what the meshes show at `state`: read there, or taken from the last step's end
     /// when `state` is that end (`ends_at`). A mesh that stays in a clearance where it
     /// transmits nothing has nothing to book and is not read.
+    #[inline]
     fn see(&mut self, system: &Drivetrain, state: &State<'_>) {
-        let at_end = self.ends_at == Some(state.t);
-        for m in 0..self.summaries.len() {
-            let r = match self.ends.get(m).copied().flatten().filter(|_| at_end) {
-                Some(r) => r,
-                None if self.last[m] == Contact::Free && system.mesh_quiet(m, state) => continue,
-                None => system.mesh(m, state),
-            };
-            let summary = &mut self.summaries[m];
-            summary.max_force = summary.max_force.max(r.force.abs());
-            if r.contact.is_engaged() && summary.first_contact_time.is_none() {
-                summary.first_contact_time = Some(state.t);
-            }
-            let before = self.last[m];
-            if r.contact == before {
-                continue;
-            }
-            if before.is_engaged() {
-                summary.separations += 1;
-                if let Some(e) = summary.episodes.last_mut().filter(|e| e.end.is_none()) {
-                    e.end = Some(state.t);
-                    e.duration = state.t - e.start;
-                    e.rebound_velocity = Some(r.delta_dot);
-                }
-            }
-            // Entering a flank is an impact, also straight from the other flank: the whole
-            // lash was then crossed between two grid points.
-            if r.contact.is_engaged() {
-                summary.impacts += 1;
-                if r.contact == Contact::Positive {
-                    summary.drive_impacts += 1;
-                } else {
-                    summary.back_impacts += 1;
-                }
-                summary.impact_energy += 0.5 * summary.effective_mass * r.delta_dot * r.delta_dot;
-                summary.last_impact_velocity = r.delta_dot;
-                if r.delta_dot.abs() > summary.max_impact_velocity {
-                    summary.max_impact_velocity = r.delta_dot.abs();
-                    summary.max_impact_time = Some(state.t);
-                }
-                summary.episodes.push(Episode::open(&r, state.t, true));
-            }
-            summary.contact_changes.push(ContactChange {
-                t: state.t,
-                from: before,
-                to: r.contact,
-                delta_dot: r.delta_dot,
-            });
-            self.last[m] = r.contact;
-            // The damping switches with the contact state: the next step starts on new forces.
-            self.step_end.drop_carry();
+        let quiet = |(m, c): (usize, &Contact)| *c == Contact::Free && system.mesh_quiet(m, state);
+        if !self.last.iter().enumerate().all(quiet) {
+            self.see_each(system, state);
         }
+    }
+
+    /// [`Self::see`] mesh by mesh, when one of them may have something to book.
+    #[inline(never)]
+    fn see_each(&mut self, system: &Drivetrain, state: &State<'_>) {
+        let at_end = self.ends_at == Some(state.t);
+        for m in 0..self.last.len() {
+            let ended = if at_end { self.ends.get(m) } else { None };
+            let r = match ended {
+                Some(Some(r)) => *r,
+                _ if self.last[m] == Contact::Free && system.mesh_quiet(m, state) => continue,
+                _ => system.mesh(m, state),
+            };
+            self.book(m, &r, state.t);
+        }
+    }
+
+    /// Books mesh `m`'s reading `r` at time `t`: its peak force, its first contact, and a
+    /// change of its contact state. Kept out of line: the loop over meshes that stay quiet
+    /// in their clearance, the usual case of a rattling drivetrain, does not carry its code.
+    #[inline(never)]
+    fn book(&mut self, m: usize, r: &MeshReading, t: f64) {
+        let summary = &mut self.summaries[m];
+        summary.max_force = summary.max_force.max(r.force.abs());
+        if r.contact.is_engaged() && summary.first_contact_time.is_none() {
+            summary.first_contact_time = Some(t);
+        }
+        let before = self.last[m];
+        if r.contact == before {
+            return;
+        }
+        if before.is_engaged() {
+            summary.separations += 1;
+            if let Some(e) = summary.episodes.last_mut().filter(|e| e.end.is_none()) {
+                e.end = Some(t);
+                e.duration = t - e.start;
+                e.rebound_velocity = Some(r.delta_dot);
+            }
+        }
+        // Entering a flank is an impact, also straight from the other flank: the whole
+        // lash was then crossed between two grid points.
+        if r.contact.is_engaged() {
+            summary.impacts += 1;
+            if r.contact == Contact::Positive {
+                summary.drive_impacts += 1;
+            } else {
+                summary.back_impacts += 1;
+            }
+            summary.impact_energy += 0.5 * summary.effective_mass * r.delta_dot * r.delta_dot;
+            summary.last_impact_velocity = r.delta_dot;
+            if r.delta_dot.abs() > summary.max_impact_velocity {
+                summary.max_impact_velocity = r.delta_dot.abs();
+                summary.max_impact_time = Some(t);
+            }
+            summary.episodes.push(Episode::open(r, t, true));
+        }
+        summary.contact_changes.push(ContactChange {
+            t,
+            from: before,
+            to: r.contact,
+            delta_dot: r.delta_dot,
+        });
+        self.last[m] = r.contact;
+        // The damping switches with the contact state: the next step starts on new forces.
+        self.step_end.drop_carry();
     }
 }
 
@@ -428,32 +481,14 @@ impl Observer<Drivetrain> for MeshMonitor {
         let end = &step.end;
         let dt = end.t - step.start.t;
         let carry = self.step_end.continues(step);
-        self.ends.clear();
-        for m in 0..self.summaries.len() {
+        self.ends.resize(self.last.len(), None);
+        for m in 0..self.last.len() {
             let state = self.last[m];
             self.summaries[m].time_in_state.add(state, dt);
-            if !state.is_engaged() {
-                self.ends.push(None);
-                continue;
-            }
-            let f0 = if carry {
-                self.force[m]
-            } else {
-                system.mesh(m, &step.start).force
-            };
-            let r = system.mesh(m, end);
-            self.ends.push(Some(r));
-            let f1 = r.force;
-            self.force[m] = f1;
-            if let Some(e) = self.summaries[m]
-                .episodes
-                .last_mut()
-                .filter(|e| e.end.is_none())
-            {
-                e.impulse += 0.5 * (f0 + f1) * dt;
-                e.peak_force = e.peak_force.max(f1.abs());
-                e.duration = end.t - e.start;
-            }
+            let r = state
+                .is_engaged()
+                .then(|| self.track(system, m, step, carry));
+            self.ends[m] = r;
         }
         // Mesh forces do not depend on the loads: they carry over load breakpoints.
         self.step_end.advance(step, true);

@@ -42,7 +42,7 @@ pub use modal::{Decay, Mode, Modes, RIGID_FRACTION, modes};
 pub use monodromy::{LoadRate, Monodromy};
 pub use newmark::{Newmark, Newton};
 pub use observer::{Event, History, Observer, Run, RunEnd, Substep};
-pub use residual::{At, LinearSystem, Residual, Side, classify, dense, dense_tangent};
+pub use residual::{At, LinearSystem, Residual, Side, classify, dense, dense_tangent, same_regime};
 pub use spectrum::max_frequency;
 pub use statics::{Equilibrium, StaticError, equilibrium};
 pub use stats::Stats;

@@ -69,7 +69,9 @@ pub trait Residual {
 
     /// The first time strictly after `t` at which `F` jumps or has a kink, if any. The stepper
     /// lands a step on each such time and restarts from the force just after it, so that no
-    /// step straddles a discontinuity. Defaults to none.
+    /// step straddles a discontinuity. It depends on `t` and the system alone: the stepper
+    /// keeps an answer until a step reaches it, and asks again after
+    /// [`crate::Stepper::system_mut`] or [`crate::Stepper::replace_system`]. Defaults to none.
     fn next_breakpoint(&self, t: f64) -> Option<f64> {
         let _ = t;
         None
@@ -311,6 +313,14 @@ pub fn classify(g: &[f64], regime: &mut [bool]) {
     for (r, gi) in regime.iter_mut().zip(g) {
         *r = *gi > 0.0;
     }
+}
+
+/// Whether two regimes are equal: a plain loop, cheaper than a call to `memcmp` for the few
+/// flags of a small model.
+#[inline]
+#[must_use]
+pub fn same_regime(a: &[bool], b: &[bool]) -> bool {
+    a.len() == b.len() && a.iter().zip(b).all(|(x, y)| x == y)
 }
 
 /// The dense matrix of a system's entries, for small systems, tests and eigenproblems.

@@ -2,6 +2,7 @@
 //! regime alone (piecewise-linear: linear springs, backlash meshes).
 
 use crate::linear::Factor;
+use crate::residual::same_regime;
 
 /// Coefficients of an effective matrix `c0 M + c1 K_t + c2 C_t` that differ by less than this,
 /// relatively, share a factorization: grid steps differ in their last bits, and Newton with a
@@ -39,13 +40,6 @@ fn same(a: &[f64; 3], b: &[f64; 3]) -> bool {
         || a.iter()
             .zip(b)
             .all(|(x, y)| (x - y).abs() <= SAME * x.abs().max(y.abs()))
-}
-
-/// Whether two regimes are equal: a plain loop, cheaper than a call to `memcmp` for the few
-/// flags of a small model.
-#[inline]
-fn same_regime(a: &[bool], b: &[bool]) -> bool {
-    a.len() == b.len() && a.iter().zip(b).all(|(x, y)| x == y)
 }
 
 impl TangentCache {

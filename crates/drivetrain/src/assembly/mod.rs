@@ -283,16 +283,21 @@ impl Drivetrain {
     }
 
     /// The dampers' share of the internal force `P` at `state` on its regime, written into
-    /// `p`, distributed as [`Residual::internal_force`].
+    /// `p`, distributed as [`Residual::internal_force`]; whether any damper acts there. None
+    /// does when every element with a damper is idle on the regime
+    /// ([`crate::elements::Element::idle_at`]), and then on every state of that regime.
     ///
     /// # Panics
     /// If the slices are shorter than [`Residual::dim`].
-    pub fn damping_force(&self, state: &State<'_>, p: &mut [f64]) {
+    pub fn damping_force(&self, state: &State<'_>, p: &mut [f64]) -> bool {
         zero(p);
         let (at, u, v) = (state.at(), state.u, state.v);
+        let mut acts = false;
         each_damped_element!(self, &at, u, v, |e, c, local| {
             c.distribute(e.damping_force(&local, c.of(u), c.of(v)), p);
+            acts = true;
         });
+        acts
     }
 
     /// Writes the values of every element's time-history quantities at `state`, element by
@@ -413,7 +418,7 @@ impl Residual for Drivetrain {
 
     fn internal_force(&self, at: &At<'_>, u: &[f64], v: &[f64], p: &mut [f64]) {
         zero(p);
-        each_element!(self, at, u, v, |e, c, local| {
+        each_active_element!(self, at, u, v, |e, c, local| {
             c.distribute(e.force(&local, c.of(u), c.of(v)), p);
         });
         if !self.angle_loads.is_empty() {
@@ -432,7 +437,7 @@ impl Residual for Drivetrain {
         cv: f64,
         add: &mut dyn FnMut(usize, usize, f64),
     ) {
-        each_element!(self, at, u, v, |e, c, local| {
+        each_active_element!(self, at, u, v, |e, c, local| {
             c.couple(e.tangent(&local, c.of(u), c.of(v), cu, cv), add);
         });
         if !self.angle_loads.is_empty() {
@@ -503,9 +508,8 @@ impl Residual for Drivetrain {
         g_rate: &mut [f64],
     ) -> bool {
         each_event_element!(self, at, u, v, |e, c, local, r| {
-            let (x, xd) = (c.of(u), c.of(v));
-            e.events(&local, x, xd, &mut g[r.clone()]);
-            e.event_rates(&local, x, xd, c.of(a), &mut g_rate[r]);
+            let motion = (c.of(u), c.of(v), c.of(a));
+            e.events_and_rates(&local, motion, &mut g[r.clone()], &mut g_rate[r]);
         });
         true
     }

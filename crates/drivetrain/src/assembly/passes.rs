@@ -1,5 +1,6 @@
 //! The element passes: loops over every element of every kind with its coordinate and its
-//! local view, over those with event functions, and over those with a damper. The macros
+//! local view, over those with event functions, over those that transmit something on their
+//! regime, and over those with a damper. The macros
 //! expand where `each_kind!` is in scope (`assembly/mod.rs`).
 
 /// Applies `$body` to every element `$e` of every kind with its coordinate `$c` and its local
@@ -35,10 +36,22 @@ macro_rules! each_event_element {
     };
 }
 
-/// Like `each_element!`, over the elements with a damper ([`crate::elements::Element::undamped`]
-/// false): a kind without any is passed over, an element without one before its local view is
-/// built, and one whose damper is idle on its regime
-/// ([`crate::elements::Element::undamped_at`]) after.
+/// Like `each_element!`, over the elements that transmit something on their regime: one idle
+/// there ([`crate::elements::Element::idle_at`], a mesh inside its clearance with `alpha = 0`)
+/// adds no force and no tangent, and is passed over once its local view is built.
+macro_rules! each_active_element {
+    ($self:expr, $at:expr, $u:expr, $v:expr, |$e:ident, $c:ident, $local:ident| $body:expr) => {
+        each_element!($self, $at, $u, $v, |$e, $c, $local| {
+            if !$e.idle_at(&$local) {
+                $body
+            }
+        })
+    };
+}
+
+/// Like `each_active_element!`, over the elements with a damper
+/// ([`crate::elements::Element::undamped`] false): a kind without any is passed over, and an
+/// element without one before its local view is built.
 macro_rules! each_damped_element {
     ($self:expr, $at:expr, $u:expr, $v:expr, |$e:ident, $c:ident, $local:ident| $body:expr) => {
         each_kind!($self.elements, |set| {
@@ -47,7 +60,7 @@ macro_rules! each_damped_element {
                     if !$e.undamped() {
                         let $c = $e.coordinate();
                         let $local = set.local_of($e, ranges, $at, $u, $v);
-                        if !$e.undamped_at(&$local) {
+                        if !$e.idle_at(&$local) {
                             $body
                         }
                     }

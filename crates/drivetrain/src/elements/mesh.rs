@@ -419,6 +419,45 @@ impl MeshElement {
         }
     }
 
+    /// The time constant `tau = c / (k s)` of a flank that never pulls (zero for one that may,
+    /// whose functions do not use it).
+    #[inline]
+    fn tau(&self, at: &Local<'_>) -> f64 {
+        if self.no_tension {
+            self.damping / (self.stiffness * self.factor(at))
+        } else {
+            0.0
+        }
+    }
+
+    /// The flank functions at the relative deflection `d` and its rate `dd`, with the
+    /// no-tension time constant `tau` ([`Element::events`]).
+    #[inline]
+    fn flanks(&self, tau: f64, d: f64, dd: f64, g: &mut [f64]) {
+        let b = self.law.half_clearance();
+        g[0] = d - b;
+        g[1] = -d - b;
+        if self.no_tension {
+            g[0] += (tau * dd).min(0.0);
+            g[1] += (-tau * dd).min(0.0);
+        }
+    }
+
+    /// The flank functions' rates at the relative rate `dd` with the coordinate's
+    /// acceleration `xdd` ([`Element::event_rates`]). The error's second derivative is left
+    /// out of a no-tension flank's: the rates only steer the search for a crossing inside a
+    /// step, which the functions themselves confirm.
+    #[inline]
+    fn flank_rates(tau: f64, dd: f64, xdd: f64, g_rate: &mut [f64]) {
+        g_rate[0] = dd;
+        g_rate[1] = -dd;
+        if tau * dd < 0.0 {
+            g_rate[0] += tau * xdd;
+        } else if tau * dd > 0.0 {
+            g_rate[1] -= tau * xdd;
+        }
+    }
+
     /// The force on a contact state (eq. 9's branch) at `d`, `d'`, whatever `d` says.
     #[inline]
     fn force_in(&self, at: &Local<'_>, contact: Contact, d: f64, dd: f64) -> f64 {
@@ -492,7 +531,7 @@ impl Element for MeshElement {
         self.damping == 0.0
     }
 
-    fn undamped_at(&self, at: &Local<'_>) -> bool {
+    fn idle_at(&self, at: &Local<'_>) -> bool {
         self.quiet_on(at.regime)
     }
 
@@ -549,32 +588,28 @@ impl Element for MeshElement {
     /// `k s (1 - alpha)` while it withdraws.
     #[inline]
     fn events(&self, at: &Local<'_>, x: f64, xd: f64, g: &mut [f64]) {
-        let b = self.law.half_clearance();
         let (d, dd) = self.relative(at, x, xd);
-        g[0] = d - b;
-        g[1] = -d - b;
-        if self.no_tension {
-            let tau = self.damping / (self.stiffness * self.factor(at));
-            g[0] += (tau * dd).min(0.0);
-            g[1] += (-tau * dd).min(0.0);
-        }
+        self.flanks(self.tau(at), d, dd, g);
     }
 
     #[inline]
     fn event_rates(&self, at: &Local<'_>, x: f64, xd: f64, xdd: f64, g_rate: &mut [f64]) {
         let (_, dd) = self.relative(at, x, xd);
-        g_rate[0] = dd;
-        g_rate[1] = -dd;
-        if self.no_tension {
-            // The error's second derivative is left out: the rates only steer the search for a
-            // crossing inside a step, which the functions themselves confirm.
-            let tau = self.damping / (self.stiffness * self.factor(at));
-            if tau * dd < 0.0 {
-                g_rate[0] += tau * xdd;
-            } else if tau * dd > 0.0 {
-                g_rate[1] -= tau * xdd;
-            }
-        }
+        Self::flank_rates(self.tau(at), dd, xdd, g_rate);
+    }
+
+    #[inline]
+    fn events_and_rates(
+        &self,
+        at: &Local<'_>,
+        (x, xd, xdd): (f64, f64, f64),
+        g: &mut [f64],
+        g_rate: &mut [f64],
+    ) {
+        let (d, dd) = self.relative(at, x, xd);
+        let tau = self.tau(at);
+        self.flanks(tau, d, dd, g);
+        Self::flank_rates(tau, dd, xdd, g_rate);
     }
 
     fn reads_angle(&self) -> bool {

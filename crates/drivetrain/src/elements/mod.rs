@@ -199,10 +199,12 @@ pub trait Element {
         false
     }
 
-    /// Whether [`Element::damping_force`] is zero on `at`'s regime whatever the motion (a
-    /// mesh in a clearance without damping): the energy account passes the element over
-    /// there. Defaults to no.
-    fn undamped_at(&self, _at: &Local<'_>) -> bool {
+    /// Whether the element transmits nothing on `at`'s regime whatever the motion and the time
+    /// (a mesh in a clearance with `alpha = 0`): [`Element::force`], [`Element::tangent`] and
+    /// [`Element::damping_force`] are all zero there. It depends on the regime and the
+    /// element's numbers alone. The passes that sum them (the internal force, the dense
+    /// tangent, the energy account's damping) go past the element. Defaults to no.
+    fn idle_at(&self, _at: &Local<'_>) -> bool {
         false
     }
 
@@ -258,6 +260,20 @@ pub trait Element {
     /// element with events must give them; the default writes nothing.
     fn event_rates(&self, at: &Local<'_>, x: f64, xd: f64, xdd: f64, g_rate: &mut [f64]) {
         let _ = (at, x, xd, xdd, g_rate);
+    }
+
+    /// [`Element::events`] into `g` and [`Element::event_rates`] into `g_rate` at once, as the
+    /// check at every step's end reads them: an element overrides it where the two share work
+    /// (a mesh's deflection relative to its transmission error).
+    fn events_and_rates(
+        &self,
+        at: &Local<'_>,
+        (x, xd, xdd): (f64, f64, f64),
+        g: &mut [f64],
+        g_rate: &mut [f64],
+    ) {
+        self.events(at, x, xd, g);
+        self.event_rates(at, x, xd, xdd, g_rate);
     }
 
     /// Sets the element's slider, if it has one, stuck on its bond in its regime (its

@@ -211,7 +211,7 @@ impl<R: Residual> Stepper<R> {
                 t1 = t_end;
             }
             let mut side = Side::After;
-            if let Some(b) = self.system.next_breakpoint(self.now.t)
+            if let Some(b) = self.next_breakpoint()
                 && b <= t1 + 1e-9 * (t1 - self.now.t)
             {
                 t1 = b;
@@ -300,7 +300,7 @@ impl<R: Residual> Stepper<R> {
         let snap = 1e-9 * (t1 - self.now.t);
         let mut iterations = 0;
         loop {
-            let (target, side) = match self.system.next_breakpoint(self.now.t) {
+            let (target, side) = match self.next_breakpoint() {
                 Some(b) if b <= t1 + snap => (b, Side::Before),
                 _ => (t1, Side::After),
             };

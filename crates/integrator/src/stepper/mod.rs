@@ -142,6 +142,11 @@ pub struct Stepper<R> {
     /// one (empty when none is).
     prescribed: Vec<usize>,
     held: Vec<bool>,
+    /// The system's first load breakpoint after the time `asked` it was last asked at,
+    /// `(asked, answer)`: the answer at any time in `[asked, answer)` too (at any time from
+    /// `asked` on when there is none), so that a step between breakpoints does not ask again.
+    /// Cleared wherever the system may change.
+    breakpoint: Option<(f64, Option<f64>)>,
 }
 
 /// Which event values at the committed state are known without evaluating them again.
@@ -415,6 +420,7 @@ impl<R: Residual> Stepper<R> {
             },
             prescribed,
             held,
+            breakpoint: None,
         };
         stepper
             .restart_acceleration()
@@ -535,7 +541,23 @@ impl<R: Residual> Stepper<R> {
     /// the event count or the history length depend on is a programmer error.
     pub fn system_mut(&mut self) -> &mut R {
         self.start_known = Known::default();
+        self.breakpoint = None;
         &mut self.system
+    }
+
+    /// The system's first load breakpoint after the committed time
+    /// ([`Residual::next_breakpoint`]), asked again only once the last answer is passed.
+    fn next_breakpoint(&mut self) -> Option<f64> {
+        let t = self.now.t;
+        if let Some((asked, next)) = self.breakpoint
+            && asked <= t
+            && next.is_none_or(|b| t < b)
+        {
+            return next;
+        }
+        let next = self.system.next_breakpoint(t);
+        self.breakpoint = Some((t, next));
+        next
     }
 
     /// The committed state.

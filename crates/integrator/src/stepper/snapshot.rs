@@ -263,6 +263,7 @@ impl<R: Residual> Stepper<R> {
         }
         let t = self.now.t;
         let old = std::mem::replace(&mut self.system, system);
+        self.breakpoint = None;
         self.backup.copy_from(&self.now);
         if let Err(e) = self.set_state(t, state) {
             self.system = old;
