@@ -767,6 +767,13 @@ impl Residual for Staircase {
     }
 }
 
+/// The staircase's state against its closed form, to round-off.
+fn assert_exact(s: &Stepper<Staircase>) {
+    let (t, u) = (s.state().t, s.state().u[0]);
+    let exact = s.system().exact(t);
+    assert!((u - exact).abs() < 1e-13, "t = {t}: {u} vs {exact}");
+}
+
 #[test]
 fn every_breakpoint_is_landed_on_also_after_the_loads_change() {
     let staircase = Staircase {
@@ -786,24 +793,12 @@ fn every_breakpoint_is_landed_on_also_after_the_loads_change() {
     for _ in 0..7 {
         s.step(0.1).unwrap();
     }
-    let t = s.state().t;
-    let exact = s.system().exact(t);
-    assert!(
-        (s.state().u[0] - exact).abs() < 1e-13,
-        "{} vs {exact}",
-        s.state().u[0]
-    );
+    assert_exact(&s);
     // New loads between two steps: breakpoints ahead, where the stepper last heard of none.
     s.system_mut().steps.extend([0.75, 0.85]);
     s.restart().unwrap();
     for _ in 0..4 {
         s.step(0.1).unwrap();
     }
-    let t = s.state().t;
-    let exact = s.system().exact(t);
-    assert!(
-        (s.state().u[0] - exact).abs() < 1e-13,
-        "{} vs {exact}",
-        s.state().u[0]
-    );
+    assert_exact(&s);
 }
