@@ -328,10 +328,16 @@ impl MeshMonitor {
     /// transmits nothing has nothing to book and is not read.
     #[inline]
     fn see(&mut self, system: &Drivetrain, state: &State<'_>) {
-        let quiet = |(m, c): (usize, &Contact)| *c == Contact::Free && system.mesh_quiet(m, state);
-        if !self.last.iter().enumerate().all(quiet) {
+        if !(0..self.last.len()).all(|m| self.quiet(system, m, state)) {
             self.see_each(system, state);
         }
+    }
+
+    /// Whether mesh `m` was free and stays in a clearance where it transmits nothing at
+    /// `state`: it has nothing to book there.
+    #[inline]
+    fn quiet(&self, system: &Drivetrain, m: usize, state: &State<'_>) -> bool {
+        self.last[m] == Contact::Free && system.mesh_quiet(m, state)
     }
 
     /// [`Self::see`] mesh by mesh, when one of them may have something to book.
@@ -342,7 +348,7 @@ impl MeshMonitor {
             let ended = if at_end { self.ends.get(m) } else { None };
             let r = match ended {
                 Some(Some(r)) => *r,
-                _ if self.last[m] == Contact::Free && system.mesh_quiet(m, state) => continue,
+                _ if self.quiet(system, m, state) => continue,
                 _ => system.mesh(m, state),
             };
             self.book(m, &r, state.t);
